@@ -1,0 +1,190 @@
+//! The `mpolc` command. All logic is here so it can be tested in-process; `main.rs` only
+//! calls [`main_with_args`].
+//!
+//! Exit codes: [`EXIT_OK`] 0, [`EXIT_FAILURE`] 1 (a computation or output failed),
+//! [`EXIT_USAGE`] 2 (bad arguments or a bad config/record: nothing was run or written).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand, ValueEnum};
+use mpolc_core::config::{ConfigError, Study};
+use mpolc_core::linalg::to_rows;
+use mpolc_core::suite::{self, Design, Report};
+
+mod output;
+
+/// Success.
+pub const EXIT_OK: u8 = 0;
+/// A computation or an output failed.
+pub const EXIT_FAILURE: u8 = 1;
+/// Bad arguments, config or record: nothing was run or written.
+pub const EXIT_USAGE: u8 = 2;
+
+/// Active control of buildings under earthquakes with a delayed control loop
+/// (OLC, MOLC, POLC, MPOLC).
+#[derive(Debug, Parser)]
+#[command(name = "mpolc", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run every record × algorithm × delay × compensation of a study (and the uncontrolled
+    /// structure) and print K_d and K_u (Tables 2 and 3 of the paper).
+    Run {
+        /// Study file (TOML).
+        config: PathBuf,
+        /// Output format on stdout.
+        #[arg(long, value_enum, default_value_t = RunFormat::Table)]
+        format: RunFormat,
+        /// Also write summary.json and per-run time histories (CSV) to this new directory.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Replace --out DIR if it exists.
+        #[arg(long, requires = "out")]
+        force: bool,
+    },
+    /// Print the discrete plant and the OLC and MOLC gains of a study.
+    Gains {
+        /// Study file (TOML).
+        config: PathBuf,
+        /// Output format on stdout.
+        #[arg(long, value_enum, default_value_t = GainsFormat::Json)]
+        format: GainsFormat,
+    },
+}
+
+/// Formats of `mpolc run`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RunFormat {
+    /// K_d and K_u laid out like Tables 2 and 3.
+    Table,
+    /// One JSON object: model and results.
+    Json,
+    /// One CSV row per run.
+    Csv,
+}
+
+/// Formats of `mpolc gains`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum GainsFormat {
+    /// Row-major nested arrays.
+    Json,
+}
+
+/// Parses `args` (program name first), runs, prints errors on stderr and returns the exit code.
+pub fn main_with_args<I, T>(args: I) -> ExitCode
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => {
+            // clap prints help/version on stdout (exit 0) and usage errors on stderr (exit 2).
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { EXIT_USAGE } else { EXIT_OK });
+        }
+    };
+    let mut stdout = std::io::stdout().lock();
+    match run(cli, &mut stdout) {
+        Ok(()) => ExitCode::from(EXIT_OK),
+        Err(e) if is_broken_pipe(&e) => ExitCode::from(EXIT_OK),
+        Err(e) => {
+            eprintln!("mpolc: error: {e:#}");
+            ExitCode::from(exit_code(&e))
+        }
+    }
+}
+
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| c.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe))
+}
+
+/// Exit code for an error: [`EXIT_USAGE`] when the input was at fault.
+pub fn exit_code(e: &anyhow::Error) -> u8 {
+    if e.chain().any(|c| c.is::<ConfigError>() || c.is::<UsageError>()) { EXIT_USAGE } else { EXIT_FAILURE }
+}
+
+/// A problem with the command-line arguments found after parsing.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(String);
+
+/// Runs a parsed command, writing its result to `stdout`.
+///
+/// # Errors
+/// Any failure, with its context chain; see [`exit_code`].
+pub fn run(cli: Cli, stdout: &mut impl Write) -> Result<()> {
+    match cli.command {
+        Command::Run { config, format, out, force } => {
+            if let Some(dir) = &out {
+                check_out_dir(dir, force)?;
+            }
+            let study = Study::load(&config)?;
+            let report = suite::run(&study, out.is_some()).with_context(|| format!("{}", config.display()))?;
+            if let Some(dir) = &out {
+                output::write_out_dir(dir, &study, &report, force)?;
+            }
+            print_report(&study, &report, format, stdout)
+        }
+        Command::Gains { config, format: GainsFormat::Json } => {
+            let study = Study::load(&config)?;
+            let design = Design::new(&study).with_context(|| format!("{}", config.display()))?;
+            serde_json::to_writer_pretty(&mut *stdout, &gains_json(&design))?;
+            writeln!(stdout)?;
+            Ok(())
+        }
+    }
+}
+
+fn check_out_dir(dir: &Path, force: bool) -> Result<()> {
+    if dir.exists() && !force {
+        bail!(UsageError(format!("--out {}: already exists; pass --force to replace it", dir.display())));
+    }
+    if dir.exists() && !dir.is_dir() {
+        bail!(UsageError(format!("--out {}: exists and is not a directory", dir.display())));
+    }
+    Ok(())
+}
+
+fn print_report(study: &Study, report: &Report, format: RunFormat, stdout: &mut impl Write) -> Result<()> {
+    match format {
+        RunFormat::Json => {
+            serde_json::to_writer_pretty(&mut *stdout, report)?;
+            writeln!(stdout)?;
+        }
+        RunFormat::Csv => output::write_csv(report, stdout)?,
+        RunFormat::Table => output::write_tables(study, report, stdout)?,
+    }
+    Ok(())
+}
+
+fn gains_json(design: &Design) -> serde_json::Value {
+    let d = &design.discrete;
+    let mut v = serde_json::json!({
+        "dt_s": d.dt,
+        "A": to_rows(&d.a),
+        "B": to_rows(&d.b),
+        "E": to_rows(&d.e),
+    });
+    if let Some(olc) = &design.olc {
+        v["Kss"] = to_rows(&olc.kss).into();
+        v["P"] = to_rows(&olc.dare.p).into();
+        v["dare_residual"] = olc.dare.residual.into();
+    }
+    if let Some(molc) = &design.molc {
+        v["K1"] = to_rows(&molc.k1).into();
+        v["K2"] = to_rows(&molc.k2).into();
+        v["G1"] = to_rows(&molc.g1).into();
+        v["G2"] = to_rows(&molc.g2).into();
+        v["P_molc_zu"] = to_rows(&molc.dare.p).into();
+        v["molc_dare_residual"] = molc.dare.residual.into();
+    }
+    v
+}

@@ -1,0 +1,209 @@
+//! Text, CSV and directory outputs of `mpolc run`.
+
+use std::fmt::Write as _;
+use std::io::Write;
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use mpolc_core::config::Study;
+use mpolc_core::metrics::actuator_force_factors;
+use mpolc_core::suite::{Report, RunResult};
+
+/// One row of Tables 2–3: a law family; L = 0 shows the ideal law, L ≥ 1 the family.
+struct Row {
+    label: String,
+    algorithm: &'static str,
+    compensation: &'static str,
+    predictor: Option<&'static str>,
+}
+
+fn rows(report: &Report) -> Vec<Row> {
+    let mut rows: Vec<Row> = Vec::new();
+    for r in report.results.iter().filter(|r| r.algorithm != "none" && r.delay_steps > 0) {
+        if rows.iter().any(|x| x.algorithm == r.algorithm && x.compensation == r.compensation && x.predictor == r.predictor) {
+            continue;
+        }
+        // The paper's names: POLC and MPOLC are the predictive OLC and MOLC.
+        let label = match (r.algorithm, r.predictor) {
+            ("olc", Some(p)) => format!("POLC ({p})"),
+            (_, Some(p)) => format!("MPOLC ({p})"),
+            (a, None) => format!("{} (delayed)", a.to_uppercase()),
+        };
+        rows.push(Row { label, algorithm: r.algorithm, compensation: r.compensation, predictor: r.predictor });
+    }
+    // A study with only L = 0 still gets one row per algorithm.
+    for r in report.results.iter().filter(|r| r.algorithm != "none" && r.delay_steps == 0) {
+        if !rows.iter().any(|x| x.algorithm == r.algorithm) {
+            rows.push(Row { label: r.algorithm.to_uppercase(), algorithm: r.algorithm, compensation: "none", predictor: None });
+        }
+    }
+    rows
+}
+
+fn find<'a>(report: &'a Report, row: &Row, delay: usize, record: &str) -> Option<&'a RunResult> {
+    report.results.iter().find(|r| {
+        r.record == record
+            && r.algorithm == row.algorithm
+            && r.delay_steps == delay
+            && (delay == 0 || (r.compensation == row.compensation && r.predictor == row.predictor))
+    })
+}
+
+fn cell(result: Option<&RunResult>, value: impl Fn(&RunResult) -> Option<String>) -> String {
+    match result {
+        None => "-".into(),
+        Some(r) if !r.stable => "unstable".into(),
+        Some(r) => value(r).unwrap_or_else(|| "-".into()),
+    }
+}
+
+/// K_d and K_u tables in the layout of the paper's Tables 2 and 3.
+pub fn write_tables(study: &Study, report: &Report, out: &mut impl Write) -> Result<()> {
+    let records: Vec<&str> = study.records.iter().map(|r| r.name.as_str()).collect();
+    let rows = rows(report);
+    let width = records.iter().map(|r| r.len()).max().unwrap_or(0).max(9);
+    let label_width = rows.iter().map(|r| r.label.len()).max().unwrap_or(0).max(18);
+    let mut s = String::new();
+    let f = &report.model;
+    writeln!(
+        s,
+        "Model: natural frequencies {} Hz, damping {} %",
+        f.frequencies_hz.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(", "),
+        f.damping_ratios.iter().map(|x| format!("{:.3}", x * 100.0)).collect::<Vec<_>>().join(", ")
+    )?;
+    let tables: [(&str, Box<dyn Fn(&RunResult) -> Option<String>>); 2] = [
+        ("Table 2. K_d (%): reduction of the RMS top-floor displacement (Eq. 46)", Box::new(|r| r.kd_percent.map(|k| format!("{k:.2}")))),
+        (
+            "Table 3. K_u (%): RMS control force / (tr(M) g) (Eq. 47)",
+            Box::new(|r| r.ku_percent.as_ref().map(|k| k.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join("/"))),
+        ),
+    ];
+    for (title, value) in &tables {
+        writeln!(s, "\n{title}")?;
+        write!(s, "{:label_width$}", "")?;
+        for &l in &study.delays {
+            let span = (width + 1) * records.len();
+            write!(s, " | {:<span$}", format!("L={l}"))?;
+        }
+        write!(s, "\n{:label_width$}", "law")?;
+        for _ in &study.delays {
+            write!(s, " |")?;
+            for r in &records {
+                write!(s, " {r:>width$}")?;
+            }
+        }
+        writeln!(s)?;
+        for row in &rows {
+            write!(s, "{:label_width$}", row.label)?;
+            for &l in &study.delays {
+                write!(s, " |")?;
+                for r in &records {
+                    write!(s, " {:>width$}", cell(find(report, row, l, r), value))?;
+                }
+            }
+            writeln!(s)?;
+        }
+    }
+    writeln!(s, "\nL = 0 columns show the ideal law (no delay); \"unstable\" marks a diverged run.")?;
+    out.write_all(s.as_bytes())?;
+    Ok(())
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map_or_else(String::new, |v| format!("{v}"))
+}
+
+fn opt_list(x: Option<&Vec<f64>>) -> String {
+    x.map_or_else(String::new, |v| v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(";"))
+}
+
+/// One CSV row per run (lists joined with `;`, absent values empty).
+pub fn write_csv(report: &Report, out: &mut impl Write) -> Result<()> {
+    writeln!(
+        out,
+        "record,algorithm,delay_steps,compensation,predictor,stable,unstable_step,kd_percent,ku_percent,\
+         rms_top_displacement_m,peak_top_displacement_m,rms_control_force_n"
+    )?;
+    for r in &report.results {
+        writeln!(
+            out,
+            "{},{},{},{},{},{},{},{},{},{},{},{}",
+            r.record,
+            r.algorithm,
+            r.delay_steps,
+            r.compensation,
+            r.predictor.unwrap_or(""),
+            r.stable,
+            r.unstable_step.map_or_else(String::new, |s| s.to_string()),
+            opt(r.kd_percent),
+            opt_list(r.ku_percent.as_ref()),
+            opt(r.rms_top_displacement_m),
+            opt(r.peak_top_displacement_m),
+            opt_list(r.rms_control_force_n.as_ref()),
+        )?;
+    }
+    Ok(())
+}
+
+/// File name of a run's time history.
+fn history_name(r: &RunResult) -> String {
+    let law = match (r.algorithm, r.predictor) {
+        ("none", _) => "uncontrolled".to_owned(),
+        (a, Some(p)) => format!("{a}_L{}_predictive_{p}", r.delay_steps),
+        (a, None) => format!("{a}_L{}_{}", r.delay_steps, r.compensation),
+    };
+    format!("{}__{law}.csv", r.record)
+}
+
+/// Time history CSV: t, ground acceleration, each floor displacement, each actuator force.
+fn write_history(study: &Study, r: &RunResult, path: &Path) -> Result<()> {
+    let sim = r.simulation.as_ref().context("time history was not kept")?;
+    let n = study.model.dofs();
+    let factors = actuator_force_factors(&study.model);
+    let mut s = String::from("t_s,ground_acceleration_m_s2");
+    for i in 1..=n {
+        write!(s, ",x{i}_m")?;
+    }
+    for j in 1..=factors.len() {
+        write!(s, ",force{j}_n")?;
+    }
+    s.push('\n');
+    for k in 0..sim.steps() {
+        write!(s, "{},{}", k as f64 * sim.dt, sim.ground[k])?;
+        for x in &sim.state(k)[..n] {
+            write!(s, ",{x}")?;
+        }
+        for (u, b) in sim.input(k).iter().zip(&factors) {
+            write!(s, ",{}", u * b)?;
+        }
+        s.push('\n');
+    }
+    std::fs::write(path, s).with_context(|| format!("writing {}", path.display()))
+}
+
+/// Writes `summary.json` and `histories/*.csv` into a fresh temporary directory beside
+/// `dir`, then renames it to `dir`, so `dir` is either complete or absent.
+pub fn write_out_dir(dir: &Path, study: &Study, report: &Report, force: bool) -> Result<()> {
+    let parent = match dir.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    std::fs::create_dir_all(parent).with_context(|| format!("--out {}: cannot create its parent", dir.display()))?;
+    let tmp = tempfile::Builder::new()
+        .prefix(".mpolc-out-")
+        .tempdir_in(parent)
+        .with_context(|| format!("--out {}: cannot create a temporary directory beside it", dir.display()))?;
+    let summary = serde_json::to_vec_pretty(report)?;
+    std::fs::write(tmp.path().join("summary.json"), summary).context("writing summary.json")?;
+    let histories = tmp.path().join("histories");
+    std::fs::create_dir(&histories)?;
+    for r in &report.results {
+        write_history(study, r, &histories.join(history_name(r)))?;
+    }
+    if force && dir.exists() {
+        std::fs::remove_dir_all(dir).with_context(|| format!("--out {}: cannot replace it", dir.display()))?;
+    }
+    let tmp = tmp.keep();
+    std::fs::rename(&tmp, dir).with_context(|| format!("--out {}: cannot move results into place", dir.display()))?;
+    Ok(())
+}

@@ -1,0 +1,225 @@
+//! The six control laws of the paper behind one real-time [`Controller`]:
+//! ideal OLC (Eq. 11) and MOLC (Eq. 31), delayed OLC and MOLC (Eq. 32–35), and the
+//! predictive POLC (Eq. 42 + 44) and MPOLC (Eq. 43 + 45).
+//!
+//! Delay convention (Eq. 32): the force computed at step k from z_k is applied at step
+//! k + L. Forces u_m for m < L are zero, as are ẑ_m for m < L, z_{−1} and u_{−1}.
+
+use nalgebra::{DMatrix, DVector, DVectorView};
+use thiserror::Error;
+
+use crate::discretize::Discrete;
+use crate::gains::{MolcGains, OlcGains};
+use crate::model::StateSpace;
+use crate::predictor::{self, Feedback, PredictionMatrices, Predictor, PredictorError};
+
+/// The control algorithm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Algorithm {
+    /// Optimal linear control, u_k = −K_ss z_k.
+    Olc,
+    /// Modified optimal linear control, u_k = u_{k−1} − G₂ z_k − G₁ z_{k−1}.
+    Molc,
+}
+
+impl Algorithm {
+    /// Name used in configs and outputs.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Olc => "olc",
+            Self::Molc => "molc",
+        }
+    }
+}
+
+/// How the delay is handled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Compensation {
+    /// Apply the delayed law as is (Eq. 32–35).
+    None,
+    /// Predict the state L steps ahead (Eq. 36–45).
+    Predictive,
+}
+
+impl Compensation {
+    /// Name used in configs and outputs.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Predictive => "predictive",
+        }
+    }
+}
+
+/// A control law: what the controller does at every step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+pub struct Law {
+    /// OLC or MOLC.
+    pub algorithm: Algorithm,
+    /// Delay L in control steps (τ = LΔt).
+    pub delay_steps: usize,
+    /// Compensation; with L = 0 there is nothing to compensate and the law is ideal.
+    pub compensation: Compensation,
+    /// Predictor, used only with predictive compensation and L ≥ 1.
+    pub predictor: Predictor,
+}
+
+impl Law {
+    /// The predictor in effect, `None` when the law makes no prediction.
+    pub fn effective_predictor(&self) -> Option<Predictor> {
+        (self.compensation == Compensation::Predictive && self.delay_steps > 0).then_some(self.predictor)
+    }
+}
+
+/// Gains a controller is built from.
+#[derive(Debug, Clone, Copy)]
+pub enum Gains<'a> {
+    /// K_ss of Eq. (12).
+    Olc(&'a OlcGains),
+    /// G₁, G₂ of Eq. (31).
+    Molc(&'a MolcGains),
+}
+
+/// Why a controller could not be built.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ControllerError {
+    /// The law asks for one algorithm and the gains are of the other.
+    #[error("law is {law} but the gains given are {gains} gains")]
+    AlgorithmMismatch {
+        /// Algorithm of the law.
+        law: &'static str,
+        /// Algorithm of the gains.
+        gains: &'static str,
+    },
+    /// The prediction matrices could not be built.
+    #[error(transparent)]
+    Predictor(#[from] PredictorError),
+}
+
+enum OwnedGains {
+    Olc { kss: DMatrix<f64> },
+    Molc { g1: DMatrix<f64>, g2: DMatrix<f64> },
+}
+
+/// A real-time controller for one [`Law`]. [`Controller::step`] takes the measured state
+/// and ground acceleration at the current step and returns the force to apply now. All
+/// storage is sized in [`Controller::new`]; `step` performs no heap allocation.
+pub struct Controller {
+    law: Law,
+    prediction: PredictionMatrices,
+    feedback: OwnedGains,
+    /// ẑ of the previous computation (ẑ_{k−1}); zero before the first step.
+    zhat_prev: DVector<f64>,
+    zhat: DVector<f64>,
+    /// Forces waiting in the delay line, columns in a ring starting at `head` (oldest).
+    pending: DMatrix<f64>,
+    head: usize,
+    /// The force computed last (u_{k−1} in Eq. 31/43).
+    u_last: DVector<f64>,
+    u_new: DVector<f64>,
+    u_out: DVector<f64>,
+}
+
+impl Controller {
+    /// Builds the controller for `law` on the plant `discrete` (Eq. 5) with continuous
+    /// matrices `continuous` (B_c, E_c are used by the trapezoid predictor) and `gains`.
+    ///
+    /// # Errors
+    /// [`ControllerError`] if the gains do not match the algorithm or the trapezoid
+    /// predictor's implicit equation is singular.
+    pub fn new(continuous: &StateSpace, discrete: &Discrete, gains: Gains<'_>, law: Law) -> Result<Self, ControllerError> {
+        let (states, nc) = discrete.b.shape();
+        let (feedback, fb) = match (law.algorithm, gains) {
+            (Algorithm::Olc, Gains::Olc(g)) => (OwnedGains::Olc { kss: g.kss.clone() }, Feedback::Olc { kss: &g.kss }),
+            (Algorithm::Molc, Gains::Molc(g)) => {
+                (OwnedGains::Molc { g1: g.g1.clone(), g2: g.g2.clone() }, Feedback::Molc { g1: &g.g1, g2: &g.g2 })
+            }
+            (law_alg, Gains::Olc(_)) => return Err(ControllerError::AlgorithmMismatch { law: law_alg.as_str(), gains: "olc" }),
+            (law_alg, Gains::Molc(_)) => return Err(ControllerError::AlgorithmMismatch { law: law_alg.as_str(), gains: "molc" }),
+        };
+        let prediction = match law.effective_predictor() {
+            Some(p) => predictor::predictive(continuous, discrete, fb, p, law.delay_steps)?,
+            None => predictor::uncompensated(states),
+        };
+        Ok(Self {
+            law,
+            prediction,
+            feedback,
+            zhat_prev: DVector::zeros(states),
+            zhat: DVector::zeros(states),
+            pending: DMatrix::zeros(nc, law.delay_steps),
+            head: 0,
+            u_last: DVector::zeros(nc),
+            u_new: DVector::zeros(nc),
+            u_out: DVector::zeros(nc),
+        })
+    }
+
+    /// The law this controller runs.
+    pub fn law(&self) -> Law {
+        self.law
+    }
+
+    /// Number of states 2n the controller expects.
+    pub fn states(&self) -> usize {
+        self.zhat.len()
+    }
+
+    /// Number of control forces n_c it returns.
+    pub fn actuators(&self) -> usize {
+        self.u_out.len()
+    }
+
+    /// Back to the state before the first step.
+    pub fn reset(&mut self) {
+        self.zhat_prev.fill(0.0);
+        self.pending.fill(0.0);
+        self.head = 0;
+        self.u_last.fill(0.0);
+        self.u_out.fill(0.0);
+    }
+
+    /// One control step at step m: takes the measured state z_m (2n, m and m/s) and the
+    /// measured ground acceleration d_m (m/s²), computes u_{m+L} and returns u_m, the
+    /// control input to apply during step m (n_c values).
+    ///
+    /// # Panics
+    /// If `z.len()` is not 2n.
+    pub fn step(&mut self, z: &[f64], ground_acc: f64) -> &[f64] {
+        assert_eq!(z.len(), self.zhat.len(), "state length");
+        let p = &self.prediction;
+        let z = DVectorView::from_slice(z, z.len());
+        self.zhat.gemv(1.0, &p.pz, &z, 0.0);
+        self.zhat.axpy(ground_acc, &p.pd, 1.0);
+        let (nc, delay) = (self.u_out.len(), self.law.delay_steps);
+        if p.w.ncols() > 0 {
+            for i in 0..delay {
+                let slot = (self.head + i) % delay;
+                self.zhat.gemv(1.0, &p.w.columns(i * nc, nc), &self.pending.column(slot), 1.0);
+            }
+        }
+        if let Some(ph) = &p.ph {
+            self.zhat.gemv(1.0, ph, &self.zhat_prev, 1.0);
+        }
+        match &self.feedback {
+            OwnedGains::Olc { kss } => self.u_new.gemv(-1.0, kss, &self.zhat, 0.0),
+            OwnedGains::Molc { g1, g2 } => {
+                self.u_new.copy_from(&self.u_last);
+                self.u_new.gemv(-1.0, g1, &self.zhat_prev, 1.0);
+                self.u_new.gemv(-1.0, g2, &self.zhat, 1.0);
+            }
+        }
+        if delay == 0 {
+            self.u_out.copy_from(&self.u_new);
+        } else {
+            self.u_out.copy_from(&self.pending.column(self.head));
+            self.pending.column_mut(self.head).copy_from(&self.u_new);
+            self.head = (self.head + 1) % delay;
+        }
+        self.u_last.copy_from(&self.u_new);
+        std::mem::swap(&mut self.zhat_prev, &mut self.zhat);
+        self.u_out.as_slice()
+    }
+}

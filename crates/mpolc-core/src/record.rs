@@ -1,0 +1,225 @@
+//! Ground-acceleration records: the plain text format and PEER NGA `.AT2` files, and
+//! resampling to the control step.
+
+use std::fs::File;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+
+use thiserror::Error;
+
+use crate::STANDARD_GRAVITY;
+
+/// Why a record could not be read.
+#[derive(Debug, Error)]
+pub enum RecordError {
+    /// The file could not be opened or read.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The plain format needs a `# dt_s: <seconds>` header line.
+    #[error("{}: no `# dt_s: <seconds>` header line", path.display())]
+    MissingDt {
+        /// The file.
+        path: PathBuf,
+    },
+    /// An AT2 file needs `NPTS=` and `DT=` on its fourth line.
+    #[error("{}: line 4: expected `NPTS= <count>, DT= <seconds>` (PEER AT2 header)", path.display())]
+    BadAt2Header {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The time step is not a positive finite number.
+    #[error("{}: line {line}: time step must be a positive number of seconds, got `{text}`", path.display())]
+    BadDt {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What was there.
+        text: String,
+    },
+    /// A sample is not a number.
+    #[error("{}: line {line}: expected one acceleration value, found `{text}`", path.display())]
+    BadValue {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What was there.
+        text: String,
+    },
+    /// A sample is NaN or infinite.
+    #[error("{}: line {line}: acceleration `{text}` is not finite", path.display())]
+    NonFinite {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What was there.
+        text: String,
+    },
+    /// The file holds no samples.
+    #[error("{}: no acceleration samples", path.display())]
+    Empty {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The count of samples differs from the count the header declares.
+    #[error("{}: header declares {declared} samples, found {found}", path.display())]
+    CountMismatch {
+        /// The file.
+        path: PathBuf,
+        /// Declared by `npts` / `NPTS=`.
+        declared: usize,
+        /// Present.
+        found: usize,
+    },
+}
+
+/// A ground-acceleration record, uniformly sampled.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Record {
+    /// Name (the file stem).
+    pub name: String,
+    /// Sample interval (s).
+    pub dt: f64,
+    /// Accelerations (m/s²), sample k at t = k·dt.
+    pub acceleration: Vec<f64>,
+}
+
+/// Reads a record: a PEER NGA `.AT2` file (by extension, any case; values in g) or the
+/// plain format (`# key: value` header lines with `dt_s`, then one value in m/s² per line;
+/// an optional `npts` header is checked). CRLF line ends and a UTF-8 BOM are accepted.
+///
+/// # Errors
+/// [`RecordError`] naming the file (and line) for every malformed input.
+pub fn read_record(path: &Path) -> Result<Record, RecordError> {
+    let io = |source| RecordError::Io { path: path.to_owned(), source };
+    let file = File::open(path).map_err(io)?;
+    if file.metadata().map_err(io)?.is_dir() {
+        return Err(io(std::io::Error::new(std::io::ErrorKind::IsADirectory, "is a directory, expected a record file")));
+    }
+    let reader = BufReader::new(file);
+    let is_at2 = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("at2"));
+    let (dt, acceleration) = if is_at2 { parse_at2(path, reader)? } else { parse_plain(path, reader)? };
+    let name = path.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    Ok(Record { name, dt, acceleration })
+}
+
+fn lines(path: &Path, reader: impl BufRead) -> impl Iterator<Item = Result<(usize, String), RecordError>> {
+    reader.lines().enumerate().map(move |(i, line)| {
+        let mut line = line.map_err(|source| RecordError::Io { path: path.to_owned(), source })?;
+        if i == 0 && line.starts_with('\u{feff}') {
+            line.drain(..'\u{feff}'.len_utf8());
+        }
+        Ok((i + 1, line.trim_end_matches('\r').to_owned()))
+    })
+}
+
+fn parse_value(path: &Path, line: usize, text: &str) -> Result<f64, RecordError> {
+    let bad = || RecordError::BadValue { path: path.to_owned(), line, text: text.to_owned() };
+    let v: f64 = text.parse().map_err(|_| bad())?;
+    if !v.is_finite() {
+        return Err(RecordError::NonFinite { path: path.to_owned(), line, text: text.to_owned() });
+    }
+    Ok(v)
+}
+
+fn parse_dt(path: &Path, line: usize, text: &str) -> Result<f64, RecordError> {
+    match text.trim().parse::<f64>() {
+        Ok(dt) if dt.is_finite() && dt > 0.0 => Ok(dt),
+        _ => Err(RecordError::BadDt { path: path.to_owned(), line, text: text.trim().to_owned() }),
+    }
+}
+
+fn parse_plain(path: &Path, reader: impl BufRead) -> Result<(f64, Vec<f64>), RecordError> {
+    let mut dt = None;
+    let mut npts = None;
+    let mut values = Vec::new();
+    for item in lines(path, reader) {
+        let (number, line) = item?;
+        let text = line.trim();
+        if let Some(header) = text.strip_prefix('#') {
+            if let Some((key, value)) = header.split_once(':') {
+                match key.trim() {
+                    "dt_s" => dt = Some(parse_dt(path, number, value)?),
+                    "npts" => npts = value.trim().parse::<usize>().ok(),
+                    _ => {}
+                }
+            }
+        } else if !text.is_empty() {
+            values.push(parse_value(path, number, text)?);
+        }
+    }
+    let dt = dt.ok_or_else(|| RecordError::MissingDt { path: path.to_owned() })?;
+    finish(path, dt, npts, values)
+}
+
+fn finish(path: &Path, dt: f64, declared: Option<usize>, values: Vec<f64>) -> Result<(f64, Vec<f64>), RecordError> {
+    if values.is_empty() {
+        return Err(RecordError::Empty { path: path.to_owned() });
+    }
+    match declared {
+        Some(declared) if declared != values.len() => {
+            Err(RecordError::CountMismatch { path: path.to_owned(), declared, found: values.len() })
+        }
+        _ => Ok((dt, values)),
+    }
+}
+
+/// The number after `key=` in an AT2 header line such as `NPTS=   5372, DT=   .0100 SEC`.
+fn header_field<'a>(line: &'a str, key: &str) -> Option<&'a str> {
+    let upper = line.to_ascii_uppercase();
+    let start = upper.find(key)? + key.len();
+    let rest = line[start..].trim_start().trim_start_matches('=').trim_start();
+    let end = rest.find(|c: char| c == ',' || c.is_whitespace()).unwrap_or(rest.len());
+    Some(&rest[..end])
+}
+
+fn parse_at2(path: &Path, reader: impl BufRead) -> Result<(f64, Vec<f64>), RecordError> {
+    let bad_header = || RecordError::BadAt2Header { path: path.to_owned() };
+    let mut dt = None;
+    let mut npts = None;
+    let mut values = Vec::new();
+    for item in lines(path, reader) {
+        let (number, line) = item?;
+        match number {
+            1..=3 => {}
+            4 => {
+                npts = Some(header_field(&line, "NPTS").and_then(|s| s.parse::<usize>().ok()).ok_or_else(bad_header)?);
+                dt = Some(parse_dt(path, number, header_field(&line, "DT").ok_or_else(bad_header)?)?);
+            }
+            _ => {
+                for token in line.split_whitespace() {
+                    values.push(parse_value(path, number, token)? * STANDARD_GRAVITY);
+                }
+            }
+        }
+    }
+    finish(path, dt.ok_or_else(bad_header)?, npts, values)
+}
+
+/// Resamples `acc` (sample interval `dt_record`, s) to the control step `dt` (s) by linear
+/// interpolation at t = k·dt for k = 0, 1, … while t ≤ the last sample time, after
+/// multiplying by `scale`. A 1e-9·dt slack keeps the last sample when the two grids meet.
+pub fn resample(acc: &[f64], dt_record: f64, dt: f64, scale: f64) -> Vec<f64> {
+    if acc.is_empty() {
+        return Vec::new();
+    }
+    let last_time = (acc.len() - 1) as f64 * dt_record;
+    let steps = ((last_time / dt) * (1.0 + 1e-12) + 1e-9).floor() as usize + 1;
+    (0..steps)
+        .map(|k| {
+            let x = (k as f64 * dt / dt_record).min((acc.len() - 1) as f64);
+            let i = (x.floor() as usize).min(acc.len() - 1);
+            let frac = x - i as f64;
+            let next = acc.get(i + 1).copied().unwrap_or(acc[i]);
+            scale * (acc[i] + frac * (next - acc[i]))
+        })
+        .collect()
+}

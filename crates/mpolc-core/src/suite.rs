@@ -1,0 +1,221 @@
+//! Runs a [`Study`]: every record × algorithm × delay × compensation × predictor, plus the
+//! uncontrolled run of each record, and reports the metrics of Eq. (46)–(47).
+
+use thiserror::Error;
+
+use crate::config::Study;
+use crate::controller::{Algorithm, Compensation, Controller, ControllerError, Gains, Law};
+use crate::discretize::{Discrete, DiscretizeError, discretize};
+use crate::gains::{GainError, MolcGains, OlcGains, molc_gains, olc_gains};
+use crate::metrics::{Metrics, kd_percent, metrics};
+use crate::model::StateSpace;
+use crate::predictor::Predictor;
+use crate::record::resample;
+use crate::simulate::{Outcome, Simulation, simulate};
+
+/// A controlled run counts as diverged once a state exceeds this multiple of the largest
+/// |state| of the uncontrolled run of the same record.
+pub const DIVERGENCE_FACTOR: f64 = 1e6;
+
+/// Why a study could not be run.
+#[derive(Debug, Error)]
+pub enum SuiteError {
+    /// Discretisation failed.
+    #[error(transparent)]
+    Discretize(#[from] DiscretizeError),
+    /// A gain could not be computed.
+    #[error(transparent)]
+    Gains(#[from] GainError),
+    /// A controller could not be built.
+    #[error(transparent)]
+    Controller(#[from] ControllerError),
+}
+
+/// Discrete plant and gains of a study, computed once.
+#[derive(Debug, Clone)]
+pub struct Design {
+    /// Continuous matrices (Eq. 3).
+    pub continuous: StateSpace,
+    /// Discrete matrices (Eq. 6).
+    pub discrete: Discrete,
+    /// OLC gains, if the study runs OLC.
+    pub olc: Option<OlcGains>,
+    /// MOLC gains, if the study runs MOLC.
+    pub molc: Option<MolcGains>,
+}
+
+impl Design {
+    /// Discretises the study's model and computes the gains of each of its algorithms with
+    /// that algorithm's weights.
+    ///
+    /// # Errors
+    /// [`SuiteError`] if discretisation or a Riccati equation fails.
+    pub fn new(study: &Study) -> Result<Self, SuiteError> {
+        let continuous = study.model.state_space();
+        let discrete = discretize(&continuous, study.dt)?;
+        let (mut olc, mut molc) = (None, None);
+        for (alg, w) in &study.algorithms {
+            match alg {
+                Algorithm::Olc => olc = Some(olc_gains(&discrete.a, &discrete.b, &w.q, &w.r)?),
+                Algorithm::Molc => molc = Some(molc_gains(&discrete.a, &discrete.b, &w.q, &w.r)?),
+            }
+        }
+        Ok(Self { continuous, discrete, olc, molc })
+    }
+
+    /// A controller for `law`.
+    ///
+    /// # Errors
+    /// [`SuiteError`] if the design has no gains for the law's algorithm or the predictor
+    /// cannot be built.
+    pub fn controller(&self, law: Law) -> Result<Controller, SuiteError> {
+        let gains = match law.algorithm {
+            Algorithm::Olc => self.olc.as_ref().map(Gains::Olc),
+            Algorithm::Molc => self.molc.as_ref().map(Gains::Molc),
+        };
+        let gains = gains.ok_or(ControllerError::AlgorithmMismatch { law: law.algorithm.as_str(), gains: "no" })?;
+        Ok(Controller::new(&self.continuous, &self.discrete, gains, law)?)
+    }
+}
+
+/// Natural frequencies and damping of the structure.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ModelSummary {
+    /// Hz, ascending.
+    pub frequencies_hz: Vec<f64>,
+    /// Damping ratios (fraction, not percent).
+    pub damping_ratios: Vec<f64>,
+}
+
+/// One run of one record. Metric fields are `None` when the run diverged.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RunResult {
+    /// Record name.
+    pub record: String,
+    /// `"none"` (uncontrolled), `"olc"` or `"molc"`.
+    pub algorithm: &'static str,
+    /// L (steps).
+    pub delay_steps: usize,
+    /// `"none"` or `"predictive"`.
+    pub compensation: &'static str,
+    /// Predictor used, if any.
+    pub predictor: Option<&'static str>,
+    /// Whether the run stayed bounded.
+    pub stable: bool,
+    /// First out-of-bounds step of a diverged run.
+    pub unstable_step: Option<usize>,
+    /// K_d of Eq. (46) against the uncontrolled run (%); `None` also when the uncontrolled
+    /// top floor does not move.
+    pub kd_percent: Option<f64>,
+    /// K_u of Eq. (47) per actuator (%).
+    pub ku_percent: Option<Vec<f64>>,
+    /// RMS top-floor displacement (m).
+    pub rms_top_displacement_m: Option<f64>,
+    /// Peak |top-floor displacement| (m).
+    pub peak_top_displacement_m: Option<f64>,
+    /// RMS actuator force (N).
+    pub rms_control_force_n: Option<Vec<f64>>,
+    /// Every floor's peaks and RMS.
+    pub metrics: Option<Metrics>,
+    /// Time histories, kept on request.
+    #[serde(skip)]
+    pub simulation: Option<Simulation>,
+}
+
+/// Everything a study produced.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Report {
+    /// The structure.
+    pub model: ModelSummary,
+    /// Runs: per record the uncontrolled run first, then the laws in config order.
+    pub results: Vec<RunResult>,
+}
+
+/// The laws a study asks for, in output order: per algorithm and delay, the ideal law for
+/// L = 0, else each compensation (and each predictor for predictive compensation).
+pub fn laws(study: &Study) -> Vec<Law> {
+    let mut out = Vec::new();
+    for (algorithm, _) in &study.algorithms {
+        for &delay_steps in &study.delays {
+            let law = |compensation, predictor| Law { algorithm: *algorithm, delay_steps, compensation, predictor };
+            if delay_steps == 0 {
+                out.push(law(Compensation::None, Predictor::Trapezoid));
+                continue;
+            }
+            for &c in &study.compensation {
+                match c {
+                    Compensation::None => out.push(law(c, Predictor::Trapezoid)),
+                    Compensation::Predictive => out.extend(study.predictors.iter().map(|&p| law(c, p))),
+                }
+            }
+        }
+    }
+    out
+}
+
+fn result(
+    record: &str,
+    law: Option<Law>,
+    sim: Simulation,
+    metrics: Option<Metrics>,
+    rms_uncontrolled: f64,
+    keep: bool,
+) -> RunResult {
+    let unstable_step = match sim.outcome {
+        Outcome::Stable => None,
+        Outcome::Unstable { step } => Some(step),
+    };
+    RunResult {
+        record: record.to_owned(),
+        algorithm: law.map_or("none", |l| l.algorithm.as_str()),
+        delay_steps: law.map_or(0, |l| l.delay_steps),
+        compensation: law.map_or("none", |l| l.compensation.as_str()),
+        predictor: law.and_then(|l| l.effective_predictor()).map(Predictor::as_str),
+        stable: unstable_step.is_none(),
+        unstable_step,
+        kd_percent: metrics
+            .as_ref()
+            .filter(|_| rms_uncontrolled > 0.0)
+            .map(|m| kd_percent(rms_uncontrolled, m.rms_top_displacement_m())),
+        ku_percent: metrics.as_ref().map(|m| m.ku_percent.clone()),
+        rms_top_displacement_m: metrics.as_ref().map(Metrics::rms_top_displacement_m),
+        peak_top_displacement_m: metrics.as_ref().map(Metrics::peak_top_displacement_m),
+        rms_control_force_n: metrics.as_ref().map(|m| m.rms_control_force_n.clone()),
+        metrics,
+        simulation: keep.then_some(sim),
+    }
+}
+
+/// Runs every law of the study on every record. With `keep_histories` the time histories
+/// are kept in [`RunResult::simulation`].
+///
+/// # Errors
+/// [`SuiteError`] if the design fails (before any run).
+pub fn run(study: &Study, keep_histories: bool) -> Result<Report, SuiteError> {
+    let design = Design::new(study)?;
+    let modes = study.model.modes();
+    let laws = laws(study);
+    let mut controllers = laws.iter().map(|&l| design.controller(l)).collect::<Result<Vec<_>, _>>()?;
+    let mut results = Vec::new();
+    for rec in &study.records {
+        let ground = resample(&rec.record.acceleration, rec.record.dt, study.dt, rec.scale);
+        let free = simulate(&design.discrete, &ground, None, f64::INFINITY);
+        let free_metrics = metrics(&study.model, &design.continuous, &free);
+        let rms_free = free_metrics.as_ref().map_or(f64::NAN, Metrics::rms_top_displacement_m);
+        let bound = DIVERGENCE_FACTOR * free.z.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        results.push(result(&rec.name, None, free, free_metrics, rms_free, keep_histories));
+        for (law, controller) in laws.iter().zip(&mut controllers) {
+            controller.reset();
+            let sim = simulate(&design.discrete, &ground, Some(controller), bound);
+            let m = metrics(&study.model, &design.continuous, &sim);
+            results.push(result(&rec.name, Some(*law), sim, m, rms_free, keep_histories));
+        }
+    }
+    Ok(Report {
+        model: ModelSummary {
+            frequencies_hz: modes.iter().map(|m| m.frequency_hz).collect(),
+            damping_ratios: modes.iter().map(|m| m.damping_ratio).collect(),
+        },
+        results,
+    })
+}

@@ -1,0 +1,1 @@
+//! Python bindings of `mpolc-core`; filled in by the Python issue.
