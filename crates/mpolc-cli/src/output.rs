@@ -19,8 +19,16 @@ struct Row {
 
 fn rows(report: &Report) -> Vec<Row> {
     let mut rows: Vec<Row> = Vec::new();
-    for r in report.results.iter().filter(|r| r.algorithm != "none" && r.delay_steps > 0) {
-        if rows.iter().any(|x| x.algorithm == r.algorithm && x.compensation == r.compensation && x.predictor == r.predictor) {
+    for r in report
+        .results
+        .iter()
+        .filter(|r| r.algorithm != "none" && r.delay_steps > 0)
+    {
+        if rows.iter().any(|x| {
+            x.algorithm == r.algorithm
+                && x.compensation == r.compensation
+                && x.predictor == r.predictor
+        }) {
             continue;
         }
         // The paper's names: POLC and MPOLC are the predictive OLC and MOLC.
@@ -29,12 +37,26 @@ fn rows(report: &Report) -> Vec<Row> {
             (_, Some(p)) => format!("MPOLC ({p})"),
             (a, None) => format!("{} (delayed)", a.to_uppercase()),
         };
-        rows.push(Row { label, algorithm: r.algorithm, compensation: r.compensation, predictor: r.predictor });
+        rows.push(Row {
+            label,
+            algorithm: r.algorithm,
+            compensation: r.compensation,
+            predictor: r.predictor,
+        });
     }
     // A study with only L = 0 still gets one row per algorithm.
-    for r in report.results.iter().filter(|r| r.algorithm != "none" && r.delay_steps == 0) {
+    for r in report
+        .results
+        .iter()
+        .filter(|r| r.algorithm != "none" && r.delay_steps == 0)
+    {
         if !rows.iter().any(|x| x.algorithm == r.algorithm) {
-            rows.push(Row { label: r.algorithm.to_uppercase(), algorithm: r.algorithm, compensation: "none", predictor: None });
+            rows.push(Row {
+                label: r.algorithm.to_uppercase(),
+                algorithm: r.algorithm,
+                compensation: "none",
+                predictor: None,
+            });
         }
     }
     rows
@@ -62,20 +84,43 @@ pub fn write_tables(study: &Study, report: &Report, out: &mut impl Write) -> Res
     let records: Vec<&str> = study.records.iter().map(|r| r.name.as_str()).collect();
     let rows = rows(report);
     let width = records.iter().map(|r| r.len()).max().unwrap_or(0).max(9);
-    let label_width = rows.iter().map(|r| r.label.len()).max().unwrap_or(0).max(18);
+    let label_width = rows
+        .iter()
+        .map(|r| r.label.len())
+        .max()
+        .unwrap_or(0)
+        .max(18);
     let mut s = String::new();
     let f = &report.model;
     writeln!(
         s,
         "Model: natural frequencies {} Hz, damping {} %",
-        f.frequencies_hz.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(", "),
-        f.damping_ratios.iter().map(|x| format!("{:.3}", x * 100.0)).collect::<Vec<_>>().join(", ")
+        f.frequencies_hz
+            .iter()
+            .map(|x| format!("{x:.4}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        f.damping_ratios
+            .iter()
+            .map(|x| format!("{:.3}", x * 100.0))
+            .collect::<Vec<_>>()
+            .join(", ")
     )?;
     let tables: [(&str, Box<dyn Fn(&RunResult) -> Option<String>>); 2] = [
-        ("Table 2. K_d (%): reduction of the RMS top-floor displacement (Eq. 46)", Box::new(|r| r.kd_percent.map(|k| format!("{k:.2}")))),
+        (
+            "Table 2. K_d (%): reduction of the RMS top-floor displacement (Eq. 46)",
+            Box::new(|r| r.kd_percent.map(|k| format!("{k:.2}"))),
+        ),
         (
             "Table 3. K_u (%): RMS control force / (tr(M) g) (Eq. 47)",
-            Box::new(|r| r.ku_percent.as_ref().map(|k| k.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join("/"))),
+            Box::new(|r| {
+                r.ku_percent.as_ref().map(|k| {
+                    k.iter()
+                        .map(|x| format!("{x:.2}"))
+                        .collect::<Vec<_>>()
+                        .join("/")
+                })
+            }),
         ),
     ];
     for (title, value) in &tables {
@@ -104,7 +149,10 @@ pub fn write_tables(study: &Study, report: &Report, out: &mut impl Write) -> Res
             writeln!(s)?;
         }
     }
-    writeln!(s, "\nL = 0 columns show the ideal law (no delay); \"unstable\" marks a diverged run.")?;
+    writeln!(
+        s,
+        "\nL = 0 columns show the ideal law (no delay); \"unstable\" marks a diverged run."
+    )?;
     out.write_all(s.as_bytes())?;
     Ok(())
 }
@@ -114,7 +162,12 @@ fn opt(x: Option<f64>) -> String {
 }
 
 fn opt_list(x: Option<&Vec<f64>>) -> String {
-    x.map_or_else(String::new, |v| v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(";"))
+    x.map_or_else(String::new, |v| {
+        v.iter()
+            .map(|x| format!("{x}"))
+            .collect::<Vec<_>>()
+            .join(";")
+    })
 }
 
 /// One CSV row per run (lists joined with `;`, absent values empty).
@@ -188,11 +241,17 @@ pub fn write_out_dir(dir: &Path, study: &Study, report: &Report, force: bool) ->
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    std::fs::create_dir_all(parent).with_context(|| format!("--out {}: cannot create its parent", dir.display()))?;
+    std::fs::create_dir_all(parent)
+        .with_context(|| format!("--out {}: cannot create its parent", dir.display()))?;
     let tmp = tempfile::Builder::new()
         .prefix(".mpolc-out-")
         .tempdir_in(parent)
-        .with_context(|| format!("--out {}: cannot create a temporary directory beside it", dir.display()))?;
+        .with_context(|| {
+            format!(
+                "--out {}: cannot create a temporary directory beside it",
+                dir.display()
+            )
+        })?;
     let summary = serde_json::to_vec_pretty(report)?;
     std::fs::write(tmp.path().join("summary.json"), summary).context("writing summary.json")?;
     let histories = tmp.path().join("histories");
@@ -201,9 +260,11 @@ pub fn write_out_dir(dir: &Path, study: &Study, report: &Report, force: bool) ->
         write_history(study, r, &histories.join(history_name(r)))?;
     }
     if force && dir.exists() {
-        std::fs::remove_dir_all(dir).with_context(|| format!("--out {}: cannot replace it", dir.display()))?;
+        std::fs::remove_dir_all(dir)
+            .with_context(|| format!("--out {}: cannot replace it", dir.display()))?;
     }
     let tmp = tmp.keep();
-    std::fs::rename(&tmp, dir).with_context(|| format!("--out {}: cannot move results into place", dir.display()))?;
+    std::fs::rename(&tmp, dir)
+        .with_context(|| format!("--out {}: cannot move results into place", dir.display()))?;
     Ok(())
 }

@@ -69,7 +69,8 @@ pub struct Law {
 impl Law {
     /// The predictor in effect, `None` when the law makes no prediction.
     pub fn effective_predictor(&self) -> Option<Predictor> {
-        (self.compensation == Compensation::Predictive && self.delay_steps > 0).then_some(self.predictor)
+        (self.compensation == Compensation::Predictive && self.delay_steps > 0)
+            .then_some(self.predictor)
     }
 }
 
@@ -98,6 +99,7 @@ pub enum ControllerError {
     Predictor(#[from] PredictorError),
 }
 
+#[derive(Clone)]
 enum OwnedGains {
     Olc { kss: DMatrix<f64> },
     Molc { g1: DMatrix<f64>, g2: DMatrix<f64> },
@@ -106,6 +108,7 @@ enum OwnedGains {
 /// A real-time controller for one [`Law`]. [`Controller::step`] takes the measured state
 /// and ground acceleration at the current step and returns the force to apply now. All
 /// storage is sized in [`Controller::new`]; `step` performs no heap allocation.
+#[derive(Clone)]
 pub struct Controller {
     law: Law,
     prediction: PredictionMatrices,
@@ -129,15 +132,40 @@ impl Controller {
     /// # Errors
     /// [`ControllerError`] if the gains do not match the algorithm or the trapezoid
     /// predictor's implicit equation is singular.
-    pub fn new(continuous: &StateSpace, discrete: &Discrete, gains: Gains<'_>, law: Law) -> Result<Self, ControllerError> {
+    pub fn new(
+        continuous: &StateSpace,
+        discrete: &Discrete,
+        gains: Gains<'_>,
+        law: Law,
+    ) -> Result<Self, ControllerError> {
         let (states, nc) = discrete.b.shape();
         let (feedback, fb) = match (law.algorithm, gains) {
-            (Algorithm::Olc, Gains::Olc(g)) => (OwnedGains::Olc { kss: g.kss.clone() }, Feedback::Olc { kss: &g.kss }),
-            (Algorithm::Molc, Gains::Molc(g)) => {
-                (OwnedGains::Molc { g1: g.g1.clone(), g2: g.g2.clone() }, Feedback::Molc { g1: &g.g1, g2: &g.g2 })
+            (Algorithm::Olc, Gains::Olc(g)) => (
+                OwnedGains::Olc { kss: g.kss.clone() },
+                Feedback::Olc { kss: &g.kss },
+            ),
+            (Algorithm::Molc, Gains::Molc(g)) => (
+                OwnedGains::Molc {
+                    g1: g.g1.clone(),
+                    g2: g.g2.clone(),
+                },
+                Feedback::Molc {
+                    g1: &g.g1,
+                    g2: &g.g2,
+                },
+            ),
+            (law_alg, Gains::Olc(_)) => {
+                return Err(ControllerError::AlgorithmMismatch {
+                    law: law_alg.as_str(),
+                    gains: "olc",
+                });
             }
-            (law_alg, Gains::Olc(_)) => return Err(ControllerError::AlgorithmMismatch { law: law_alg.as_str(), gains: "olc" }),
-            (law_alg, Gains::Molc(_)) => return Err(ControllerError::AlgorithmMismatch { law: law_alg.as_str(), gains: "molc" }),
+            (law_alg, Gains::Molc(_)) => {
+                return Err(ControllerError::AlgorithmMismatch {
+                    law: law_alg.as_str(),
+                    gains: "molc",
+                });
+            }
         };
         let prediction = match law.effective_predictor() {
             Some(p) => predictor::predictive(continuous, discrete, fb, p, law.delay_steps)?,
@@ -181,6 +209,73 @@ impl Controller {
         self.u_out.fill(0.0);
     }
 
+    /// Length of the controller's internal state (see [`Controller::closed_loop`]).
+    pub fn internal_states(&self) -> usize {
+        self.zhat_prev.len() + self.pending.len() + self.u_last.len()
+    }
+
+    /// Internal state as [ẑ_{k−1}; pending forces oldest first; last computed force].
+    fn store_state(&self, out: &mut [f64]) {
+        let (states, nc, delay) = (
+            self.zhat_prev.len(),
+            self.u_last.len(),
+            self.law.delay_steps,
+        );
+        out[..states].copy_from_slice(self.zhat_prev.as_slice());
+        for i in 0..delay {
+            let slot = (self.head + i) % delay;
+            out[states + i * nc..states + (i + 1) * nc]
+                .copy_from_slice(self.pending.column(slot).as_slice());
+        }
+        out[states + delay * nc..].copy_from_slice(self.u_last.as_slice());
+    }
+
+    /// The inverse of [`Controller::store_state`].
+    fn load_state(&mut self, x: &[f64]) {
+        let (states, pending) = (self.zhat_prev.len(), self.pending.len());
+        self.zhat_prev.copy_from_slice(&x[..states]);
+        self.head = 0;
+        self.pending
+            .as_mut_slice()
+            .copy_from_slice(&x[states..states + pending]);
+        self.u_last.copy_from_slice(&x[states + pending..]);
+    }
+
+    /// The loop of this controller around `plant` (Eq. 5) as one linear time-invariant
+    /// system x_{k+1} = Φ x_k + Γ d_k, with x = [z_k; controller state] where the controller
+    /// state is [ẑ_{k−1}; the L pending forces, oldest first; the last computed force].
+    /// Its spectral radius decides stability exactly. Built by applying one step to each
+    /// unit vector, so it is the very arithmetic of [`Controller::step`].
+    pub fn closed_loop(&self, plant: &Discrete) -> (DMatrix<f64>, DMatrix<f64>) {
+        let states = self.zhat.len();
+        let dim = states + self.internal_states();
+        let mut phi = DMatrix::zeros(dim, dim);
+        let mut gamma = DMatrix::zeros(dim, 1);
+        let mut x = vec![0.0; dim];
+        let mut column = vec![0.0; dim];
+        for j in 0..=dim {
+            x.fill(0.0);
+            let d = if j == dim { 1.0 } else { 0.0 };
+            if j < dim {
+                x[j] = 1.0;
+            }
+            let mut c = self.clone();
+            c.load_state(&x[states..]);
+            let u = DVector::from_column_slice(c.step(&x[..states], d));
+            let z = DVector::from_column_slice(&x[..states]);
+            let z_next = &plant.a * z + &plant.b * u + &plant.e * d;
+            column[..states].copy_from_slice(z_next.as_slice());
+            c.store_state(&mut column[states..]);
+            let mut target = if j < dim {
+                phi.column_mut(j)
+            } else {
+                gamma.column_mut(0)
+            };
+            target.copy_from_slice(&column);
+        }
+        (phi, gamma)
+    }
+
     /// One control step at step m: takes the measured state z_m (2n, m and m/s) and the
     /// measured ground acceleration d_m (m/s²), computes u_{m+L} and returns u_m, the
     /// control input to apply during step m (n_c values).
@@ -197,7 +292,12 @@ impl Controller {
         if p.w.ncols() > 0 {
             for i in 0..delay {
                 let slot = (self.head + i) % delay;
-                self.zhat.gemv(1.0, &p.w.columns(i * nc, nc), &self.pending.column(slot), 1.0);
+                self.zhat.gemv(
+                    1.0,
+                    &p.w.columns(i * nc, nc),
+                    &self.pending.column(slot),
+                    1.0,
+                );
             }
         }
         if let Some(ph) = &p.ph {
