@@ -77,6 +77,11 @@ pub enum GainsFormat {
     Json,
 }
 
+/// The clap command, for `--help` rendering and its self-check in tests.
+pub fn command() -> clap::Command {
+    <Cli as clap::CommandFactory>::command()
+}
+
 /// Parses `args` (program name first), runs, prints errors on stderr and returns the exit code.
 pub fn main_with_args<I, T>(args: I) -> ExitCode
 where
@@ -103,21 +108,12 @@ where
 }
 
 fn is_broken_pipe(e: &anyhow::Error) -> bool {
-    e.chain().any(|c| {
-        c.downcast_ref::<std::io::Error>()
-            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
-    })
+    e.chain().any(|c| c.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe))
 }
 
 /// Exit code for an error: [`EXIT_USAGE`] when the input was at fault.
 pub fn exit_code(e: &anyhow::Error) -> u8 {
-    if e.chain()
-        .any(|c| c.is::<ConfigError>() || c.is::<UsageError>())
-    {
-        EXIT_USAGE
-    } else {
-        EXIT_FAILURE
-    }
+    if e.chain().any(|c| c.is::<ConfigError>() || c.is::<UsageError>()) { EXIT_USAGE } else { EXIT_FAILURE }
 }
 
 /// A problem with the command-line arguments found after parsing.
@@ -131,27 +127,18 @@ pub struct UsageError(String);
 /// Any failure, with its context chain; see [`exit_code`].
 pub fn run(cli: Cli, stdout: &mut impl Write) -> Result<()> {
     match cli.command {
-        Command::Run {
-            config,
-            format,
-            out,
-            force,
-        } => {
+        Command::Run { config, format, out, force } => {
             if let Some(dir) = &out {
                 check_out_dir(dir, force)?;
             }
             let study = Study::load(&config)?;
-            let report = suite::run(&study, out.is_some())
-                .with_context(|| format!("{}", config.display()))?;
+            let report = suite::run(&study, out.is_some()).with_context(|| format!("{}", config.display()))?;
             if let Some(dir) = &out {
                 output::write_out_dir(dir, &study, &report, force)?;
             }
             print_report(&study, &report, format, stdout)
         }
-        Command::Gains {
-            config,
-            format: GainsFormat::Json,
-        } => {
+        Command::Gains { config, format: GainsFormat::Json } => {
             let study = Study::load(&config)?;
             let design = Design::new(&study).with_context(|| format!("{}", config.display()))?;
             serde_json::to_writer_pretty(&mut *stdout, &gains_json(&design))?;
@@ -163,26 +150,15 @@ pub fn run(cli: Cli, stdout: &mut impl Write) -> Result<()> {
 
 fn check_out_dir(dir: &Path, force: bool) -> Result<()> {
     if dir.exists() && !force {
-        bail!(UsageError(format!(
-            "--out {}: already exists; pass --force to replace it",
-            dir.display()
-        )));
+        bail!(UsageError(format!("--out {}: already exists; pass --force to replace it", dir.display())));
     }
     if dir.exists() && !dir.is_dir() {
-        bail!(UsageError(format!(
-            "--out {}: exists and is not a directory",
-            dir.display()
-        )));
+        bail!(UsageError(format!("--out {}: exists and is not a directory", dir.display())));
     }
     Ok(())
 }
 
-fn print_report(
-    study: &Study,
-    report: &Report,
-    format: RunFormat,
-    stdout: &mut impl Write,
-) -> Result<()> {
+fn print_report(study: &Study, report: &Report, format: RunFormat, stdout: &mut impl Write) -> Result<()> {
     match format {
         RunFormat::Json => {
             serde_json::to_writer_pretty(&mut *stdout, report)?;

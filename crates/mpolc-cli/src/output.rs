@@ -19,16 +19,11 @@ struct Row {
 
 fn rows(report: &Report) -> Vec<Row> {
     let mut rows: Vec<Row> = Vec::new();
-    for r in report
-        .results
-        .iter()
-        .filter(|r| r.algorithm != "none" && r.delay_steps > 0)
-    {
-        if rows.iter().any(|x| {
-            x.algorithm == r.algorithm
-                && x.compensation == r.compensation
-                && x.predictor == r.predictor
-        }) {
+    for r in report.results.iter().filter(|r| r.algorithm != "none" && r.delay_steps > 0) {
+        if rows
+            .iter()
+            .any(|x| x.algorithm == r.algorithm && x.compensation == r.compensation && x.predictor == r.predictor)
+        {
             continue;
         }
         // The paper's names: POLC and MPOLC are the predictive OLC and MOLC.
@@ -37,19 +32,10 @@ fn rows(report: &Report) -> Vec<Row> {
             (_, Some(p)) => format!("MPOLC ({p})"),
             (a, None) => format!("{} (delayed)", a.to_uppercase()),
         };
-        rows.push(Row {
-            label,
-            algorithm: r.algorithm,
-            compensation: r.compensation,
-            predictor: r.predictor,
-        });
+        rows.push(Row { label, algorithm: r.algorithm, compensation: r.compensation, predictor: r.predictor });
     }
     // A study with only L = 0 still gets one row per algorithm.
-    for r in report
-        .results
-        .iter()
-        .filter(|r| r.algorithm != "none" && r.delay_steps == 0)
-    {
+    for r in report.results.iter().filter(|r| r.algorithm != "none" && r.delay_steps == 0) {
         if !rows.iter().any(|x| x.algorithm == r.algorithm) {
             rows.push(Row {
                 label: r.algorithm.to_uppercase(),
@@ -84,27 +70,14 @@ pub fn write_tables(study: &Study, report: &Report, out: &mut impl Write) -> Res
     let records: Vec<&str> = study.records.iter().map(|r| r.name.as_str()).collect();
     let rows = rows(report);
     let width = records.iter().map(|r| r.len()).max().unwrap_or(0).max(9);
-    let label_width = rows
-        .iter()
-        .map(|r| r.label.len())
-        .max()
-        .unwrap_or(0)
-        .max(18);
+    let label_width = rows.iter().map(|r| r.label.len()).max().unwrap_or(0).max(18);
     let mut s = String::new();
     let f = &report.model;
     writeln!(
         s,
         "Model: natural frequencies {} Hz, damping {} %",
-        f.frequencies_hz
-            .iter()
-            .map(|x| format!("{x:.4}"))
-            .collect::<Vec<_>>()
-            .join(", "),
-        f.damping_ratios
-            .iter()
-            .map(|x| format!("{:.3}", x * 100.0))
-            .collect::<Vec<_>>()
-            .join(", ")
+        f.frequencies_hz.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(", "),
+        f.damping_ratios.iter().map(|x| format!("{:.3}", x * 100.0)).collect::<Vec<_>>().join(", ")
     )?;
     let tables: [(&str, Box<dyn Fn(&RunResult) -> Option<String>>); 2] = [
         (
@@ -114,23 +87,19 @@ pub fn write_tables(study: &Study, report: &Report, out: &mut impl Write) -> Res
         (
             "Table 3. K_u (%): RMS control force / (tr(M) g) (Eq. 47)",
             Box::new(|r| {
-                r.ku_percent.as_ref().map(|k| {
-                    k.iter()
-                        .map(|x| format!("{x:.2}"))
-                        .collect::<Vec<_>>()
-                        .join("/")
-                })
+                r.ku_percent.as_ref().map(|k| k.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join("/"))
             }),
         ),
     ];
     for (title, value) in &tables {
         writeln!(s, "\n{title}")?;
-        write!(s, "{:label_width$}", "")?;
+        let mut header = format!("{:label_width$}", "");
         for &l in &study.delays {
-            let span = (width + 1) * records.len();
-            write!(s, " | {:<span$}", format!("L={l}"))?;
+            // Each record column is " " + width characters, after the " |" separator.
+            let span = (width + 1) * records.len() - 1;
+            write!(header, " | {:<span$}", format!("L={l}"))?;
         }
-        write!(s, "\n{:label_width$}", "law")?;
+        write!(s, "{}\n{:label_width$}", header.trim_end(), "law")?;
         for _ in &study.delays {
             write!(s, " |")?;
             for r in &records {
@@ -149,10 +118,7 @@ pub fn write_tables(study: &Study, report: &Report, out: &mut impl Write) -> Res
             writeln!(s)?;
         }
     }
-    writeln!(
-        s,
-        "\nL = 0 columns show the ideal law (no delay); \"unstable\" marks a diverged run."
-    )?;
+    writeln!(s, "\nL = 0 columns show the ideal law (no delay); \"unstable\" marks a diverged run.")?;
     out.write_all(s.as_bytes())?;
     Ok(())
 }
@@ -162,25 +128,20 @@ fn opt(x: Option<f64>) -> String {
 }
 
 fn opt_list(x: Option<&Vec<f64>>) -> String {
-    x.map_or_else(String::new, |v| {
-        v.iter()
-            .map(|x| format!("{x}"))
-            .collect::<Vec<_>>()
-            .join(";")
-    })
+    x.map_or_else(String::new, |v| v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(";"))
 }
 
 /// One CSV row per run (lists joined with `;`, absent values empty).
 pub fn write_csv(report: &Report, out: &mut impl Write) -> Result<()> {
     writeln!(
         out,
-        "record,algorithm,delay_steps,compensation,predictor,stable,unstable_step,kd_percent,ku_percent,\
-         rms_top_displacement_m,peak_top_displacement_m,rms_control_force_n"
+        "record,algorithm,delay_steps,compensation,predictor,stable,unstable_step,spectral_radius,kd_percent,\
+         ku_percent,rms_top_displacement_m,peak_top_displacement_m,rms_control_force_n"
     )?;
     for r in &report.results {
         writeln!(
             out,
-            "{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.record,
             r.algorithm,
             r.delay_steps,
@@ -188,6 +149,7 @@ pub fn write_csv(report: &Report, out: &mut impl Write) -> Result<()> {
             r.predictor.unwrap_or(""),
             r.stable,
             r.unstable_step.map_or_else(String::new, |s| s.to_string()),
+            r.spectral_radius,
             opt(r.kd_percent),
             opt_list(r.ku_percent.as_ref()),
             opt(r.rms_top_displacement_m),
@@ -241,17 +203,11 @@ pub fn write_out_dir(dir: &Path, study: &Study, report: &Report, force: bool) ->
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    std::fs::create_dir_all(parent)
-        .with_context(|| format!("--out {}: cannot create its parent", dir.display()))?;
+    std::fs::create_dir_all(parent).with_context(|| format!("--out {}: cannot create its parent", dir.display()))?;
     let tmp = tempfile::Builder::new()
         .prefix(".mpolc-out-")
         .tempdir_in(parent)
-        .with_context(|| {
-            format!(
-                "--out {}: cannot create a temporary directory beside it",
-                dir.display()
-            )
-        })?;
+        .with_context(|| format!("--out {}: cannot create a temporary directory beside it", dir.display()))?;
     let summary = serde_json::to_vec_pretty(report)?;
     std::fs::write(tmp.path().join("summary.json"), summary).context("writing summary.json")?;
     let histories = tmp.path().join("histories");
@@ -260,11 +216,9 @@ pub fn write_out_dir(dir: &Path, study: &Study, report: &Report, force: bool) ->
         write_history(study, r, &histories.join(history_name(r)))?;
     }
     if force && dir.exists() {
-        std::fs::remove_dir_all(dir)
-            .with_context(|| format!("--out {}: cannot replace it", dir.display()))?;
+        std::fs::remove_dir_all(dir).with_context(|| format!("--out {}: cannot replace it", dir.display()))?;
     }
     let tmp = tmp.keep();
-    std::fs::rename(&tmp, dir)
-        .with_context(|| format!("--out {}: cannot move results into place", dir.display()))?;
+    std::fs::rename(&tmp, dir).with_context(|| format!("--out {}: cannot move results into place", dir.display()))?;
     Ok(())
 }

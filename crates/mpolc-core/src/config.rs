@@ -97,8 +97,7 @@ impl<'de> Deserialize<'de> for StateWeight {
                 }
             }
             fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<StateWeight, A::Error> {
-                Rows::deserialize(de::value::SeqAccessDeserializer::new(seq))
-                    .map(StateWeight::Matrix)
+                Rows::deserialize(de::value::SeqAccessDeserializer::new(seq)).map(StateWeight::Matrix)
             }
         }
         deserializer.deserialize_any(V)
@@ -270,11 +269,7 @@ pub struct Study {
 
 /// Line (1-based) of a byte offset.
 fn line_of(text: &str, offset: usize) -> usize {
-    text[..offset.min(text.len())]
-        .bytes()
-        .filter(|&b| b == b'\n')
-        .count()
-        + 1
+    text[..offset.min(text.len())].bytes().filter(|&b| b == b'\n').count() + 1
 }
 
 impl Study {
@@ -284,10 +279,7 @@ impl Study {
     /// # Errors
     /// [`ConfigError`] naming the file, the key path and the problem.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
-            path: path.to_owned(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io { path: path.to_owned(), source })?;
         Self::from_toml(&text, path)
     }
 
@@ -302,8 +294,7 @@ impl Study {
             key,
             message: err.message().to_owned(),
         };
-        let deserializer =
-            toml::Deserializer::parse(text).map_err(|e| parse_error(e, ".".into()))?;
+        let deserializer = toml::Deserializer::parse(text).map_err(|e| parse_error(e, ".".into()))?;
         let file: ConfigFile = serde_path_to_error::deserialize(deserializer).map_err(|e| {
             let key = e.path().to_string();
             parse_error(e.into_inner(), key)
@@ -312,14 +303,10 @@ impl Study {
     }
 
     fn from_file(file: ConfigFile, path: &Path) -> Result<Self, ConfigError> {
-        let invalid = |key: &str, message: String| ConfigError::Invalid {
-            path: path.to_owned(),
-            key: key.to_owned(),
-            message,
-        };
-        let matrix = |key: &str, rows: &Rows| {
-            from_rows(rows).ok_or_else(|| invalid(key, "rows have different lengths".into()))
-        };
+        let invalid =
+            |key: &str, message: String| ConfigError::Invalid { path: path.to_owned(), key: key.to_owned(), message };
+        let matrix =
+            |key: &str, rows: &Rows| from_rows(rows).ok_or_else(|| invalid(key, "rows have different lengths".into()));
         let m = &file.model;
         let factor = match m.units {
             Units::Si => 1.0,
@@ -334,24 +321,16 @@ impl Study {
         )
         .map_err(|e| {
             let full = e.to_string();
-            let message = full
-                .split_once(": ")
-                .map_or(full.as_str(), |(_, msg)| msg)
-                .to_owned();
+            let message = full.split_once(": ").map_or(full.as_str(), |(_, msg)| msg).to_owned();
             invalid(&format!("model.{}", e.matrix()), message)
         })?;
 
         let c = &file.control;
         if !(c.dt.is_finite() && c.dt > 0.0) {
-            return Err(invalid(
-                "control.dt",
-                format!("must be a positive number of seconds, got {}", c.dt),
-            ));
+            return Err(invalid("control.dt", format!("must be a positive number of seconds, got {}", c.dt)));
         }
         let (states, nc) = (2 * model.dofs(), model.actuators());
-        let sized = |key: &str, mat: DMatrix<f64>, r: usize, cols: usize| {
-            sized_matrix(path, key, mat, r, cols)
-        };
+        let sized = |key: &str, mat: DMatrix<f64>, r: usize, cols: usize| sized_matrix(path, key, mat, r, cols);
         let state_weight = |key: &str, w: &StateWeight| -> Result<DMatrix<f64>, ConfigError> {
             match w {
                 StateWeight::Energy => Ok(block2(
@@ -403,12 +382,8 @@ impl Study {
         let mut delays = Vec::new();
         for (i, &l) in c.delays.iter().enumerate() {
             let key = format!("control.delays[{i}]");
-            let l = usize::try_from(l).map_err(|_| {
-                invalid(
-                    &key,
-                    format!("delay must be a whole number of steps ≥ 0, got {l}"),
-                )
-            })?;
+            let l = usize::try_from(l)
+                .map_err(|_| invalid(&key, format!("delay must be a whole number of steps ≥ 0, got {l}")))?;
             if delays.contains(&l) {
                 return Err(invalid(&key, format!("delay {l} is listed twice")));
             }
@@ -418,10 +393,7 @@ impl Study {
             return Err(invalid("control.delays", "lists no delay".into()));
         }
         if c.compensation.is_empty() && delays.iter().any(|&l| l > 0) {
-            return Err(invalid(
-                "control.compensation",
-                "lists no compensation but there are delays ≥ 1".into(),
-            ));
+            return Err(invalid("control.compensation", "lists no compensation but there are delays ≥ 1".into()));
         }
         if c.predictor.is_empty() && c.compensation.contains(&Compensation::Predictive) {
             return Err(invalid(
@@ -435,32 +407,20 @@ impl Study {
         let mut records: Vec<StudyRecord> = Vec::new();
         for (i, rc) in file.records.iter().enumerate() {
             let key = format!("record[{i}]");
-            let candidates: Vec<PathBuf> = std::iter::once(base.join(&rc.path))
-                .chain(records_dir.iter().map(|d| d.join(&rc.path)))
-                .collect();
+            let candidates: Vec<PathBuf> =
+                std::iter::once(base.join(&rc.path)).chain(records_dir.iter().map(|d| d.join(&rc.path))).collect();
             let found = candidates.iter().find(|p| p.exists()).ok_or_else(|| {
-                let tried = candidates
-                    .iter()
-                    .map(|p| p.display().to_string())
-                    .collect::<Vec<_>>()
-                    .join(", ");
+                let tried = candidates.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ");
                 let hint = if records_dir.is_none() {
                     format!("; set {RECORDS_DIR_VAR} to a folder holding it")
                 } else {
                     String::new()
                 };
-                invalid(
-                    &format!("{key}.path"),
-                    format!("record not found (looked for {tried}){hint}"),
-                )
+                invalid(&format!("{key}.path"), format!("record not found (looked for {tried}){hint}"))
             })?;
-            let record =
-                read_record(found).map_err(|e| invalid(&format!("{key}.path"), e.to_string()))?;
+            let record = read_record(found).map_err(|e| invalid(&format!("{key}.path"), e.to_string()))?;
             if !rc.scale.is_finite() {
-                return Err(invalid(
-                    &format!("{key}.scale"),
-                    format!("must be a finite number, got {}", rc.scale),
-                ));
+                return Err(invalid(&format!("{key}.scale"), format!("must be a finite number, got {}", rc.scale)));
             }
             let name = rc.name.clone().unwrap_or_else(|| record.name.clone());
             if records.iter().any(|r| r.name == name) {
@@ -470,26 +430,13 @@ impl Study {
                 ));
             }
             let steps = crate::record::resample(&record.acceleration, record.dt, c.dt, 1.0).len();
-            if let Some((j, &l)) = c
-                .delays
-                .iter()
-                .enumerate()
-                .find(|&(_, &l)| l as usize >= steps)
-            {
+            if let Some((j, &l)) = c.delays.iter().enumerate().find(|&(_, &l)| l as usize >= steps) {
                 return Err(invalid(
                     &format!("control.delays[{j}]"),
-                    format!(
-                        "delay of {l} steps is not shorter than record `{name}` ({steps} steps of {} s)",
-                        c.dt
-                    ),
+                    format!("delay of {l} steps is not shorter than record `{name}` ({steps} steps of {} s)", c.dt),
                 ));
             }
-            records.push(StudyRecord {
-                name,
-                path: found.clone(),
-                scale: rc.scale,
-                record,
-            });
+            records.push(StudyRecord { name, path: found.clone(), scale: rc.scale, record });
         }
         if records.is_empty() {
             return Err(invalid("record", "no [[record]] given".into()));
@@ -514,17 +461,9 @@ fn sized_matrix(
     rows: usize,
     cols: usize,
 ) -> Result<DMatrix<f64>, ConfigError> {
-    let invalid = |message: String| ConfigError::Invalid {
-        path: path.to_owned(),
-        key: key.to_owned(),
-        message,
-    };
+    let invalid = |message: String| ConfigError::Invalid { path: path.to_owned(), key: key.to_owned(), message };
     if m.shape() != (rows, cols) {
-        return Err(invalid(format!(
-            "expected a {rows}×{cols} matrix, found {}×{}",
-            m.nrows(),
-            m.ncols()
-        )));
+        return Err(invalid(format!("expected a {rows}×{cols} matrix, found {}×{}", m.nrows(), m.ncols())));
     }
     if m.iter().any(|x| !x.is_finite()) {
         return Err(invalid("entries must be finite".into()));

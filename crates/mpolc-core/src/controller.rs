@@ -69,8 +69,7 @@ pub struct Law {
 impl Law {
     /// The predictor in effect, `None` when the law makes no prediction.
     pub fn effective_predictor(&self) -> Option<Predictor> {
-        (self.compensation == Compensation::Predictive && self.delay_steps > 0)
-            .then_some(self.predictor)
+        (self.compensation == Compensation::Predictive && self.delay_steps > 0).then_some(self.predictor)
     }
 }
 
@@ -140,31 +139,15 @@ impl Controller {
     ) -> Result<Self, ControllerError> {
         let (states, nc) = discrete.b.shape();
         let (feedback, fb) = match (law.algorithm, gains) {
-            (Algorithm::Olc, Gains::Olc(g)) => (
-                OwnedGains::Olc { kss: g.kss.clone() },
-                Feedback::Olc { kss: &g.kss },
-            ),
-            (Algorithm::Molc, Gains::Molc(g)) => (
-                OwnedGains::Molc {
-                    g1: g.g1.clone(),
-                    g2: g.g2.clone(),
-                },
-                Feedback::Molc {
-                    g1: &g.g1,
-                    g2: &g.g2,
-                },
-            ),
+            (Algorithm::Olc, Gains::Olc(g)) => (OwnedGains::Olc { kss: g.kss.clone() }, Feedback::Olc { kss: &g.kss }),
+            (Algorithm::Molc, Gains::Molc(g)) => {
+                (OwnedGains::Molc { g1: g.g1.clone(), g2: g.g2.clone() }, Feedback::Molc { g1: &g.g1, g2: &g.g2 })
+            }
             (law_alg, Gains::Olc(_)) => {
-                return Err(ControllerError::AlgorithmMismatch {
-                    law: law_alg.as_str(),
-                    gains: "olc",
-                });
+                return Err(ControllerError::AlgorithmMismatch { law: law_alg.as_str(), gains: "olc" });
             }
             (law_alg, Gains::Molc(_)) => {
-                return Err(ControllerError::AlgorithmMismatch {
-                    law: law_alg.as_str(),
-                    gains: "molc",
-                });
+                return Err(ControllerError::AlgorithmMismatch { law: law_alg.as_str(), gains: "molc" });
             }
         };
         let prediction = match law.effective_predictor() {
@@ -216,16 +199,11 @@ impl Controller {
 
     /// Internal state as [ẑ_{k−1}; pending forces oldest first; last computed force].
     fn store_state(&self, out: &mut [f64]) {
-        let (states, nc, delay) = (
-            self.zhat_prev.len(),
-            self.u_last.len(),
-            self.law.delay_steps,
-        );
+        let (states, nc, delay) = (self.zhat_prev.len(), self.u_last.len(), self.law.delay_steps);
         out[..states].copy_from_slice(self.zhat_prev.as_slice());
         for i in 0..delay {
             let slot = (self.head + i) % delay;
-            out[states + i * nc..states + (i + 1) * nc]
-                .copy_from_slice(self.pending.column(slot).as_slice());
+            out[states + i * nc..states + (i + 1) * nc].copy_from_slice(self.pending.column(slot).as_slice());
         }
         out[states + delay * nc..].copy_from_slice(self.u_last.as_slice());
     }
@@ -235,9 +213,7 @@ impl Controller {
         let (states, pending) = (self.zhat_prev.len(), self.pending.len());
         self.zhat_prev.copy_from_slice(&x[..states]);
         self.head = 0;
-        self.pending
-            .as_mut_slice()
-            .copy_from_slice(&x[states..states + pending]);
+        self.pending.as_mut_slice().copy_from_slice(&x[states..states + pending]);
         self.u_last.copy_from_slice(&x[states + pending..]);
     }
 
@@ -266,11 +242,7 @@ impl Controller {
             let z_next = &plant.a * z + &plant.b * u + &plant.e * d;
             column[..states].copy_from_slice(z_next.as_slice());
             c.store_state(&mut column[states..]);
-            let mut target = if j < dim {
-                phi.column_mut(j)
-            } else {
-                gamma.column_mut(0)
-            };
+            let mut target = if j < dim { phi.column_mut(j) } else { gamma.column_mut(0) };
             target.copy_from_slice(&column);
         }
         (phi, gamma)
@@ -292,12 +264,7 @@ impl Controller {
         if p.w.ncols() > 0 {
             for i in 0..delay {
                 let slot = (self.head + i) % delay;
-                self.zhat.gemv(
-                    1.0,
-                    &p.w.columns(i * nc, nc),
-                    &self.pending.column(slot),
-                    1.0,
-                );
+                self.zhat.gemv(1.0, &p.w.columns(i * nc, nc), &self.pending.column(slot), 1.0);
             }
         }
         if let Some(ph) = &p.ph {

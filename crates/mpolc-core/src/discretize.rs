@@ -60,21 +60,9 @@ pub fn discretize(ss: &StateSpace, dt: f64) -> Result<Discrete, DiscretizeError>
 /// gives the θ_m; the b_m are the [m/m] Padé coefficients of eˣ).
 const PADE3: [f64; 4] = [120.0, 60.0, 12.0, 1.0];
 const PADE5: [f64; 6] = [30240.0, 15120.0, 3360.0, 420.0, 30.0, 1.0];
-const PADE7: [f64; 8] = [
-    17297280.0, 8648640.0, 1995840.0, 277200.0, 25200.0, 1512.0, 56.0, 1.0,
-];
-const PADE9: [f64; 10] = [
-    17643225600.0,
-    8821612800.0,
-    2075673600.0,
-    302702400.0,
-    30270240.0,
-    2162160.0,
-    110880.0,
-    3960.0,
-    90.0,
-    1.0,
-];
+const PADE7: [f64; 8] = [17297280.0, 8648640.0, 1995840.0, 277200.0, 25200.0, 1512.0, 56.0, 1.0];
+const PADE9: [f64; 10] =
+    [17643225600.0, 8821612800.0, 2075673600.0, 302702400.0, 30270240.0, 2162160.0, 110880.0, 3960.0, 90.0, 1.0];
 const PADE13: [f64; 14] = [
     64764752532480000.0,
     32382376266240000.0,
@@ -93,13 +81,8 @@ const PADE13: [f64; 14] = [
 ];
 /// Largest 1-norms for which the Padé approximant of degree 3, 5, 7, 9, 13 is accurate to
 /// unit roundoff (Higham 2005, Table 2.3).
-const THETA: [f64; 5] = [
-    1.495585217958292e-2,
-    2.539398330063230e-1,
-    9.504178996162932e-1,
-    2.097847961257068,
-    5.371920351148152,
-];
+const THETA: [f64; 5] =
+    [1.495585217958292e-2, 2.539398330063230e-1, 9.504178996162932e-1, 2.097847961257068, 5.371920351148152];
 
 /// Matrix exponential e^M by scaling and squaring with a [m/m] Padé approximant,
 /// Higham (2005), "The scaling and squaring method for the matrix exponential revisited",
@@ -116,12 +99,9 @@ pub fn expm(m: &DMatrix<f64>) -> Result<DMatrix<f64>, DiscretizeError> {
     let norm1 = m.column_iter().map(|c| c.abs().sum()).fold(0.0, f64::max);
     let m2 = m * m;
     // Low degrees need no scaling: U = M Σ b_{2i+1} M^{2i}, V = Σ b_{2i} M^{2i}.
-    for (coeffs, theta) in [
-        (&PADE3[..], THETA[0]),
-        (&PADE5[..], THETA[1]),
-        (&PADE7[..], THETA[2]),
-        (&PADE9[..], THETA[3]),
-    ] {
+    for (coeffs, theta) in
+        [(&PADE3[..], THETA[0]), (&PADE5[..], THETA[1]), (&PADE7[..], THETA[2]), (&PADE9[..], THETA[3])]
+    {
         if norm1 <= theta {
             let mut power = ident.clone();
             let mut u = DMatrix::zeros(n, n);
@@ -141,17 +121,9 @@ pub fn expm(m: &DMatrix<f64>) -> Result<DMatrix<f64>, DiscretizeError> {
     let a4 = &a2 * &a2;
     let a6 = &a4 * &a2;
     let b = &PADE13;
-    let u_inner = &a6 * (&a6 * b[13] + &a4 * b[11] + &a2 * b[9])
-        + &a6 * b[7]
-        + &a4 * b[5]
-        + &a2 * b[3]
-        + &ident * b[1];
+    let u_inner = &a6 * (&a6 * b[13] + &a4 * b[11] + &a2 * b[9]) + &a6 * b[7] + &a4 * b[5] + &a2 * b[3] + &ident * b[1];
     let u = &a1 * u_inner;
-    let v = &a6 * (&a6 * b[12] + &a4 * b[10] + &a2 * b[8])
-        + &a6 * b[6]
-        + &a4 * b[4]
-        + &a2 * b[2]
-        + &ident * b[0];
+    let v = &a6 * (&a6 * b[12] + &a4 * b[10] + &a2 * b[8]) + &a6 * b[6] + &a4 * b[4] + &a2 * b[2] + &ident * b[0];
     let mut r = pade_solve(&u, &v);
     for _ in 0..s {
         r = &r * &r;
@@ -161,8 +133,5 @@ pub fn expm(m: &DMatrix<f64>) -> Result<DMatrix<f64>, DiscretizeError> {
 
 /// r = (V − U)⁻¹ (V + U); V − U is well conditioned for the norms the θ_m allow.
 fn pade_solve(u: &DMatrix<f64>, v: &DMatrix<f64>) -> DMatrix<f64> {
-    (v - u)
-        .lu()
-        .solve(&(v + u))
-        .expect("Padé denominator is nonsingular within the θ_m bounds")
+    (v - u).lu().solve(&(v + u)).expect("Padé denominator is nonsingular within the θ_m bounds")
 }

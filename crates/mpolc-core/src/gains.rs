@@ -16,9 +16,7 @@ pub enum GainError {
     #[error("MOLC gains (Eq. 18-28): Riccati equation of the (z, u) system driven by Δu")]
     Molc(#[source] DareError),
     /// The disturbance equation (I − A_clᵀ) S = A_clᵀ P D is singular.
-    #[error(
-        "MOLC gains: the closed loop has an eigenvalue at 1, the disturbance gain is undefined"
-    )]
+    #[error("MOLC gains: the closed loop has an eigenvalue at 1, the disturbance gain is undefined")]
     SingularDisturbanceEquation,
     /// The literal Riccati recursion of Eq. (25)–(26) did not settle.
     #[error(
@@ -67,10 +65,7 @@ pub fn olc_gains(
     r: &DMatrix<f64>,
 ) -> Result<OlcGains, GainError> {
     let dare = dare(a, b, q, r).map_err(GainError::Olc)?;
-    Ok(OlcGains {
-        kss: dare.k.clone(),
-        dare,
-    })
+    Ok(OlcGains { kss: dare.k.clone(), dare })
 }
 
 /// Steady-state gains of the augmented problem of Eq. (18)–(27), computed exactly.
@@ -110,18 +105,9 @@ pub fn molc_gains(
         .solve(&(&a_cl_t * &p_d))
         .ok_or(GainError::SingularDisturbanceEquation)?;
     let bt = b_xi.transpose();
-    let k2 = (r + &bt * p * &b_xi)
-        .lu()
-        .solve(&(&bt * (p_d + s)))
-        .ok_or(GainError::SingularDisturbanceEquation)?;
+    let k2 = (r + &bt * p * &b_xi).lu().solve(&(&bt * (p_d + s))).ok_or(GainError::SingularDisturbanceEquation)?;
     let k1 = dare.k.columns(0, n).into_owned();
-    Ok(MolcGains {
-        g1: &k1 - &k2 * a,
-        g2: k2.clone(),
-        k1,
-        k2,
-        dare,
-    })
+    Ok(MolcGains { g1: &k1 - &k2 * a, g2: k2.clone(), k1, k2, dare })
 }
 
 /// K₁, K₂ by iterating the paper's Riccati recursion of Eq. (25)–(26) on the augmented
@@ -153,10 +139,7 @@ pub fn molc_gains_by_recursion(
         let k_next = (r + b_t.transpose() * &p * &b_t)
             .lu()
             .solve(&(b_t.transpose() * &pa))
-            .ok_or(GainError::RecursionNoConvergence {
-                iterations: 0,
-                relative_change,
-            })?;
+            .ok_or(GainError::RecursionNoConvergence { iterations: 0, relative_change })?;
         p = a_t.transpose() * &pa - a_t.transpose() * &p * &b_t * &k_next + &q_t;
         p = (&p + p.transpose()) * 0.5;
         relative_change = (&k_next - &k).norm() / k_next.norm();
@@ -165,8 +148,5 @@ pub fn molc_gains_by_recursion(
             return Ok((k.columns(0, n).into_owned(), k.columns(n, n).into_owned()));
         }
     }
-    Err(GainError::RecursionNoConvergence {
-        iterations: max_iterations,
-        relative_change,
-    })
+    Err(GainError::RecursionNoConvergence { iterations: max_iterations, relative_change })
 }

@@ -32,16 +32,9 @@ pub fn spectral_radius(a: &DMatrix<f64>) -> f64 {
 ///
 /// Rank is judged by the smallest singular value relative to ‖[a, b]‖_F with the
 /// relative threshold `rel_tol`. Pass `b = cᵀ` and `a = aᵀ` for observability.
-pub fn unreachable_modes(
-    a: &DMatrix<f64>,
-    b: &DMatrix<f64>,
-    min_modulus: f64,
-    rel_tol: f64,
-) -> Vec<Complex64> {
+pub fn unreachable_modes(a: &DMatrix<f64>, b: &DMatrix<f64>, min_modulus: f64, rel_tol: f64) -> Vec<Complex64> {
     let n = a.nrows();
-    let scale = (a.norm_squared() + b.norm_squared())
-        .sqrt()
-        .max(f64::MIN_POSITIVE);
+    let scale = (a.norm_squared() + b.norm_squared()).sqrt().max(f64::MIN_POSITIVE);
     let mut found: Vec<Complex64> = Vec::new();
     for lambda in eigenvalues(a) {
         if lambda.norm() < min_modulus || found.iter().any(|f| (f - lambda).norm() < 1e-9) {
@@ -49,21 +42,13 @@ pub fn unreachable_modes(
         }
         let pbh = DMatrix::<Complex64>::from_fn(n, n + b.ncols(), |i, j| {
             if j < n {
-                let diag = if i == j {
-                    lambda
-                } else {
-                    Complex64::new(0.0, 0.0)
-                };
+                let diag = if i == j { lambda } else { Complex64::new(0.0, 0.0) };
                 Complex64::new(a[(i, j)], 0.0) - diag
             } else {
                 Complex64::new(b[(i, j - n)], 0.0)
             }
         });
-        let sigma_min = pbh
-            .singular_values()
-            .iter()
-            .copied()
-            .fold(f64::INFINITY, f64::min);
+        let sigma_min = pbh.singular_values().iter().copied().fold(f64::INFINITY, f64::min);
         if sigma_min <= rel_tol * scale {
             found.push(lambda);
         }
@@ -72,12 +57,7 @@ pub fn unreachable_modes(
 }
 
 /// Block matrix `[[a, b], [c, d]]`.
-pub fn block2(
-    a: &DMatrix<f64>,
-    b: &DMatrix<f64>,
-    c: &DMatrix<f64>,
-    d: &DMatrix<f64>,
-) -> DMatrix<f64> {
+pub fn block2(a: &DMatrix<f64>, b: &DMatrix<f64>, c: &DMatrix<f64>, d: &DMatrix<f64>) -> DMatrix<f64> {
     let (r1, c1) = a.shape();
     let (r2, c2) = d.shape();
     let mut m = DMatrix::zeros(r1 + r2, c1 + c2);
@@ -91,9 +71,5 @@ pub fn block2(
 /// Largest |m − mᵀ| entry relative to the largest |m| entry (0 for a zero matrix).
 pub fn relative_asymmetry(m: &DMatrix<f64>) -> f64 {
     let scale = m.amax();
-    if scale == 0.0 {
-        0.0
-    } else {
-        (m - m.transpose()).amax() / scale
-    }
+    if scale == 0.0 { 0.0 } else { (m - m.transpose()).amax() / scale }
 }

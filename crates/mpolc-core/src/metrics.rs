@@ -33,18 +33,12 @@ pub struct Metrics {
 impl Metrics {
     /// RMS displacement of the top floor (the last degree of freedom), m.
     pub fn rms_top_displacement_m(&self) -> f64 {
-        *self
-            .rms_displacement_m
-            .last()
-            .expect("a model has at least one floor")
+        *self.rms_displacement_m.last().expect("a model has at least one floor")
     }
 
     /// Peak |displacement| of the top floor, m.
     pub fn peak_top_displacement_m(&self) -> f64 {
-        *self
-            .peak_displacement_m
-            .last()
-            .expect("a model has at least one floor")
+        *self.peak_displacement_m.last().expect("a model has at least one floor")
     }
 }
 
@@ -61,12 +55,7 @@ pub fn actuator_force_factors(model: &Model) -> Vec<f64> {
     model
         .control_location()
         .column_iter()
-        .map(|c| {
-            c.iter().copied().fold(
-                0.0,
-                |best: f64, x| if x.abs() > best.abs() { x } else { best },
-            )
-        })
+        .map(|c| c.iter().copied().fold(0.0, |best: f64, x| if x.abs() > best.abs() { x } else { best }))
         .collect()
 }
 
@@ -77,10 +66,7 @@ struct Accumulator {
 
 impl Accumulator {
     fn new(len: usize) -> Self {
-        Self {
-            sum_sq: vec![0.0; len],
-            peak: vec![0.0; len],
-        }
+        Self { sum_sq: vec![0.0; len], peak: vec![0.0; len] }
     }
 
     fn add(&mut self, values: impl Iterator<Item = f64>) {
@@ -91,13 +77,7 @@ impl Accumulator {
     }
 
     fn finish(self, count: usize) -> (Vec<f64>, Vec<f64>) {
-        (
-            self.sum_sq
-                .iter()
-                .map(|s| (s / count as f64).sqrt())
-                .collect(),
-            self.peak,
-        )
+        (self.sum_sq.iter().map(|s| (s / count as f64).sqrt()).collect(), self.peak)
     }
 }
 
@@ -109,12 +89,8 @@ pub fn metrics(model: &Model, continuous: &StateSpace, sim: &Simulation) -> Opti
     }
     let n = model.dofs();
     let factors = actuator_force_factors(model);
-    let (mut disp, mut drift, mut acc, mut force) = (
-        Accumulator::new(n),
-        Accumulator::new(n),
-        Accumulator::new(n),
-        Accumulator::new(factors.len()),
-    );
+    let (mut disp, mut drift, mut acc, mut force) =
+        (Accumulator::new(n), Accumulator::new(n), Accumulator::new(n), Accumulator::new(factors.len()));
     let mut zdot = DVector::<f64>::zeros(2 * n);
     let e = continuous.e.column(0);
     for k in 0..sim.steps() {
@@ -124,12 +100,7 @@ pub fn metrics(model: &Model, continuous: &StateSpace, sim: &Simulation) -> Opti
         disp.add(z[..n].iter().copied());
         drift.add((0..n).map(|i| z[i] - if i == 0 { 0.0 } else { z[i - 1] }));
         zdot.gemv(1.0, &continuous.a, &DVectorView::from_slice(z, 2 * n), 0.0);
-        zdot.gemv(
-            1.0,
-            &continuous.b,
-            &DVectorView::from_slice(u, u.len()),
-            1.0,
-        );
+        zdot.gemv(1.0, &continuous.b, &DVectorView::from_slice(u, u.len()), 1.0);
         zdot.axpy(d, &e, 1.0);
         acc.add(zdot.as_slice()[n..].iter().map(|a| a + d));
         force.add(u.iter().zip(&factors).map(|(u, b)| u * b));
@@ -140,10 +111,7 @@ pub fn metrics(model: &Model, continuous: &StateSpace, sim: &Simulation) -> Opti
     let (rms_absolute_acceleration_m_s2, peak_absolute_acceleration_m_s2) = acc.finish(steps);
     let (rms_control_force_n, peak_control_force_n) = force.finish(steps);
     let weight = model.mass().trace() * STANDARD_GRAVITY;
-    let ku_percent = rms_control_force_n
-        .iter()
-        .map(|f| f / weight * 100.0)
-        .collect();
+    let ku_percent = rms_control_force_n.iter().map(|f| f / weight * 100.0).collect();
     Some(Metrics {
         rms_displacement_m,
         peak_displacement_m,

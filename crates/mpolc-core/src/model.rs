@@ -40,9 +40,7 @@ pub enum ModelError {
         col: usize,
     },
     /// M or K is not symmetric.
-    #[error(
-        "{matrix}: not symmetric (largest |a_ij − a_ji| is {asymmetry:.3e} of the largest entry)"
-    )]
+    #[error("{matrix}: not symmetric (largest |a_ij − a_ji| is {asymmetry:.3e} of the largest entry)")]
     NotSymmetric {
         /// Matrix name.
         matrix: &'static str,
@@ -69,9 +67,7 @@ impl ModelError {
         match self {
             Self::Empty | Self::MassNotPositiveDefinite { .. } => "mass",
             Self::StiffnessNotPositiveSemidefinite { .. } => "stiffness",
-            Self::Shape { matrix, .. }
-            | Self::NonFinite { matrix, .. }
-            | Self::NotSymmetric { matrix, .. } => matrix,
+            Self::Shape { matrix, .. } | Self::NonFinite { matrix, .. } | Self::NotSymmetric { matrix, .. } => matrix,
         }
     }
 }
@@ -143,11 +139,7 @@ impl Model {
                 });
             }
             if let Some(idx) = m.iter().position(|x| !x.is_finite()) {
-                return Err(ModelError::NonFinite {
-                    matrix,
-                    row: idx % n,
-                    col: idx / n,
-                });
+                return Err(ModelError::NonFinite { matrix, row: idx % n, col: idx / n });
             }
         }
         for (matrix, m) in [("mass", &mass), ("stiffness", &stiffness)] {
@@ -159,23 +151,13 @@ impl Model {
         let min_eig = |m: &DMatrix<f64>| SymmetricEigen::new(m.clone()).eigenvalues.min();
         let min_mass = min_eig(&mass);
         if min_mass <= 0.0 || mass.clone().cholesky().is_none() {
-            return Err(ModelError::MassNotPositiveDefinite {
-                min_eigenvalue: min_mass,
-            });
+            return Err(ModelError::MassNotPositiveDefinite { min_eigenvalue: min_mass });
         }
         let min_stiffness = min_eig(&stiffness);
         if min_stiffness < -SYMMETRY_TOL * stiffness.amax() {
-            return Err(ModelError::StiffnessNotPositiveSemidefinite {
-                min_eigenvalue: min_stiffness,
-            });
+            return Err(ModelError::StiffnessNotPositiveSemidefinite { min_eigenvalue: min_stiffness });
         }
-        Ok(Self {
-            mass,
-            damping,
-            stiffness,
-            control_location,
-            load_location,
-        })
+        Ok(Self { mass, damping, stiffness, control_location, load_location })
     }
 
     /// Number of degrees of freedom n.
@@ -218,28 +200,15 @@ impl Model {
     pub fn state_space(&self) -> StateSpace {
         let n = self.dofs();
         // M was checked positive definite in `new`, so the factorisation exists.
-        let chol = self
-            .mass
-            .clone()
-            .cholesky()
-            .expect("mass checked positive definite");
+        let chol = self.mass.clone().cholesky().expect("mass checked positive definite");
         let zero_n = DMatrix::zeros(n, n);
-        let a = block2(
-            &zero_n,
-            &DMatrix::identity(n, n),
-            &-chol.solve(&self.stiffness),
-            &-chol.solve(&self.damping),
-        );
+        let a = block2(&zero_n, &DMatrix::identity(n, n), &-chol.solve(&self.stiffness), &-chol.solve(&self.damping));
         let stack = |lower: DMatrix<f64>| {
             let mut m = DMatrix::zeros(2 * n, lower.ncols());
             m.rows_mut(n, n).copy_from(&lower);
             m
         };
-        StateSpace {
-            a,
-            b: stack(chol.solve(&self.control_location)),
-            e: stack(chol.solve(&self.load_location)),
-        }
+        StateSpace { a, b: stack(chol.solve(&self.control_location)), e: stack(chol.solve(&self.load_location)) }
     }
 
     /// Modes of the uncontrolled structure from the eigenvalues λ of A_c (one per complex
@@ -252,10 +221,7 @@ impl Model {
         let mut real = Vec::new();
         for l in crate::linalg::eigenvalues(&self.state_space().a) {
             if l.im > 0.0 {
-                complex.push(Mode {
-                    frequency_hz: l.norm() / std::f64::consts::TAU,
-                    damping_ratio: -l.re / l.norm(),
-                });
+                complex.push(Mode { frequency_hz: l.norm() / std::f64::consts::TAU, damping_ratio: -l.re / l.norm() });
             } else if l.im == 0.0 {
                 real.push(l.re);
             }
@@ -266,10 +232,7 @@ impl Model {
                 && l1 * l2 != 0.0
             {
                 let w = (l1 * l2).abs().sqrt();
-                complex.push(Mode {
-                    frequency_hz: w / std::f64::consts::TAU,
-                    damping_ratio: -(l1 + l2) / (2.0 * w),
-                });
+                complex.push(Mode { frequency_hz: w / std::f64::consts::TAU, damping_ratio: -(l1 + l2) / (2.0 * w) });
             }
         }
         complex.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));

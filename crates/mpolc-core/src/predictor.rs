@@ -118,16 +118,10 @@ pub fn predictive(
     match predictor {
         Predictor::Zoh => {
             for i in 0..delay {
-                w.columns_mut(i * nc, nc)
-                    .copy_from(&(&a_pow[delay - 1 - i] * &discrete.b));
+                w.columns_mut(i * nc, nc).copy_from(&(&a_pow[delay - 1 - i] * &discrete.b));
             }
             let pd = (&a_pow[delay - 1] * &discrete.e).column(0).into_owned();
-            Ok(PredictionMatrices {
-                pz: a_pow[delay].clone(),
-                pd,
-                w,
-                ph: None,
-            })
+            Ok(PredictionMatrices { pz: a_pow[delay].clone(), pd, w, ph: None })
         }
         Predictor::Trapezoid => {
             let bc = &continuous.b;
@@ -142,8 +136,7 @@ pub fn predictive(
             // Bracket of Eq. (41): ½A^L B_c u_{k−L} + Σ_{i=1}^{L−1} A^{L−i} B_c u_{k−L+i}.
             for i in 0..delay {
                 let weight = if i == 0 { half } else { dt };
-                w.columns_mut(i * nc, nc)
-                    .copy_from(&(&minv * &a_pow[delay - i] * bc * weight));
+                w.columns_mut(i * nc, nc).copy_from(&(&minv * &a_pow[delay - i] * bc * weight));
             }
             let ph = match feedback {
                 Feedback::Olc { .. } => None,

@@ -99,10 +99,7 @@ pub struct Record {
 /// # Errors
 /// [`RecordError`] naming the file (and line) for every malformed input.
 pub fn read_record(path: &Path) -> Result<Record, RecordError> {
-    let io = |source| RecordError::Io {
-        path: path.to_owned(),
-        source,
-    };
+    let io = |source| RecordError::Io { path: path.to_owned(), source };
     let file = File::open(path).map_err(io)?;
     if file.metadata().map_err(io)?.is_dir() {
         return Err(io(std::io::Error::new(
@@ -111,33 +108,15 @@ pub fn read_record(path: &Path) -> Result<Record, RecordError> {
         )));
     }
     let reader = BufReader::new(file);
-    let is_at2 = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("at2"));
-    let (dt, acceleration) = if is_at2 {
-        parse_at2(path, reader)?
-    } else {
-        parse_plain(path, reader)?
-    };
-    let name = path
-        .file_stem()
-        .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
-    Ok(Record {
-        name,
-        dt,
-        acceleration,
-    })
+    let is_at2 = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("at2"));
+    let (dt, acceleration) = if is_at2 { parse_at2(path, reader)? } else { parse_plain(path, reader)? };
+    let name = path.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    Ok(Record { name, dt, acceleration })
 }
 
-fn lines(
-    path: &Path,
-    reader: impl BufRead,
-) -> impl Iterator<Item = Result<(usize, String), RecordError>> {
+fn lines(path: &Path, reader: impl BufRead) -> impl Iterator<Item = Result<(usize, String), RecordError>> {
     reader.lines().enumerate().map(move |(i, line)| {
-        let mut line = line.map_err(|source| RecordError::Io {
-            path: path.to_owned(),
-            source,
-        })?;
+        let mut line = line.map_err(|source| RecordError::Io { path: path.to_owned(), source })?;
         if i == 0 && line.starts_with('\u{feff}') {
             line.drain(..'\u{feff}'.len_utf8());
         }
@@ -146,18 +125,10 @@ fn lines(
 }
 
 fn parse_value(path: &Path, line: usize, text: &str) -> Result<f64, RecordError> {
-    let bad = || RecordError::BadValue {
-        path: path.to_owned(),
-        line,
-        text: text.to_owned(),
-    };
+    let bad = || RecordError::BadValue { path: path.to_owned(), line, text: text.to_owned() };
     let v: f64 = text.parse().map_err(|_| bad())?;
     if !v.is_finite() {
-        return Err(RecordError::NonFinite {
-            path: path.to_owned(),
-            line,
-            text: text.to_owned(),
-        });
+        return Err(RecordError::NonFinite { path: path.to_owned(), line, text: text.to_owned() });
     }
     Ok(v)
 }
@@ -165,11 +136,7 @@ fn parse_value(path: &Path, line: usize, text: &str) -> Result<f64, RecordError>
 fn parse_dt(path: &Path, line: usize, text: &str) -> Result<f64, RecordError> {
     match text.trim().parse::<f64>() {
         Ok(dt) if dt.is_finite() && dt > 0.0 => Ok(dt),
-        _ => Err(RecordError::BadDt {
-            path: path.to_owned(),
-            line,
-            text: text.trim().to_owned(),
-        }),
+        _ => Err(RecordError::BadDt { path: path.to_owned(), line, text: text.trim().to_owned() }),
     }
 }
 
@@ -192,29 +159,18 @@ fn parse_plain(path: &Path, reader: impl BufRead) -> Result<(f64, Vec<f64>), Rec
             values.push(parse_value(path, number, text)?);
         }
     }
-    let dt = dt.ok_or_else(|| RecordError::MissingDt {
-        path: path.to_owned(),
-    })?;
+    let dt = dt.ok_or_else(|| RecordError::MissingDt { path: path.to_owned() })?;
     finish(path, dt, npts, values)
 }
 
-fn finish(
-    path: &Path,
-    dt: f64,
-    declared: Option<usize>,
-    values: Vec<f64>,
-) -> Result<(f64, Vec<f64>), RecordError> {
+fn finish(path: &Path, dt: f64, declared: Option<usize>, values: Vec<f64>) -> Result<(f64, Vec<f64>), RecordError> {
     if values.is_empty() {
-        return Err(RecordError::Empty {
-            path: path.to_owned(),
-        });
+        return Err(RecordError::Empty { path: path.to_owned() });
     }
     match declared {
-        Some(declared) if declared != values.len() => Err(RecordError::CountMismatch {
-            path: path.to_owned(),
-            declared,
-            found: values.len(),
-        }),
+        Some(declared) if declared != values.len() => {
+            Err(RecordError::CountMismatch { path: path.to_owned(), declared, found: values.len() })
+        }
         _ => Ok((dt, values)),
     }
 }
@@ -223,20 +179,13 @@ fn finish(
 fn header_field<'a>(line: &'a str, key: &str) -> Option<&'a str> {
     let upper = line.to_ascii_uppercase();
     let start = upper.find(key)? + key.len();
-    let rest = line[start..]
-        .trim_start()
-        .trim_start_matches('=')
-        .trim_start();
-    let end = rest
-        .find(|c: char| c == ',' || c.is_whitespace())
-        .unwrap_or(rest.len());
+    let rest = line[start..].trim_start().trim_start_matches('=').trim_start();
+    let end = rest.find(|c: char| c == ',' || c.is_whitespace()).unwrap_or(rest.len());
     Some(&rest[..end])
 }
 
 fn parse_at2(path: &Path, reader: impl BufRead) -> Result<(f64, Vec<f64>), RecordError> {
-    let bad_header = || RecordError::BadAt2Header {
-        path: path.to_owned(),
-    };
+    let bad_header = || RecordError::BadAt2Header { path: path.to_owned() };
     let mut dt = None;
     let mut npts = None;
     let mut values = Vec::new();
@@ -245,16 +194,8 @@ fn parse_at2(path: &Path, reader: impl BufRead) -> Result<(f64, Vec<f64>), Recor
         match number {
             1..=3 => {}
             4 => {
-                npts = Some(
-                    header_field(&line, "NPTS")
-                        .and_then(|s| s.parse::<usize>().ok())
-                        .ok_or_else(bad_header)?,
-                );
-                dt = Some(parse_dt(
-                    path,
-                    number,
-                    header_field(&line, "DT").ok_or_else(bad_header)?,
-                )?);
+                npts = Some(header_field(&line, "NPTS").and_then(|s| s.parse::<usize>().ok()).ok_or_else(bad_header)?);
+                dt = Some(parse_dt(path, number, header_field(&line, "DT").ok_or_else(bad_header)?)?);
             }
             _ => {
                 for token in line.split_whitespace() {

@@ -22,22 +22,12 @@ pub struct Eigenvalue(pub Complex64);
 
 impl std::fmt::Display for Eigenvalue {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "{:.6}{:+.6}i (|λ| = {:.6})",
-            self.0.re,
-            self.0.im,
-            self.0.norm()
-        )
+        write!(f, "{:.6}{:+.6}i (|λ| = {:.6})", self.0.re, self.0.im, self.0.norm())
     }
 }
 
 fn list(modes: &[Eigenvalue]) -> String {
-    modes
-        .iter()
-        .map(ToString::to_string)
-        .collect::<Vec<_>>()
-        .join(", ")
+    modes.iter().map(ToString::to_string).collect::<Vec<_>>().join(", ")
 }
 
 /// Why the DARE has no stabilizing solution, or why the solver could not find it.
@@ -76,10 +66,7 @@ pub enum DareError {
         min_eigenvalue: f64,
     },
     /// Some mode with |λ| ≥ 1 cannot be moved by B.
-    #[error(
-        "(A, B) is not stabilizable: B cannot reach the mode(s) {}",
-        list(modes)
-    )]
+    #[error("(A, B) is not stabilizable: B cannot reach the mode(s) {}", list(modes))]
     NotStabilizable {
         /// The unreachable modes.
         modes: Vec<Eigenvalue>,
@@ -140,12 +127,7 @@ pub fn residual(
     (res.norm() / p.norm().max(f64::MIN_POSITIVE), k)
 }
 
-fn check_shape(
-    matrix: &'static str,
-    m: &DMatrix<f64>,
-    rows: usize,
-    cols: usize,
-) -> Result<(), DareError> {
+fn check_shape(matrix: &'static str, m: &DMatrix<f64>, rows: usize, cols: usize) -> Result<(), DareError> {
     if m.shape() != (rows, cols) {
         return Err(DareError::Shape {
             matrix,
@@ -173,15 +155,11 @@ fn min_symmetric_eigenvalue(m: &DMatrix<f64>) -> f64 {
 pub fn check_weights(q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<(), DareError> {
     let q_min = min_symmetric_eigenvalue(q);
     if relative_asymmetry(q) > 1e-9 || q_min < -1e-9 * q.amax() {
-        return Err(DareError::StateWeightNotPsd {
-            min_eigenvalue: q_min,
-        });
+        return Err(DareError::StateWeightNotPsd { min_eigenvalue: q_min });
     }
     let r_min = min_symmetric_eigenvalue(r);
     if relative_asymmetry(r) > 1e-9 || r_min <= 0.0 {
-        return Err(DareError::ControlWeightNotPd {
-            min_eigenvalue: r_min,
-        });
+        return Err(DareError::ControlWeightNotPd { min_eigenvalue: r_min });
     }
     Ok(())
 }
@@ -199,12 +177,7 @@ pub fn check_weights(q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<(), DareError
 /// # Errors
 /// [`DareError`] for wrong shapes, non-finite input, Q not PSD, R not PD, a mode that
 /// cannot be stabilized or detected, or an iteration that does not converge.
-pub fn dare(
-    a: &DMatrix<f64>,
-    b: &DMatrix<f64>,
-    q: &DMatrix<f64>,
-    r: &DMatrix<f64>,
-) -> Result<DareSolution, DareError> {
+pub fn dare(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<DareSolution, DareError> {
     let n = a.nrows();
     let m = b.ncols();
     check_shape("A", a, n, n)?;
@@ -215,23 +188,15 @@ pub fn dare(
     let to_modes = |v: Vec<Complex64>| v.into_iter().map(Eigenvalue).collect::<Vec<_>>();
     let unreachable = unreachable_modes(a, b, 1.0 - UNIT_CIRCLE_MARGIN, PBH_TOL);
     if !unreachable.is_empty() {
-        return Err(DareError::NotStabilizable {
-            modes: to_modes(unreachable),
-        });
+        return Err(DareError::NotStabilizable { modes: to_modes(unreachable) });
     }
     let unobservable = unreachable_modes(&a.transpose(), q, 1.0 - UNIT_CIRCLE_MARGIN, PBH_TOL);
     if !unobservable.is_empty() {
-        return Err(DareError::NotDetectable {
-            modes: to_modes(unobservable),
-        });
+        return Err(DareError::NotDetectable { modes: to_modes(unobservable) });
     }
 
     let ident = DMatrix::<f64>::identity(n, n);
-    let r_inv_bt = r
-        .clone()
-        .lu()
-        .solve(&b.transpose())
-        .expect("R checked positive definite");
+    let r_inv_bt = r.clone().lu().solve(&b.transpose()).expect("R checked positive definite");
     let mut g = b * r_inv_bt;
     let mut h = q.clone();
     let mut ak = a.clone();
@@ -261,18 +226,7 @@ pub fn dare(
     let (residual, k) = residual(a, b, q, r, &h);
     let rho = spectral_radius(&(a - b * &k));
     if !(residual <= MAX_RESIDUAL && rho < 1.0) {
-        return Err(DareError::NoConvergence {
-            iterations,
-            relative_change,
-            residual,
-            spectral_radius: rho,
-        });
+        return Err(DareError::NoConvergence { iterations, relative_change, residual, spectral_radius: rho });
     }
-    Ok(DareSolution {
-        p: h,
-        k,
-        residual,
-        closed_loop_spectral_radius: rho,
-        iterations,
-    })
+    Ok(DareSolution { p: h, k, residual, closed_loop_spectral_radius: rho, iterations })
 }

@@ -61,12 +61,7 @@ impl Simulation {
 ///
 /// The run stops as unstable at the first step whose state is non-finite or has an entry
 /// larger in magnitude than `bound` (m or m/s).
-pub fn simulate(
-    plant: &Discrete,
-    ground: &[f64],
-    mut controller: Option<&mut Controller>,
-    bound: f64,
-) -> Simulation {
+pub fn simulate(plant: &Discrete, ground: &[f64], mut controller: Option<&mut Controller>, bound: f64) -> Simulation {
     let (states, actuators) = plant.b.shape();
     let mut z = DVector::<f64>::zeros(states);
     let mut next = DVector::<f64>::zeros(states);
@@ -92,13 +87,5 @@ pub fn simulate(
         }
     }
     let simulated = zs.len() / states;
-    Simulation {
-        dt: plant.dt,
-        states,
-        actuators,
-        z: zs,
-        u: us,
-        ground: ground[..simulated].to_vec(),
-        outcome,
-    }
+    Simulation { dt: plant.dt, states, actuators, z: zs, u: us, ground: ground[..simulated].to_vec(), outcome }
 }

@@ -61,12 +61,7 @@ impl Design {
                 Algorithm::Molc => molc = Some(molc_gains(&discrete.a, &discrete.b, &w.q, &w.r)?),
             }
         }
-        Ok(Self {
-            continuous,
-            discrete,
-            olc,
-            molc,
-        })
+        Ok(Self { continuous, discrete, olc, molc })
     }
 
     /// A controller for `law`.
@@ -79,16 +74,8 @@ impl Design {
             Algorithm::Olc => self.olc.as_ref().map(Gains::Olc),
             Algorithm::Molc => self.molc.as_ref().map(Gains::Molc),
         };
-        let gains = gains.ok_or(ControllerError::AlgorithmMismatch {
-            law: law.algorithm.as_str(),
-            gains: "no",
-        })?;
-        Ok(Controller::new(
-            &self.continuous,
-            &self.discrete,
-            gains,
-            law,
-        )?)
+        let gains = gains.ok_or(ControllerError::AlgorithmMismatch { law: law.algorithm.as_str(), gains: "no" })?;
+        Ok(Controller::new(&self.continuous, &self.discrete, gains, law)?)
     }
 }
 
@@ -155,12 +142,7 @@ pub fn laws(study: &Study) -> Vec<Law> {
     let mut out = Vec::new();
     for (algorithm, _) in &study.algorithms {
         for &delay_steps in &study.delays {
-            let law = |compensation, predictor| Law {
-                algorithm: *algorithm,
-                delay_steps,
-                compensation,
-                predictor,
-            };
+            let law = |compensation, predictor| Law { algorithm: *algorithm, delay_steps, compensation, predictor };
             if delay_steps == 0 {
                 out.push(law(Compensation::None, Predictor::Trapezoid));
                 continue;
@@ -168,9 +150,7 @@ pub fn laws(study: &Study) -> Vec<Law> {
             for &c in &study.compensation {
                 match c {
                     Compensation::None => out.push(law(c, Predictor::Trapezoid)),
-                    Compensation::Predictive => {
-                        out.extend(study.predictors.iter().map(|&p| law(c, p)))
-                    }
+                    Compensation::Predictive => out.extend(study.predictors.iter().map(|&p| law(c, p))),
                 }
             }
         }
@@ -185,37 +165,20 @@ struct Run {
     sim: Simulation,
 }
 
-fn result(
-    study: &Study,
-    design: &Design,
-    record: &str,
-    run: Run,
-    rms_uncontrolled: f64,
-    keep: bool,
-) -> RunResult {
-    let Run {
-        law,
-        spectral_radius,
-        sim,
-    } = run;
+fn result(study: &Study, design: &Design, record: &str, run: Run, rms_uncontrolled: f64, keep: bool) -> RunResult {
+    let Run { law, spectral_radius, sim } = run;
     let unstable_step = match sim.outcome {
         Outcome::Stable => None,
         Outcome::Unstable { step } => Some(step),
     };
     let stable = unstable_step.is_none() && spectral_radius < 1.0;
-    let metrics = if stable {
-        metrics(&study.model, &design.continuous, &sim)
-    } else {
-        None
-    };
+    let metrics = if stable { metrics(&study.model, &design.continuous, &sim) } else { None };
     RunResult {
         record: record.to_owned(),
         algorithm: law.map_or("none", |l| l.algorithm.as_str()),
         delay_steps: law.map_or(0, |l| l.delay_steps),
         compensation: law.map_or("none", |l| l.compensation.as_str()),
-        predictor: law
-            .and_then(|l| l.effective_predictor())
-            .map(Predictor::as_str),
+        predictor: law.and_then(|l| l.effective_predictor()).map(Predictor::as_str),
         stable,
         unstable_step,
         spectral_radius,
@@ -241,51 +204,23 @@ pub fn run(study: &Study, keep_histories: bool) -> Result<Report, SuiteError> {
     let design = Design::new(study)?;
     let modes = study.model.modes();
     let laws = laws(study);
-    let mut controllers = laws
-        .iter()
-        .map(|&l| design.controller(l))
-        .collect::<Result<Vec<_>, _>>()?;
-    let radii: Vec<f64> = controllers
-        .iter()
-        .map(|c| spectral_radius(&c.closed_loop(&design.discrete).0))
-        .collect();
+    let mut controllers = laws.iter().map(|&l| design.controller(l)).collect::<Result<Vec<_>, _>>()?;
+    let radii: Vec<f64> = controllers.iter().map(|c| spectral_radius(&c.closed_loop(&design.discrete).0)).collect();
     let plant_radius = spectral_radius(&design.discrete.a);
     let mut results = Vec::new();
     for rec in &study.records {
         let ground = resample(&rec.record.acceleration, rec.record.dt, study.dt, rec.scale);
         let free = simulate(&design.discrete, &ground, None, f64::INFINITY);
-        let rms_free = metrics(&study.model, &design.continuous, &free)
-            .map_or(f64::NAN, |m| m.rms_top_displacement_m());
+        let rms_free =
+            metrics(&study.model, &design.continuous, &free).map_or(f64::NAN, |m| m.rms_top_displacement_m());
         let bound = DIVERGENCE_FACTOR * free.z.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        let free = Run {
-            law: None,
-            spectral_radius: plant_radius,
-            sim: free,
-        };
-        results.push(result(
-            study,
-            &design,
-            &rec.name,
-            free,
-            rms_free,
-            keep_histories,
-        ));
+        let free = Run { law: None, spectral_radius: plant_radius, sim: free };
+        results.push(result(study, &design, &rec.name, free, rms_free, keep_histories));
         for ((law, controller), &rho) in laws.iter().zip(&mut controllers).zip(&radii) {
             controller.reset();
             let sim = simulate(&design.discrete, &ground, Some(controller), bound);
-            let run = Run {
-                law: Some(*law),
-                spectral_radius: rho,
-                sim,
-            };
-            results.push(result(
-                study,
-                &design,
-                &rec.name,
-                run,
-                rms_free,
-                keep_histories,
-            ));
+            let run = Run { law: Some(*law), spectral_radius: rho, sim };
+            results.push(result(study, &design, &rec.name, run, rms_free, keep_histories));
         }
     }
     Ok(Report {

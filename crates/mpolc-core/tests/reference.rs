@@ -10,10 +10,7 @@ use mpolc_core::model::{Model, StateSpace};
 use nalgebra::DMatrix;
 use serde_json::Value;
 
-const VECTORS: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../tests/reference/scipy_vectors.json"
-);
+const VECTORS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/reference/scipy_vectors.json");
 
 fn vectors() -> Value {
     let text = std::fs::read_to_string(VECTORS).unwrap_or_else(|e| panic!("{VECTORS}: {e}"));
@@ -22,16 +19,12 @@ fn vectors() -> Value {
 
 /// A row-major nested JSON list as a matrix.
 fn mat(v: &Value) -> DMatrix<f64> {
-    let rows: Vec<Vec<f64>> =
-        serde_json::from_value(v.clone()).expect("matrix is a list of lists of numbers");
+    let rows: Vec<Vec<f64>> = serde_json::from_value(v.clone()).expect("matrix is a list of lists of numbers");
     from_rows(&rows).expect("matrix is not ragged")
 }
 
 fn cases<'a>(doc: &'a Value, kind: &str) -> &'a [Value] {
-    doc[kind]
-        .as_array()
-        .unwrap_or_else(|| panic!("{kind}: array"))
-        .as_slice()
+    doc[kind].as_array().unwrap_or_else(|| panic!("{kind}: array")).as_slice()
 }
 
 fn name(case: &Value) -> &str {
@@ -49,20 +42,11 @@ fn table1() -> Model {
     let k = DMatrix::from_row_slice(
         3,
         3,
-        &[
-            27417.0, -16416.0, 3691.0, -16416.0, 30222.0, -16248.0, 3691.0, -16248.0, 13336.0,
-        ],
+        &[27417.0, -16416.0, 3691.0, -16416.0, 30222.0, -16248.0, 3691.0, -16248.0, 13336.0],
     ) * 100.0;
-    let c = DMatrix::from_row_slice(
-        3,
-        3,
-        &[
-            3.828, -0.573, 0.617, -0.573, 4.569, -0.026, 0.617, -0.026, 4.375,
-        ],
-    ) * 100.0;
+    let c = DMatrix::from_row_slice(3, 3, &[3.828, -0.573, 0.617, -0.573, 4.569, -0.026, 0.617, -0.026, 4.375]) * 100.0;
     let m = DMatrix::identity(3, 3) * 981.0;
-    let b1 =
-        DMatrix::from_column_slice(3, 1, &[4.0 * 372100.0 * 36f64.to_radians().cos(), 0.0, 0.0]);
+    let b1 = DMatrix::from_column_slice(3, 1, &[4.0 * 372100.0 * 36f64.to_radians().cos(), 0.0, 0.0]);
     let e1 = DMatrix::from_element(3, 1, -981.0);
     Model::new(m, c, k, b1, e1).expect("Table 1 model is valid")
 }
@@ -80,11 +64,7 @@ fn expm_matches_scipy() {
         let got = expm(&mat(&case["a"])).expect("finite input");
         let err = rel(&got, &mat(&case["expm"]));
         eprintln!("expm {:28} rel_fro = {err:.3e}", name(case));
-        assert!(
-            err <= 1e-12,
-            "expm {}: relative error {err:.3e} > 1e-12",
-            name(case)
-        );
+        assert!(err <= 1e-12, "expm {}: relative error {err:.3e} > 1e-12", name(case));
         worst = worst.max(err);
     }
     eprintln!("expm worst rel_fro = {worst:.3e}");
@@ -104,26 +84,14 @@ fn discretize_matches_scipy_cont2discrete() {
     let all = cases(&doc, "cont2discrete");
     assert_eq!(all.len(), 5, "number of cont2discrete cases");
     for case in all {
-        let ss = StateSpace {
-            a: mat(&case["ac"]),
-            b: mat(&case["bc"]),
-            e: mat(&case["ec"]),
-        };
+        let ss = StateSpace { a: mat(&case["ac"]), b: mat(&case["bc"]), e: mat(&case["ec"]) };
         let dt = case["dt"].as_f64().expect("dt");
         let d = discretize(&ss, dt).expect("valid dt");
-        let (ea, eb, ee) = (
-            rel(&d.a, &mat(&case["a"])),
-            rel(&d.b, &mat(&case["b"])),
-            rel(&d.e, &mat(&case["e"])),
-        );
+        let (ea, eb, ee) = (rel(&d.a, &mat(&case["a"])), rel(&d.b, &mat(&case["b"])), rel(&d.e, &mat(&case["e"])));
         eprintln!("c2d  {:28} A {ea:.3e}  B {eb:.3e}  E {ee:.3e}", name(case));
         assert_eq!(d.dt, dt);
         for (what, err) in [("A", ea), ("B", eb), ("E", ee)] {
-            assert!(
-                err <= 1e-12,
-                "cont2discrete {}: {what} relative error {err:.3e} > 1e-12",
-                name(case)
-            );
+            assert!(err <= 1e-12, "cont2discrete {}: {what} relative error {err:.3e} > 1e-12", name(case));
         }
     }
 }
@@ -160,22 +128,12 @@ fn discretize_rejects_bad_time_steps() {
 #[test]
 fn table1_state_space_matches_reference() {
     let doc = vectors();
-    let case = cases(&doc, "cont2discrete")
-        .iter()
-        .find(|c| name(c) == "chung_tendon_3_dt0.01")
-        .expect("case present");
+    let case = cases(&doc, "cont2discrete").iter().find(|c| name(c) == "chung_tendon_3_dt0.01").expect("case present");
     let ss = table1().state_space();
-    for (what, got, key) in [
-        ("Ac", &ss.a, "ac"),
-        ("Bc", &ss.b, "bc"),
-        ("Ec", &ss.e, "ec"),
-    ] {
+    for (what, got, key) in [("Ac", &ss.a, "ac"), ("Bc", &ss.b, "bc"), ("Ec", &ss.e, "ec")] {
         let err = rel(got, &mat(&case[key]));
         eprintln!("table1 {what} rel_fro = {err:.3e}");
-        assert!(
-            err <= 1e-13,
-            "Table 1 {what}: relative error {err:.3e} > 1e-13"
-        );
+        assert!(err <= 1e-13, "Table 1 {what}: relative error {err:.3e} > 1e-13");
     }
 }
 
@@ -190,10 +148,7 @@ fn table1_modes_match_paper() {
     let damping_percent = [1.613, 0.390, 0.357];
     for (i, mode) in modes.iter().enumerate() {
         let zeta = mode.damping_ratio * 100.0;
-        eprintln!(
-            "mode {i}: f = {:.7} Hz  zeta = {zeta:.6} %",
-            mode.frequency_hz
-        );
+        eprintln!("mode {i}: f = {:.7} Hz  zeta = {zeta:.6} %", mode.frequency_hz);
         assert!(
             (mode.frequency_hz - freq[i]).abs() <= 5e-5,
             "mode {i}: f = {} Hz, want {} ± 5e-5",

@@ -1,0 +1,167 @@
+//! The `mpolc` binary end to end: output shapes, exit codes, one-line errors, atomic --out.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn mpolc(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mpolc")).args(args).current_dir(root()).env_remove("MPOLC_RECORDS_DIR").output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn verify_app() {
+    mpolc_cli::command().debug_assert();
+}
+
+#[test]
+fn run_json_has_the_documented_shape() {
+    let o = mpolc(&["run", "configs/paper.toml", "--format", "json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["model"]["frequencies_hz"].as_array().unwrap().len(), 3);
+    assert_eq!(v["model"]["damping_ratios"].as_array().unwrap().len(), 3);
+    let results = v["results"].as_array().unwrap();
+    // 3 records × (uncontrolled + 2 algorithms × (ideal + 3 delays × 2 compensations)).
+    assert_eq!(results.len(), 3 * (1 + 2 * (1 + 3 * 2)));
+    assert_eq!(results[0]["algorithm"], "none");
+    assert_eq!(results[0]["kd_percent"], 0.0);
+    for r in results {
+        for key in ["record", "algorithm", "delay_steps", "compensation", "predictor", "stable", "kd_percent", "ku_percent"] {
+            assert!(r.get(key).is_some(), "{key} missing in {r}");
+        }
+        for key in ["rms_top_displacement_m", "peak_top_displacement_m", "rms_control_force_n", "spectral_radius"] {
+            assert!(r.get(key).is_some(), "{key} missing in {r}");
+        }
+        let predictive = r["compensation"] == "predictive";
+        assert_eq!(r["predictor"].is_string(), predictive, "{r}");
+        if r["stable"] == false {
+            assert!(r["kd_percent"].is_null() && r["ku_percent"].is_null(), "{r}");
+            assert_eq!(r["compensation"], "none");
+        } else {
+            assert!(r["kd_percent"].is_f64());
+            assert_eq!(r["ku_percent"].as_array().unwrap().len(), 1);
+        }
+    }
+}
+
+#[test]
+fn run_table_is_laid_out_like_tables_2_and_3() {
+    let o = mpolc(&["run", "configs/elcentro.toml"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("Table 2. K_d (%)") && text.contains("Table 3. K_u (%)"), "{text}");
+    assert!(text.contains("Model: natural frequencies 2.2367, 6.8044, 11.4874 Hz"), "{text}");
+    let mpolc_row = text.lines().find(|l| l.starts_with("MPOLC (trapezoid)")).expect("MPOLC row");
+    assert_eq!(mpolc_row.matches('|').count(), 4, "{mpolc_row}");
+    let delayed = text.lines().find(|l| l.starts_with("MOLC (delayed)")).expect("delayed row");
+    assert_eq!(delayed.matches("unstable").count(), 3, "{delayed}");
+    assert!(!text.contains("NaN") && !text.contains("inf"));
+}
+
+#[test]
+fn run_csv_has_one_row_per_run() {
+    let o = mpolc(&["run", "configs/kobe.toml", "--format", "csv"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines[0].starts_with("record,algorithm,delay_steps,compensation,predictor,stable"));
+    assert_eq!(lines.len(), 1 + 1 + 2 * (1 + 3 * 2));
+    assert!(lines.iter().all(|l| l.split(',').count() == 13), "{text}");
+}
+
+#[test]
+fn gains_json_has_every_matrix() {
+    let o = mpolc(&["gains", "configs/elcentro.toml", "--format", "json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let shape = |k: &str| {
+        let rows = v[k].as_array().unwrap_or_else(|| panic!("{k}"));
+        (rows.len(), rows[0].as_array().unwrap().len())
+    };
+    assert_eq!(shape("A"), (6, 6));
+    assert_eq!(shape("B"), (6, 1));
+    assert_eq!(shape("E"), (6, 1));
+    assert_eq!(shape("P"), (6, 6));
+    for k in ["Kss", "K1", "K2", "G1", "G2"] {
+        assert_eq!(shape(k), (1, 6), "{k}");
+    }
+    assert!(v["dare_residual"].as_f64().unwrap() < 1e-10);
+    assert!(v["molc_dare_residual"].as_f64().unwrap() < 1e-10);
+}
+
+#[test]
+fn bad_inputs_exit_2_with_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    let base = std::fs::read_to_string(root().join("configs/elcentro.toml")).unwrap();
+    let absolute = root().join("data/earthquakes/elcentro_1940_rsn6_180.txt");
+    let base = base.replace("../data/earthquakes/elcentro_1940_rsn6_180.txt", absolute.to_str().unwrap());
+    let cases = [
+        (base.replace("dt = 0.01", "dt = 0.0"), "control.dt: must be a positive number of seconds"),
+        (base.replace("dt = 0.01", "dt = 0.01\nspeed = 3"), "control.speed: unknown field `speed`"),
+        (base.replace("[0.0, 0.0, 981.0]]", "[0.0, 0.0, -981.0]]"), "model.mass: not positive definite"),
+        (base.replace("delays = [0, 10, 20, 30]", "delays = [-1]"), "control.delays[0]: delay must be a whole number"),
+        (base.replace(absolute.to_str().unwrap(), "missing.txt"), "record[0].path: record not found"),
+    ];
+    for (text, expected) in cases {
+        std::fs::write(&bad, text).unwrap();
+        let out = dir.path().join("out");
+        let o = mpolc(&["run", bad.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{expected}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.starts_with("mpolc: error: ") && err.contains("bad.toml") && err.contains(expected), "{err}");
+        assert!(o.stdout.is_empty());
+        assert!(!out.exists(), "nothing written for {expected}");
+    }
+    // A record line that is not a number names the record file and line.
+    let rec = dir.path().join("rec.txt");
+    std::fs::write(&rec, "# dt_s: 0.01\n0.1\nabc\n").unwrap();
+    std::fs::write(&bad, base.replace(absolute.to_str().unwrap(), rec.to_str().unwrap())).unwrap();
+    let o = mpolc(&["run", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("rec.txt: line 3: expected one acceleration value, found `abc`"), "{}", stderr(&o));
+
+    let o = mpolc(&["run", "configs/absent.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("configs/absent.toml"), "{}", stderr(&o));
+    let o = mpolc(&["run"]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = mpolc(&["run", "configs/elcentro.toml", "--format", "xml"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn out_dir_is_complete_and_never_overwritten_without_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("results");
+    let o = mpolc(&["run", "configs/elcentro.toml", "--format", "json", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(summary, printed);
+    let histories: Vec<_> = std::fs::read_dir(out.join("histories")).unwrap().collect();
+    assert_eq!(histories.len(), 1 + 2 * (1 + 3 * 2));
+    let ideal = std::fs::read_to_string(out.join("histories/elcentro_1940_rsn6_180__molc_L0_none.csv")).unwrap();
+    let mut lines = ideal.lines();
+    assert_eq!(lines.next().unwrap(), "t_s,ground_acceleration_m_s2,x1_m,x2_m,x3_m,force1_n");
+    assert_eq!(lines.count(), 5372, "53.71 s at 0.01 s, t = 0 included");
+    // No temporary directories are left beside it.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+
+    std::fs::write(out.join("mine.txt"), "keep").unwrap();
+    let o = mpolc(&["run", "configs/elcentro.toml", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("already exists; pass --force"), "{}", stderr(&o));
+    assert!(out.join("mine.txt").exists());
+    let o = mpolc(&["run", "configs/elcentro.toml", "--out", out.to_str().unwrap(), "--force"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!out.join("mine.txt").exists() && out.join("summary.json").exists());
+}

@@ -1,0 +1,106 @@
+//! Study files: every bad input is refused with one line naming the file, the key path and
+//! what was wrong.
+
+use std::path::{Path, PathBuf};
+
+use mpolc_core::config::Study;
+
+fn configs() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs")
+}
+
+fn base() -> String {
+    std::fs::read_to_string(configs().join("elcentro.toml")).unwrap()
+}
+
+/// Loads `text` as if it were `configs/test.toml` and returns the error message.
+fn error(text: &str) -> String {
+    let err = Study::from_toml(text, &configs().join("test.toml")).expect_err("must be refused").to_string();
+    assert!(!err.contains('\n'), "one line: {err}");
+    assert!(err.contains("test.toml"), "names the file: {err}");
+    err
+}
+
+fn replaced(from: &str, to: &str) -> String {
+    let text = base();
+    assert!(text.contains(from), "template lacks {from}");
+    text.replacen(from, to, 1)
+}
+
+#[test]
+fn shipped_configs_load() {
+    for name in ["elcentro.toml", "kobe.toml", "northridge.toml", "paper.toml"] {
+        let study = Study::load(&configs().join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(study.delays, vec![0, 10, 20, 30]);
+    }
+}
+
+#[test]
+fn units_n_cm_is_table_1_as_printed() {
+    // Table 1 prints K in N/cm and C in N·s/cm; with units = "N-cm" the model equals SI.
+    let table1 = replaced("units = \"SI\"", "units = \"N-cm\"")
+        .replace("[[2741700.0, -1641600.0, 369100.0], [-1641600.0, 3022200.0, -1624800.0], [369100.0, -1624800.0, 1333600.0]]",
+            "[[27417, -16416, 3691], [-16416, 30222, -16248], [3691, -16248, 13336]]")
+        .replace("[[382.8, -57.3, 61.7], [-57.3, 456.9, -2.6], [61.7, -2.6, 437.5]]",
+            "[[3.828, -0.573, 0.617], [-0.573, 4.569, -0.026], [0.617, -0.026, 4.375]]");
+    let a = Study::from_toml(&table1, &configs().join("t.toml")).unwrap();
+    let b = Study::from_toml(&base(), &configs().join("t.toml")).unwrap();
+    assert!((a.model.stiffness() - b.model.stiffness()).amax() < 1e-6);
+    assert!((a.model.damping() - b.model.damping()).amax() < 1e-9);
+}
+
+#[test]
+fn bad_inputs_name_the_key() {
+    let cases: Vec<(String, &str, &str)> = vec![
+        (replaced("dt = 0.01", "dt = 0.01\ncolour = 1"), "control.colour", "unknown field `colour`"),
+        (replaced("dt = 0.01 ", "# "), "control", "missing field `dt`"),
+        (replaced("dt = 0.01", "dt = \"fast\""), "control.dt", "invalid type"),
+        (replaced("dt = 0.01", "dt = 0.0"), "control.dt", "must be a positive number of seconds"),
+        (replaced("dt = 0.01", "dt = -1.0"), "control.dt", "must be a positive number of seconds"),
+        (replaced("delays = [0, 10, 20, 30]", "delays = [0, -3]"), "control.delays[1]", "≥ 0, got -3"),
+        (replaced("delays = [0, 10, 20, 30]", "delays = [0, 1000000]"), "control.delays[1]", "not shorter than record"),
+        (replaced("delays = [0, 10, 20, 30]", "delays = [10, 10]"), "control.delays[1]", "listed twice"),
+        (replaced("algorithms = [\"olc\", \"molc\"]", "algorithms = [\"lqr\"]"), "control.algorithms[0]", "unknown variant `lqr`"),
+        (replaced("predictor = \"trapezoid\"", "predictor = \"euler\""), "control.predictor", "unknown variant `euler`"),
+        (replaced("[0.0, 0.0, 981.0]]", "[0.0, 981.0]]"), "model.mass", "rows have different lengths"),
+        (replaced("[[981.0, 0.0, 0.0], [0.0, 981.0, 0.0], [0.0, 0.0, 981.0]]", "[[981.0, 0.0], [0.0, 981.0]]"), "model.damping", "expected a 2×2 matrix, found 3×3"),
+        (replaced("[[981.0, 0.0, 0.0], [0.0, 981.0, 0.0], [0.0, 0.0, 981.0]]", "[[981.0, 0.0, 0.0], [0.0, -981.0, 0.0], [0.0, 0.0, 981.0]]"), "model.mass", "not positive definite"),
+        (replaced("[[981.0, 0.0, 0.0], [0.0, 981.0, 0.0], [0.0, 0.0, 981.0]]", "[[981.0, 5.0, 0.0], [0.0, 981.0, 0.0], [0.0, 0.0, 981.0]]"), "model.mass", "not symmetric"),
+        (replaced("[-1641600.0, 3022200.0", "[-1641601.0, 3022200.0"), "model.stiffness", "not symmetric"),
+        (replaced("[[2741700.0, -1641600.0, 369100.0]", "[[-2741700.0, -1641600.0, 369100.0]"), "model.stiffness", "not positive semidefinite"),
+        (replaced("load-location = [[-981.0], [-981.0], [-981.0]]", "load-location = [[-981.0], [-981.0]]"), "model.load-location", "expected a 3×1 matrix"),
+        (replaced("control-weight = [[1488400.0]]", "control-weight = [[1488400.0, 0.0]]"), "control.control-weight", "expected a 1×1 matrix"),
+        (replaced("control-weight = [[1488400.0]]", "control-weight = [[-1.0]]"), "control.control-weight", "R: not symmetric positive definite"),
+        (replaced("state-weight = \"energy\"", "state-weight = \"kinetic\""), "control.state-weight", "invalid value"),
+        (replaced("state-weight = \"energy\"", "state-weight = [[1.0]]"), "control.state-weight", "expected a 6×6 matrix"),
+        (replaced("state-weight = \"energy\"", "state-weight = [[-1.0, 0, 0, 0, 0, 0], [0, 1.0, 0, 0, 0, 0], [0, 0, 1.0, 0, 0, 0], [0, 0, 0, 1.0, 0, 0], [0, 0, 0, 0, 1.0, 0], [0, 0, 0, 0, 0, 1.0]]"), "control.state-weight", "Q: not symmetric positive semidefinite"),
+        (replaced("path = \"../data/earthquakes/elcentro_1940_rsn6_180.txt\"", "path = \"nowhere.txt\""), "record[0].path", "record not found"),
+        (replaced("path = \"../data/earthquakes/elcentro_1940_rsn6_180.txt\"", "path = \"../data\""), "record[0].path", "is a directory"),
+        (replaced("scale = 1.0", "scale = 1.0\n[[record]]\npath = \"../data/earthquakes/elcentro_1940_rsn6_180.txt\""), "record[1].name", "two records are named `elcentro_1940_rsn6_180`"),
+        (replaced("[control]", "[control.olc]\ncontrol-weight = [[-5.0]]\n[control]"), "control.olc.control-weight", "R: not symmetric positive definite"),
+        (replaced("[control]\n", "[control]\n[control.x]\n"), "control.x", "unknown field `x`"),
+    ];
+    let mut failures = Vec::new();
+    for (text, key, message) in &cases {
+        let err = error(text);
+        if !(err.contains(&format!(": {key}: ")) && err.contains(message)) {
+            failures.push(format!("want `{key}` / `{message}`, got: {err}"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn syntax_errors_give_the_line() {
+    let err = error(&replaced("dt = 0.01", "dt = = 0.01"));
+    let line = base().lines().position(|l| l.starts_with("dt = 0.01")).unwrap() + 1;
+    assert!(err.contains(&format!("test.toml:{line}:")), "{err}");
+}
+
+#[test]
+fn per_algorithm_control_weight_override() {
+    let study = Study::load(&configs().join("paper.toml")).unwrap();
+    let r = |i: usize| study.algorithms[i].1.r[(0, 0)];
+    assert_eq!(r(0), 132.0 * 1488400.0);
+    assert_eq!(r(1), 1488400.0);
+}

@@ -1,0 +1,159 @@
+//! OLC gain K_ss (Eq. 10–12) and MOLC gains K₁, K₂, G₁, G₂ (Eq. 18–31) for the Table 1
+//! model: against the SciPy DARE vectors of `tests/reference/scipy_vectors.json` (cases
+//! `chung_tendon_3_dt0.01` and `chung_tendon_3_molc_zu`, see
+//! `tests/reference/make_vectors.py`), against the paper's own Riccati recursion of
+//! Eq. (25)–(26), and for the identities stated in `gains::molc_gains`.
+
+use mpolc_core::discretize::{Discrete, discretize};
+use mpolc_core::gains::{MolcGains, molc_gains, molc_gains_by_recursion, olc_gains};
+use mpolc_core::linalg::{from_rows, spectral_radius};
+use mpolc_core::model::Model;
+use nalgebra::DMatrix;
+use serde_json::Value;
+
+const VECTORS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/reference/scipy_vectors.json");
+
+fn dare_case(name: &str) -> Value {
+    let text = std::fs::read_to_string(VECTORS).unwrap_or_else(|e| panic!("{VECTORS}: {e}"));
+    let doc: Value = serde_json::from_str(&text).expect("scipy_vectors.json parses");
+    doc["dare"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == name)
+        .unwrap_or_else(|| panic!("dare case {name}"))
+        .clone()
+}
+
+fn mat(v: &Value) -> DMatrix<f64> {
+    let rows: Vec<Vec<f64>> = serde_json::from_value(v.clone()).expect("matrix is a list of lists of numbers");
+    from_rows(&rows).expect("matrix is not ragged")
+}
+
+/// ‖x − reference‖_F / ‖reference‖_F.
+fn rel(x: &DMatrix<f64>, reference: &DMatrix<f64>) -> f64 {
+    assert_eq!(x.shape(), reference.shape(), "shape");
+    (x - reference).norm() / reference.norm()
+}
+
+fn table1() -> Model {
+    let k = DMatrix::from_row_slice(
+        3,
+        3,
+        &[27417.0, -16416.0, 3691.0, -16416.0, 30222.0, -16248.0, 3691.0, -16248.0, 13336.0],
+    ) * 100.0;
+    let c = DMatrix::from_row_slice(3, 3, &[3.828, -0.573, 0.617, -0.573, 4.569, -0.026, 0.617, -0.026, 4.375]) * 100.0;
+    let m = DMatrix::identity(3, 3) * 981.0;
+    let b1 = DMatrix::from_column_slice(3, 1, &[4.0 * 372100.0 * 36f64.to_radians().cos(), 0.0, 0.0]);
+    let e1 = DMatrix::from_element(3, 1, -981.0);
+    Model::new(m, c, k, b1, e1).expect("Table 1 model is valid")
+}
+
+/// Table 1 discretised at `dt` with its weights Q = diag(K, M), R = 4k_c = 1 488 400.
+fn table1_problem(dt: f64) -> (Discrete, DMatrix<f64>, DMatrix<f64>) {
+    let model = table1();
+    let d = discretize(&model.state_space(), dt).unwrap();
+    let mut q = DMatrix::zeros(6, 6);
+    q.view_mut((0, 0), (3, 3)).copy_from(model.stiffness());
+    q.view_mut((3, 3), (3, 3)).copy_from(model.mass());
+    (d, q, DMatrix::from_element(1, 1, 4.0 * 372100.0))
+}
+
+/// Eq. (12) for Table 1 at Δt = 0.01 against SciPy's k of dare case `chung_tendon_3_dt0.01`.
+#[test]
+fn olc_gain_matches_scipy() {
+    let (d, q, r) = table1_problem(0.01);
+    let case = dare_case("chung_tendon_3_dt0.01");
+    // The SciPy case was built from the same model, so its inputs must agree with ours.
+    for (what, ours, key) in [("A", &d.a, "a"), ("B", &d.b, "b"), ("Q", &q, "q"), ("R", &r, "r")] {
+        let err = rel(ours, &mat(&case[key]));
+        assert!(err <= 1e-13, "input {what} differs from the SciPy case by {err:.3e}");
+    }
+    let olc = olc_gains(&d.a, &d.b, &q, &r).expect("OLC gain exists");
+    let (ek, ep) = (rel(&olc.kss, &mat(&case["k"])), rel(&olc.dare.p, &mat(&case["p"])));
+    eprintln!("OLC Kss vs SciPy: {ek:.3e}  P: {ep:.3e}  Kss = {:?}", olc.kss.as_slice());
+    assert!(ek <= 1e-9, "Kss relative error {ek:.3e}");
+    assert!(ep <= 1e-9, "P relative error {ep:.3e}");
+    assert_eq!(olc.kss, olc.dare.k);
+}
+
+/// (a) the (z, u) Riccati solution inside `molc_gains` against SciPy's `chung_tendon_3_molc_zu`
+/// (A_ξ = [[A, B], [0, I]], B_ξ = [0; I], Q_ξ = diag(Q, 0)); (b) K_ξ[:, 2n..] = K₂B;
+/// (d) G₁ = K₁ − K₂A and G₂ = K₂ exactly.
+#[test]
+fn molc_gains_match_scipy_and_identities() {
+    let (d, q, r) = table1_problem(0.01);
+    let molc = molc_gains(&d.a, &d.b, &q, &r).expect("MOLC gains exist");
+    let case = dare_case("chung_tendon_3_molc_zu");
+    let (ep, ek) = (rel(&molc.dare.p, &mat(&case["p"])), rel(&molc.dare.k, &mat(&case["k"])));
+    eprintln!("MOLC (z,u) DARE vs SciPy: P {ep:.3e}  K {ek:.3e}");
+    assert!(ep <= 1e-9, "P relative error {ep:.3e}");
+    assert!(ek <= 1e-9, "K relative error {ek:.3e}");
+    check_identities(&molc, &d.a, &d.b, "Table 1 dt=0.01");
+}
+
+fn check_identities(molc: &MolcGains, a: &DMatrix<f64>, b: &DMatrix<f64>, label: &str) {
+    let (n2, nc) = b.shape();
+    assert_eq!(molc.k1.shape(), (nc, n2));
+    assert_eq!(molc.k2.shape(), (nc, n2));
+    assert_eq!(molc.dare.k.columns(0, n2).into_owned(), molc.k1, "{label}: K₁ = K_ξ[:, ..2n]");
+    let k_u = molc.dare.k.columns(n2, nc).into_owned();
+    let err = rel(&(&molc.k2 * b), &k_u);
+    eprintln!("{label}: K_xi[:, 2n..] vs K2·B: {err:.3e}");
+    assert!(err <= 1e-9, "{label}: K_ξ[:, 2n..] = K₂B violated by {err:.3e}");
+    assert_eq!(molc.g1, &molc.k1 - &molc.k2 * a, "{label}: G₁ = K₁ − K₂A");
+    assert_eq!(molc.g2, molc.k2, "{label}: G₂ = K₂");
+}
+
+/// (c) the literal recursion of Eq. (25)–(26) on Ã, B̃, Q̃ of Eq. (20), (23) converges to
+/// the same K₁, K₂ as the exact `molc_gains` (normwise relative ≤ 1e-8).
+fn check_recursion(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>, label: &str) {
+    let molc = molc_gains(a, b, q, r).unwrap_or_else(|e| panic!("{label}: {e}"));
+    check_identities(&molc, a, b, label);
+    let (k1, k2) = molc_gains_by_recursion(a, b, q, r, 1e-13, 200_000).unwrap_or_else(|e| panic!("{label}: {e}"));
+    let (e1, e2) = (rel(&k1, &molc.k1), rel(&k2, &molc.k2));
+    eprintln!("{label}: recursion vs exact  K1 {e1:.3e}  K2 {e2:.3e}");
+    assert!(e1 <= 1e-8, "{label}: K₁ from Eq. 25-26 differs by {e1:.3e}");
+    assert!(e2 <= 1e-8, "{label}: K₂ from Eq. 25-26 differs by {e2:.3e}");
+}
+
+#[test]
+fn molc_recursion_table1_dt_0_01() {
+    let (d, q, r) = table1_problem(0.01);
+    check_recursion(&d.a, &d.b, &q, &r, "Table 1 dt=0.01");
+}
+
+#[test]
+fn molc_recursion_table1_dt_0_005() {
+    let (d, q, r) = table1_problem(0.005);
+    check_recursion(&d.a, &d.b, &q, &r, "Table 1 dt=0.005");
+}
+
+/// xorshift64* — tiny deterministic generator (no dependency).
+struct Rng(u64);
+
+impl Rng {
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+    fn matrix(&mut self, r: usize, c: usize) -> DMatrix<f64> {
+        DMatrix::from_fn(r, c, |_, _| self.uniform())
+    }
+}
+
+/// A seeded random 4-state, 1-input system with ρ(A) = 1.05 (open-loop unstable), full B,
+/// Q = LLᵀ + 1e-2 I, R = 0.7.
+#[test]
+fn molc_recursion_random_4_state() {
+    let mut rng = Rng(0x0123_4567_89AB_CDEF);
+    let g = rng.matrix(4, 4);
+    let a = &g * (1.05 / spectral_radius(&g));
+    let b = rng.matrix(4, 1);
+    let l = rng.matrix(4, 2);
+    let q = &l * l.transpose() + DMatrix::identity(4, 4) * 1e-2;
+    let r = DMatrix::from_element(1, 1, 0.7);
+    check_recursion(&a, &b, &q, &r, "random 4-state");
+}

@@ -1,0 +1,99 @@
+//! The real-time step never touches the heap: a counting global allocator watches
+//! `Controller::step` for every law over 2·10⁴ steps. (Its own test binary, so no other
+//! test's allocations are counted.)
+
+// A global allocator can only be written with `unsafe`.
+#![allow(unsafe_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use mpolc_core::controller::{Algorithm, Compensation, Controller, Gains, Law};
+use mpolc_core::discretize::discretize;
+use mpolc_core::gains::{molc_gains, olc_gains};
+use mpolc_core::linalg::{block2, from_rows};
+use mpolc_core::model::Model;
+use mpolc_core::predictor::Predictor;
+use nalgebra::DMatrix;
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: every call is forwarded unchanged to the system allocator; only a counter is added.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn controller_step_does_not_allocate() {
+    let m = from_rows(&[vec![981.0, 0.0, 0.0], vec![0.0, 981.0, 0.0], vec![0.0, 0.0, 981.0]]).unwrap();
+    let k = from_rows(&[
+        vec![2741700.0, -1641600.0, 369100.0],
+        vec![-1641600.0, 3022200.0, -1624800.0],
+        vec![369100.0, -1624800.0, 1333600.0],
+    ])
+    .unwrap();
+    let c = from_rows(&[vec![382.8, -57.3, 61.7], vec![-57.3, 456.9, -2.6], vec![61.7, -2.6, 437.5]]).unwrap();
+    let model = Model::new(
+        m.clone(),
+        c,
+        k.clone(),
+        DMatrix::from_column_slice(3, 1, &[1204140.8944, 0.0, 0.0]),
+        DMatrix::from_element(3, 1, -981.0),
+    )
+    .unwrap();
+    let ss = model.state_space();
+    let plant = discretize(&ss, 0.01).unwrap();
+    let q = block2(&k, &DMatrix::zeros(3, 3), &DMatrix::zeros(3, 3), &m);
+    let r = DMatrix::from_element(1, 1, 1488400.0);
+    let olc = olc_gains(&plant.a, &plant.b, &q, &r).unwrap();
+    let molc = molc_gains(&plant.a, &plant.b, &q, &r).unwrap();
+    let laws = [
+        (0, Compensation::None, Predictor::Trapezoid),
+        (30, Compensation::None, Predictor::Trapezoid),
+        (30, Compensation::Predictive, Predictor::Trapezoid),
+        (30, Compensation::Predictive, Predictor::Zoh),
+    ];
+    // The counter is live: a heap allocation is seen.
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    drop(std::hint::black_box(vec![1u8; 16]));
+    assert!(ALLOCATIONS.load(Ordering::SeqCst) > before, "counting allocator is not installed");
+    let mut checked = 0;
+    for algorithm in [Algorithm::Olc, Algorithm::Molc] {
+        let gains = match algorithm {
+            Algorithm::Olc => Gains::Olc(&olc),
+            Algorithm::Molc => Gains::Molc(&molc),
+        };
+        for (delay_steps, compensation, predictor) in laws {
+            let law = Law { algorithm, delay_steps, compensation, predictor };
+            let mut controller = Controller::new(&ss, &plant, gains, law).unwrap();
+            let mut z = [0.0; 6];
+            let before = ALLOCATIONS.load(Ordering::SeqCst);
+            let mut sum = 0.0;
+            for step in 0..20_000 {
+                let d = ((step as f64) * 0.37).sin();
+                z[step % 6] = 1e-3 * d;
+                sum += controller.step(&z, d)[0];
+            }
+            let after = ALLOCATIONS.load(Ordering::SeqCst);
+            assert!(sum.is_finite());
+            assert_eq!(after - before, 0, "{law:?} allocated {} times in 20000 steps", after - before);
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 8);
+}

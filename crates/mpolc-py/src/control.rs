@@ -1,0 +1,405 @@
+//! Riccati solutions, gains and the real-time `mpolc.Controller`.
+
+use mpolc_core::controller::{Algorithm, Compensation, Controller, Gains, Law};
+use mpolc_core::discretize::{Discrete, discretize};
+use mpolc_core::gains::{MolcGains, OlcGains, molc_gains as core_molc_gains, olc_gains};
+use mpolc_core::linalg::block2;
+use mpolc_core::model::{Model, StateSpace};
+use mpolc_core::predictor::Predictor;
+use mpolc_core::riccati;
+use nalgebra::DMatrix;
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
+use serde::Deserialize;
+use serde::de::value::{Error as DeError, StrDeserializer};
+
+use crate::convert::{check_finite, matrix, matrix_or_scalar, to_numpy1, to_numpy2, vector};
+use crate::errors::{Error, Result};
+use crate::model::{PyModel, Triple};
+
+/// Largest delay accepted, in control steps: the predictor stores L matrix powers and
+/// the delay line L forces, so absurd values would exhaust memory.
+pub(crate) const MAX_DELAY_STEPS: i64 = 100_000;
+
+type Four<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+
+/// A name as the config spells it (`olc`, `predictive`, `zoh`, …), parsed by the core's
+/// own serde names so the two can never disagree.
+fn parse_name<'de, T: Deserialize<'de>>(what: &str, name: &'de str) -> Result<T> {
+    T::deserialize(StrDeserializer::<DeError>::new(name)).map_err(|e| Error::value(format!("{what}: {e}")))
+}
+
+/// Fails unless the design matrices fit together: A square (2n×2n), B with 2n rows,
+/// Q of A's shape and R n_c×n_c. (The MOLC construction assembles block matrices from
+/// them before its Riccati equation could report a shape.)
+fn check_design_shapes(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<()> {
+    let n = a.nrows();
+    let m = b.ncols();
+    for (name, mat, rows, cols) in [("A", a, n, n), ("B", b, n, m), ("Q", q, n, n), ("R", r, m, m)] {
+        if mat.shape() != (rows, cols) {
+            return Err(Error::shape(format!(
+                "{name}: expected {rows}×{cols}, found {}×{}",
+                mat.nrows(),
+                mat.ncols()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The stabilizing solution P of the discrete algebraic Riccati equation of Eq. (10),
+/// AᵀPA − P − AᵀPB(R + BᵀPB)⁻¹BᵀPA + Q = 0 (the equation of
+/// `scipy.linalg.solve_discrete_are(a, b, q, r)`).
+///
+/// Args:
+///     a: A, n×n (discrete state matrix, dimensionless).
+///     b: B, n×m (discrete input matrix, state units per unit input).
+///     q: Q, n×n, symmetric positive semidefinite (state weight).
+///     r: R, m×m symmetric positive definite, or a scalar when m = 1 (input weight).
+///
+/// Returns:
+///     (P, residual): P (n×n, symmetric) and the relative residual
+///     ‖AᵀPA − P − AᵀPB(R + BᵀPB)⁻¹BᵀPA + Q‖_F / ‖P‖_F (≤ 1e-8 when accepted).
+///
+/// Raises:
+///     ShapeError, MpolcError (non-finite input, Q not PSD, R not PD),
+///     NotStabilizableError, NotDetectableError, ConvergenceError.
+#[pyfunction]
+pub(crate) fn dare<'py>(
+    py: Python<'py>,
+    a: &Bound<'py, PyAny>,
+    b: &Bound<'py, PyAny>,
+    q: &Bound<'py, PyAny>,
+    r: &Bound<'py, PyAny>,
+) -> Result<(Bound<'py, PyArray2<f64>>, f64)> {
+    let (a, b, q, r) = (matrix(a, "A")?, matrix(b, "B")?, matrix(q, "Q")?, matrix_or_scalar(r, "R")?);
+    let solution = py.detach(|| riccati::dare(&a, &b, &q, &r))?;
+    Ok((to_numpy2(py, &solution.p), solution.residual))
+}
+
+/// The OLC gain K_ss of Eq. (11)–(12), u_k = −K_ss z_k, with
+/// K_ss = (R + BᵀPB)⁻¹BᵀPA and P the solution of Eq. (10).
+///
+/// Args:
+///     a, b: the discrete plant (2n×2n, 2n×n_c), e.g. from `Model.discretize(dt)`.
+///     q: Q, 2n×2n state weight (e.g. diag(K, M)).
+///     r: R, n_c×n_c control weight, or a scalar for one actuator.
+///
+/// Returns:
+///     K_ss, n_c×2n (control input per m of displacement and per m/s of velocity).
+///
+/// Raises:
+///     as `dare`; the message starts with "OLC gain (Eq. 10-12)".
+#[pyfunction]
+pub(crate) fn olc_gain<'py>(
+    py: Python<'py>,
+    a: &Bound<'py, PyAny>,
+    b: &Bound<'py, PyAny>,
+    q: &Bound<'py, PyAny>,
+    r: &Bound<'py, PyAny>,
+) -> Result<Bound<'py, PyArray2<f64>>> {
+    let (a, b, q, r) = (matrix(a, "A")?, matrix(b, "B")?, matrix(q, "Q")?, matrix_or_scalar(r, "R")?);
+    let gains = py.detach(|| olc_gains(&a, &b, &q, &r))?;
+    Ok(to_numpy2(py, &gains.kss))
+}
+
+/// The MOLC gains of Eq. (18)–(31): Δu_k = −K₁ z_k − K₂ y_k with y_k = B u_k + E d_k,
+/// i.e. u_k = u_{k−1} − G₂ z_k − G₁ z_{k−1} with G₁ = K₁ − K₂A and G₂ = K₂.
+///
+/// Args:
+///     a, b: the discrete plant (2n×2n, 2n×n_c).
+///     q: Q, 2n×2n state weight.
+///     r: R, n_c×n_c weight on the force increment Δu, or a scalar for one actuator.
+///
+/// Returns:
+///     (K1, K2, G1, G2), each n_c×2n.
+///
+/// Raises:
+///     as `dare`; the message starts with "MOLC gains".
+#[pyfunction]
+pub(crate) fn molc_gains<'py>(
+    py: Python<'py>,
+    a: &Bound<'py, PyAny>,
+    b: &Bound<'py, PyAny>,
+    q: &Bound<'py, PyAny>,
+    r: &Bound<'py, PyAny>,
+) -> Result<Four<'py>> {
+    let (a, b, q, r) = (matrix(a, "A")?, matrix(b, "B")?, matrix(q, "Q")?, matrix_or_scalar(r, "R")?);
+    check_design_shapes(&a, &b, &q, &r)?;
+    let g = py.detach(|| core_molc_gains(&a, &b, &q, &r))?;
+    Ok((to_numpy2(py, &g.k1), to_numpy2(py, &g.k2), to_numpy2(py, &g.g1), to_numpy2(py, &g.g2)))
+}
+
+/// Gains a controller owns.
+pub(crate) enum DesignGains {
+    Olc(OlcGains),
+    Molc(MolcGains),
+}
+
+/// A controller and everything it was designed from.
+///
+/// Real-time controller of one control law: ideal OLC (Eq. 11) or MOLC (Eq. 31),
+/// delayed (Eq. 32–35) or predictive POLC / MPOLC (Eq. 41–45). It runs the same Rust
+/// code as `mpolc run`: `step` is `mpolc_core::controller::Controller::step`.
+///
+/// Args:
+///     model: the structure (`Model`).
+///     dt: control (sampling) step Δt (s); the plant is discretized with it.
+///     algorithm: "olc" or "molc".
+///     delay_steps: delay L in control steps (τ = L·Δt): the force computed from z_k is
+///         applied at step k + L; 0 for the ideal law.
+///     compensation: "none" (apply the delayed law as is) or "predictive" (predict the
+///         state L steps ahead); ignored when delay_steps = 0.
+///     predictor: "trapezoid" (the paper's Eq. 41–45) or "zoh" (exact for the ZOH
+///         plant); used only with predictive compensation and L ≥ 1.
+///     state_weight: Q, 2n×2n; None or "energy" for Q = diag(K, M) (Table 1).
+///     control_weight: R, n_c×n_c, or a scalar for one actuator (for MOLC, the weight on
+///         the force increment Δu).
+///
+/// Raises:
+///     MpolcError: an unknown name, a bad dt or delay, Q not PSD, R not PD.
+///     ShapeError: Q or R of the wrong shape.
+///     NotStabilizableError, NotDetectableError, ConvergenceError: no stabilizing gain.
+#[pyclass(module = "mpolc", name = "Controller")]
+pub(crate) struct PyController {
+    pub(crate) inner: Controller,
+    model: Model,
+    continuous: StateSpace,
+    pub(crate) discrete: Discrete,
+    gains: DesignGains,
+    q: DMatrix<f64>,
+    r: DMatrix<f64>,
+}
+
+impl PyController {
+    /// Designs a controller exactly as `mpolc_core::suite::Design` does for a study:
+    /// the model's continuous state space, its ZOH discretisation with `dt`, the gains of
+    /// the law's algorithm from (A, B, Q, R), then `Controller::new`. Releases the GIL.
+    pub(crate) fn design(py: Python<'_>, model: Model, dt: f64, law: Law, q: DMatrix<f64>, r: DMatrix<f64>) -> Result<Self> {
+        let states = 2 * model.dofs();
+        let nc = model.actuators();
+        for (name, w, size) in [("state_weight", &q, states), ("control_weight", &r, nc)] {
+            if w.shape() != (size, size) {
+                return Err(Error::shape(format!("{name}: expected {size}×{size}, found {}×{}", w.nrows(), w.ncols())));
+            }
+        }
+        py.detach(move || {
+            let continuous = model.state_space();
+            let discrete = discretize(&continuous, dt)?;
+            let gains = match law.algorithm {
+                Algorithm::Olc => DesignGains::Olc(olc_gains(&discrete.a, &discrete.b, &q, &r)?),
+                Algorithm::Molc => DesignGains::Molc(core_molc_gains(&discrete.a, &discrete.b, &q, &r)?),
+            };
+            let gains_ref = match &gains {
+                DesignGains::Olc(g) => Gains::Olc(g),
+                DesignGains::Molc(g) => Gains::Molc(g),
+            };
+            let inner = Controller::new(&continuous, &discrete, gains_ref, law)?;
+            Ok(Self { inner, model, continuous, discrete, gains, q, r })
+        })
+    }
+}
+
+/// The law named by the Python arguments.
+pub(crate) fn law(algorithm: &str, delay_steps: i64, compensation: &str, predictor: &str) -> Result<Law> {
+    let algorithm: Algorithm = parse_name("algorithm", algorithm)?;
+    let compensation: Compensation = parse_name("compensation", compensation)?;
+    let predictor: Predictor = parse_name("predictor", predictor)?;
+    if !(0..=MAX_DELAY_STEPS).contains(&delay_steps) {
+        return Err(Error::value(format!(
+            "delay_steps: must be a whole number of steps from 0 to {MAX_DELAY_STEPS}, got {delay_steps}"
+        )));
+    }
+    Ok(Law { algorithm, delay_steps: delay_steps as usize, compensation, predictor })
+}
+
+/// Q = diag(K, M), the "energy" state weight of Table 1 (as `state-weight = "energy"`).
+pub(crate) fn energy_weight(model: &Model) -> DMatrix<f64> {
+    let zeros = DMatrix::zeros(model.dofs(), model.dofs());
+    block2(model.stiffness(), &zeros, &zeros, model.mass())
+}
+
+fn state_weight(model: &Model, w: Option<&Bound<'_, PyAny>>) -> Result<DMatrix<f64>> {
+    match w {
+        None => Ok(energy_weight(model)),
+        Some(w) if w.is_instance_of::<PyString>() => match w.extract::<String>()?.as_str() {
+            "energy" => Ok(energy_weight(model)),
+            other => Err(Error::value(format!("state_weight: expected \"energy\" or a 2n×2n array, got {other:?}"))),
+        },
+        Some(w) => matrix(w, "state_weight"),
+    }
+}
+
+#[pymethods]
+impl PyController {
+    #[new]
+    #[pyo3(signature = (
+        model, dt, *, algorithm = "olc", delay_steps = 0, compensation = "none", predictor = "trapezoid",
+        state_weight = None, control_weight
+    ))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        model: PyRef<'_, PyModel>,
+        dt: f64,
+        algorithm: &str,
+        delay_steps: i64,
+        compensation: &str,
+        predictor: &str,
+        state_weight: Option<&Bound<'_, PyAny>>,
+        control_weight: &Bound<'_, PyAny>,
+    ) -> Result<Self> {
+        let law = law(algorithm, delay_steps, compensation, predictor)?;
+        let q = self::state_weight(&model.inner, state_weight)?;
+        let r = matrix_or_scalar(control_weight, "control_weight")?;
+        Self::design(py, model.inner.clone(), dt, law, q, r)
+    }
+
+    /// One control step at step m: takes the measured state z_m and ground acceleration
+    /// d_m, computes u_{m+L} (stored in the delay line) and returns u_m, the control
+    /// input to apply during step m.
+    ///
+    /// Args:
+    ///     z: the state z_m, 2n values: floor displacements relative to the ground (m),
+    ///         then floor velocities (m/s).
+    ///     ground_acc: the measured ground acceleration d_m (m/s²).
+    ///
+    /// Returns:
+    ///     u_m, a new array of n_c control inputs (units of B₁'s columns; for the tendon,
+    ///     m of actuator displacement; `force = u · max|B₁[:, j]|` in N).
+    ///
+    /// Raises:
+    ///     ShapeError: z does not hold 2n values.
+    ///     MpolcError: z or ground_acc is not finite.
+    fn step<'py>(&mut self, py: Python<'py>, z: &Bound<'py, PyAny>, ground_acc: f64) -> Result<Bound<'py, PyArray1<f64>>> {
+        let z = vector(z, "z")?;
+        let states = self.inner.states();
+        if z.len() != states {
+            return Err(Error::shape(format!(
+                "z: expected {states} states (2n: displacements in m, then velocities in m/s), got {}",
+                z.len()
+            )));
+        }
+        check_finite(&z, "z")?;
+        if !ground_acc.is_finite() {
+            return Err(Error::value(format!("ground_acc: must be a finite number of m/s², got {ground_acc}")));
+        }
+        Ok(to_numpy1(py, self.inner.step(&z, ground_acc)))
+    }
+
+    /// Back to the state before the first step: empties the delay line and forgets the
+    /// previous prediction and force.
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    /// "olc" or "molc".
+    #[getter]
+    fn algorithm(&self) -> &'static str {
+        self.inner.law().algorithm.as_str()
+    }
+
+    /// Delay L (control steps).
+    #[getter]
+    fn delay_steps(&self) -> usize {
+        self.inner.law().delay_steps
+    }
+
+    /// "none" or "predictive".
+    #[getter]
+    fn compensation(&self) -> &'static str {
+        self.inner.law().compensation.as_str()
+    }
+
+    /// The predictor in effect ("trapezoid" or "zoh"), None when the law predicts
+    /// nothing (no compensation, or L = 0).
+    #[getter]
+    fn predictor(&self) -> Option<&'static str> {
+        self.inner.law().effective_predictor().map(Predictor::as_str)
+    }
+
+    /// Control step Δt (s).
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.discrete.dt
+    }
+
+    /// Number of states 2n that `step` expects.
+    #[getter]
+    fn states(&self) -> usize {
+        self.inner.states()
+    }
+
+    /// Number of control inputs n_c that `step` returns.
+    #[getter]
+    fn actuators(&self) -> usize {
+        self.inner.actuators()
+    }
+
+    /// The model the controller was designed for.
+    #[getter]
+    fn model(&self) -> PyModel {
+        PyModel { inner: self.model.clone() }
+    }
+
+    /// Q, 2n×2n (a new array).
+    #[getter]
+    fn state_weight<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        to_numpy2(py, &self.q)
+    }
+
+    /// R, n_c×n_c (a new array).
+    #[getter]
+    fn control_weight<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        to_numpy2(py, &self.r)
+    }
+
+    /// The discrete plant (A, B, E) the controller was designed on (Eq. 5–6).
+    #[getter]
+    fn plant<'py>(&self, py: Python<'py>) -> Triple<'py> {
+        (to_numpy2(py, &self.discrete.a), to_numpy2(py, &self.discrete.b), to_numpy2(py, &self.discrete.e))
+    }
+
+    /// The continuous plant (Ac, Bc, Ec) of Eq. (3).
+    #[getter]
+    fn continuous<'py>(&self, py: Python<'py>) -> Triple<'py> {
+        (to_numpy2(py, &self.continuous.a), to_numpy2(py, &self.continuous.b), to_numpy2(py, &self.continuous.e))
+    }
+
+    /// The gains: {"Kss", "P", "dare_residual"} for OLC, {"K1", "K2", "G1", "G2",
+    /// "P_molc_zu", "molc_dare_residual"} for MOLC (the keys of `mpolc gains`).
+    #[getter]
+    fn gains<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        match &self.gains {
+            DesignGains::Olc(g) => {
+                d.set_item("Kss", to_numpy2(py, &g.kss))?;
+                d.set_item("P", to_numpy2(py, &g.dare.p))?;
+                d.set_item("dare_residual", g.dare.residual)?;
+            }
+            DesignGains::Molc(g) => {
+                d.set_item("K1", to_numpy2(py, &g.k1))?;
+                d.set_item("K2", to_numpy2(py, &g.k2))?;
+                d.set_item("G1", to_numpy2(py, &g.g1))?;
+                d.set_item("G2", to_numpy2(py, &g.g2))?;
+                d.set_item("P_molc_zu", to_numpy2(py, &g.dare.p))?;
+                d.set_item("molc_dare_residual", g.dare.residual)?;
+            }
+        }
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        let law = self.inner.law();
+        let predictor = law.effective_predictor().map_or_else(|| "None".to_owned(), |p| format!("'{}'", p.as_str()));
+        format!(
+            "Controller(algorithm='{}', delay_steps={}, compensation='{}', predictor={}, dt={})",
+            law.algorithm.as_str(),
+            law.delay_steps,
+            law.compensation.as_str(),
+            predictor,
+            self.discrete.dt
+        )
+    }
+}

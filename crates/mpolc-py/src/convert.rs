@@ -1,0 +1,91 @@
+//! numpy ⇄ nalgebra conversions. Inputs are anything `numpy.asarray(x, dtype=float64)`
+//! accepts (arrays of any memory order and dtype castable to float64, lists, scalars);
+//! outputs are new, C-ordered float64 arrays that own their data.
+
+use nalgebra::DMatrix;
+use numpy::ndarray::{Array2, ArrayViewD};
+use numpy::prelude::*;
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn};
+use pyo3::prelude::*;
+
+use crate::errors::{Error, Result};
+
+/// Reads `obj` as a float64 array of any dimension; `name` is used in messages.
+fn array<'py>(obj: &Bound<'py, PyAny>, name: &str) -> Result<PyArrayLikeDyn<'py, f64, AllowTypeChange>> {
+    obj.extract::<PyArrayLikeDyn<'py, f64, AllowTypeChange>>()
+        .map_err(|e| Error::value(format!("{name}: cannot be read as an array of float64 ({e})")))
+}
+
+fn describe(view: &ArrayViewD<'_, f64>) -> String {
+    format!("a {}-D array of shape {:?}", view.ndim(), view.shape())
+}
+
+fn from_view2(view: &ArrayViewD<'_, f64>) -> DMatrix<f64> {
+    let (rows, cols) = (view.shape()[0], view.shape()[1]);
+    DMatrix::from_fn(rows, cols, |i, j| view[[i, j]])
+}
+
+/// A 2-D array as a matrix.
+pub(crate) fn matrix(obj: &Bound<'_, PyAny>, name: &str) -> Result<DMatrix<f64>> {
+    let arr = array(obj, name)?;
+    let view = arr.as_array();
+    if view.ndim() != 2 {
+        return Err(Error::shape(format!("{name}: expected a 2-D array, got {}", describe(&view))));
+    }
+    Ok(from_view2(&view))
+}
+
+/// A 2-D array, or a 1-D array taken as one column (n×1).
+pub(crate) fn matrix_or_column(obj: &Bound<'_, PyAny>, name: &str) -> Result<DMatrix<f64>> {
+    let arr = array(obj, name)?;
+    let view = arr.as_array();
+    match view.ndim() {
+        1 => Ok(DMatrix::from_iterator(view.len(), 1, view.iter().copied())),
+        2 => Ok(from_view2(&view)),
+        _ => Err(Error::shape(format!("{name}: expected a 1-D or 2-D array, got {}", describe(&view)))),
+    }
+}
+
+/// A 2-D array, or a scalar taken as a 1×1 matrix (a weight for one actuator).
+pub(crate) fn matrix_or_scalar(obj: &Bound<'_, PyAny>, name: &str) -> Result<DMatrix<f64>> {
+    let arr = array(obj, name)?;
+    let view = arr.as_array();
+    match view.ndim() {
+        0 => Ok(DMatrix::from_element(1, 1, view.iter().copied().next().unwrap_or(f64::NAN))),
+        2 => Ok(from_view2(&view)),
+        _ => Err(Error::shape(format!("{name}: expected a scalar or a 2-D array, got {}", describe(&view)))),
+    }
+}
+
+/// A 1-D array as a vector.
+pub(crate) fn vector(obj: &Bound<'_, PyAny>, name: &str) -> Result<Vec<f64>> {
+    let arr = array(obj, name)?;
+    let view = arr.as_array();
+    if view.ndim() != 1 {
+        return Err(Error::shape(format!("{name}: expected a 1-D array, got {}", describe(&view))));
+    }
+    Ok(view.iter().copied().collect())
+}
+
+/// Fails with an [`crate::errors::MpolcError`] naming the first non-finite entry.
+pub(crate) fn check_finite(values: &[f64], name: &str) -> Result<()> {
+    match values.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(Error::value(format!("{name}: entry {i} is not finite ({})", values[i]))),
+        None => Ok(()),
+    }
+}
+
+/// A new C-ordered numpy copy of a matrix.
+pub(crate) fn to_numpy2<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
+    Array2::from_shape_fn(m.shape(), |(i, j)| m[(i, j)]).into_pyarray(py)
+}
+
+/// A new numpy array of `rows` × `cols` from row-major data.
+pub(crate) fn rows_to_numpy2<'py>(py: Python<'py>, data: &[f64], rows: usize, cols: usize) -> Bound<'py, PyArray2<f64>> {
+    Array2::from_shape_vec((rows, cols), data.to_vec()).expect("row-major data of rows × cols").into_pyarray(py)
+}
+
+/// A new 1-D numpy copy of a slice.
+pub(crate) fn to_numpy1<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, v)
+}

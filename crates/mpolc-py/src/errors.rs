@@ -1,0 +1,231 @@
+//! The Python exception classes, and the one place where every error of `mpolc-core`
+//! is mapped to one of them.
+//!
+//! Each class is defined here once, derives from `ValueError` through `MpolcError`, and
+//! carries the message the CLI prints after `mpolc: error: ` (the error and its sources
+//! joined by `": "`, as anyhow's `{:#}` does).
+
+use std::error::Error as StdError;
+
+use mpolc_core::config::ConfigError;
+use mpolc_core::controller::ControllerError;
+use mpolc_core::discretize::DiscretizeError;
+use mpolc_core::gains::GainError;
+use mpolc_core::model::ModelError;
+use mpolc_core::predictor::PredictorError;
+use mpolc_core::record::RecordError;
+use mpolc_core::riccati::DareError;
+use mpolc_core::suite::SuiteError;
+use pyo3::exceptions::PyValueError;
+use pyo3::{PyErr, create_exception};
+
+create_exception!(
+    mpolc,
+    MpolcError,
+    PyValueError,
+    "Base class of every error raised by mpolc (a ValueError): bad input or a failed design."
+);
+create_exception!(mpolc, ShapeError, MpolcError, "An array has the wrong number of dimensions or the wrong size.");
+create_exception!(
+    mpolc,
+    ModelError,
+    MpolcError,
+    "The structural model is refused: a non-finite entry, M or K not symmetric, M not positive definite, K not positive semidefinite."
+);
+create_exception!(mpolc, ConfigError, MpolcError, "A study file (TOML) is unreadable or invalid; the message names the file and key.");
+create_exception!(mpolc, RecordError, MpolcError, "A ground-acceleration record is unreadable or malformed; the message names the file and line.");
+create_exception!(
+    mpolc,
+    NotStabilizableError,
+    MpolcError,
+    "(A, B) is not stabilizable: B cannot reach a mode with |lambda| >= 1, so the DARE has no stabilizing solution."
+);
+create_exception!(
+    mpolc,
+    NotDetectableError,
+    MpolcError,
+    "(Q, A) is not detectable: the state weight Q does not see a mode with |lambda| >= 1."
+);
+create_exception!(mpolc, ConvergenceError, MpolcError, "An iteration (the DARE doubling or the Riccati recursion) did not converge.");
+
+/// Which Python class an error becomes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Kind {
+    Base,
+    Shape,
+    Model,
+    Config,
+    Record,
+    NotStabilizable,
+    NotDetectable,
+    Convergence,
+}
+
+impl Kind {
+    fn new_err(self, message: String) -> PyErr {
+        match self {
+            Self::Base => MpolcError::new_err(message),
+            Self::Shape => ShapeError::new_err(message),
+            Self::Model => ModelError::new_err(message),
+            Self::Config => ConfigError::new_err(message),
+            Self::Record => RecordError::new_err(message),
+            Self::NotStabilizable => NotStabilizableError::new_err(message),
+            Self::NotDetectable => NotDetectableError::new_err(message),
+            Self::Convergence => ConvergenceError::new_err(message),
+        }
+    }
+}
+
+/// A core error with its Python class. Every match below is exhaustive (no `_` arm), so a
+/// variant added to the core fails to compile here until it is classified.
+pub(crate) trait Classify: StdError {
+    fn kind(&self) -> Kind;
+}
+
+impl Classify for ModelError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::Empty | Self::Shape { .. } => Kind::Shape,
+            Self::NonFinite { .. }
+            | Self::NotSymmetric { .. }
+            | Self::MassNotPositiveDefinite { .. }
+            | Self::StiffnessNotPositiveSemidefinite { .. } => Kind::Model,
+        }
+    }
+}
+
+impl Classify for DiscretizeError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::BadTimeStep { .. } | Self::NonFinite => Kind::Base,
+        }
+    }
+}
+
+impl Classify for DareError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::Shape { .. } => Kind::Shape,
+            Self::NonFinite { .. } | Self::StateWeightNotPsd { .. } | Self::ControlWeightNotPd { .. } => Kind::Base,
+            Self::NotStabilizable { .. } => Kind::NotStabilizable,
+            Self::NotDetectable { .. } => Kind::NotDetectable,
+            Self::NoConvergence { .. } => Kind::Convergence,
+        }
+    }
+}
+
+impl Classify for GainError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::Olc(e) | Self::Molc(e) => e.kind(),
+            Self::SingularDisturbanceEquation => Kind::Base,
+            Self::RecursionNoConvergence { .. } => Kind::Convergence,
+        }
+    }
+}
+
+impl Classify for PredictorError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::Singular => Kind::Base,
+        }
+    }
+}
+
+impl Classify for ControllerError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::AlgorithmMismatch { .. } => Kind::Base,
+            Self::Predictor(e) => e.kind(),
+        }
+    }
+}
+
+impl Classify for SuiteError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::Discretize(e) => e.kind(),
+            Self::Gains(e) => e.kind(),
+            Self::Controller(e) => e.kind(),
+        }
+    }
+}
+
+impl Classify for ConfigError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::Io { .. } | Self::Parse { .. } | Self::Invalid { .. } => Kind::Config,
+        }
+    }
+}
+
+impl Classify for RecordError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::Io { .. }
+            | Self::MissingDt { .. }
+            | Self::BadAt2Header { .. }
+            | Self::BadDt { .. }
+            | Self::BadValue { .. }
+            | Self::NonFinite { .. }
+            | Self::Empty { .. }
+            | Self::CountMismatch { .. } => Kind::Record,
+        }
+    }
+}
+
+/// The error and its sources joined by `": "`: the text the CLI prints (anyhow's `{:#}`).
+pub(crate) fn chain_message(e: &dyn StdError) -> String {
+    let mut message = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        message.push_str(": ");
+        message.push_str(&s.to_string());
+        source = s.source();
+    }
+    message
+}
+
+/// An error on its way to Python. `?` turns any core error into one (with its class and
+/// the CLI's message) and so is a [`PyErr`].
+#[derive(Debug)]
+pub(crate) struct Error(PyErr);
+
+impl From<PyErr> for Error {
+    fn from(e: PyErr) -> Self {
+        Self(e)
+    }
+}
+
+impl<E: Classify> From<E> for Error {
+    fn from(e: E) -> Self {
+        Self(e.kind().new_err(chain_message(&e)))
+    }
+}
+
+impl From<Error> for PyErr {
+    fn from(e: Error) -> Self {
+        e.0
+    }
+}
+
+impl Error {
+    /// A core error whose message gets `context: ` in front, as the CLI's
+    /// `with_context(|| path)` does.
+    pub(crate) fn with_context<E: Classify>(context: &str, e: E) -> Self {
+        Self(e.kind().new_err(format!("{context}: {}", chain_message(&e))))
+    }
+
+    /// A [`ShapeError`] raised by the binding's own checks.
+    pub(crate) fn shape(message: String) -> Self {
+        Self(ShapeError::new_err(message))
+    }
+
+    /// An [`MpolcError`] raised by the binding's own checks.
+    pub(crate) fn value(message: String) -> Self {
+        Self(MpolcError::new_err(message))
+    }
+}
+
+/// Result of the binding's functions.
+pub(crate) type Result<T> = std::result::Result<T, Error>;

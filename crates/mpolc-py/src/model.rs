@@ -1,0 +1,231 @@
+//! `mpolc.Model`: the structure of Eq. (1) and its state spaces, Eq. (2)–(6).
+
+use std::path::PathBuf;
+
+use mpolc_core::config::Study;
+use mpolc_core::discretize::discretize;
+use mpolc_core::model::Model;
+use nalgebra::DMatrix;
+use numpy::{PyArray1, PyArray2};
+use pyo3::exceptions::PyImportError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::{matrix, matrix_or_column, to_numpy1, to_numpy2};
+use crate::errors::Result;
+
+/// (A, B, E) as new numpy arrays.
+pub(crate) type Triple<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+
+/// Structure of Eq. (1), M Ẍ + C Ẋ + K X = E₁ ẍ_g + B₁ u, in SI units.
+///
+/// Args:
+///     mass: M, n×n, symmetric positive definite (kg).
+///     stiffness: K, n×n, symmetric positive semidefinite (N/m).
+///     damping: C, n×n (N·s/m).
+///     control_location: B₁, n×n_c (N per unit of control input; for a tendon actuator
+///         N per m of actuator displacement). A 1-D array is one column.
+///     load_location: E₁, n×1 (N per m/s² of ground acceleration, e.g. −M·1).
+///         A 1-D array is one column.
+///
+/// Arrays may be numpy arrays of any memory order and any dtype castable to float64, or
+/// nested lists. The state is z = [X; Ẋ]: displacements relative to the ground (m), then
+/// velocities (m/s).
+///
+/// Raises:
+///     ShapeError: a matrix has the wrong shape.
+///     ModelError: a non-finite entry, M or K not symmetric, M not positive definite,
+///         K not positive semidefinite.
+#[pyclass(frozen, module = "mpolc", name = "Model")]
+pub(crate) struct PyModel {
+    pub(crate) inner: Model,
+}
+
+#[pymethods]
+impl PyModel {
+    #[new]
+    #[pyo3(signature = (mass, stiffness, damping, control_location, load_location))]
+    fn new(
+        mass: &Bound<'_, PyAny>,
+        stiffness: &Bound<'_, PyAny>,
+        damping: &Bound<'_, PyAny>,
+        control_location: &Bound<'_, PyAny>,
+        load_location: &Bound<'_, PyAny>,
+    ) -> Result<Self> {
+        let inner = Model::new(
+            matrix(mass, "mass")?,
+            matrix(damping, "damping")?,
+            matrix(stiffness, "stiffness")?,
+            matrix_or_column(control_location, "control_location")?,
+            matrix_or_column(load_location, "load_location")?,
+        )?;
+        Ok(Self { inner })
+    }
+
+    /// The `[model]` of a study file (TOML, as read by `mpolc run`), in SI units. The
+    /// whole study is validated, records included, exactly as the CLI does.
+    ///
+    /// Raises:
+    ///     ConfigError: the file is unreadable or invalid (the message names the key).
+    #[staticmethod]
+    fn from_config(py: Python<'_>, path: PathBuf) -> Result<Self> {
+        let study = py.detach(|| Study::load(&path))?;
+        Ok(Self { inner: study.model })
+    }
+
+    /// Natural frequencies of the uncontrolled structure, ascending (Hz).
+    #[getter]
+    fn frequencies_hz<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let f: Vec<f64> = self.inner.modes().iter().map(|m| m.frequency_hz).collect();
+        to_numpy1(py, &f)
+    }
+
+    /// Damping ratios of the modes, in the order of `frequencies_hz` (fraction, not %).
+    #[getter]
+    fn damping_ratios<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let z: Vec<f64> = self.inner.modes().iter().map(|m| m.damping_ratio).collect();
+        to_numpy1(py, &z)
+    }
+
+    /// Number of degrees of freedom n (floors).
+    #[getter]
+    fn dofs(&self) -> usize {
+        self.inner.dofs()
+    }
+
+    /// Number of actuators n_c.
+    #[getter]
+    fn actuators(&self) -> usize {
+        self.inner.actuators()
+    }
+
+    /// M, n×n (kg); a new array.
+    #[getter]
+    fn mass<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        to_numpy2(py, self.inner.mass())
+    }
+
+    /// K, n×n (N/m); a new array.
+    #[getter]
+    fn stiffness<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        to_numpy2(py, self.inner.stiffness())
+    }
+
+    /// C, n×n (N·s/m); a new array.
+    #[getter]
+    fn damping<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        to_numpy2(py, self.inner.damping())
+    }
+
+    /// B₁, n×n_c (N per unit control); a new array.
+    #[getter]
+    fn control_location<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        to_numpy2(py, self.inner.control_location())
+    }
+
+    /// E₁, n×1 (N per m/s² of ground acceleration); a new array.
+    #[getter]
+    fn load_location<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        to_numpy2(py, self.inner.load_location())
+    }
+
+    /// Continuous state space of Eq. (3), ż = Ac z + Bc u + Ec ẍ_g:
+    /// Ac = [[0, I], [−M⁻¹K, −M⁻¹C]] (2n×2n, 1/s), Bc = [0; M⁻¹B₁] (2n×n_c),
+    /// Ec = [0; M⁻¹E₁] (2n×1, per m/s²).
+    fn continuous<'py>(&self, py: Python<'py>) -> Triple<'py> {
+        let ss = self.inner.state_space();
+        (to_numpy2(py, &ss.a), to_numpy2(py, &ss.b), to_numpy2(py, &ss.e))
+    }
+
+    /// Zero-order-hold discretisation of Eq. (4)–(6) with step `dt` (s):
+    /// z_{k+1} = A z_k + B u_k + E d_k with A = e^{Ac·dt}, B = ∫₀^dt e^{Ac·s} ds Bc and
+    /// E = A Ec dt (the ground acceleration d_k in m/s² taken as a pulse, Eq. 6).
+    ///
+    /// Raises:
+    ///     MpolcError: `dt` is not a positive finite number of seconds.
+    fn discretize<'py>(&self, py: Python<'py>, dt: f64) -> Result<Triple<'py>> {
+        let ss = self.inner.state_space();
+        let d = py.detach(|| discretize(&ss, dt))?;
+        Ok((to_numpy2(py, &d.a), to_numpy2(py, &d.b), to_numpy2(py, &d.e)))
+    }
+
+    /// The plant as a python-control `StateSpace` (needs the optional dependency
+    /// `control`: `pip install 'mpolc[control]'`). Inputs are the control inputs
+    /// u1…u_nc then the ground acceleration `ground_acc` (m/s²); outputs are the full
+    /// state (x1…xn in m, v1…vn in m/s), so C = I and D = 0. With `dt` (s) the
+    /// discrete (A, [B, E]) of `discretize(dt)` is returned with that time step,
+    /// otherwise the continuous (Ac, [Bc, Ec]).
+    ///
+    /// Raises:
+    ///     ImportError: python-control is not installed.
+    ///     MpolcError: `dt` is not a positive finite number of seconds.
+    #[pyo3(signature = (dt=None))]
+    fn to_statespace<'py>(&self, py: Python<'py>, dt: Option<f64>) -> Result<Bound<'py, PyAny>> {
+        let control = py.import("control").map_err(|e| {
+            if e.is_instance_of::<PyImportError>(py) {
+                let err = PyImportError::new_err(
+                    "Model.to_statespace() needs python-control, which is not installed; \
+                     install it with `pip install control` or `pip install 'mpolc[control]'`",
+                );
+                err.set_cause(py, Some(e));
+                err
+            } else {
+                e
+            }
+        })?;
+        let ss = self.inner.state_space();
+        let (a, b, e) = match dt {
+            Some(dt) => {
+                let d = py.detach(|| discretize(&ss, dt))?;
+                (d.a, d.b, d.e)
+            }
+            None => (ss.a, ss.b, ss.e),
+        };
+        let (states, nc) = b.shape();
+        let n = self.inner.dofs();
+        let inputs = DMatrix::from_fn(states, nc + 1, |i, j| if j < nc { b[(i, j)] } else { e[(i, 0)] });
+        let c = DMatrix::<f64>::identity(states, states);
+        let d = DMatrix::<f64>::zeros(states, nc + 1);
+        let kwargs = PyDict::new(py);
+        let input_names: Vec<String> = (1..=nc).map(|j| format!("u{j}")).chain(["ground_acc".to_owned()]).collect();
+        let state_names: Vec<String> = (1..=n).map(|i| format!("x{i}")).chain((1..=n).map(|i| format!("v{i}"))).collect();
+        kwargs.set_item("inputs", input_names)?;
+        kwargs.set_item("outputs", state_names.clone())?;
+        kwargs.set_item("states", state_names)?;
+        if let Some(dt) = dt {
+            kwargs.set_item("dt", dt)?;
+        }
+        let args = (to_numpy2(py, &a), to_numpy2(py, &inputs), to_numpy2(py, &c), to_numpy2(py, &d));
+        Ok(control.getattr("StateSpace")?.call(args, Some(&kwargs))?)
+    }
+
+    fn __repr__(&self) -> String {
+        let f: Vec<String> = self.inner.modes().iter().map(|m| format!("{:.4}", m.frequency_hz)).collect();
+        format!(
+            "Model(dofs={}, actuators={}, frequencies_hz=[{}])",
+            self.inner.dofs(),
+            self.inner.actuators(),
+            f.join(", ")
+        )
+    }
+}
+
+/// The 3-storey tendon-controlled structure of Table 1 of the paper (Chung et al.), in
+/// SI units: M = 981·I (kg); K = 100 × [[27417, −16416, 3691], [−16416, 30222, −16248],
+/// [3691, −16248, 13336]] (N/m, Table 1 gives N/cm); C = 100 × [[3.828, −0.573, 0.617],
+/// [−0.573, 4.569, −0.026], [0.617, −0.026, 4.375]] (N·s/m); one tendon actuator on the
+/// first floor, B₁ = [[4·k_c·cos 36°], [0], [0]] with k_c = 372100 N/m (N per m of
+/// actuator displacement); E₁ = −981·[1, 1, 1]ᵀ (kg). Its natural frequencies are
+/// 2.2367, 6.8044 and 11.4874 Hz. The paper's control weight for it is R = 4·k_c =
+/// 1488400 and its state weight Q = diag(K, M) (the `Controller` default).
+#[pyfunction]
+pub(crate) fn chung_tendon_3() -> Result<PyModel> {
+    let mass = DMatrix::from_diagonal_element(3, 3, 981.0);
+    let stiffness = DMatrix::from_row_slice(3, 3, &[27417.0, -16416.0, 3691.0, -16416.0, 30222.0, -16248.0, 3691.0, -16248.0, 13336.0])
+        * 100.0;
+    let damping = DMatrix::from_row_slice(3, 3, &[3.828, -0.573, 0.617, -0.573, 4.569, -0.026, 0.617, -0.026, 4.375]) * 100.0;
+    let kc = 372_100.0;
+    let control_location = DMatrix::from_column_slice(3, 1, &[4.0 * kc * 36f64.to_radians().cos(), 0.0, 0.0]);
+    let load_location = DMatrix::from_element(3, 1, -981.0);
+    Ok(PyModel { inner: Model::new(mass, damping, stiffness, control_location, load_location)? })
+}
