@@ -8,7 +8,12 @@ fn root() -> PathBuf {
 }
 
 fn mpolc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mpolc")).args(args).current_dir(root()).env_remove("MPOLC_RECORDS_DIR").output().unwrap()
+    Command::new(env!("CARGO_BIN_EXE_mpolc"))
+        .args(args)
+        .current_dir(root())
+        .env_remove("MPOLC_RECORDS_DIR")
+        .output()
+        .unwrap()
 }
 
 fn stderr(o: &Output) -> String {
@@ -33,7 +38,9 @@ fn run_json_has_the_documented_shape() {
     assert_eq!(results[0]["algorithm"], "none");
     assert_eq!(results[0]["kd_percent"], 0.0);
     for r in results {
-        for key in ["record", "algorithm", "delay_steps", "compensation", "predictor", "stable", "kd_percent", "ku_percent"] {
+        for key in
+            ["record", "algorithm", "delay_steps", "compensation", "predictor", "stable", "kd_percent", "ku_percent"]
+        {
             assert!(r.get(key).is_some(), "{key} missing in {r}");
         }
         for key in ["rms_top_displacement_m", "peak_top_displacement_m", "rms_control_force_n", "spectral_radius"] {

@@ -70,7 +70,7 @@ pub fn olc_gains(
 
 /// Steady-state gains of the augmented problem of Eq. (18)–(27), computed exactly.
 ///
-/// The augmented pair (Ã, B̃) of Eq. (20) has 2n uncontrollable modes at λ = 1 (y can
+/// The augmented pair (Ã, B̃) of Eq. (20) has 2n − n_c uncontrollable modes at λ = 1 (y can
 /// only move along range B), so its DARE has no stabilizing solution. Write instead
 /// y_k = B u_k + w with a constant w (Eq. 16 says y changes only through BΔu). Then
 /// ξ = (z, u) obeys ξ_{k+1} = A_ξ ξ_k + B_ξ Δu_k + D w with A_ξ = [[A, B], [0, I]],

@@ -60,24 +60,96 @@ fn bad_inputs_name_the_key() {
         (replaced("delays = [0, 10, 20, 30]", "delays = [0, -3]"), "control.delays[1]", "≥ 0, got -3"),
         (replaced("delays = [0, 10, 20, 30]", "delays = [0, 1000000]"), "control.delays[1]", "not shorter than record"),
         (replaced("delays = [0, 10, 20, 30]", "delays = [10, 10]"), "control.delays[1]", "listed twice"),
-        (replaced("algorithms = [\"olc\", \"molc\"]", "algorithms = [\"lqr\"]"), "control.algorithms[0]", "unknown variant `lqr`"),
-        (replaced("predictor = \"trapezoid\"", "predictor = \"euler\""), "control.predictor", "unknown variant `euler`"),
+        (
+            replaced("algorithms = [\"olc\", \"molc\"]", "algorithms = [\"lqr\"]"),
+            "control.algorithms[0]",
+            "unknown variant `lqr`",
+        ),
+        (
+            replaced("predictor = \"trapezoid\"", "predictor = \"euler\""),
+            "control.predictor",
+            "unknown variant `euler`",
+        ),
         (replaced("[0.0, 0.0, 981.0]]", "[0.0, 981.0]]"), "model.mass", "rows have different lengths"),
-        (replaced("[[981.0, 0.0, 0.0], [0.0, 981.0, 0.0], [0.0, 0.0, 981.0]]", "[[981.0, 0.0], [0.0, 981.0]]"), "model.damping", "expected a 2×2 matrix, found 3×3"),
-        (replaced("[[981.0, 0.0, 0.0], [0.0, 981.0, 0.0], [0.0, 0.0, 981.0]]", "[[981.0, 0.0, 0.0], [0.0, -981.0, 0.0], [0.0, 0.0, 981.0]]"), "model.mass", "not positive definite"),
-        (replaced("[[981.0, 0.0, 0.0], [0.0, 981.0, 0.0], [0.0, 0.0, 981.0]]", "[[981.0, 5.0, 0.0], [0.0, 981.0, 0.0], [0.0, 0.0, 981.0]]"), "model.mass", "not symmetric"),
+        (
+            replaced("[[981.0, 0.0, 0.0], [0.0, 981.0, 0.0], [0.0, 0.0, 981.0]]", "[[981.0, 0.0], [0.0, 981.0]]"),
+            "model.damping",
+            "expected a 2×2 matrix, found 3×3",
+        ),
+        (
+            replaced(
+                "[[981.0, 0.0, 0.0], [0.0, 981.0, 0.0], [0.0, 0.0, 981.0]]",
+                "[[981.0, 0.0, 0.0], [0.0, -981.0, 0.0], [0.0, 0.0, 981.0]]",
+            ),
+            "model.mass",
+            "not positive definite",
+        ),
+        (
+            replaced(
+                "[[981.0, 0.0, 0.0], [0.0, 981.0, 0.0], [0.0, 0.0, 981.0]]",
+                "[[981.0, 5.0, 0.0], [0.0, 981.0, 0.0], [0.0, 0.0, 981.0]]",
+            ),
+            "model.mass",
+            "not symmetric",
+        ),
         (replaced("[-1641600.0, 3022200.0", "[-1641601.0, 3022200.0"), "model.stiffness", "not symmetric"),
-        (replaced("[[2741700.0, -1641600.0, 369100.0]", "[[-2741700.0, -1641600.0, 369100.0]"), "model.stiffness", "not positive semidefinite"),
-        (replaced("load-location = [[-981.0], [-981.0], [-981.0]]", "load-location = [[-981.0], [-981.0]]"), "model.load-location", "expected a 3×1 matrix"),
-        (replaced("control-weight = [[1488400.0]]", "control-weight = [[1488400.0, 0.0]]"), "control.control-weight", "expected a 1×1 matrix"),
-        (replaced("control-weight = [[1488400.0]]", "control-weight = [[-1.0]]"), "control.control-weight", "R: not symmetric positive definite"),
+        (
+            replaced("[[2741700.0, -1641600.0, 369100.0]", "[[-2741700.0, -1641600.0, 369100.0]"),
+            "model.stiffness",
+            "not positive semidefinite",
+        ),
+        (
+            replaced("load-location = [[-981.0], [-981.0], [-981.0]]", "load-location = [[-981.0], [-981.0]]"),
+            "model.load-location",
+            "expected a 3×1 matrix",
+        ),
+        (
+            replaced("control-weight = [[1488400.0]]", "control-weight = [[1488400.0, 0.0]]"),
+            "control.control-weight",
+            "expected a 1×1 matrix",
+        ),
+        (
+            replaced("control-weight = [[1488400.0]]", "control-weight = [[-1.0]]"),
+            "control.control-weight",
+            "R: not symmetric positive definite",
+        ),
         (replaced("state-weight = \"energy\"", "state-weight = \"kinetic\""), "control.state-weight", "invalid value"),
-        (replaced("state-weight = \"energy\"", "state-weight = [[1.0]]"), "control.state-weight", "expected a 6×6 matrix"),
-        (replaced("state-weight = \"energy\"", "state-weight = [[-1.0, 0, 0, 0, 0, 0], [0, 1.0, 0, 0, 0, 0], [0, 0, 1.0, 0, 0, 0], [0, 0, 0, 1.0, 0, 0], [0, 0, 0, 0, 1.0, 0], [0, 0, 0, 0, 0, 1.0]]"), "control.state-weight", "Q: not symmetric positive semidefinite"),
-        (replaced("path = \"../data/earthquakes/elcentro_1940_rsn6_180.txt\"", "path = \"nowhere.txt\""), "record[0].path", "record not found"),
-        (replaced("path = \"../data/earthquakes/elcentro_1940_rsn6_180.txt\"", "path = \"../data\""), "record[0].path", "is a directory"),
-        (replaced("scale = 1.0", "scale = 1.0\n[[record]]\npath = \"../data/earthquakes/elcentro_1940_rsn6_180.txt\""), "record[1].name", "two records are named `elcentro_1940_rsn6_180`"),
-        (replaced("[control]", "[control.olc]\ncontrol-weight = [[-5.0]]\n[control]"), "control.olc.control-weight", "R: not symmetric positive definite"),
+        (
+            replaced("state-weight = \"energy\"", "state-weight = [[1.0]]"),
+            "control.state-weight",
+            "expected a 6×6 matrix",
+        ),
+        (
+            replaced(
+                "state-weight = \"energy\"",
+                "state-weight = [[-1.0, 0, 0, 0, 0, 0], [0, 1.0, 0, 0, 0, 0], [0, 0, 1.0, 0, 0, 0], [0, 0, 0, 1.0, 0, 0], [0, 0, 0, 0, 1.0, 0], [0, 0, 0, 0, 0, 1.0]]",
+            ),
+            "control.state-weight",
+            "Q: not symmetric positive semidefinite",
+        ),
+        (
+            replaced("path = \"../data/earthquakes/elcentro_1940_rsn6_180.txt\"", "path = \"nowhere.txt\""),
+            "record[0].path",
+            "record not found",
+        ),
+        (
+            replaced("path = \"../data/earthquakes/elcentro_1940_rsn6_180.txt\"", "path = \"../data\""),
+            "record[0].path",
+            "is a directory",
+        ),
+        (
+            replaced(
+                "scale = 1.0",
+                "scale = 1.0\n[[record]]\npath = \"../data/earthquakes/elcentro_1940_rsn6_180.txt\"",
+            ),
+            "record[1].name",
+            "two records are named `elcentro_1940_rsn6_180`",
+        ),
+        (
+            replaced("[control]", "[control.olc]\ncontrol-weight = [[-5.0]]\n[control]"),
+            "control.olc.control-weight",
+            "R: not symmetric positive definite",
+        ),
         (replaced("[control]\n", "[control]\n[control.x]\n"), "control.x", "unknown field `x`"),
     ];
     let mut failures = Vec::new();

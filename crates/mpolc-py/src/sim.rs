@@ -1,0 +1,435 @@
+//! Records, resampling and time-history simulation with the CLI's metrics.
+
+use std::path::PathBuf;
+
+use mpolc_core::controller::{Controller, Law};
+use mpolc_core::discretize::{DiscretizeError, discretize};
+use mpolc_core::metrics::{Metrics, actuator_force_factors, kd_percent, metrics};
+use mpolc_core::model::Model;
+use mpolc_core::predictor::Predictor;
+use mpolc_core::record::{read_record as core_read_record, resample as core_resample};
+use mpolc_core::simulate::{Outcome, Simulation, simulate as core_simulate};
+use mpolc_core::suite::{DIVERGENCE_FACTOR, RunResult};
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
+
+use crate::control::PyController;
+use crate::convert::{check_finite, rows_to_numpy2, to_numpy1, vector};
+use crate::errors::{Error, Result};
+use crate::model::PyModel;
+
+/// `json.loads(text)`.
+pub(crate) fn json_loads<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+/// Reads a ground-acceleration record: a PEER NGA `.AT2` file (by extension, values in
+/// g) or the plain format (`# dt_s: <seconds>` header, then one value in m/s² a line).
+///
+/// Args:
+///     path: the record file (str or os.PathLike).
+///
+/// Returns:
+///     (acc, dt): the accelerations (m/s², a new 1-D array; AT2 values converted from g
+///     with g = 9.80665 m/s²) and the sample interval dt (s).
+///
+/// Raises:
+///     RecordError: unreadable or malformed file (the message names the file and line).
+#[pyfunction]
+pub(crate) fn read_record<'py>(py: Python<'py>, path: PathBuf) -> Result<(Bound<'py, PyArray1<f64>>, f64)> {
+    let record = py.detach(|| core_read_record(&path))?;
+    Ok((to_numpy1(py, &record.acceleration), record.dt))
+}
+
+fn check_step(name: &str, dt: f64) -> Result<()> {
+    if dt.is_finite() && dt > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::value(format!("{name}: must be a positive finite number of seconds, got {dt}")))
+    }
+}
+
+fn check_record(acc: &[f64], dt_record: f64, scale: f64) -> Result<()> {
+    if acc.is_empty() {
+        return Err(Error::value("ground_acc: no acceleration samples".to_owned()));
+    }
+    check_finite(acc, "ground_acc")?;
+    check_step("dt_record", dt_record)?;
+    if !scale.is_finite() {
+        return Err(Error::value(format!("scale: must be a finite number, got {scale}")));
+    }
+    Ok(())
+}
+
+/// Resamples a record to the control step by linear interpolation at t = k·dt while t
+/// does not pass the last sample, after multiplying by `scale` (what `mpolc run` does
+/// to every record).
+///
+/// Args:
+///     acc: accelerations (m/s²), sample k at t = k·dt_record.
+///     dt_record: the record's sample interval (s).
+///     dt: the control step (s).
+///     scale: factor applied to the accelerations (dimensionless).
+///
+/// Returns:
+///     The ground acceleration at each control step (m/s², a new 1-D array).
+///
+/// Raises:
+///     ShapeError: acc is not 1-D.
+///     MpolcError: empty or non-finite acc, non-positive dt_record or dt, non-finite scale.
+#[pyfunction]
+#[pyo3(signature = (acc, dt_record, dt, scale = 1.0))]
+pub(crate) fn resample<'py>(
+    py: Python<'py>,
+    acc: &Bound<'py, PyAny>,
+    dt_record: f64,
+    dt: f64,
+    scale: f64,
+) -> Result<Bound<'py, PyArray1<f64>>> {
+    let acc = vector(acc, "acc")?;
+    check_record(&acc, dt_record, scale)?;
+    check_step("dt", dt)?;
+    let out = py.detach(|| core_resample(&acc, dt_record, dt, scale));
+    Ok(to_numpy1(py, &out))
+}
+
+/// The result of a run in the CLI's form, as `mpolc_core::suite` builds it.
+fn run_result(record: &str, law: Option<Law>, sim: Simulation, metrics: Option<Metrics>, rms_uncontrolled: f64) -> RunResult {
+    let unstable_step = match sim.outcome {
+        Outcome::Stable => None,
+        Outcome::Unstable { step } => Some(step),
+    };
+    RunResult {
+        record: record.to_owned(),
+        algorithm: law.map_or("none", |l| l.algorithm.as_str()),
+        delay_steps: law.map_or(0, |l| l.delay_steps),
+        compensation: law.map_or("none", |l| l.compensation.as_str()),
+        predictor: law.and_then(|l| l.effective_predictor()).map(Predictor::as_str),
+        stable: unstable_step.is_none(),
+        unstable_step,
+        kd_percent: metrics
+            .as_ref()
+            .filter(|_| rms_uncontrolled > 0.0)
+            .map(|m| kd_percent(rms_uncontrolled, m.rms_top_displacement_m())),
+        ku_percent: metrics.as_ref().map(|m| m.ku_percent.clone()),
+        rms_top_displacement_m: metrics.as_ref().map(Metrics::rms_top_displacement_m),
+        peak_top_displacement_m: metrics.as_ref().map(Metrics::peak_top_displacement_m),
+        rms_control_force_n: metrics.as_ref().map(|m| m.rms_control_force_n.clone()),
+        metrics,
+        simulation: Some(sim),
+    }
+}
+
+/// The uncontrolled run and, with a controller, the controlled run of one record, as one
+/// record of `mpolc_core::suite::run` does them.
+fn runs(
+    model: &Model,
+    record: &str,
+    ground: &[f64],
+    dt: f64,
+    controller: Option<&mut Controller>,
+) -> std::result::Result<(RunResult, Option<RunResult>), DiscretizeError> {
+    let continuous = model.state_space();
+    let plant = discretize(&continuous, dt)?;
+    let free = core_simulate(&plant, ground, None, f64::INFINITY);
+    let free_metrics = metrics(model, &continuous, &free);
+    let rms_free = free_metrics.as_ref().map_or(f64::NAN, Metrics::rms_top_displacement_m);
+    let bound = DIVERGENCE_FACTOR * free.z.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let free_result = run_result(record, None, free, free_metrics, rms_free);
+    let controlled = controller.map(|c| {
+        let law = c.law();
+        c.reset();
+        let sim = core_simulate(&plant, ground, Some(c), bound);
+        let m = metrics(model, &continuous, &sim);
+        run_result(record, Some(law), sim, m, rms_free)
+    });
+    Ok((free_result, controlled))
+}
+
+/// Simulates the structure under a ground acceleration, uncontrolled or with a
+/// controller, and computes the CLI's metrics.
+///
+/// The record is resampled to the control step (`resample`), the plant
+/// z_{k+1} = A z_k + B u_k + E d_k (Eq. 5) is run from z₀ = 0 without control, then, with
+/// a controller, again with u_k = `controller.step(z_k, d_k)` after `controller.reset()`.
+/// As in `mpolc run`, a controlled run counts as diverged (and stops) once a state
+/// exceeds `DIVERGENCE_FACTOR` × the largest |state| of the uncontrolled run, and K_d
+/// (Eq. 46) compares the two RMS top-floor displacements. Releases the GIL.
+///
+/// Args:
+///     model: the structure (the plant; the controller may have been designed for
+///         another model of the same size).
+///     ground_acc: accelerations (m/s², 1-D), or a record file path (str or
+///         os.PathLike) read with `read_record`.
+///     dt_record: sample interval of `ground_acc` (s); taken from the file for a path.
+///     controller: a `Controller`, or None for the uncontrolled structure.
+///     dt: control and simulation step (s); default the controller's dt, else
+///         dt_record. With a controller it must equal the controller's dt.
+///     scale: factor applied to the accelerations (dimensionless).
+///
+/// Returns:
+///     A `SimulationResult` (its `uncontrolled` holds the uncontrolled run).
+///
+/// Raises:
+///     ShapeError: ground_acc not 1-D, or a controller of another size than the model.
+///     MpolcError: empty or non-finite ground_acc, bad dt / dt_record / scale.
+///     RecordError: the record file is unreadable or malformed.
+#[pyfunction]
+#[pyo3(signature = (model, ground_acc, dt_record = None, controller = None, dt = None, scale = 1.0))]
+pub(crate) fn simulate<'py>(
+    py: Python<'py>,
+    model: PyRef<'py, PyModel>,
+    ground_acc: &Bound<'py, PyAny>,
+    dt_record: Option<f64>,
+    controller: Option<PyRefMut<'py, PyController>>,
+    dt: Option<f64>,
+    scale: f64,
+) -> Result<PySimulationResult> {
+    let is_path = ground_acc.is_instance_of::<PyString>() || ground_acc.hasattr("__fspath__")?;
+    let (name, acc, dt_record) = if is_path {
+        let path: PathBuf = ground_acc.extract()?;
+        let record = py.detach(|| core_read_record(&path))?;
+        if let Some(given) = dt_record.filter(|&given| given != record.dt) {
+            return Err(Error::value(format!(
+                "dt_record: the record file has dt = {} s, got dt_record = {given} s",
+                record.dt
+            )));
+        }
+        (record.name, record.acceleration, record.dt)
+    } else {
+        let acc = vector(ground_acc, "ground_acc")?;
+        let dt_record = dt_record
+            .ok_or_else(|| Error::value("dt_record: required when ground_acc is an array (sample interval, s)".to_owned()))?;
+        (String::new(), acc, dt_record)
+    };
+    check_record(&acc, dt_record, scale)?;
+    let model = &model.inner;
+    let mut controller = controller;
+    let dt = match (&controller, dt) {
+        (Some(c), Some(dt)) if dt != c.discrete.dt => {
+            return Err(Error::value(format!(
+                "dt: the controller was designed for dt = {} s, simulate got dt = {dt} s",
+                c.discrete.dt
+            )));
+        }
+        (Some(c), _) => c.discrete.dt,
+        (None, Some(dt)) => dt,
+        (None, None) => dt_record,
+    };
+    check_step("dt", dt)?;
+    if let Some(c) = &controller {
+        let (states, nc) = (2 * model.dofs(), model.actuators());
+        if (c.inner.states(), c.inner.actuators()) != (states, nc) {
+            return Err(Error::shape(format!(
+                "controller: designed for {} states and {} actuators, the model has {states} and {nc}",
+                c.inner.states(),
+                c.inner.actuators()
+            )));
+        }
+    }
+    let inner = controller.as_deref_mut().map(|c| &mut c.inner);
+    let (free, controlled) = py.detach(|| {
+        let ground = core_resample(&acc, dt_record, dt, scale);
+        runs(model, &name, &ground, dt, inner)
+    })?;
+    let factors = actuator_force_factors(model);
+    let free = PySimulationResult::new(py, free, &factors, None)?;
+    match controlled {
+        None => Ok(free),
+        Some(run) => PySimulationResult::new(py, run, &factors, Some(Py::new(py, free)?)),
+    }
+}
+
+/// The histories and metrics of one run.
+///
+/// Arrays are numpy float64 arrays over the simulated steps k (all of the record when
+/// stable; a diverged run stops before its first out-of-bounds step). Metric attributes
+/// are None when the run diverged.
+#[pyclass(frozen, module = "mpolc", name = "SimulationResult")]
+pub(crate) struct PySimulationResult {
+    run: RunResult,
+    /// Time t_k = k·dt (s), shape (steps,).
+    #[pyo3(get)]
+    t: Py<PyArray1<f64>>,
+    /// State z_k, shape (steps, 2n): displacements relative to the ground (m), then
+    /// velocities (m/s).
+    #[pyo3(get)]
+    z: Py<PyArray2<f64>>,
+    /// Control input u_k applied during step k, shape (steps, n_c).
+    #[pyo3(get)]
+    u: Py<PyArray2<f64>>,
+    /// Actuator force u_k,j · b_j, shape (steps, n_c) (N), b_j the largest entry of
+    /// column j of B₁ (for the tendon, 4·k_c·cos α).
+    #[pyo3(get)]
+    force: Py<PyArray2<f64>>,
+    /// Ground acceleration d_k at the control steps (m/s², after scaling).
+    #[pyo3(get)]
+    ground_acc: Py<PyArray1<f64>>,
+    /// The uncontrolled run of the same record (None for an uncontrolled run).
+    #[pyo3(get)]
+    uncontrolled: Option<Py<PySimulationResult>>,
+}
+
+impl PySimulationResult {
+    fn new(py: Python<'_>, run: RunResult, factors: &[f64], uncontrolled: Option<Py<Self>>) -> PyResult<Self> {
+        let sim = run.simulation.as_ref().expect("the binding keeps every history");
+        let steps = sim.steps();
+        let t: Vec<f64> = (0..steps).map(|k| k as f64 * sim.dt).collect();
+        let force: Vec<f64> = sim.u.chunks(sim.actuators.max(1)).flat_map(|u| u.iter().zip(factors).map(|(u, b)| u * b)).collect();
+        Ok(Self {
+            t: to_numpy1(py, &t).unbind(),
+            z: rows_to_numpy2(py, &sim.z, steps, sim.states).unbind(),
+            u: rows_to_numpy2(py, &sim.u, steps, sim.actuators).unbind(),
+            force: rows_to_numpy2(py, &force, steps, sim.actuators).unbind(),
+            ground_acc: to_numpy1(py, &sim.ground).unbind(),
+            uncontrolled,
+            run,
+        })
+    }
+
+    fn sim(&self) -> &Simulation {
+        self.run.simulation.as_ref().expect("the binding keeps every history")
+    }
+}
+
+fn opt_numpy1<'py>(py: Python<'py>, v: Option<&Vec<f64>>) -> Option<Bound<'py, PyArray1<f64>>> {
+    v.map(|v| to_numpy1(py, v))
+}
+
+#[pymethods]
+impl PySimulationResult {
+    /// Control step Δt (s).
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.sim().dt
+    }
+
+    /// Number of simulated steps.
+    #[getter]
+    fn steps(&self) -> usize {
+        self.sim().steps()
+    }
+
+    /// Record name (the file stem when simulated from a file, else "").
+    #[getter]
+    fn record(&self) -> &str {
+        &self.run.record
+    }
+
+    /// "none" (uncontrolled), "olc" or "molc".
+    #[getter]
+    fn algorithm(&self) -> &'static str {
+        self.run.algorithm
+    }
+
+    /// Delay L (control steps); 0 for an uncontrolled run.
+    #[getter]
+    fn delay_steps(&self) -> usize {
+        self.run.delay_steps
+    }
+
+    /// "none" or "predictive".
+    #[getter]
+    fn compensation(&self) -> &'static str {
+        self.run.compensation
+    }
+
+    /// The predictor used ("trapezoid" or "zoh"), or None.
+    #[getter]
+    fn predictor(&self) -> Option<&'static str> {
+        self.run.predictor
+    }
+
+    /// Whether the run stayed bounded.
+    #[getter]
+    fn stable(&self) -> bool {
+        self.run.stable
+    }
+
+    /// First out-of-bounds step of a diverged run, else None.
+    #[getter]
+    fn unstable_step(&self) -> Option<usize> {
+        self.run.unstable_step
+    }
+
+    /// K_d of Eq. (46): reduction of the RMS top-floor displacement against the
+    /// uncontrolled run (%); 0 for the uncontrolled run itself; None when diverged or
+    /// when the uncontrolled top floor does not move.
+    #[getter]
+    fn kd_percent(&self) -> Option<f64> {
+        self.run.kd_percent
+    }
+
+    /// K_u of Eq. (47) per actuator: RMS force / (tr(M)·g) × 100 (%), or None.
+    #[getter]
+    fn ku_percent<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        opt_numpy1(py, self.run.ku_percent.as_ref())
+    }
+
+    /// RMS top-floor displacement relative to the ground (m), or None.
+    #[getter]
+    fn rms_top_displacement_m(&self) -> Option<f64> {
+        self.run.rms_top_displacement_m
+    }
+
+    /// Peak |top-floor displacement| (m), or None.
+    #[getter]
+    fn peak_top_displacement_m(&self) -> Option<f64> {
+        self.run.peak_top_displacement_m
+    }
+
+    /// RMS force of each actuator (N), or None.
+    #[getter]
+    fn rms_control_force_n<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        opt_numpy1(py, self.run.rms_control_force_n.as_ref())
+    }
+
+    /// Every floor's peaks and RMS (`mpolc_core::metrics::Metrics`) as a dict of new 1-D
+    /// arrays: rms/peak_displacement_m, rms/peak_drift_m (m),
+    /// rms/peak_absolute_acceleration_m_s2 (m/s²), rms/peak_control_force_n (N),
+    /// ku_percent (%); None when the run diverged.
+    #[getter]
+    fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(m) = &self.run.metrics else { return Ok(None) };
+        let d = PyDict::new(py);
+        for (key, v) in [
+            ("rms_displacement_m", &m.rms_displacement_m),
+            ("peak_displacement_m", &m.peak_displacement_m),
+            ("rms_drift_m", &m.rms_drift_m),
+            ("peak_drift_m", &m.peak_drift_m),
+            ("rms_absolute_acceleration_m_s2", &m.rms_absolute_acceleration_m_s2),
+            ("peak_absolute_acceleration_m_s2", &m.peak_absolute_acceleration_m_s2),
+            ("rms_control_force_n", &m.rms_control_force_n),
+            ("peak_control_force_n", &m.peak_control_force_n),
+            ("ku_percent", &m.ku_percent),
+        ] {
+            d.set_item(key, to_numpy1(py, v))?;
+        }
+        Ok(Some(d))
+    }
+
+    /// The run as one entry of the `results` list of `mpolc run --format json` (same
+    /// keys, plain Python numbers and lists), with `record` as the record name.
+    #[pyo3(signature = (record = None))]
+    fn to_dict<'py>(&self, py: Python<'py>, record: Option<String>) -> Result<Bound<'py, PyAny>> {
+        let mut run = self.run.clone();
+        if let Some(record) = record {
+            run.record = record;
+        }
+        let text = serde_json::to_string(&run).map_err(|e| Error::value(format!("cannot serialize the result: {e}")))?;
+        Ok(json_loads(py, &text)?)
+    }
+
+    fn __repr__(&self) -> String {
+        let kd = self.run.kd_percent.map_or_else(|| "None".to_owned(), |k| format!("{k:.2}"));
+        format!(
+            "SimulationResult(algorithm='{}', delay_steps={}, compensation='{}', steps={}, stable={}, kd_percent={kd})",
+            self.run.algorithm,
+            self.run.delay_steps,
+            self.run.compensation,
+            self.sim().steps(),
+            if self.run.stable { "True" } else { "False" },
+        )
+    }
+}

@@ -1,0 +1,213 @@
+//! Study files: `load_config`, `mpolc.Study` and `run_config` (= `mpolc run --format json`).
+
+use std::path::PathBuf;
+
+use mpolc_core::config::Study;
+use mpolc_core::controller::Algorithm;
+use mpolc_core::predictor::Predictor;
+use mpolc_core::suite;
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+
+use crate::control::{PyController, law};
+use crate::convert::{to_numpy1, to_numpy2};
+use crate::errors::{Error, Result};
+use crate::model::PyModel;
+use crate::sim::json_loads;
+
+/// A validated study file (TOML), as `mpolc run` reads it: model, control design, laws
+/// and records. Made by `load_config(path)`.
+#[pyclass(frozen, module = "mpolc", name = "Study")]
+pub(crate) struct PyStudy {
+    inner: Study,
+}
+
+/// One `[[record]]` of a study.
+#[pyclass(frozen, module = "mpolc", name = "StudyRecord")]
+pub(crate) struct PyStudyRecord {
+    /// Name in outputs.
+    #[pyo3(get)]
+    name: String,
+    /// The file found (str).
+    #[pyo3(get)]
+    path: String,
+    /// Scale factor applied to the accelerations (dimensionless).
+    #[pyo3(get)]
+    scale: f64,
+    /// Sample interval of the record (s).
+    #[pyo3(get)]
+    dt: f64,
+    /// Accelerations as read, unscaled (m/s²).
+    #[pyo3(get)]
+    acceleration: Py<PyArray1<f64>>,
+}
+
+#[pymethods]
+impl PyStudyRecord {
+    fn __repr__(&self) -> String {
+        format!("StudyRecord(name={:?}, path={:?}, scale={}, dt={})", self.name, self.path, self.scale, self.dt)
+    }
+}
+
+fn load(py: Python<'_>, path: &std::path::Path) -> Result<Study> {
+    Ok(py.detach(|| Study::load(path))?)
+}
+
+/// Runs every law of the study on every record and serializes the report as the CLI does.
+fn report_json(py: Python<'_>, study: &Study) -> Result<String> {
+    let context = study.source.display().to_string();
+    let report = py.detach(|| suite::run(study, false)).map_err(|e| Error::with_context(&context, e))?;
+    serde_json::to_string(&report).map_err(|e| Error::value(format!("cannot serialize the report: {e}")))
+}
+
+/// Reads and validates a study file (TOML) exactly as `mpolc run` does; record paths are
+/// resolved against the file's folder, then against `$MPOLC_RECORDS_DIR`.
+///
+/// Args:
+///     path: the study file (str or os.PathLike).
+///
+/// Returns:
+///     A `Study`.
+///
+/// Raises:
+///     ConfigError: the file is unreadable or invalid (the message names the file and key).
+#[pyfunction]
+pub(crate) fn load_config(py: Python<'_>, path: PathBuf) -> Result<PyStudy> {
+    Ok(PyStudy { inner: load(py, &path)? })
+}
+
+/// Runs a study file like `mpolc run PATH --format json` and returns its `results` list:
+/// per record the uncontrolled run, then every law in config order, each a dict with the
+/// CLI's keys (record, algorithm, delay_steps, compensation, predictor, stable,
+/// unstable_step, kd_percent (%), ku_percent (%), rms_top_displacement_m (m),
+/// peak_top_displacement_m (m), rms_control_force_n (N), metrics). Releases the GIL.
+///
+/// Raises:
+///     ConfigError: the file is unreadable or invalid.
+///     NotStabilizableError, NotDetectableError, ConvergenceError, MpolcError: the
+///         design failed (the message is the CLI's, starting with the file name).
+#[pyfunction]
+pub(crate) fn run_config<'py>(py: Python<'py>, path: PathBuf) -> Result<Bound<'py, PyAny>> {
+    let study = load(py, &path)?;
+    let report = json_loads(py, &report_json(py, &study)?)?;
+    Ok(report.get_item("results")?)
+}
+
+#[pymethods]
+impl PyStudy {
+    /// The study file.
+    #[getter]
+    fn source(&self) -> String {
+        self.inner.source.display().to_string()
+    }
+
+    /// The structure (SI units).
+    #[getter]
+    fn model(&self) -> PyModel {
+        PyModel { inner: self.inner.model.clone() }
+    }
+
+    /// Control step Δt (s).
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.dt
+    }
+
+    /// Algorithms to run, in config order ("olc", "molc").
+    #[getter]
+    fn algorithms(&self) -> Vec<&'static str> {
+        self.inner.algorithms.iter().map(|(a, _)| a.as_str()).collect()
+    }
+
+    /// Delays L (control steps).
+    #[getter]
+    fn delays(&self) -> Vec<usize> {
+        self.inner.delays.clone()
+    }
+
+    /// Compensations run for L ≥ 1 ("none", "predictive").
+    #[getter]
+    fn compensation(&self) -> Vec<&'static str> {
+        self.inner.compensation.iter().map(|c| c.as_str()).collect()
+    }
+
+    /// Predictors for predictive compensation ("trapezoid", "zoh").
+    #[getter]
+    fn predictors(&self) -> Vec<&'static str> {
+        self.inner.predictors.iter().map(|p| Predictor::as_str(*p)).collect()
+    }
+
+    /// The records, with their accelerations as read (m/s², unscaled).
+    #[getter]
+    fn records(&self, py: Python<'_>) -> Vec<PyStudyRecord> {
+        self.inner
+            .records
+            .iter()
+            .map(|r| PyStudyRecord {
+                name: r.name.clone(),
+                path: r.path.display().to_string(),
+                scale: r.scale,
+                dt: r.record.dt,
+                acceleration: to_numpy1(py, &r.record.acceleration).unbind(),
+            })
+            .collect()
+    }
+
+    /// The weights (Q, R) of one algorithm: Q 2n×2n, R n_c×n_c.
+    ///
+    /// Raises:
+    ///     MpolcError: the study does not run that algorithm.
+    fn weights<'py>(&self, py: Python<'py>, algorithm: &str) -> Result<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+        let w = self.find(algorithm)?;
+        Ok((to_numpy2(py, &w.q), to_numpy2(py, &w.r)))
+    }
+
+    /// A `Controller` for one law of the study, with the study's model, dt and weights
+    /// for that algorithm: the controller `mpolc run` uses for that law.
+    ///
+    /// Args:
+    ///     algorithm: "olc" or "molc" (one of `algorithms`).
+    ///     delay_steps: delay L (control steps).
+    ///     compensation: "none" or "predictive".
+    ///     predictor: "trapezoid" or "zoh".
+    ///
+    /// Raises:
+    ///     MpolcError: an unknown name or an algorithm the study does not run;
+    ///     the errors of `Controller`.
+    #[pyo3(signature = (algorithm, delay_steps = 0, compensation = "none", predictor = "trapezoid"))]
+    fn controller(&self, py: Python<'_>, algorithm: &str, delay_steps: i64, compensation: &str, predictor: &str) -> Result<PyController> {
+        let law = law(algorithm, delay_steps, compensation, predictor)?;
+        let w = self.find(algorithm)?;
+        PyController::design(py, self.inner.model.clone(), self.inner.dt, law, w.q.clone(), w.r.clone())
+    }
+
+    /// Runs the study like `mpolc run --format json` and returns the whole report:
+    /// {"model": {"frequencies_hz", "damping_ratios"}, "results": [...]} (see
+    /// `run_config`). Releases the GIL.
+    fn run<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
+        Ok(json_loads(py, &report_json(py, &self.inner)?)?)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Study(source={:?}, dt={}, algorithms={:?}, delays={:?}, records={:?})",
+            self.inner.source.display().to_string(),
+            self.inner.dt,
+            self.algorithms(),
+            self.inner.delays,
+            self.inner.records.iter().map(|r| r.name.as_str()).collect::<Vec<_>>()
+        )
+    }
+}
+
+impl PyStudy {
+    fn find(&self, algorithm: &str) -> Result<&mpolc_core::config::Weights> {
+        let wanted: Algorithm = law(algorithm, 0, "none", "trapezoid")?.algorithm;
+        self.inner.algorithms.iter().find(|(a, _)| *a == wanted).map(|(_, w)| w).ok_or_else(|| {
+            Error::value(format!(
+                "algorithm: `{algorithm}` is not in the study (control.algorithms lists {})",
+                self.algorithms().join(", ")
+            ))
+        })
+    }
+}
