@@ -118,6 +118,9 @@ pub struct Controller {
     /// Forces waiting in the delay line, columns in a ring starting at `head` (oldest).
     pending: DMatrix<f64>,
     head: usize,
+    /// The running sum r over the pending forces (empty without a predictor).
+    running: DVector<f64>,
+    running_scratch: DVector<f64>,
     /// The force computed last (u_{k−1} in Eq. 31/43).
     u_last: DVector<f64>,
     u_new: DVector<f64>,
@@ -154,6 +157,7 @@ impl Controller {
             Some(p) => predictor::predictive(continuous, discrete, fb, p, law.delay_steps)?,
             None => predictor::uncompensated(states),
         };
+        let running_len = if prediction.running.is_some() { states } else { 0 };
         Ok(Self {
             law,
             prediction,
@@ -162,6 +166,8 @@ impl Controller {
             zhat: DVector::zeros(states),
             pending: DMatrix::zeros(nc, law.delay_steps),
             head: 0,
+            running: DVector::zeros(running_len),
+            running_scratch: DVector::zeros(states),
             u_last: DVector::zeros(nc),
             u_new: DVector::zeros(nc),
             u_out: DVector::zeros(nc),
@@ -188,16 +194,17 @@ impl Controller {
         self.zhat_prev.fill(0.0);
         self.pending.fill(0.0);
         self.head = 0;
+        self.running.fill(0.0);
         self.u_last.fill(0.0);
         self.u_out.fill(0.0);
     }
 
     /// Length of the controller's internal state (see [`Controller::closed_loop`]).
     pub fn internal_states(&self) -> usize {
-        self.zhat_prev.len() + self.pending.len() + self.u_last.len()
+        self.zhat_prev.len() + self.pending.len() + self.running.len() + self.u_last.len()
     }
 
-    /// Internal state as [ẑ_{k−1}; pending forces oldest first; last computed force].
+    /// Internal state as [ẑ_{k−1}; pending forces oldest first; r; last computed force].
     fn store_state(&self, out: &mut [f64]) {
         let (states, nc, delay) = (self.zhat_prev.len(), self.u_last.len(), self.law.delay_steps);
         out[..states].copy_from_slice(self.zhat_prev.as_slice());
@@ -205,16 +212,19 @@ impl Controller {
             let slot = (self.head + i) % delay;
             out[states + i * nc..states + (i + 1) * nc].copy_from_slice(self.pending.column(slot).as_slice());
         }
-        out[states + delay * nc..].copy_from_slice(self.u_last.as_slice());
+        let rest = &mut out[states + delay * nc..];
+        rest[..self.running.len()].copy_from_slice(self.running.as_slice());
+        rest[self.running.len()..].copy_from_slice(self.u_last.as_slice());
     }
 
     /// The inverse of [`Controller::store_state`].
     fn load_state(&mut self, x: &[f64]) {
-        let (states, pending) = (self.zhat_prev.len(), self.pending.len());
+        let (states, pending, running) = (self.zhat_prev.len(), self.pending.len(), self.running.len());
         self.zhat_prev.copy_from_slice(&x[..states]);
         self.head = 0;
         self.pending.as_mut_slice().copy_from_slice(&x[states..states + pending]);
-        self.u_last.copy_from_slice(&x[states + pending..]);
+        self.running.copy_from_slice(&x[states + pending..states + pending + running]);
+        self.u_last.copy_from_slice(&x[states + pending + running..]);
     }
 
     /// The loop of this controller around `plant` (Eq. 5) as one linear time-invariant
@@ -260,12 +270,16 @@ impl Controller {
         let z = DVectorView::from_slice(z, z.len());
         self.zhat.gemv(1.0, &p.pz, &z, 0.0);
         self.zhat.axpy(ground_acc, &p.pd, 1.0);
-        let (nc, delay) = (self.u_out.len(), self.law.delay_steps);
-        if p.w.ncols() > 0 {
-            for i in 0..delay {
-                let slot = (self.head + i) % delay;
-                self.zhat.gemv(1.0, &p.w.columns(i * nc, nc), &self.pending.column(slot), 1.0);
-            }
+        let delay = self.law.delay_steps;
+        if let Some(run) = &p.running {
+            self.zhat.gemv(1.0, &run.readout, &self.running, 1.0);
+        }
+        if let Some(w) = &p.w_oldest {
+            self.zhat.gemv(1.0, w, &self.pending.column(self.head), 1.0);
+        }
+        if let Some(w) = &p.w_newest {
+            // The newest pending force u_{k−1} is the last one computed.
+            self.zhat.gemv(1.0, w, &self.u_last, 1.0);
         }
         if let Some(ph) = &p.ph {
             self.zhat.gemv(1.0, ph, &self.zhat_prev, 1.0);
@@ -277,6 +291,13 @@ impl Controller {
                 self.u_new.gemv(-1.0, g1, &self.zhat_prev, 1.0);
                 self.u_new.gemv(-1.0, g2, &self.zhat, 1.0);
             }
+        }
+        if let Some(run) = &p.running {
+            // r ← A (r − A^{L−1} X u_oldest) + X u_new.
+            self.running_scratch.copy_from(&self.running);
+            self.running_scratch.gemv(-1.0, &run.oldest, &self.pending.column(self.head), 1.0);
+            self.running.gemv(1.0, &run.a, &self.running_scratch, 0.0);
+            self.running.gemv(1.0, &run.input, &self.u_new, 1.0);
         }
         if delay == 0 {
             self.u_out.copy_from(&self.u_new);

@@ -1,14 +1,19 @@
 //! State prediction across the control delay, Eq. (36)–(45).
 //!
-//! Every prediction the controller makes has one linear form: at step m = k − L it
-//! predicts the state at step k as
+//! At step m = k − L the controller predicts the state at step k from z_{k−L}, d_{k−L}, the
+//! forces u_{k−L}, …, u_{k−1} already computed and waiting in the delay line, and (MPOLC)
+//! its previous prediction ẑ_{k−1}. Both predictors are sums over the pending forces with
+//! weights that are powers of A = e^{A_cΔt}. Rather than summing L terms per step, the sum
+//! is kept as a running state (issue: step cost flat in L)
 //!
-//! ẑ_k = P_z z_{k−L} + p_d d_{k−L} + Σ_{i=0}^{L−1} W_i u_{k−L+i} + P_h ẑ_{k−1},
+//! r_m = Σ_{i=0}^{L−1} A^{L−1−i} X u_{m+i},  r_{m+1} = A (r_m − A^{L−1} X u_m) + X u_{m+L},
 //!
-//! where u_{k−L}, …, u_{k−1} are the forces already computed and waiting in the delay line.
-//! This module builds the matrices of that form once (offline, allocating); the controller
-//! only multiplies. Without compensation ẑ_k = z_{k−L} (P_z = I, the rest zero), which is
-//! the delayed law of Eq. (32)–(35).
+//! with X = B_c (trapezoid) or X = B (ZOH). The prediction is then
+//!
+//! ẑ_k = P_z z_{k−L} + p_d d_{k−L} + P_r r_m + W_o u_{k−L} + W_n u_{k−1} + P_h ẑ_{k−1}.
+//!
+//! Without compensation ẑ_k = z_{k−L} (P_z = I, the rest absent), which is the delayed law
+//! of Eq. (32)–(35). This module builds these matrices once (offline, allocating).
 
 use nalgebra::{DMatrix, DVector};
 use thiserror::Error;
@@ -56,6 +61,19 @@ pub enum Feedback<'a> {
     },
 }
 
+/// The running sum r of the module docs and how it enters the prediction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunningSum {
+    /// A (2n×2n): propagates r by one step.
+    pub a: DMatrix<f64>,
+    /// X (2n×n_c): weight of the newest force.
+    pub input: DMatrix<f64>,
+    /// A^{L−1} X (2n×n_c): weight of the oldest force, removed each step.
+    pub oldest: DMatrix<f64>,
+    /// P_r (2n×2n): weight of r in ẑ.
+    pub readout: DMatrix<f64>,
+}
+
 /// The matrices of the prediction form in the module docs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PredictionMatrices {
@@ -63,9 +81,13 @@ pub struct PredictionMatrices {
     pub pz: DMatrix<f64>,
     /// p_d (2n), per m/s² of measured ground acceleration.
     pub pd: DVector<f64>,
-    /// [W_0 … W_{L−1}] (2n × L·n_c); no columns when there is nothing to add.
-    pub w: DMatrix<f64>,
-    /// P_h (2n×2n), or `None` when zero.
+    /// The running sum over pending forces, `None` without compensation.
+    pub running: Option<RunningSum>,
+    /// W_o (2n×n_c), weight of the oldest pending force u_{k−L}, if any.
+    pub w_oldest: Option<DMatrix<f64>>,
+    /// W_n (2n×n_c), weight of the newest pending force u_{k−1}, if any.
+    pub w_newest: Option<DMatrix<f64>>,
+    /// P_h (2n×2n), weight of the previous prediction, if any.
     pub ph: Option<DMatrix<f64>>,
 }
 
@@ -82,24 +104,21 @@ pub fn uncompensated(states: usize) -> PredictionMatrices {
     PredictionMatrices {
         pz: DMatrix::identity(states, states),
         pd: DVector::zeros(states),
-        w: DMatrix::zeros(states, 0),
+        running: None,
+        w_oldest: None,
+        w_newest: None,
         ph: None,
     }
 }
 
-/// A^0 … A^L.
-fn powers(a: &DMatrix<f64>, max: usize) -> Vec<DMatrix<f64>> {
-    let mut out = vec![DMatrix::identity(a.nrows(), a.ncols())];
-    for i in 1..=max {
-        out.push(a * &out[i - 1]);
-    }
-    out
-}
-
 /// Prediction matrices for a delay of `delay ≥ 1` steps.
 ///
-/// `Trapezoid` implements Eq. (44) for OLC and Eq. (45) for MOLC with e^{A_c iΔt} = A^i;
-/// `Zoh` the exact ZOH form (no implicit term, so it is the same for both laws).
+/// `Trapezoid` implements Eq. (44) for OLC and Eq. (45) for MOLC with e^{A_c iΔt} = A^i: the
+/// bracket ½A^L B_c u_{k−L} + Σ_{i=1}^{L−1} A^{L−i} B_c u_{k−L+i} equals A r − ½A^L B_c u_{k−L}
+/// (X = B_c), and the whole is multiplied by M = (I + (Δt/2)B_cG)⁻¹, G = K_ss or G₂. For MOLC
+/// the ½B_c u_k term becomes ½B_c(u_{k−1} − G₁ẑ_{k−1}) once G₂ẑ_k moves to the left.
+/// `Zoh` is exact for the ZOH plant: ẑ_k = A^L z + r + A^{L−1}E d with X = B (no implicit
+/// term, so it is the same for both laws).
 ///
 /// # Errors
 /// [`PredictorError::Singular`] if the trapezoid's I + (Δt/2)B_cG cannot be inverted.
@@ -111,18 +130,29 @@ pub fn predictive(
     delay: usize,
 ) -> Result<PredictionMatrices, PredictorError> {
     assert!(delay >= 1, "prediction needs a delay of at least one step");
-    let (states, nc) = discrete.b.shape();
-    let a_pow = powers(&discrete.a, delay);
+    let states = discrete.a.nrows();
+    let a = &discrete.a;
+    let mut a_pow = DMatrix::identity(states, states);
+    for _ in 1..delay {
+        a_pow = a * &a_pow;
+    }
+    // a_pow = A^{L−1}; A^L = A·A^{L−1}.
+    let a_l = a * &a_pow;
     let dt = discrete.dt;
-    let mut w = DMatrix::zeros(states, delay * nc);
     match predictor {
-        Predictor::Zoh => {
-            for i in 0..delay {
-                w.columns_mut(i * nc, nc).copy_from(&(&a_pow[delay - 1 - i] * &discrete.b));
-            }
-            let pd = (&a_pow[delay - 1] * &discrete.e).column(0).into_owned();
-            Ok(PredictionMatrices { pz: a_pow[delay].clone(), pd, w, ph: None })
-        }
+        Predictor::Zoh => Ok(PredictionMatrices {
+            pz: a_l,
+            pd: (&a_pow * &discrete.e).column(0).into_owned(),
+            running: Some(RunningSum {
+                a: a.clone(),
+                input: discrete.b.clone(),
+                oldest: &a_pow * &discrete.b,
+                readout: DMatrix::identity(states, states),
+            }),
+            w_oldest: None,
+            w_newest: None,
+            ph: None,
+        }),
         Predictor::Trapezoid => {
             let bc = &continuous.b;
             let half = 0.5 * dt;
@@ -133,24 +163,18 @@ pub fn predictive(
             let minv = (DMatrix::identity(states, states) + bc * implicit_gain * half)
                 .try_inverse()
                 .ok_or(PredictorError::Singular)?;
-            // Bracket of Eq. (41): ½A^L B_c u_{k−L} + Σ_{i=1}^{L−1} A^{L−i} B_c u_{k−L+i}.
-            for i in 0..delay {
-                let weight = if i == 0 { half } else { dt };
-                w.columns_mut(i * nc, nc).copy_from(&(&minv * &a_pow[delay - i] * bc * weight));
-            }
-            let ph = match feedback {
-                Feedback::Olc { .. } => None,
-                // Eq. (45): the ½B_c u_k term becomes ½B_c(u_{k−1} − G₁ẑ_{k−1}) once G₂ẑ_k
-                // is moved to the left; u_{k−1} is the newest pending force.
-                Feedback::Molc { g1, .. } => {
-                    let mut newest = w.columns_mut((delay - 1) * nc, nc);
-                    newest += &minv * bc * half;
-                    Some(-(&minv * bc * g1 * half))
-                }
+            let (w_newest, ph) = match feedback {
+                Feedback::Olc { .. } => (None, None),
+                Feedback::Molc { g1, .. } => (Some(&minv * bc * half), Some(-(&minv * bc * g1 * half))),
             };
-            let a_l = &minv * &a_pow[delay];
-            let pd = (&a_l * &continuous.e * dt).column(0).into_owned();
-            Ok(PredictionMatrices { pz: a_l, pd, w, ph })
+            Ok(PredictionMatrices {
+                pz: &minv * &a_l,
+                pd: (&minv * &a_l * &continuous.e * dt).column(0).into_owned(),
+                w_oldest: Some(-(&minv * &a_l * bc * half)),
+                w_newest,
+                ph,
+                running: Some(RunningSum { a: a.clone(), input: bc.clone(), oldest: &a_pow * bc, readout: &minv * a * dt }),
+            })
         }
     }
 }
