@@ -14,6 +14,7 @@ use mpolc_core::config::{ConfigError, Study};
 use mpolc_core::linalg::to_rows;
 use mpolc_core::suite::{self, Design, Report};
 
+mod frequency;
 mod output;
 
 /// Success.
@@ -49,6 +50,32 @@ enum Command {
         #[arg(long, requires = "out")]
         force: bool,
     },
+    /// Frequency response |H| from ground acceleration to top-floor displacement of the
+    /// uncontrolled structure and of every law of a study (the paper's Fig. 9).
+    Frf {
+        /// Study file (TOML).
+        config: PathBuf,
+        /// Output format on stdout.
+        #[arg(long, value_enum, default_value_t = TableFormat::Table)]
+        format: TableFormat,
+        /// Number of grid frequencies from 0 to --max-hz.
+        #[arg(long, default_value_t = 2001, value_parser = clap::value_parser!(u32).range(2..=1_000_000))]
+        points: u32,
+        /// Highest grid frequency (Hz).
+        #[arg(long, default_value_t = 25.0)]
+        max_hz: f64,
+    },
+    /// Closed-loop spectral radius for L = 0…max and the critical delay of each law family.
+    Stability {
+        /// Study file (TOML).
+        config: PathBuf,
+        /// Largest delay (steps) to check.
+        #[arg(long, default_value_t = 60, value_parser = clap::value_parser!(u32).range(0..=2000))]
+        max_delay: u32,
+        /// Output format on stdout.
+        #[arg(long, value_enum, default_value_t = TableFormat::Table)]
+        format: TableFormat,
+    },
     /// Print the discrete plant and the OLC and MOLC gains of a study.
     Gains {
         /// Study file (TOML).
@@ -67,6 +94,17 @@ pub enum RunFormat {
     /// One JSON object: model and results.
     Json,
     /// One CSV row per run.
+    Csv,
+}
+
+/// Formats of `mpolc frf` and `mpolc stability`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TableFormat {
+    /// Aligned text.
+    Table,
+    /// One JSON object.
+    Json,
+    /// CSV (`frf` only: one column per curve).
     Csv,
 }
 
@@ -137,6 +175,22 @@ pub fn run(cli: Cli, stdout: &mut impl Write) -> Result<()> {
                 output::write_out_dir(dir, &study, &report, force)?;
             }
             print_report(&study, &report, format, stdout)
+        }
+        Command::Frf { config, format, points, max_hz } => {
+            if !(max_hz.is_finite() && max_hz > 0.0) {
+                bail!(UsageError(format!("--max-hz: must be a positive number of Hz, got {max_hz}")));
+            }
+            let study = Study::load(&config)?;
+            frequency::frf(&study, format, points as usize, max_hz, stdout)
+                .with_context(|| format!("{}", config.display()))
+        }
+        Command::Stability { config, max_delay, format } => {
+            if format == TableFormat::Csv {
+                bail!(UsageError("stability: --format csv is not offered; use table or json".into()));
+            }
+            let study = Study::load(&config)?;
+            frequency::stability(&study, max_delay as usize, format, stdout)
+                .with_context(|| format!("{}", config.display()))
         }
         Command::Gains { config, format: GainsFormat::Json } => {
             let study = Study::load(&config)?;

@@ -1,0 +1,141 @@
+//! `mpolc frf` and `mpolc stability`.
+
+use std::fmt::Write as _;
+use std::io::Write;
+
+use anyhow::Result;
+use mpolc_core::config::Study;
+use mpolc_core::controller::{Compensation, Law};
+use mpolc_core::frequency::{Curve, linear_grid, responses, scan_delays};
+use mpolc_core::predictor::Predictor;
+use mpolc_core::suite::{self, Design};
+
+use crate::TableFormat;
+
+/// Label of a configuration, as in the tables of `mpolc run`.
+fn label(algorithm: &str, delay: usize, predictor: Option<&str>) -> String {
+    match (algorithm, predictor) {
+        ("none", _) => "uncontrolled".into(),
+        (a, _) if delay == 0 => a.to_uppercase(),
+        ("olc", Some(p)) => format!("POLC ({p}) L={delay}"),
+        (_, Some(p)) => format!("MPOLC ({p}) L={delay}"),
+        (a, None) => format!("{} (delayed) L={delay}", a.to_uppercase()),
+    }
+}
+
+/// Frequency responses of every law of the study on a 0…`max_hz` grid.
+pub fn frf(study: &Study, format: TableFormat, points: usize, max_hz: f64, out: &mut impl Write) -> Result<()> {
+    let design = Design::new(study)?;
+    let modes: Vec<f64> = study.model.modes().iter().map(|m| m.frequency_hz).collect();
+    let grid = linear_grid(0.0, max_hz, points);
+    let curves = responses(&design, &suite::laws(study), &grid, &modes)?;
+    match format {
+        TableFormat::Json => {
+            serde_json::to_writer_pretty(&mut *out, &serde_json::json!({ "frequencies_hz": grid, "curves": curves }))?;
+            writeln!(out)?;
+        }
+        TableFormat::Csv => {
+            let mut s = String::from("frequency_hz");
+            for c in &curves {
+                write!(s, ",{}", label(c.algorithm, c.delay_steps, c.predictor).replace(' ', "_"))?;
+            }
+            s.push('\n');
+            for (i, f) in grid.iter().enumerate() {
+                write!(s, "{f}")?;
+                for c in &curves {
+                    write!(s, ",{}", c.magnitude[i])?;
+                }
+                s.push('\n');
+            }
+            out.write_all(s.as_bytes())?;
+        }
+        TableFormat::Table => write_frf_table(&curves, &modes, out)?,
+    }
+    Ok(())
+}
+
+fn write_frf_table(curves: &[Curve], modes: &[f64], out: &mut impl Write) -> Result<()> {
+    let mut s = String::from(
+        "Top-floor displacement per ground acceleration |H| (s² = m per m/s²); ρ = closed-loop spectral radius\n",
+    );
+    write!(s, "{:<28} {:>9} {:>9} {:>11}", "configuration", "ρ", "peak Hz", "peak |H|")?;
+    for f in modes {
+        write!(s, " {:>11}", format!("|H|@{f:.2}"))?;
+    }
+    s.push('\n');
+    for c in curves {
+        let stable = c.spectral_radius < 1.0;
+        write!(s, "{:<28} {:>9.6}", label(c.algorithm, c.delay_steps, c.predictor), c.spectral_radius)?;
+        if stable {
+            write!(s, " {:>9.3} {:>11.4e}", c.peak_hz, c.peak_magnitude)?;
+            for m in &c.magnitude_at_modes {
+                write!(s, " {m:>11.4e}")?;
+            }
+        } else {
+            write!(s, " {:>9} {:>11}", "unstable", "-")?;
+        }
+        s.push('\n');
+    }
+    out.write_all(s.as_bytes())?;
+    Ok(())
+}
+
+/// Spectral radius for L = 0…`max_delay` and the critical delay of each law family.
+pub fn stability(study: &Study, max_delay: usize, format: TableFormat, out: &mut impl Write) -> Result<()> {
+    let design = Design::new(study)?;
+    let mut families = Vec::new();
+    for (algorithm, _) in &study.algorithms {
+        families.push(Law {
+            algorithm: *algorithm,
+            delay_steps: 0,
+            compensation: Compensation::None,
+            predictor: Predictor::Trapezoid,
+        });
+        for &p in &study.predictors {
+            families.push(Law {
+                algorithm: *algorithm,
+                delay_steps: 0,
+                compensation: Compensation::Predictive,
+                predictor: p,
+            });
+        }
+    }
+    let scans = families.iter().map(|&f| scan_delays(&design, f, max_delay)).collect::<Result<Vec<_>, _>>()?;
+    match format {
+        TableFormat::Json => {
+            let rows: Vec<_> = scans
+                .iter()
+                .flat_map(|s| {
+                    s.spectral_radius.iter().enumerate().map(move |(l, rho)| {
+                        serde_json::json!({"algorithm": s.algorithm, "delay_steps": l, "compensation": s.compensation, "predictor": s.predictor, "rho": rho})
+                    })
+                })
+                .collect();
+            let critical: Vec<_> = scans
+                .iter()
+                .map(|s| serde_json::json!({"algorithm": s.algorithm, "compensation": s.compensation, "predictor": s.predictor, "critical_delay": s.critical_delay, "max_delay_checked": s.max_delay_checked}))
+                .collect();
+            serde_json::to_writer_pretty(
+                &mut *out,
+                &serde_json::json!({"spectral_radius": rows, "critical_delays": critical}),
+            )?;
+            writeln!(out)?;
+        }
+        TableFormat::Table | TableFormat::Csv => {
+            let mut s = format!(
+                "Critical delay: smallest L (steps of {} s) with closed-loop spectral radius ρ ≥ 1\n",
+                study.dt
+            );
+            writeln!(s, "{:<22} {:>15} {:>12} {:>12}", "law", "critical delay", "ρ(L=0)", "max ρ")?;
+            for scan in &scans {
+                let name = label(scan.algorithm, 1, scan.predictor).replace(" L=1", "");
+                let critical =
+                    scan.critical_delay.map_or_else(|| format!("> {}", scan.max_delay_checked), |l| l.to_string());
+                let max = scan.spectral_radius.iter().copied().fold(0.0, f64::max);
+                writeln!(s, "{name:<22} {critical:>15} {:>12.6} {max:>12.6}", scan.spectral_radius[0])?;
+            }
+            out.write_all(s.as_bytes())?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,150 @@
+//! Frequency response and exact stability of the delayed, predicted control loop
+//! (the paper's Fig. 9 and its remark that prediction "lengthens the acceptable delay range").
+//!
+//! Every law, with its delay line and predictor, is one linear time-invariant system
+//! x_{k+1} = Φ x_k + Γ d_k ([`crate::controller::Controller::closed_loop`]). Its spectral radius decides
+//! stability exactly, and H(e^{iωΔt}) = c (e^{iωΔt} I − Φ)⁻¹ Γ with c picking the top-floor
+//! displacement is the frequency response from ground acceleration to that displacement.
+
+use nalgebra::DMatrix;
+use num_complex::Complex64;
+
+use crate::controller::{Compensation, Law};
+use crate::discretize::Discrete;
+use crate::linalg::spectral_radius;
+use crate::suite::{Design, SuiteError};
+
+/// |H(e^{iωΔt})| at each frequency in `frequencies_hz` (Hz) of the system (Φ, Γ) of
+/// step `dt` (s), for the output x[`output`]. Units: output per unit of d (for the top-floor
+/// displacement per m/s² of ground acceleration, m/(m/s²) = s²).
+///
+/// A frequency at an eigenvalue of Φ (resonance of an undamped loop) gives `f64::INFINITY`.
+pub fn magnitude(phi: &DMatrix<f64>, gamma: &DMatrix<f64>, output: usize, dt: f64, frequencies_hz: &[f64]) -> Vec<f64> {
+    let dim = phi.nrows();
+    let phi_c = phi.map(|x| Complex64::new(x, 0.0));
+    let gamma_c = gamma.map(|x| Complex64::new(x, 0.0));
+    frequencies_hz
+        .iter()
+        .map(|f| {
+            let z = Complex64::from_polar(1.0, std::f64::consts::TAU * f * dt);
+            let m = DMatrix::<Complex64>::identity(dim, dim) * z - &phi_c;
+            m.lu().solve(&gamma_c).map_or(f64::INFINITY, |x| x[(output, 0)].norm())
+        })
+        .collect()
+}
+
+/// `points` frequencies evenly spaced from `min_hz` to `max_hz` inclusive.
+pub fn linear_grid(min_hz: f64, max_hz: f64, points: usize) -> Vec<f64> {
+    match points {
+        0 => Vec::new(),
+        1 => vec![min_hz],
+        _ => (0..points).map(|i| min_hz + (max_hz - min_hz) * i as f64 / (points - 1) as f64).collect(),
+    }
+}
+
+/// Frequency response of one configuration.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Curve {
+    /// `"none"` (uncontrolled), `"olc"` or `"molc"`.
+    pub algorithm: &'static str,
+    /// L (steps).
+    pub delay_steps: usize,
+    /// `"none"` or `"predictive"`.
+    pub compensation: &'static str,
+    /// Predictor, if any.
+    pub predictor: Option<&'static str>,
+    /// Spectral radius of the loop; above 1 the response below is not a steady state.
+    pub spectral_radius: f64,
+    /// |H| at each grid frequency (s² = m per m/s²).
+    pub magnitude: Vec<f64>,
+    /// Frequency of the largest |H| (Hz).
+    pub peak_hz: f64,
+    /// Largest |H| on the grid (s²).
+    pub peak_magnitude: f64,
+    /// |H| at each natural frequency of the uncontrolled structure (s²).
+    pub magnitude_at_modes: Vec<f64>,
+}
+
+fn curve(
+    law: Option<Law>,
+    (phi, gamma): (DMatrix<f64>, DMatrix<f64>),
+    output: usize,
+    dt: f64,
+    grid: &[f64],
+    modes_hz: &[f64],
+) -> Curve {
+    let magnitude = magnitude(&phi, &gamma, output, dt, grid);
+    let (peak_index, peak_magnitude) = magnitude
+        .iter()
+        .copied()
+        .enumerate()
+        .fold((0, f64::NEG_INFINITY), |best, (i, m)| if m > best.1 { (i, m) } else { best });
+    Curve {
+        algorithm: law.map_or("none", |l| l.algorithm.as_str()),
+        delay_steps: law.map_or(0, |l| l.delay_steps),
+        compensation: law.map_or("none", |l| l.compensation.as_str()),
+        predictor: law.and_then(|l| l.effective_predictor()).map(|p| p.as_str()),
+        spectral_radius: spectral_radius(&phi),
+        peak_hz: grid.get(peak_index).copied().unwrap_or(f64::NAN),
+        peak_magnitude,
+        magnitude_at_modes: self::magnitude(&phi, &gamma, output, dt, modes_hz),
+        magnitude,
+    }
+}
+
+/// Top-floor displacement responses of the uncontrolled structure and of each law, on
+/// `grid` (Hz). `modes_hz` are the natural frequencies at which |H| is also reported.
+///
+/// # Errors
+/// [`SuiteError`] if a controller cannot be built.
+pub fn responses(design: &Design, laws: &[Law], grid: &[f64], modes_hz: &[f64]) -> Result<Vec<Curve>, SuiteError> {
+    let plant = &design.discrete;
+    let top = plant.a.nrows() / 2 - 1;
+    let mut curves = vec![curve(None, (plant.a.clone(), plant.e.clone()), top, plant.dt, grid, modes_hz)];
+    for &law in laws {
+        let c = design.controller(law)?;
+        curves.push(curve(Some(law), c.closed_loop(plant), top, plant.dt, grid, modes_hz));
+    }
+    Ok(curves)
+}
+
+/// Spectral radius of the loop of `law` with delay L on `plant`.
+fn radius(design: &Design, law: Law, plant: &Discrete) -> Result<f64, SuiteError> {
+    Ok(spectral_radius(&design.controller(law)?.closed_loop(plant).0))
+}
+
+/// Stability of one law family over L = 0…max.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct DelayScan {
+    /// `"olc"` or `"molc"`.
+    pub algorithm: &'static str,
+    /// `"none"` or `"predictive"`.
+    pub compensation: &'static str,
+    /// Predictor, if predictive.
+    pub predictor: Option<&'static str>,
+    /// ρ of the loop for L = 0, 1, …, `max_delay_checked`.
+    pub spectral_radius: Vec<f64>,
+    /// Smallest L whose loop is unstable (ρ ≥ 1), `None` if stable up to the maximum.
+    pub critical_delay: Option<usize>,
+    /// The largest L checked.
+    pub max_delay_checked: usize,
+}
+
+/// ρ for L = 0…`max_delay` of the family of `template` (its algorithm, compensation and
+/// predictor; L = 0 is the ideal law) and the critical delay.
+///
+/// # Errors
+/// [`SuiteError`] if a controller cannot be built.
+pub fn scan_delays(design: &Design, template: Law, max_delay: usize) -> Result<DelayScan, SuiteError> {
+    let radii = (0..=max_delay)
+        .map(|delay_steps| radius(design, Law { delay_steps, ..template }, &design.discrete))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(DelayScan {
+        algorithm: template.algorithm.as_str(),
+        compensation: template.compensation.as_str(),
+        predictor: (template.compensation == Compensation::Predictive).then(|| template.predictor.as_str()),
+        critical_delay: radii.iter().position(|&rho| rho >= 1.0),
+        spectral_radius: radii,
+        max_delay_checked: max_delay,
+    })
+}
