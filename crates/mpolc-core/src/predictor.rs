@@ -173,7 +173,12 @@ pub fn predictive(
                 w_oldest: Some(-(&minv * &a_l * bc * half)),
                 w_newest,
                 ph,
-                running: Some(RunningSum { a: a.clone(), input: bc.clone(), oldest: &a_pow * bc, readout: &minv * a * dt }),
+                running: Some(RunningSum {
+                    a: a.clone(),
+                    input: bc.clone(),
+                    oldest: &a_pow * bc,
+                    readout: &minv * a * dt,
+                }),
             })
         }
     }

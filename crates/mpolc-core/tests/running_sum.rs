@@ -38,8 +38,9 @@ fn running_sum_equals_direct_sums_for_l_1_to_100() {
     let r = DMatrix::from_element(1, 1, 1488400.0);
     let olc = olc_gains(&plant.a, &plant.b, &q, &r).unwrap();
     let molc = molc_gains(&plant.a, &plant.b, &q, &r).unwrap();
-    let rec = read_record(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/earthquakes/elcentro_1940_rsn6_180.txt"))
-        .unwrap();
+    let rec =
+        read_record(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/earthquakes/elcentro_1940_rsn6_180.txt"))
+            .unwrap();
     let ground = resample(&rec.acceleration, rec.dt, 0.01, 1.0);
     let (a, b, e, dt) = (&plant.a, &plant.b, plant.e.column(0).into_owned(), plant.dt);
     let bc = &ss.b;
@@ -97,9 +98,7 @@ fn running_sum_equals_direct_sums_for_l_1_to_100() {
                     };
                     let u_new = match algorithm {
                         Algorithm::Olc => -(&olc.kss * &zhat)[0],
-                        Algorithm::Molc => {
-                            pending(delay - 1) - (&molc.g1 * &zhat_prev)[0] - (&molc.g2 * &zhat)[0]
-                        }
+                        Algorithm::Molc => pending(delay - 1) - (&molc.g1 * &zhat_prev)[0] - (&molc.g2 * &zhat)[0],
                     };
                     computed.push(u_new);
                     zhat_prev = zhat;
