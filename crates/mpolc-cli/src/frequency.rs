@@ -4,8 +4,9 @@ use std::fmt::Write as _;
 use std::io::Write;
 
 use anyhow::Result;
-use mpolc_core::config::Study;
+use mpolc_core::config::{PlantVariant, Study};
 use mpolc_core::controller::{Compensation, Law};
+use mpolc_core::discretize::discretize;
 use mpolc_core::frequency::{Curve, linear_grid, responses, scan_delays};
 use mpolc_core::predictor::Predictor;
 use mpolc_core::suite::{self, Design};
@@ -28,30 +29,70 @@ pub fn frf(study: &Study, format: TableFormat, points: usize, max_hz: f64, out: 
     let design = Design::new(study)?;
     let modes: Vec<f64> = study.model.modes().iter().map(|m| m.frequency_hz).collect();
     let grid = linear_grid(0.0, max_hz, points);
-    let curves = responses(&design, &suite::laws(study), &grid, &modes)?;
+    let laws = suite::laws(study);
+    let mut groups = Vec::new();
+    for (variant, model) in &study.plants {
+        let plant = discretize(&model.state_space(), study.dt)?;
+        groups.push((*variant, responses(&design, &laws, &plant, variant.delay_offset, &grid, &modes)?));
+    }
+    let curves: Vec<(PlantVariant, &Curve)> =
+        groups.iter().flat_map(|(v, cs)| cs.iter().map(move |c| (*v, c))).collect();
     match format {
         TableFormat::Json => {
+            let curves: Vec<serde_json::Value> = curves
+                .iter()
+                .map(|(v, c)| {
+                    let mut j = serde_json::to_value(c).expect("curves serialise");
+                    j["stiffness_scale"] = v.stiffness_scale.into();
+                    j["damping_scale"] = v.damping_scale.into();
+                    j["delay_offset"] = v.delay_offset.into();
+                    j
+                })
+                .collect();
             serde_json::to_writer_pretty(&mut *out, &serde_json::json!({ "frequencies_hz": grid, "curves": curves }))?;
             writeln!(out)?;
         }
         TableFormat::Csv => {
             let mut s = String::from("frequency_hz");
-            for c in &curves {
-                write!(s, ",{}", label(c.algorithm, c.delay_steps, c.predictor).replace(' ', "_"))?;
+            for (v, c) in &curves {
+                write!(s, ",{}{}", label(c.algorithm, c.delay_steps, c.predictor).replace(' ', "_"), variant_tag(v))?;
             }
             s.push('\n');
             for (i, f) in grid.iter().enumerate() {
                 write!(s, "{f}")?;
-                for c in &curves {
+                for (_, c) in &curves {
                     write!(s, ",{}", c.magnitude[i])?;
                 }
                 s.push('\n');
             }
             out.write_all(s.as_bytes())?;
         }
-        TableFormat::Table => write_frf_table(&curves, &modes, out)?,
+        TableFormat::Table => {
+            for (v, cs) in &groups {
+                if study.plants.len() > 1 {
+                    writeln!(out, "{}", variant_title(v))?;
+                }
+                write_frf_table(cs, &modes, out)?;
+            }
+        }
     }
     Ok(())
+}
+
+/// `_k0.9_c1_d+2` for a mismatched plant, empty for the nominal one.
+fn variant_tag(v: &PlantVariant) -> String {
+    if *v == PlantVariant::NOMINAL {
+        String::new()
+    } else {
+        format!("_k{}_c{}_d{:+}", v.stiffness_scale, v.damping_scale, v.delay_offset)
+    }
+}
+
+fn variant_title(v: &PlantVariant) -> String {
+    format!(
+        "\nTrue plant: stiffness × {}, damping × {}, delay = design delay {:+} steps",
+        v.stiffness_scale, v.damping_scale, v.delay_offset
+    )
 }
 
 fn write_frf_table(curves: &[Curve], modes: &[f64], out: &mut impl Write) -> Result<()> {
@@ -100,20 +141,33 @@ pub fn stability(study: &Study, max_delay: usize, format: TableFormat, out: &mut
             });
         }
     }
-    let scans = families.iter().map(|&f| scan_delays(&design, f, max_delay)).collect::<Result<Vec<_>, _>>()?;
+    let mut scans = Vec::new();
+    for (variant, model) in &study.plants {
+        let plant = discretize(&model.state_space(), study.dt)?;
+        for &f in &families {
+            scans.push((*variant, scan_delays(&design, f, max_delay, &plant, variant.delay_offset)?));
+        }
+    }
     match format {
         TableFormat::Json => {
             let rows: Vec<_> = scans
                 .iter()
-                .flat_map(|s| {
+                .flat_map(|(v, s)| {
                     s.spectral_radius.iter().enumerate().map(move |(l, rho)| {
-                        serde_json::json!({"algorithm": s.algorithm, "delay_steps": l, "compensation": s.compensation, "predictor": s.predictor, "rho": rho})
+                        serde_json::json!({"algorithm": s.algorithm, "delay_steps": l, "compensation": s.compensation,
+                            "predictor": s.predictor, "rho": rho, "stiffness_scale": v.stiffness_scale,
+                            "damping_scale": v.damping_scale, "delay_offset": v.delay_offset})
                     })
                 })
                 .collect();
             let critical: Vec<_> = scans
                 .iter()
-                .map(|s| serde_json::json!({"algorithm": s.algorithm, "compensation": s.compensation, "predictor": s.predictor, "critical_delay": s.critical_delay, "max_delay_checked": s.max_delay_checked}))
+                .map(|(v, s)| {
+                    serde_json::json!({"algorithm": s.algorithm, "compensation": s.compensation, "predictor": s.predictor,
+                        "critical_delay": s.critical_delay, "max_delay_checked": s.max_delay_checked,
+                        "stiffness_scale": v.stiffness_scale, "damping_scale": v.damping_scale,
+                        "delay_offset": v.delay_offset})
+                })
                 .collect();
             serde_json::to_writer_pretty(
                 &mut *out,
@@ -123,16 +177,23 @@ pub fn stability(study: &Study, max_delay: usize, format: TableFormat, out: &mut
         }
         TableFormat::Table | TableFormat::Csv => {
             let mut s = format!(
-                "Critical delay: smallest L (steps of {} s) with closed-loop spectral radius ρ ≥ 1\n",
+                "Critical delay: smallest design delay L (steps of {} s) whose closed loop has spectral radius ρ ≥ 1\n",
                 study.dt
             );
-            writeln!(s, "{:<22} {:>15} {:>12} {:>12}", "law", "critical delay", "ρ(L=0)", "max ρ")?;
-            for scan in &scans {
+            let mut last = None;
+            for (v, scan) in &scans {
+                if last != Some(*v) {
+                    if study.plants.len() > 1 {
+                        writeln!(s, "{}", variant_title(v))?;
+                    }
+                    writeln!(s, "{:<22} {:>15} {:>12}", "law", "critical delay", "max ρ")?;
+                    last = Some(*v);
+                }
                 let name = label(scan.algorithm, 1, scan.predictor).replace(" L=1", "");
                 let critical =
                     scan.critical_delay.map_or_else(|| format!("> {}", scan.max_delay_checked), |l| l.to_string());
-                let max = scan.spectral_radius.iter().copied().fold(0.0, f64::max);
-                writeln!(s, "{name:<22} {critical:>15} {:>12.6} {max:>12.6}", scan.spectral_radius[0])?;
+                let max = scan.spectral_radius.iter().flatten().copied().fold(0.0, f64::max);
+                writeln!(s, "{name:<22} {critical:>15} {max:>12.6}")?;
             }
             out.write_all(s.as_bytes())?;
         }

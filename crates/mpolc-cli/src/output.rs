@@ -5,7 +5,7 @@ use std::io::Write;
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use mpolc_core::config::Study;
+use mpolc_core::config::{PlantVariant, Study};
 use mpolc_core::metrics::actuator_force_factors;
 use mpolc_core::suite::{Report, RunResult};
 
@@ -65,20 +65,44 @@ fn cell(result: Option<&RunResult>, value: impl Fn(&RunResult) -> Option<String>
     }
 }
 
-/// K_d and K_u tables in the layout of the paper's Tables 2 and 3.
+/// Whether `r` ran on the true plant `v` (the uncontrolled run has no delay to offset).
+fn belongs(r: &RunResult, v: &PlantVariant) -> bool {
+    let offset = r.actual_delay_steps as i64 - r.delay_steps as i64;
+    r.stiffness_scale == v.stiffness_scale
+        && r.damping_scale == v.damping_scale
+        && (r.algorithm == "none" || offset == v.delay_offset)
+}
+
+/// K_d and K_u tables in the layout of the paper's Tables 2 and 3, one pair per true plant.
 pub fn write_tables(study: &Study, report: &Report, out: &mut impl Write) -> Result<()> {
+    let f = &report.model;
+    writeln!(
+        out,
+        "Model: natural frequencies {} Hz, damping {} %",
+        f.frequencies_hz.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(", "),
+        f.damping_ratios.iter().map(|x| format!("{:.3}", x * 100.0)).collect::<Vec<_>>().join(", ")
+    )?;
+    for (variant, _) in &study.plants {
+        let results: Vec<RunResult> = report.results.iter().filter(|r| belongs(r, variant)).cloned().collect();
+        if study.plants.len() > 1 {
+            writeln!(
+                out,
+                "\nTrue plant: stiffness × {}, damping × {}, delay = design delay {:+} steps",
+                variant.stiffness_scale, variant.damping_scale, variant.delay_offset
+            )?;
+        }
+        write_variant_tables(study, &Report { model: report.model.clone(), results }, out)?;
+    }
+    writeln!(out, "\nL = 0 columns show the ideal law (no delay); \"unstable\" marks a diverged run.")?;
+    Ok(())
+}
+
+fn write_variant_tables(study: &Study, report: &Report, out: &mut impl Write) -> Result<()> {
     let records: Vec<&str> = study.records.iter().map(|r| r.name.as_str()).collect();
     let rows = rows(report);
     let width = records.iter().map(|r| r.len()).max().unwrap_or(0).max(9);
     let label_width = rows.iter().map(|r| r.label.len()).max().unwrap_or(0).max(18);
     let mut s = String::new();
-    let f = &report.model;
-    writeln!(
-        s,
-        "Model: natural frequencies {} Hz, damping {} %",
-        f.frequencies_hz.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(", "),
-        f.damping_ratios.iter().map(|x| format!("{:.3}", x * 100.0)).collect::<Vec<_>>().join(", ")
-    )?;
     let tables: [(&str, Box<dyn Fn(&RunResult) -> Option<String>>); 2] = [
         (
             "Table 2. K_d (%): reduction of the RMS top-floor displacement (Eq. 46)",
@@ -118,7 +142,6 @@ pub fn write_tables(study: &Study, report: &Report, out: &mut impl Write) -> Res
             writeln!(s)?;
         }
     }
-    writeln!(s, "\nL = 0 columns show the ideal law (no delay); \"unstable\" marks a diverged run.")?;
     out.write_all(s.as_bytes())?;
     Ok(())
 }
@@ -135,16 +158,20 @@ fn opt_list(x: Option<&Vec<f64>>) -> String {
 pub fn write_csv(report: &Report, out: &mut impl Write) -> Result<()> {
     writeln!(
         out,
-        "record,algorithm,delay_steps,compensation,predictor,stable,unstable_step,spectral_radius,kd_percent,\
-         ku_percent,rms_top_displacement_m,peak_top_displacement_m,rms_control_force_n"
+        "record,algorithm,delay_steps,actual_delay_steps,stiffness_scale,damping_scale,compensation,predictor,stable,\
+         unstable_step,spectral_radius,kd_percent,ku_percent,rms_top_displacement_m,peak_top_displacement_m,\
+         rms_control_force_n"
     )?;
     for r in &report.results {
         writeln!(
             out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.record,
             r.algorithm,
             r.delay_steps,
+            r.actual_delay_steps,
+            r.stiffness_scale,
+            r.damping_scale,
             r.compensation,
             r.predictor.unwrap_or(""),
             r.stable,

@@ -78,9 +78,9 @@ fn run_csv_has_one_row_per_run() {
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8(o.stdout).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    assert!(lines[0].starts_with("record,algorithm,delay_steps,compensation,predictor,stable"));
+    assert!(lines[0].starts_with("record,algorithm,delay_steps,actual_delay_steps,stiffness_scale,damping_scale,"));
     assert_eq!(lines.len(), 1 + 1 + 2 * (1 + 3 * 2));
-    assert!(lines.iter().all(|l| l.split(',').count() == 13), "{text}");
+    assert!(lines.iter().all(|l| l.split(',').count() == 16), "{text}");
 }
 
 #[test]
@@ -171,4 +171,33 @@ fn out_dir_is_complete_and_never_overwritten_without_force() {
     let o = mpolc(&["run", "configs/elcentro.toml", "--out", out.to_str().unwrap(), "--force"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!out.join("mine.txt").exists() && out.join("summary.json").exists());
+}
+
+#[test]
+fn frf_and_stability_json_have_the_documented_shape() {
+    let o = mpolc(&["frf", "configs/elcentro.toml", "--format", "json", "--points", "501"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["frequencies_hz"].as_array().unwrap().len(), 501);
+    let curves = v["curves"].as_array().unwrap();
+    assert_eq!(curves.len(), 1 + 2 * (1 + 3 * 2));
+    for c in curves {
+        for key in ["algorithm", "delay_steps", "compensation", "predictor", "magnitude", "peak_hz", "peak_magnitude"] {
+            assert!(c.get(key).is_some(), "{key} in {c}");
+        }
+        assert_eq!(c["magnitude"].as_array().unwrap().len(), 501);
+    }
+    let o = mpolc(&["stability", "configs/elcentro.toml", "--format", "json", "--max-delay", "12"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["spectral_radius"].as_array().unwrap().len(), 4 * 13);
+    let critical = v["critical_delays"].as_array().unwrap();
+    assert_eq!(critical.len(), 4);
+    for c in critical {
+        assert_eq!(c["max_delay_checked"], 12);
+        let uncompensated = c["compensation"] == "none";
+        assert_eq!(c["critical_delay"].is_u64(), uncompensated, "{c}");
+    }
+    let o = mpolc(&["stability", "configs/elcentro.toml", "--format", "csv"]);
+    assert_eq!(o.status.code(), Some(2));
 }

@@ -198,6 +198,52 @@ pub struct ControlConfig {
     pub molc: WeightOverride,
 }
 
+fn one() -> Vec<f64> {
+    vec![1.0]
+}
+fn zero() -> Vec<i64> {
+    vec![0]
+}
+
+/// `[plant]`: how the true structure and loop differ from the design model of `[model]`,
+/// which the gains and the predictor use. Every combination is run.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct PlantConfig {
+    /// True K = factor × design K (default `[1.0]`).
+    #[serde(default = "one")]
+    pub stiffness_scale: Vec<f64>,
+    /// True C = factor × design C (default `[1.0]`).
+    #[serde(default = "one")]
+    pub damping_scale: Vec<f64>,
+    /// True delay = design delay + offset, in steps (default `[0]`); combinations with a
+    /// negative true delay are not run.
+    #[serde(default = "zero")]
+    pub delay_offset: Vec<i64>,
+}
+
+impl Default for PlantConfig {
+    fn default() -> Self {
+        Self { stiffness_scale: one(), damping_scale: one(), delay_offset: zero() }
+    }
+}
+
+/// One true plant of a study.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct PlantVariant {
+    /// True K / design K.
+    pub stiffness_scale: f64,
+    /// True C / design C.
+    pub damping_scale: f64,
+    /// True delay − design delay (steps).
+    pub delay_offset: i64,
+}
+
+impl PlantVariant {
+    /// The design model itself.
+    pub const NOMINAL: Self = Self { stiffness_scale: 1.0, damping_scale: 1.0, delay_offset: 0 };
+}
+
 /// `[[record]]`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
@@ -219,6 +265,9 @@ pub struct ConfigFile {
     pub model: ModelConfig,
     /// `[control]`.
     pub control: ControlConfig,
+    /// `[plant]`: the true structure, when it differs from the design model.
+    #[serde(default)]
+    pub plant: PlantConfig,
     /// `[[record]]` entries.
     #[serde(default, rename = "record")]
     pub records: Vec<RecordConfig>,
@@ -263,6 +312,8 @@ pub struct Study {
     pub compensation: Vec<Compensation>,
     /// Predictors for predictive compensation.
     pub predictors: Vec<Predictor>,
+    /// True plants to run (the nominal one when `[plant]` is absent).
+    pub plants: Vec<(PlantVariant, Model)>,
     /// Records.
     pub records: Vec<StudyRecord>,
 }
@@ -402,6 +453,36 @@ impl Study {
             ));
         }
 
+        let p = &file.plant;
+        let mut plants = Vec::new();
+        for (key, values) in [("plant.stiffness-scale", &p.stiffness_scale), ("plant.damping-scale", &p.damping_scale)]
+        {
+            if values.is_empty() {
+                return Err(invalid(key, "lists no value".into()));
+            }
+            if let Some(v) = values.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+                return Err(invalid(key, format!("factors must be positive numbers, got {v}")));
+            }
+        }
+        if p.delay_offset.is_empty() {
+            return Err(invalid("plant.delay-offset", "lists no value".into()));
+        }
+        for &stiffness_scale in &p.stiffness_scale {
+            for &damping_scale in &p.damping_scale {
+                let true_model = Model::new(
+                    model.mass().clone(),
+                    model.damping() * damping_scale,
+                    model.stiffness() * stiffness_scale,
+                    model.control_location().clone(),
+                    model.load_location().clone(),
+                )
+                .expect("positive multiples of a valid model are valid");
+                for &delay_offset in &p.delay_offset {
+                    plants.push((PlantVariant { stiffness_scale, damping_scale, delay_offset }, true_model.clone()));
+                }
+            }
+        }
+
         let base = path.parent().unwrap_or(Path::new("."));
         let records_dir = std::env::var_os(RECORDS_DIR_VAR).map(PathBuf::from);
         let mut records: Vec<StudyRecord> = Vec::new();
@@ -449,6 +530,7 @@ impl Study {
             delays,
             compensation: c.compensation.clone(),
             predictors: c.predictor.clone(),
+            plants,
             records,
         })
     }

@@ -229,12 +229,26 @@ impl Controller {
 
     /// The loop of this controller around `plant` (Eq. 5) as one linear time-invariant
     /// system x_{k+1} = Φ x_k + Γ d_k, with x = [z_k; controller state] where the controller
-    /// state is [ẑ_{k−1}; the L pending forces, oldest first; the last computed force].
+    /// state is [ẑ_{k−1}; the L pending forces, oldest first; r; the last computed force].
     /// Its spectral radius decides stability exactly. Built by applying one step to each
     /// unit vector, so it is the very arithmetic of [`Controller::step`].
     pub fn closed_loop(&self, plant: &Discrete) -> (DMatrix<f64>, DMatrix<f64>) {
-        let states = self.zhat.len();
-        let dim = states + self.internal_states();
+        self.closed_loop_with_delay(plant, None)
+    }
+
+    /// As [`Controller::closed_loop`], but the forces reach `plant` `actual_delay` steps
+    /// after they are computed instead of the design delay L (a delay the predictor does not
+    /// know); the extra states are the forces in flight, oldest first. `None` is the design
+    /// delay.
+    pub fn closed_loop_with_delay(
+        &self,
+        plant: &Discrete,
+        actual_delay: Option<usize>,
+    ) -> (DMatrix<f64>, DMatrix<f64>) {
+        let (states, nc) = (self.zhat.len(), self.u_out.len());
+        let internal = self.internal_states();
+        let in_flight = actual_delay.map_or(0, |a| a * nc);
+        let dim = states + internal + in_flight;
         let mut phi = DMatrix::zeros(dim, dim);
         let mut gamma = DMatrix::zeros(dim, 1);
         let mut x = vec![0.0; dim];
@@ -246,16 +260,32 @@ impl Controller {
                 x[j] = 1.0;
             }
             let mut c = self.clone();
-            c.load_state(&x[states..]);
-            let u = DVector::from_column_slice(c.step(&x[..states], d));
+            c.load_state(&x[states..states + internal]);
+            let design_force = DVector::from_column_slice(c.step(&x[..states], d));
+            let flight = &x[states + internal..];
+            let applied = match actual_delay {
+                None => design_force,
+                Some(0) => c.u_last.clone(),
+                Some(_) => DVector::from_column_slice(&flight[..nc]),
+            };
             let z = DVector::from_column_slice(&x[..states]);
-            let z_next = &plant.a * z + &plant.b * u + &plant.e * d;
+            let z_next = &plant.a * z + &plant.b * applied + &plant.e * d;
             column[..states].copy_from_slice(z_next.as_slice());
-            c.store_state(&mut column[states..]);
+            c.store_state(&mut column[states..states + internal]);
+            if in_flight > 0 {
+                column[states + internal..dim - nc].copy_from_slice(&flight[nc..]);
+                column[dim - nc..].copy_from_slice(c.u_last.as_slice());
+            }
             let mut target = if j < dim { phi.column_mut(j) } else { gamma.column_mut(0) };
             target.copy_from_slice(&column);
         }
         (phi, gamma)
+    }
+
+    /// The force computed by the last [`Controller::step`] (u_{m+L}, to be applied L steps
+    /// later by design).
+    pub fn computed(&self) -> &[f64] {
+        self.u_last.as_slice()
     }
 
     /// One control step at step m: takes the measured state z_m (2n, m and m/s) and the

@@ -92,25 +92,44 @@ fn curve(
     }
 }
 
-/// Top-floor displacement responses of the uncontrolled structure and of each law, on
-/// `grid` (Hz). `modes_hz` are the natural frequencies at which |H| is also reported.
+/// The true loop: the design's controller for `law` on `plant`, whose delay is L + `offset`
+/// steps; `None` if that delay is negative.
+///
+/// # Errors
+/// [`SuiteError`] if the controller cannot be built.
+pub fn true_loop(
+    design: &Design,
+    law: Law,
+    plant: &Discrete,
+    offset: i64,
+) -> Result<Option<(DMatrix<f64>, DMatrix<f64>)>, SuiteError> {
+    let Ok(actual) = usize::try_from(law.delay_steps as i64 + offset) else { return Ok(None) };
+    let c = design.controller(law)?;
+    Ok(Some(c.closed_loop_with_delay(plant, (offset != 0).then_some(actual))))
+}
+
+/// Top-floor displacement responses of the uncontrolled `plant` and of each law on it (true
+/// delay L + `offset`), on `grid` (Hz). `modes_hz` are the natural frequencies at which |H|
+/// is also reported. Laws whose true delay would be negative are left out.
 ///
 /// # Errors
 /// [`SuiteError`] if a controller cannot be built.
-pub fn responses(design: &Design, laws: &[Law], grid: &[f64], modes_hz: &[f64]) -> Result<Vec<Curve>, SuiteError> {
-    let plant = &design.discrete;
+pub fn responses(
+    design: &Design,
+    laws: &[Law],
+    plant: &Discrete,
+    offset: i64,
+    grid: &[f64],
+    modes_hz: &[f64],
+) -> Result<Vec<Curve>, SuiteError> {
     let top = plant.a.nrows() / 2 - 1;
     let mut curves = vec![curve(None, (plant.a.clone(), plant.e.clone()), top, plant.dt, grid, modes_hz)];
     for &law in laws {
-        let c = design.controller(law)?;
-        curves.push(curve(Some(law), c.closed_loop(plant), top, plant.dt, grid, modes_hz));
+        if let Some(lp) = true_loop(design, law, plant, offset)? {
+            curves.push(curve(Some(law), lp, top, plant.dt, grid, modes_hz));
+        }
     }
     Ok(curves)
-}
-
-/// Spectral radius of the loop of `law` with delay L on `plant`.
-fn radius(design: &Design, law: Law, plant: &Discrete) -> Result<f64, SuiteError> {
-    Ok(spectral_radius(&design.controller(law)?.closed_loop(plant).0))
 }
 
 /// Stability of one law family over L = 0…max.
@@ -122,28 +141,38 @@ pub struct DelayScan {
     pub compensation: &'static str,
     /// Predictor, if predictive.
     pub predictor: Option<&'static str>,
-    /// ρ of the loop for L = 0, 1, …, `max_delay_checked`.
-    pub spectral_radius: Vec<f64>,
+    /// ρ of the loop for design delays L = 0, 1, …, `max_delay_checked` (`None` where the
+    /// true delay L + offset would be negative).
+    pub spectral_radius: Vec<Option<f64>>,
     /// Smallest L whose loop is unstable (ρ ≥ 1), `None` if stable up to the maximum.
     pub critical_delay: Option<usize>,
     /// The largest L checked.
     pub max_delay_checked: usize,
 }
 
-/// ρ for L = 0…`max_delay` of the family of `template` (its algorithm, compensation and
-/// predictor; L = 0 is the ideal law) and the critical delay.
+/// ρ for design delays L = 0…`max_delay` of the family of `template` (its algorithm,
+/// compensation and predictor; L = 0 is the ideal law) on `plant` with true delay
+/// L + `offset`, and the critical delay.
 ///
 /// # Errors
 /// [`SuiteError`] if a controller cannot be built.
-pub fn scan_delays(design: &Design, template: Law, max_delay: usize) -> Result<DelayScan, SuiteError> {
-    let radii = (0..=max_delay)
-        .map(|delay_steps| radius(design, Law { delay_steps, ..template }, &design.discrete))
-        .collect::<Result<Vec<_>, _>>()?;
+pub fn scan_delays(
+    design: &Design,
+    template: Law,
+    max_delay: usize,
+    plant: &Discrete,
+    offset: i64,
+) -> Result<DelayScan, SuiteError> {
+    let mut radii = Vec::with_capacity(max_delay + 1);
+    for delay_steps in 0..=max_delay {
+        let lp = true_loop(design, Law { delay_steps, ..template }, plant, offset)?;
+        radii.push(lp.map(|(phi, _)| spectral_radius(&phi)));
+    }
     Ok(DelayScan {
         algorithm: template.algorithm.as_str(),
         compensation: template.compensation.as_str(),
         predictor: (template.compensation == Compensation::Predictive).then(|| template.predictor.as_str()),
-        critical_delay: radii.iter().position(|&rho| rho >= 1.0),
+        critical_delay: radii.iter().position(|rho| rho.is_some_and(|r| r >= 1.0)),
         spectral_radius: radii,
         max_delay_checked: max_delay,
     })

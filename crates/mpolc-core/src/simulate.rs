@@ -56,13 +56,56 @@ impl Simulation {
     }
 }
 
+/// Forces in flight between the controller and the structure when the true delay differs
+/// from the delay the controller was designed for: the force computed at step m is applied
+/// at step m + `steps` (zero before).
+#[derive(Debug, Clone)]
+pub struct ActuatorDelay {
+    ring: Vec<f64>,
+    head: usize,
+    actuators: usize,
+}
+
+impl ActuatorDelay {
+    /// A delay of `steps` for `actuators` forces, all zero at first.
+    pub fn new(steps: usize, actuators: usize) -> Self {
+        Self { ring: vec![0.0; steps * actuators], head: 0, actuators }
+    }
+
+    /// Takes the force just computed and returns the force to apply now (the one computed
+    /// `steps` steps ago), into `applied`.
+    fn pass(&mut self, computed: &[f64], applied: &mut [f64]) {
+        if self.ring.is_empty() {
+            applied.copy_from_slice(computed);
+            return;
+        }
+        let slot = &mut self.ring[self.head..self.head + self.actuators];
+        applied.copy_from_slice(slot);
+        slot.copy_from_slice(computed);
+        self.head = (self.head + self.actuators) % self.ring.len();
+    }
+}
+
 /// Runs Eq. (5) from z₀ = 0 over the ground accelerations `ground` (m/s², one per control
 /// step), asking `controller` (if any) for u_k at every step k given z_k and d_k.
 ///
 /// The run stops as unstable at the first step whose state is non-finite or has an entry
 /// larger in magnitude than `bound` (m or m/s).
-pub fn simulate(plant: &Discrete, ground: &[f64], mut controller: Option<&mut Controller>, bound: f64) -> Simulation {
+pub fn simulate(plant: &Discrete, ground: &[f64], controller: Option<&mut Controller>, bound: f64) -> Simulation {
+    simulate_with_delay(plant, ground, controller, None, bound)
+}
+
+/// As [`simulate`], but with an [`ActuatorDelay`]: the forces the controller computes reach
+/// the plant after the actuator's delay instead of the controller's design delay.
+pub fn simulate_with_delay(
+    plant: &Discrete,
+    ground: &[f64],
+    mut controller: Option<&mut Controller>,
+    mut actuator: Option<ActuatorDelay>,
+    bound: f64,
+) -> Simulation {
     let (states, actuators) = plant.b.shape();
+    let mut delayed = vec![0.0; actuators];
     let mut z = DVector::<f64>::zeros(states);
     let mut next = DVector::<f64>::zeros(states);
     let mut zs = Vec::with_capacity(ground.len() * states);
@@ -71,9 +114,14 @@ pub fn simulate(plant: &Discrete, ground: &[f64], mut controller: Option<&mut Co
     let e = plant.e.column(0);
     let mut outcome = Outcome::Stable;
     for (k, &d) in ground.iter().enumerate() {
-        let u = match controller.as_deref_mut() {
-            Some(c) => c.step(z.as_slice(), d),
-            None => &zero_force,
+        let u = match (controller.as_deref_mut(), actuator.as_mut()) {
+            (Some(c), None) => c.step(z.as_slice(), d),
+            (Some(c), Some(line)) => {
+                c.step(z.as_slice(), d);
+                line.pass(c.computed(), &mut delayed);
+                &delayed
+            }
+            (None, _) => &zero_force,
         };
         zs.extend_from_slice(z.as_slice());
         us.extend_from_slice(u);

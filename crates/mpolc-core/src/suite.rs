@@ -3,16 +3,16 @@
 
 use thiserror::Error;
 
-use crate::config::Study;
+use crate::config::{PlantVariant, Study};
 use crate::controller::{Algorithm, Compensation, Controller, ControllerError, Gains, Law};
 use crate::discretize::{Discrete, DiscretizeError, discretize};
 use crate::gains::{GainError, MolcGains, OlcGains, molc_gains, olc_gains};
 use crate::linalg::spectral_radius;
 use crate::metrics::{Metrics, kd_percent, metrics};
-use crate::model::StateSpace;
+use crate::model::{Model, StateSpace};
 use crate::predictor::Predictor;
 use crate::record::resample;
-use crate::simulate::{Outcome, Simulation, simulate};
+use crate::simulate::{ActuatorDelay, Outcome, Simulation, simulate, simulate_with_delay};
 
 /// A controlled run counts as diverged once a state exceeds this multiple of the largest
 /// |state| of the uncontrolled run of the same record.
@@ -95,8 +95,14 @@ pub struct RunResult {
     pub record: String,
     /// `"none"` (uncontrolled), `"olc"` or `"molc"`.
     pub algorithm: &'static str,
-    /// L (steps).
+    /// L (steps): the delay the controller is designed for.
     pub delay_steps: usize,
+    /// The delay of the true loop (steps); differs from L only with `[plant] delay-offset`.
+    pub actual_delay_steps: usize,
+    /// True K / design K.
+    pub stiffness_scale: f64,
+    /// True C / design C.
+    pub damping_scale: f64,
     /// `"none"` or `"predictive"`.
     pub compensation: &'static str,
     /// Predictor used, if any.
@@ -165,38 +171,63 @@ struct Run {
     sim: Simulation,
 }
 
-fn result(study: &Study, design: &Design, record: &str, run: Run, rms_uncontrolled: f64, keep: bool) -> RunResult {
-    let Run { law, spectral_radius, sim } = run;
-    let unstable_step = match sim.outcome {
-        Outcome::Stable => None,
-        Outcome::Unstable { step } => Some(step),
-    };
-    let stable = unstable_step.is_none() && spectral_radius < 1.0;
-    let metrics = if stable { metrics(&study.model, &design.continuous, &sim) } else { None };
-    RunResult {
-        record: record.to_owned(),
-        algorithm: law.map_or("none", |l| l.algorithm.as_str()),
-        delay_steps: law.map_or(0, |l| l.delay_steps),
-        compensation: law.map_or("none", |l| l.compensation.as_str()),
-        predictor: law.and_then(|l| l.effective_predictor()).map(Predictor::as_str),
-        stable,
-        unstable_step,
-        spectral_radius,
-        kd_percent: metrics
-            .as_ref()
-            .filter(|_| rms_uncontrolled > 0.0)
-            .map(|m| kd_percent(rms_uncontrolled, m.rms_top_displacement_m())),
-        ku_percent: metrics.as_ref().map(|m| m.ku_percent.clone()),
-        rms_top_displacement_m: metrics.as_ref().map(Metrics::rms_top_displacement_m),
-        peak_top_displacement_m: metrics.as_ref().map(Metrics::peak_top_displacement_m),
-        rms_control_force_n: metrics.as_ref().map(|m| m.rms_control_force_n.clone()),
-        metrics,
-        simulation: keep.then_some(sim),
+/// What every result of one record on one true plant shares.
+struct Context<'a> {
+    plant: &'a TruePlant<'a>,
+    record: &'a str,
+    keep: bool,
+}
+
+impl Context<'_> {
+    fn result(&self, run: Run, rms_uncontrolled: f64) -> RunResult {
+        let Run { law, spectral_radius, sim } = run;
+        let unstable_step = match sim.outcome {
+            Outcome::Stable => None,
+            Outcome::Unstable { step } => Some(step),
+        };
+        let stable = unstable_step.is_none() && spectral_radius < 1.0;
+        let metrics = if stable { metrics(self.plant.model, &self.plant.continuous, &sim) } else { None };
+        RunResult {
+            record: self.record.to_owned(),
+            algorithm: law.map_or("none", |l| l.algorithm.as_str()),
+            delay_steps: law.map_or(0, |l| l.delay_steps),
+            actual_delay_steps: law.and_then(|l| actual_delay(&l, &self.plant.variant)).unwrap_or(0),
+            stiffness_scale: self.plant.variant.stiffness_scale,
+            damping_scale: self.plant.variant.damping_scale,
+            compensation: law.map_or("none", |l| l.compensation.as_str()),
+            predictor: law.and_then(|l| l.effective_predictor()).map(Predictor::as_str),
+            stable,
+            unstable_step,
+            spectral_radius,
+            kd_percent: metrics
+                .as_ref()
+                .filter(|_| rms_uncontrolled > 0.0)
+                .map(|m| kd_percent(rms_uncontrolled, m.rms_top_displacement_m())),
+            ku_percent: metrics.as_ref().map(|m| m.ku_percent.clone()),
+            rms_top_displacement_m: metrics.as_ref().map(Metrics::rms_top_displacement_m),
+            peak_top_displacement_m: metrics.as_ref().map(Metrics::peak_top_displacement_m),
+            rms_control_force_n: metrics.as_ref().map(|m| m.rms_control_force_n.clone()),
+            metrics,
+            simulation: self.keep.then_some(sim),
+        }
     }
 }
 
-/// Runs every law of the study on every record. With `keep_histories` the time histories
-/// are kept in [`RunResult::simulation`].
+/// A true plant of the study, discretised.
+struct TruePlant<'a> {
+    variant: PlantVariant,
+    model: &'a Model,
+    continuous: StateSpace,
+    discrete: Discrete,
+}
+
+/// The design delay plus the plant's offset, `None` if negative.
+fn actual_delay(law: &Law, variant: &PlantVariant) -> Option<usize> {
+    usize::try_from(law.delay_steps as i64 + variant.delay_offset).ok()
+}
+
+/// Runs every law of the study on every record and every true plant. With
+/// `keep_histories` the time histories are kept in [`RunResult::simulation`].
 ///
 /// # Errors
 /// [`SuiteError`] if the design fails (before any run).
@@ -205,22 +236,45 @@ pub fn run(study: &Study, keep_histories: bool) -> Result<Report, SuiteError> {
     let modes = study.model.modes();
     let laws = laws(study);
     let mut controllers = laws.iter().map(|&l| design.controller(l)).collect::<Result<Vec<_>, _>>()?;
-    let radii: Vec<f64> = controllers.iter().map(|c| spectral_radius(&c.closed_loop(&design.discrete).0)).collect();
-    let plant_radius = spectral_radius(&design.discrete.a);
+    let mut plants = Vec::new();
+    for (variant, model) in &study.plants {
+        let continuous = model.state_space();
+        let discrete = discretize(&continuous, study.dt)?;
+        plants.push(TruePlant { variant: *variant, model, continuous, discrete });
+    }
+    // ρ of every (plant, law) loop; `None` where the true delay would be negative.
+    let radii: Vec<Vec<Option<f64>>> = plants
+        .iter()
+        .map(|p| {
+            laws.iter()
+                .zip(&controllers)
+                .map(|(law, c)| {
+                    let actual = actual_delay(law, &p.variant)?;
+                    let flight = (p.variant.delay_offset != 0).then_some(actual);
+                    Some(spectral_radius(&c.closed_loop_with_delay(&p.discrete, flight).0))
+                })
+                .collect()
+        })
+        .collect();
     let mut results = Vec::new();
     for rec in &study.records {
         let ground = resample(&rec.record.acceleration, rec.record.dt, study.dt, rec.scale);
-        let free = simulate(&design.discrete, &ground, None, f64::INFINITY);
-        let rms_free =
-            metrics(&study.model, &design.continuous, &free).map_or(f64::NAN, |m| m.rms_top_displacement_m());
-        let bound = DIVERGENCE_FACTOR * free.z.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        let free = Run { law: None, spectral_radius: plant_radius, sim: free };
-        results.push(result(study, &design, &rec.name, free, rms_free, keep_histories));
-        for ((law, controller), &rho) in laws.iter().zip(&mut controllers).zip(&radii) {
-            controller.reset();
-            let sim = simulate(&design.discrete, &ground, Some(controller), bound);
-            let run = Run { law: Some(*law), spectral_radius: rho, sim };
-            results.push(result(study, &design, &rec.name, run, rms_free, keep_histories));
+        for (plant, radii) in plants.iter().zip(&radii) {
+            let ctx = Context { plant, record: &rec.name, keep: keep_histories };
+            let free = simulate(&plant.discrete, &ground, None, f64::INFINITY);
+            let rms_free =
+                metrics(plant.model, &plant.continuous, &free).map_or(f64::NAN, |m| m.rms_top_displacement_m());
+            let bound = DIVERGENCE_FACTOR * free.z.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let plant_radius = spectral_radius(&plant.discrete.a);
+            results.push(ctx.result(Run { law: None, spectral_radius: plant_radius, sim: free }, rms_free));
+            for ((law, controller), rho) in laws.iter().zip(&mut controllers).zip(radii) {
+                let (Some(rho), Some(actual)) = (*rho, actual_delay(law, &plant.variant)) else { continue };
+                controller.reset();
+                let actuator =
+                    (plant.variant.delay_offset != 0).then(|| ActuatorDelay::new(actual, controller.actuators()));
+                let sim = simulate_with_delay(&plant.discrete, &ground, Some(controller), actuator, bound);
+                results.push(ctx.result(Run { law: Some(*law), spectral_radius: rho, sim }, rms_free));
+            }
         }
     }
     Ok(Report {

@@ -151,6 +151,9 @@ fn bad_inputs_name_the_key() {
             "R: not symmetric positive definite",
         ),
         (replaced("[control]\n", "[control]\n[control.x]\n"), "control.x", "unknown field `x`"),
+        (format!("{}\n[plant]\nstiffness-scale = [0.0]\n", base()), "plant.stiffness-scale", "must be positive"),
+        (format!("{}\n[plant]\ndamping-scale = []\n", base()), "plant.damping-scale", "lists no value"),
+        (format!("{}\n[plant]\nmass-scale = [1.0]\n", base()), "plant.mass-scale", "unknown field `mass-scale`"),
     ];
     let mut failures = Vec::new();
     for (text, key, message) in &cases {
@@ -167,6 +170,16 @@ fn syntax_errors_give_the_line() {
     let err = error(&replaced("dt = 0.01", "dt = = 0.01"));
     let line = base().lines().position(|l| l.starts_with("dt = 0.01")).unwrap() + 1;
     assert!(err.contains(&format!("test.toml:{line}:")), "{err}");
+}
+
+#[test]
+fn plant_variants_are_the_cartesian_product() {
+    let text = format!("{}\n[plant]\nstiffness-scale = [0.9, 1.1]\ndelay-offset = [0, 2, -1]\n", base());
+    let study = Study::from_toml(&text, &configs().join("t.toml")).unwrap();
+    assert_eq!(study.plants.len(), 6);
+    let (v, model) = &study.plants[5];
+    assert_eq!((v.stiffness_scale, v.damping_scale, v.delay_offset), (1.1, 1.0, -1));
+    assert!((model.stiffness() - study.model.stiffness() * 1.1).amax() < 1e-6);
 }
 
 #[test]

@@ -128,19 +128,72 @@ fn critical_delays_match_time_domain_runs() {
     let free = simulate(&d.discrete, &ground, None, f64::INFINITY);
     let bound = 1e6 * free.z.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     for algorithm in [Algorithm::Olc, Algorithm::Molc] {
-        let scan = scan_delays(&d, law(algorithm, 0, Compensation::None, Predictor::Trapezoid), 40).unwrap();
+        let scan =
+            scan_delays(&d, law(algorithm, 0, Compensation::None, Predictor::Trapezoid), 40, &d.discrete, 0).unwrap();
         let critical = scan.critical_delay.expect("uncompensated delay destabilises");
         assert!(critical >= 1 && critical <= 10, "{algorithm:?}: {critical}");
         for (delay, should_diverge) in [(critical - 1, false), (critical, true)] {
             let mut c = d.controller(law(algorithm, delay, Compensation::None, Predictor::Trapezoid)).unwrap();
             let sim = simulate(&d.discrete, &ground, Some(&mut c), bound);
             let diverged = matches!(sim.outcome, Outcome::Unstable { .. });
-            assert_eq!(diverged, should_diverge, "{algorithm:?} L={delay}: ρ = {}", scan.spectral_radius[delay]);
+            assert_eq!(diverged, should_diverge, "{algorithm:?} L={delay}: ρ = {:?}", scan.spectral_radius[delay]);
         }
         // With prediction the nominal loop stays stable at every delay checked.
         for p in [Predictor::Trapezoid, Predictor::Zoh] {
-            let scan = scan_delays(&d, law(algorithm, 0, Compensation::Predictive, p), 40).unwrap();
+            let scan = scan_delays(&d, law(algorithm, 0, Compensation::Predictive, p), 40, &d.discrete, 0).unwrap();
             assert_eq!(scan.critical_delay, None, "{algorithm:?} {p:?}");
         }
     }
+}
+
+#[test]
+fn in_flight_forces_at_the_design_delay_change_nothing() {
+    // Modelling the design delay explicitly only adds shift-register states (eigenvalue 0).
+    let (_, d) = design();
+    for l in [
+        law(Algorithm::Molc, 7, Compensation::Predictive, Predictor::Trapezoid),
+        law(Algorithm::Olc, 3, Compensation::None, Predictor::Zoh),
+    ] {
+        let c = d.controller(l).unwrap();
+        let (phi, gamma) = c.closed_loop(&d.discrete);
+        let (phi2, gamma2) = c.closed_loop_with_delay(&d.discrete, Some(l.delay_steps));
+        assert!((mpolc_core::linalg::spectral_radius(&phi) - mpolc_core::linalg::spectral_radius(&phi2)).abs() < 1e-9);
+        let grid = [1.0, 2.5, 6.8];
+        let a = magnitude(&phi, &gamma, 2, 0.01, &grid);
+        let b = magnitude(&phi2, &gamma2, 2, 0.01, &grid);
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x - y).abs() <= 1e-9 * x, "{l:?}");
+        }
+    }
+}
+
+#[test]
+fn unmodelled_delay_matches_time_domain() {
+    // A predictive loop designed for L = 10 on a plant whose true delay is 10 + offset: the
+    // spectral radius of the mismatched loop predicts whether the simulation diverges.
+    use mpolc_core::simulate::{ActuatorDelay, simulate_with_delay};
+    let (_, d) = design();
+    let ground: Vec<f64> = (0..40_000).map(|k| (k as f64 * 0.137).sin() + (k as f64 * 0.0123).cos()).collect();
+    let free = simulate(&d.discrete, &ground, None, f64::INFINITY);
+    let bound = 1e6 * free.z.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let mut seen = [false, false];
+    for offset in [-2i64, -1, 0, 1, 2, 5] {
+        for algorithm in [Algorithm::Olc, Algorithm::Molc] {
+            let l = law(algorithm, 10, Compensation::Predictive, Predictor::Trapezoid);
+            let actual = (10 + offset) as usize;
+            // Offset 0 goes through the in-flight model too (`true_loop` would use the design loop).
+            let c0 = d.controller(l).unwrap();
+            let (phi, _) = c0.closed_loop_with_delay(&d.discrete, Some(actual));
+            let rho = mpolc_core::linalg::spectral_radius(&phi);
+            let mut c = d.controller(l).unwrap();
+            let sim =
+                simulate_with_delay(&d.discrete, &ground, Some(&mut c), Some(ActuatorDelay::new(actual, 1)), bound);
+            let diverged = matches!(sim.outcome, Outcome::Unstable { .. });
+            if (rho - 1.0).abs() > 1e-3 {
+                assert_eq!(diverged, rho > 1.0, "{algorithm:?} offset {offset}: ρ = {rho}");
+                seen[usize::from(diverged)] = true;
+            }
+        }
+    }
+    assert_eq!(seen, [true, true], "both outcomes occur among the cases");
 }
