@@ -2,6 +2,7 @@
 
 use std::fmt::Write as _;
 use std::io::Write;
+use std::path::Path;
 
 use anyhow::Result;
 use mpolc_core::config::{PlantVariant, Study};
@@ -25,7 +26,15 @@ fn label(algorithm: &str, delay: usize, predictor: Option<&str>) -> String {
 }
 
 /// Frequency responses of every law of the study on a 0…`max_hz` grid.
-pub fn frf(study: &Study, format: TableFormat, points: usize, max_hz: f64, out: &mut impl Write) -> Result<()> {
+/// With `out_dir`, also writes `frf.json` and `figures/frf_L*.svg` there (atomically).
+pub fn frf(
+    study: &Study,
+    format: TableFormat,
+    points: usize,
+    max_hz: f64,
+    out_dir: Option<(&Path, bool)>,
+    out: &mut impl Write,
+) -> Result<()> {
     let design = Design::new(study)?;
     let modes: Vec<f64> = study.model.modes().iter().map(|m| m.frequency_hz).collect();
     let grid = linear_grid(0.0, max_hz, points);
@@ -37,19 +46,35 @@ pub fn frf(study: &Study, format: TableFormat, points: usize, max_hz: f64, out: 
     }
     let curves: Vec<(PlantVariant, &Curve)> =
         groups.iter().flat_map(|(v, cs)| cs.iter().map(move |c| (*v, c))).collect();
+    let json = || {
+        let curves: Vec<serde_json::Value> = curves
+            .iter()
+            .map(|(v, c)| {
+                let mut j = serde_json::to_value(c).expect("curves serialise");
+                j["stiffness_scale"] = v.stiffness_scale.into();
+                j["damping_scale"] = v.damping_scale.into();
+                j["delay_offset"] = v.delay_offset.into();
+                j
+            })
+            .collect();
+        serde_json::json!({ "frequencies_hz": grid, "curves": curves })
+    };
+    if let Some((dir, force)) = out_dir {
+        let figure_groups: Vec<(String, Vec<&Curve>)> = groups
+            .iter()
+            .map(|(v, cs)| {
+                let tag = if study.plants.len() > 1 { format!(", {}", variant_tag(v)) } else { String::new() };
+                (tag, cs.iter().collect())
+            })
+            .collect();
+        crate::output::atomic_dir(dir, force, |tmp| {
+            std::fs::write(tmp.join("frf.json"), serde_json::to_vec_pretty(&json())?)?;
+            crate::plot::frf_figures(&tmp.join("figures"), &grid, &figure_groups)
+        })?;
+    }
     match format {
         TableFormat::Json => {
-            let curves: Vec<serde_json::Value> = curves
-                .iter()
-                .map(|(v, c)| {
-                    let mut j = serde_json::to_value(c).expect("curves serialise");
-                    j["stiffness_scale"] = v.stiffness_scale.into();
-                    j["damping_scale"] = v.damping_scale.into();
-                    j["delay_offset"] = v.delay_offset.into();
-                    j
-                })
-                .collect();
-            serde_json::to_writer_pretty(&mut *out, &serde_json::json!({ "frequencies_hz": grid, "curves": curves }))?;
+            serde_json::to_writer_pretty(&mut *out, &json())?;
             writeln!(out)?;
         }
         TableFormat::Csv => {
@@ -122,7 +147,14 @@ fn write_frf_table(curves: &[Curve], modes: &[f64], out: &mut impl Write) -> Res
 }
 
 /// Spectral radius for L = 0…`max_delay` and the critical delay of each law family.
-pub fn stability(study: &Study, max_delay: usize, format: TableFormat, out: &mut impl Write) -> Result<()> {
+/// With `out_dir`, also writes `stability.json` and `spectral_radius*.svg` there (atomically).
+pub fn stability(
+    study: &Study,
+    max_delay: usize,
+    format: TableFormat,
+    out_dir: Option<(&Path, bool)>,
+    out: &mut impl Write,
+) -> Result<()> {
     let design = Design::new(study)?;
     let mut families = Vec::new();
     for (algorithm, _) in &study.algorithms {
@@ -148,31 +180,47 @@ pub fn stability(study: &Study, max_delay: usize, format: TableFormat, out: &mut
             scans.push((*variant, scan_delays(&design, f, max_delay, &plant, variant.delay_offset)?));
         }
     }
-    match format {
-        TableFormat::Json => {
-            let rows: Vec<_> = scans
-                .iter()
-                .flat_map(|(v, s)| {
-                    s.spectral_radius.iter().enumerate().map(move |(l, rho)| {
-                        serde_json::json!({"algorithm": s.algorithm, "delay_steps": l, "compensation": s.compensation,
+    let json = || {
+        let rows: Vec<_> = scans
+            .iter()
+            .flat_map(|(v, s)| {
+                s.spectral_radius.iter().enumerate().map(move |(l, rho)| {
+                    serde_json::json!({"algorithm": s.algorithm, "delay_steps": l, "compensation": s.compensation,
                             "predictor": s.predictor, "rho": rho, "stiffness_scale": v.stiffness_scale,
                             "damping_scale": v.damping_scale, "delay_offset": v.delay_offset})
-                    })
                 })
-                .collect();
-            let critical: Vec<_> = scans
-                .iter()
-                .map(|(v, s)| {
-                    serde_json::json!({"algorithm": s.algorithm, "compensation": s.compensation, "predictor": s.predictor,
+            })
+            .collect();
+        let critical: Vec<_> = scans
+            .iter()
+            .map(|(v, s)| {
+                serde_json::json!({"algorithm": s.algorithm, "compensation": s.compensation, "predictor": s.predictor,
                         "critical_delay": s.critical_delay, "max_delay_checked": s.max_delay_checked,
                         "stiffness_scale": v.stiffness_scale, "damping_scale": v.damping_scale,
                         "delay_offset": v.delay_offset})
-                })
-                .collect();
-            serde_json::to_writer_pretty(
-                &mut *out,
-                &serde_json::json!({"spectral_radius": rows, "critical_delays": critical}),
-            )?;
+            })
+            .collect();
+        serde_json::json!({"spectral_radius": rows, "critical_delays": critical})
+    };
+    if let Some((dir, force)) = out_dir {
+        crate::output::atomic_dir(dir, force, |tmp| {
+            std::fs::write(tmp.join("stability.json"), serde_json::to_vec_pretty(&json())?)?;
+            for (variant, _) in &study.plants {
+                let series: Vec<(String, Vec<Option<f64>>)> = scans
+                    .iter()
+                    .filter(|(v, _)| v == variant)
+                    .map(|(_, s)| (label(s.algorithm, 1, s.predictor).replace(" L=1", ""), s.spectral_radius.clone()))
+                    .collect();
+                let title = format!("Closed-loop spectral radius against the delay{}", variant_tag(variant));
+                let name = format!("spectral_radius{}.svg", variant_tag(variant));
+                crate::plot::stability_figure(&tmp.join(name), &title, &series)?;
+            }
+            Ok(())
+        })?;
+    }
+    match format {
+        TableFormat::Json => {
+            serde_json::to_writer_pretty(&mut *out, &json())?;
             writeln!(out)?;
         }
         TableFormat::Table | TableFormat::Csv => {

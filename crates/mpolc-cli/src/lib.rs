@@ -16,6 +16,7 @@ use mpolc_core::suite::{self, Design, Report};
 
 mod frequency;
 mod output;
+mod plot;
 
 /// Success.
 pub const EXIT_OK: u8 = 0;
@@ -64,6 +65,12 @@ enum Command {
         /// Highest grid frequency (Hz).
         #[arg(long, default_value_t = 25.0)]
         max_hz: f64,
+        /// Also write frf.json and figures (SVG) to this new directory.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Replace --out DIR if it exists.
+        #[arg(long, requires = "out")]
+        force: bool,
     },
     /// Closed-loop spectral radius for L = 0…max and the critical delay of each law family.
     Stability {
@@ -75,6 +82,12 @@ enum Command {
         /// Output format on stdout.
         #[arg(long, value_enum, default_value_t = TableFormat::Table)]
         format: TableFormat,
+        /// Also write stability.json and spectral_radius.svg to this new directory.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Replace --out DIR if it exists.
+        #[arg(long, requires = "out")]
+        force: bool,
     },
     /// Print the discrete plant and the OLC and MOLC gains of a study.
     Gains {
@@ -172,24 +185,32 @@ pub fn run(cli: Cli, stdout: &mut impl Write) -> Result<()> {
             let study = Study::load(&config)?;
             let report = suite::run(&study, out.is_some()).with_context(|| format!("{}", config.display()))?;
             if let Some(dir) = &out {
-                output::write_out_dir(dir, &study, &report, force)?;
+                output::atomic_dir(dir, force, |tmp| output::write_run_dir(tmp, &study, &report))?;
             }
             print_report(&study, &report, format, stdout)
         }
-        Command::Frf { config, format, points, max_hz } => {
+        Command::Frf { config, format, points, max_hz, out, force } => {
             if !(max_hz.is_finite() && max_hz > 0.0) {
                 bail!(UsageError(format!("--max-hz: must be a positive number of Hz, got {max_hz}")));
             }
+            if let Some(dir) = &out {
+                check_out_dir(dir, force)?;
+            }
             let study = Study::load(&config)?;
-            frequency::frf(&study, format, points as usize, max_hz, stdout)
+            let out_dir = out.as_deref().map(|d| (d, force));
+            frequency::frf(&study, format, points as usize, max_hz, out_dir, stdout)
                 .with_context(|| format!("{}", config.display()))
         }
-        Command::Stability { config, max_delay, format } => {
+        Command::Stability { config, max_delay, format, out, force } => {
             if format == TableFormat::Csv {
                 bail!(UsageError("stability: --format csv is not offered; use table or json".into()));
             }
+            if let Some(dir) = &out {
+                check_out_dir(dir, force)?;
+            }
             let study = Study::load(&config)?;
-            frequency::stability(&study, max_delay as usize, format, stdout)
+            let out_dir = out.as_deref().map(|d| (d, force));
+            frequency::stability(&study, max_delay as usize, format, out_dir, stdout)
                 .with_context(|| format!("{}", config.display()))
         }
         Command::Gains { config, format: GainsFormat::Json } => {

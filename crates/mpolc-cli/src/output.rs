@@ -223,9 +223,9 @@ fn write_history(study: &Study, r: &RunResult, path: &Path) -> Result<()> {
     std::fs::write(path, s).with_context(|| format!("writing {}", path.display()))
 }
 
-/// Writes `summary.json` and `histories/*.csv` into a fresh temporary directory beside
-/// `dir`, then renames it to `dir`, so `dir` is either complete or absent.
-pub fn write_out_dir(dir: &Path, study: &Study, report: &Report, force: bool) -> Result<()> {
+/// Fills a fresh temporary directory beside `dir` with `fill`, then renames it to `dir`
+/// (replacing an existing `dir` only with `force`), so `dir` is either complete or absent.
+pub fn atomic_dir(dir: &Path, force: bool, fill: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
     let parent = match dir.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -235,17 +235,22 @@ pub fn write_out_dir(dir: &Path, study: &Study, report: &Report, force: bool) ->
         .prefix(".mpolc-out-")
         .tempdir_in(parent)
         .with_context(|| format!("--out {}: cannot create a temporary directory beside it", dir.display()))?;
-    let summary = serde_json::to_vec_pretty(report)?;
-    std::fs::write(tmp.path().join("summary.json"), summary).context("writing summary.json")?;
-    let histories = tmp.path().join("histories");
-    std::fs::create_dir(&histories)?;
-    for r in &report.results {
-        write_history(study, r, &histories.join(history_name(r)))?;
-    }
+    fill(tmp.path())?;
     if force && dir.exists() {
         std::fs::remove_dir_all(dir).with_context(|| format!("--out {}: cannot replace it", dir.display()))?;
     }
     let tmp = tmp.keep();
     std::fs::rename(&tmp, dir).with_context(|| format!("--out {}: cannot move results into place", dir.display()))?;
     Ok(())
+}
+
+/// `summary.json`, `histories/*.csv` and `figures/*.svg` of a run.
+pub fn write_run_dir(dir: &Path, study: &Study, report: &Report) -> Result<()> {
+    std::fs::write(dir.join("summary.json"), serde_json::to_vec_pretty(report)?).context("writing summary.json")?;
+    let histories = dir.join("histories");
+    std::fs::create_dir(&histories)?;
+    for r in &report.results {
+        write_history(study, r, &histories.join(history_name(r)))?;
+    }
+    crate::plot::run_figures(&dir.join("figures"), study, report)
 }

@@ -201,3 +201,26 @@ fn frf_and_stability_json_have_the_documented_shape() {
     let o = mpolc(&["stability", "configs/elcentro.toml", "--format", "csv"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn out_dirs_hold_labelled_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let frf = dir.path().join("frf");
+    let o = mpolc(&["frf", "configs/elcentro.toml", "--points", "301", "--out", frf.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let svg = std::fs::read_to_string(frf.join("figures/frf_L10.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("frequency (Hz)") && svg.contains("MPOLC (trapezoid)"));
+    assert!(frf.join("frf.json").exists());
+    let stab = dir.path().join("stab");
+    let o = mpolc(&["stability", "configs/elcentro.toml", "--max-delay", "5", "--out", stab.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let svg = std::fs::read_to_string(stab.join("spectral_radius.svg")).unwrap();
+    assert!(svg.contains("closed-loop spectral radius"));
+    let run = dir.path().join("run");
+    let o = mpolc(&["run", "configs/elcentro.toml", "--out", run.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for name in ["record", "displacement_L0", "displacement_L30", "force_L10"] {
+        let svg = std::fs::read_to_string(run.join(format!("figures/elcentro_1940_rsn6_180_{name}.svg"))).unwrap();
+        assert!(svg.contains("time (s)"), "{name}");
+    }
+}

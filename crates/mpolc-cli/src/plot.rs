@@ -1,0 +1,203 @@
+//! SVG figures (plotters): the records (the paper's Fig. 1), top-floor displacement and
+//! control force per delay (Figs. 3–8), frequency responses (Fig. 9) and spectral radius
+//! against the delay.
+
+use std::path::Path;
+
+use anyhow::{Context, Result, anyhow};
+use mpolc_core::config::Study;
+use mpolc_core::metrics::actuator_force_factors;
+use mpolc_core::suite::{Report, RunResult};
+use plotters::prelude::*;
+
+/// A named curve of (x, y) points.
+pub struct Series {
+    /// Legend text.
+    pub name: String,
+    /// Points.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Axis titles and scale of a chart.
+pub struct Axes<'a> {
+    /// Figure title.
+    pub title: &'a str,
+    /// x axis title, with unit.
+    pub x: &'a str,
+    /// y axis title, with unit.
+    pub y: &'a str,
+    /// Logarithmic y axis.
+    pub log_y: bool,
+}
+
+fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) =
+        values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    if lo < hi {
+        (lo, hi)
+    } else if lo.is_finite() {
+        (lo - 1.0, lo + 1.0)
+    } else {
+        (0.0, 1.0)
+    }
+}
+
+/// Writes a line chart of `series` to `path` (SVG).
+pub fn line_chart(path: &Path, axes: &Axes, series: &[Series]) -> Result<()> {
+    let draw = || -> Result<(), Box<dyn std::error::Error>> {
+        let root = SVGBackend::new(path, (960, 540)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let (x0, x1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
+        let ys = series.iter().flat_map(|s| s.points.iter().map(|p| p.1));
+        let mut chart = ChartBuilder::on(&root);
+        chart.caption(axes.title, ("sans-serif", 22)).margin(14).x_label_area_size(48).y_label_area_size(86);
+        // Uncontrolled first in grey, then clearly distinct hues.
+        const COLOURS: [RGBColor; 6] = [
+            RGBColor(120, 120, 120),
+            RGBColor(31, 119, 180),
+            RGBColor(214, 39, 40),
+            RGBColor(44, 160, 44),
+            RGBColor(148, 103, 189),
+            RGBColor(255, 127, 14),
+        ];
+        let colour = |i: usize| COLOURS[i % COLOURS.len()].to_rgba();
+        macro_rules! finish {
+            ($chart:expr) => {{
+                let mut c = $chart;
+                c.configure_mesh().x_desc(axes.x).y_desc(axes.y).label_style(("sans-serif", 15)).draw()?;
+                for (i, s) in series.iter().enumerate() {
+                    let style = colour(i).stroke_width(2);
+                    let points = s.points.iter().copied().filter(|p| p.1.is_finite() && (!axes.log_y || p.1 > 0.0));
+                    c.draw_series(LineSeries::new(points, style))?
+                        .label(s.name.as_str())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], colour(i).stroke_width(3)));
+                }
+                c.configure_series_labels()
+                    .position(SeriesLabelPosition::UpperRight)
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .label_font(("sans-serif", 15))
+                    .draw()?;
+            }};
+        }
+        if axes.log_y {
+            let (lo, hi) = range(ys.filter(|y| *y > 0.0));
+            finish!(chart.build_cartesian_2d(x0..x1, (lo * 0.8..hi * 1.25).log_scale())?);
+        } else {
+            let (lo, hi) = range(ys);
+            let pad = 0.05 * (hi - lo);
+            finish!(chart.build_cartesian_2d(x0..x1, lo - pad..hi + pad)?);
+        }
+        root.present()?;
+        Ok(())
+    };
+    draw().map_err(|e| anyhow!("{e}")).with_context(|| format!("drawing {}", path.display()))
+}
+
+fn law_name(r: &RunResult) -> String {
+    match (r.algorithm, r.predictor) {
+        ("none", _) => "uncontrolled".into(),
+        (a, _) if r.delay_steps == 0 => a.to_uppercase(),
+        ("olc", Some(p)) => format!("POLC ({p})"),
+        (_, Some(p)) => format!("MPOLC ({p})"),
+        (a, None) => format!("{} (delayed)", a.to_uppercase()),
+    }
+}
+
+/// Figures of `mpolc run --out`: one per record (Fig. 1), and per record and delay the top
+/// floor displacement (Figs. 3, 5, 7) and control force (Figs. 4, 6, 8) of the stable laws,
+/// on the nominal plant.
+pub fn run_figures(dir: &Path, study: &Study, report: &Report) -> Result<()> {
+    std::fs::create_dir(dir)?;
+    let n = study.model.dofs();
+    let factor = actuator_force_factors(&study.model)[0];
+    let nominal =
+        |r: &&RunResult| r.stiffness_scale == 1.0 && r.damping_scale == 1.0 && r.actual_delay_steps == r.delay_steps;
+    for rec in &study.records {
+        let runs: Vec<&RunResult> = report.results.iter().filter(|r| r.record == rec.name).filter(nominal).collect();
+        let Some(free) = runs.iter().find(|r| r.algorithm == "none").and_then(|r| r.simulation.as_ref()) else {
+            continue;
+        };
+        let t = |k: usize| k as f64 * free.dt;
+        let ground = Series {
+            name: rec.name.clone(),
+            points: free.ground.iter().enumerate().map(|(k, a)| (t(k), *a)).collect(),
+        };
+        let title = format!("Ground acceleration: {} (× {})", rec.name, rec.scale);
+        let axes = Axes { title: &title, x: "time (s)", y: "acceleration (m/s²)", log_y: false };
+        line_chart(&dir.join(format!("{}_record.svg", rec.name)), &axes, &[ground])?;
+        for &delay in &study.delays {
+            let at_delay: Vec<&&RunResult> =
+                runs.iter().filter(|r| r.algorithm != "none" && r.delay_steps == delay && r.stable).collect();
+            let history = |r: &RunResult, value: &dyn Fn(usize) -> f64| Series {
+                name: law_name(r),
+                points: (0..r.simulation.as_ref().map_or(0, |s| s.steps())).map(|k| (t(k), value(k))).collect(),
+            };
+            let mut displacement =
+                vec![history(runs.iter().find(|r| r.algorithm == "none").unwrap(), &|k| free.state(k)[n - 1])];
+            let mut force = Vec::new();
+            for r in &at_delay {
+                let sim = r.simulation.as_ref().context("time history was not kept")?;
+                displacement.push(history(r, &|k| sim.state(k)[n - 1]));
+                force.push(history(r, &|k| sim.input(k)[0] * factor));
+            }
+            let title = format!("Top-floor displacement: {}, L = {delay}", rec.name);
+            let axes = Axes { title: &title, x: "time (s)", y: "displacement (m)", log_y: false };
+            line_chart(&dir.join(format!("{}_displacement_L{delay}.svg", rec.name)), &axes, &displacement)?;
+            if !force.is_empty() {
+                let title = format!("Control force (actuator 1): {}, L = {delay}", rec.name);
+                let axes = Axes { title: &title, x: "time (s)", y: "force (N)", log_y: false };
+                line_chart(&dir.join(format!("{}_force_L{delay}.svg", rec.name)), &axes, &force)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Figures of `mpolc frf --out`: per delay, |H| of the uncontrolled structure and of every
+/// stable law at that delay (Fig. 9 a–d), log scale; one set per true plant.
+pub fn frf_figures(dir: &Path, grid: &[f64], groups: &[(String, Vec<&mpolc_core::frequency::Curve>)]) -> Result<()> {
+    std::fs::create_dir(dir)?;
+    for (tag, curves) in groups {
+        let mut delays: Vec<usize> = curves.iter().map(|c| c.delay_steps).collect();
+        delays.sort_unstable();
+        delays.dedup();
+        for delay in delays {
+            let series: Vec<Series> = curves
+                .iter()
+                .filter(|c| (c.algorithm == "none" || c.delay_steps == delay) && c.spectral_radius < 1.0)
+                .map(|c| Series {
+                    name: match (c.algorithm, c.predictor) {
+                        ("none", _) => "uncontrolled".into(),
+                        (a, _) if delay == 0 => a.to_uppercase(),
+                        ("olc", Some(p)) => format!("POLC ({p})"),
+                        (_, Some(p)) => format!("MPOLC ({p})"),
+                        (a, None) => format!("{} (delayed)", a.to_uppercase()),
+                    },
+                    points: grid.iter().copied().zip(c.magnitude.iter().copied()).collect(),
+                })
+                .collect();
+            let title = format!("Top-floor displacement / ground acceleration, L = {delay}{tag}");
+            let axes = Axes { title: &title, x: "frequency (Hz)", y: "|H| (m per m/s²)", log_y: true };
+            line_chart(
+                &dir.join(format!("frf_L{delay}{}.svg", tag.replace([' ', ',', '×', '='], ""))),
+                &axes,
+                &series,
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// Figure of `mpolc stability --out`: ρ against the design delay for each law family.
+pub fn stability_figure(path: &Path, title: &str, scans: &[(String, Vec<Option<f64>>)]) -> Result<()> {
+    let series: Vec<Series> = scans
+        .iter()
+        .map(|(name, radii)| Series {
+            name: name.clone(),
+            points: radii.iter().enumerate().filter_map(|(l, r)| r.map(|r| (l as f64, r))).collect(),
+        })
+        .collect();
+    let axes = Axes { title, x: "design delay L (steps)", y: "closed-loop spectral radius ρ", log_y: false };
+    line_chart(path, &axes, &series)
+}
