@@ -104,6 +104,23 @@ pub fn frf(
     Ok(())
 }
 
+/// The delays with ρ < 1 as ranges, e.g. `0-1, 29-60` (stability need not be monotone in L).
+fn stable_ranges(radii: &[Option<f64>]) -> String {
+    let mut ranges: Vec<(usize, usize)> = Vec::new();
+    for (l, rho) in radii.iter().enumerate() {
+        if rho.is_some_and(|r| r < 1.0) {
+            match ranges.last_mut() {
+                Some((_, end)) if *end + 1 == l => *end = l,
+                _ => ranges.push((l, l)),
+            }
+        }
+    }
+    if ranges.is_empty() {
+        return "none".into();
+    }
+    ranges.iter().map(|&(a, b)| if a == b { a.to_string() } else { format!("{a}-{b}") }).collect::<Vec<_>>().join(", ")
+}
+
 /// `_k0.9_c1_d+2` for a mismatched plant, empty for the nominal one.
 fn variant_tag(v: &PlantVariant) -> String {
     if *v == PlantVariant::NOMINAL {
@@ -234,14 +251,14 @@ pub fn stability(
                     if study.plants.len() > 1 {
                         writeln!(s, "{}", variant_title(v))?;
                     }
-                    writeln!(s, "{:<22} {:>15} {:>12}", "law", "critical delay", "max ρ")?;
+                    writeln!(s, "{:<22} {:>15} {:>12}  {}", "law", "critical delay", "max ρ", "stable for L in")?;
                     last = Some(*v);
                 }
                 let name = label(scan.algorithm, 1, scan.predictor).replace(" L=1", "");
                 let critical =
                     scan.critical_delay.map_or_else(|| format!("> {}", scan.max_delay_checked), |l| l.to_string());
                 let max = scan.spectral_radius.iter().flatten().copied().fold(0.0, f64::max);
-                writeln!(s, "{name:<22} {critical:>15} {max:>12.6}")?;
+                writeln!(s, "{name:<22} {critical:>15} {max:>12.6}  {}", stable_ranges(&scan.spectral_radius))?;
             }
             out.write_all(s.as_bytes())?;
         }
