@@ -17,6 +17,7 @@ use mpolc_core::suite::{self, Design, Report};
 mod frequency;
 mod output;
 mod plot;
+mod sweep;
 
 /// Success.
 pub const EXIT_OK: u8 = 0;
@@ -24,6 +25,16 @@ pub const EXIT_OK: u8 = 0;
 pub const EXIT_FAILURE: u8 = 1;
 /// Bad arguments, config or record: nothing was run or written.
 pub const EXIT_USAGE: u8 = 2;
+/// Interrupted (Ctrl-C): nothing was written.
+pub const EXIT_INTERRUPTED: u8 = 130;
+
+/// Set by the Ctrl-C handler; long work polls it and output is not moved into place.
+pub static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// The user pressed Ctrl-C.
+#[derive(Debug, thiserror::Error)]
+#[error("interrupted; nothing was written")]
+pub struct Interrupted;
 
 /// Active control of buildings under earthquakes with a delayed control loop
 /// (OLC, MOLC, POLC, MPOLC).
@@ -89,6 +100,21 @@ enum Command {
         #[arg(long, requires = "out")]
         force: bool,
     },
+    /// Run the [sweep] grid of a study (records × algorithms × delays × compensations ×
+    /// control-weight factors) in parallel and print one row per run.
+    Sweep {
+        /// Study file (TOML) with a [sweep] table.
+        config: PathBuf,
+        /// Output format on stdout (and of --out).
+        #[arg(long, value_enum, default_value_t = SweepFormat::Csv)]
+        format: SweepFormat,
+        /// Also write the summary to this new file.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Replace --out FILE if it exists.
+        #[arg(long, requires = "out")]
+        force: bool,
+    },
     /// Print the discrete plant and the OLC and MOLC gains of a study.
     Gains {
         /// Study file (TOML).
@@ -121,6 +147,15 @@ pub enum TableFormat {
     Csv,
 }
 
+/// Formats of `mpolc sweep`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SweepFormat {
+    /// One row per run.
+    Csv,
+    /// One JSON object with the rows and the throughput.
+    Json,
+}
+
 /// Formats of `mpolc gains`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum GainsFormat {
@@ -147,6 +182,8 @@ where
             return ExitCode::from(if e.use_stderr() { EXIT_USAGE } else { EXIT_OK });
         }
     };
+    // Ctrl-C only raises a flag: runs stop at the next check and leave nothing half-written.
+    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst));
     let mut stdout = std::io::stdout().lock();
     match run(cli, &mut stdout) {
         Ok(()) => ExitCode::from(EXIT_OK),
@@ -164,7 +201,16 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
 
 /// Exit code for an error: [`EXIT_USAGE`] when the input was at fault.
 pub fn exit_code(e: &anyhow::Error) -> u8 {
-    if e.chain().any(|c| c.is::<ConfigError>() || c.is::<UsageError>()) { EXIT_USAGE } else { EXIT_FAILURE }
+    if e.chain().any(|c| {
+        c.is::<Interrupted>()
+            || c.is::<mpolc_core::sweep::SweepError>() && INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst)
+    }) {
+        EXIT_INTERRUPTED
+    } else if e.chain().any(|c| c.is::<ConfigError>() || c.is::<UsageError>()) {
+        EXIT_USAGE
+    } else {
+        EXIT_FAILURE
+    }
 }
 
 /// A problem with the command-line arguments found after parsing.
@@ -213,6 +259,14 @@ pub fn run(cli: Cli, stdout: &mut impl Write) -> Result<()> {
             frequency::stability(&study, max_delay as usize, format, out_dir, stdout)
                 .with_context(|| format!("{}", config.display()))
         }
+        Command::Sweep { config, format, out, force } => {
+            if let Some(file) = &out {
+                check_out_dir(file, force)?;
+            }
+            let study = Study::load(&config)?;
+            sweep::sweep(&study, format, out.as_deref().map(|f| (f, force)), stdout)
+                .with_context(|| format!("{}", config.display()))
+        }
         Command::Gains { config, format: GainsFormat::Json } => {
             let study = Study::load(&config)?;
             let design = Design::new(&study).with_context(|| format!("{}", config.display()))?;
@@ -223,12 +277,10 @@ pub fn run(cli: Cli, stdout: &mut impl Write) -> Result<()> {
     }
 }
 
-fn check_out_dir(dir: &Path, force: bool) -> Result<()> {
-    if dir.exists() && !force {
-        bail!(UsageError(format!("--out {}: already exists; pass --force to replace it", dir.display())));
-    }
-    if dir.exists() && !dir.is_dir() {
-        bail!(UsageError(format!("--out {}: exists and is not a directory", dir.display())));
+/// `--out` must not exist, unless `--force`.
+fn check_out_dir(path: &Path, force: bool) -> Result<()> {
+    if path.exists() && !force {
+        bail!(UsageError(format!("--out {}: already exists; pass --force to replace it", path.display())));
     }
     Ok(())
 }

@@ -236,6 +236,12 @@ pub fn atomic_dir(dir: &Path, force: bool, fill: impl FnOnce(&Path) -> Result<()
         .tempdir_in(parent)
         .with_context(|| format!("--out {}: cannot create a temporary directory beside it", dir.display()))?;
     fill(tmp.path())?;
+    if crate::INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) {
+        return Err(crate::Interrupted.into());
+    }
+    if dir.exists() && !dir.is_dir() {
+        anyhow::bail!(crate::UsageError(format!("--out {}: exists and is not a directory", dir.display())));
+    }
     if force && dir.exists() {
         std::fs::remove_dir_all(dir).with_context(|| format!("--out {}: cannot replace it", dir.display()))?;
     }

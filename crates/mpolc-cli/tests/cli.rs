@@ -224,3 +224,65 @@ fn out_dirs_hold_labelled_figures() {
         assert!(svg.contains("time (s)"), "{name}");
     }
 }
+
+fn small_sweep(dir: &Path) -> PathBuf {
+    let base = std::fs::read_to_string(root().join("configs/sweep.toml")).unwrap();
+    let data = root().join("data/earthquakes");
+    let text = base
+        .replace("count = 13", "count = 2")
+        .replace("to = 40, step = 1", "to = 2, step = 1")
+        .replace("../data/earthquakes", data.to_str().unwrap());
+    // Keep only the first record.
+    let first = text.find("[[record]]").unwrap();
+    let second = first + 1 + text[first + 1..].find("[[record]]").unwrap();
+    let text = &text[..second];
+    let path = dir.join("sweep.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn sweep_writes_one_row_per_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = small_sweep(dir.path());
+    let out = dir.path().join("sweep.csv");
+    let o = mpolc(&["sweep", config.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout.clone()).unwrap();
+    // 1 record × 2 factors × 2 algorithms × (L = 0 ideal + L = 1, 2 × (none + predictive)).
+    assert_eq!(text.lines().count(), 1 + 2 * 2 * (1 + 2 * 2), "{text}");
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), text);
+    assert!(stderr(&o).contains("steps/s"), "{}", stderr(&o));
+    assert!(!text.contains("NaN") && !text.contains("inf"));
+    let o = mpolc(&["sweep", config.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "existing --out without --force");
+    let o = mpolc(&["sweep", config.to_str().unwrap(), "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["rows"].as_array().unwrap().len(), 20);
+    // Stable runs and the uncontrolled run cover the whole record (5372 steps at 0.01 s).
+    let stable = v["rows"].as_array().unwrap().iter().filter(|r| r["stable"] == true).count() as u64;
+    assert!(stable >= 8 && v["simulated_steps"].as_u64().unwrap() >= (stable + 1) * 5372);
+    let o = mpolc(&["sweep", "configs/elcentro.toml"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("no [sweep] table"), "{}", stderr(&o));
+}
+
+#[test]
+fn interrupted_sweep_leaves_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep.csv");
+    let child = Command::new(env!("CARGO_BIN_EXE_mpolc"))
+        .args(["sweep", "configs/sweep.toml", "--out", out.to_str().unwrap()])
+        .current_dir(root())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    let killed = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(killed.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    assert!(stderr(&o).contains("interrupted; nothing was written"), "{}", stderr(&o));
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no output and no temporary file");
+}

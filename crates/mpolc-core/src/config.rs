@@ -228,6 +228,69 @@ impl Default for PlantConfig {
     }
 }
 
+/// Spacing of a [`FactorRange`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Spacing {
+    /// Evenly spaced.
+    #[default]
+    Linear,
+    /// Evenly spaced logarithms.
+    Log,
+}
+
+/// `{ from = 0.1, to = 100.0, count = 31, spacing = "log" }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct FactorRange {
+    /// First value.
+    pub from: f64,
+    /// Last value.
+    pub to: f64,
+    /// Number of values (≥ 1).
+    pub count: usize,
+    /// `"linear"` (default) or `"log"`.
+    #[serde(default)]
+    pub spacing: Spacing,
+}
+
+/// `{ from = 0, to = 60, step = 1 }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct DelayRange {
+    /// First delay (steps).
+    pub from: usize,
+    /// Last delay (steps, inclusive).
+    pub to: usize,
+    /// Step (default 1).
+    #[serde(default = "one_step")]
+    pub step: usize,
+}
+
+fn one_step() -> usize {
+    1
+}
+
+/// `[sweep]`: `mpolc sweep` runs records × algorithms × delays × compensations ×
+/// control-weight factors.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct SweepConfig {
+    /// Factors multiplying each algorithm's control weight R.
+    pub control_weight_factor: FactorRange,
+    /// Delays; default `control.delays`.
+    pub delays: Option<DelayRange>,
+}
+
+/// A validated `[sweep]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sweep {
+    /// Factors on R.
+    pub control_weight_factors: Vec<f64>,
+    /// Delays (steps).
+    pub delays: Vec<usize>,
+}
+
 /// One true plant of a study.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct PlantVariant {
@@ -268,6 +331,8 @@ pub struct ConfigFile {
     /// `[plant]`: the true structure, when it differs from the design model.
     #[serde(default)]
     pub plant: PlantConfig,
+    /// `[sweep]`: the grid of `mpolc sweep`.
+    pub sweep: Option<SweepConfig>,
     /// `[[record]]` entries.
     #[serde(default, rename = "record")]
     pub records: Vec<RecordConfig>,
@@ -314,6 +379,8 @@ pub struct Study {
     pub predictors: Vec<Predictor>,
     /// True plants to run (the nominal one when `[plant]` is absent).
     pub plants: Vec<(PlantVariant, Model)>,
+    /// The `[sweep]` grid, if given.
+    pub sweep: Option<Sweep>,
     /// Records.
     pub records: Vec<StudyRecord>,
 }
@@ -483,6 +550,35 @@ impl Study {
             }
         }
 
+        let sweep = match &file.sweep {
+            None => None,
+            Some(sw) => {
+                let f = &sw.control_weight_factor;
+                let key = "sweep.control-weight-factor";
+                if f.count == 0 || !(f.from.is_finite() && f.to.is_finite() && f.from > 0.0 && f.to > 0.0) {
+                    return Err(invalid(key, format!("needs count ≥ 1 and positive finite from/to, got {f:?}")));
+                }
+                let t = |i: usize| if f.count == 1 { 0.0 } else { i as f64 / (f.count - 1) as f64 };
+                let control_weight_factors = (0..f.count)
+                    .map(|i| match (i, f.spacing) {
+                        // The end points exactly as written.
+                        (0, _) => f.from,
+                        (i, _) if i + 1 == f.count => f.to,
+                        (i, Spacing::Linear) => f.from + (f.to - f.from) * t(i),
+                        (i, Spacing::Log) => (f.from.ln() + (f.to.ln() - f.from.ln()) * t(i)).exp(),
+                    })
+                    .collect();
+                let delays = match &sw.delays {
+                    None => delays.clone(),
+                    Some(r) if r.step == 0 || r.from > r.to => {
+                        return Err(invalid("sweep.delays", format!("needs from ≤ to and step ≥ 1, got {r:?}")));
+                    }
+                    Some(r) => (r.from..=r.to).step_by(r.step).collect(),
+                };
+                Some(Sweep { control_weight_factors, delays })
+            }
+        };
+
         let base = path.parent().unwrap_or(Path::new("."));
         let records_dir = std::env::var_os(RECORDS_DIR_VAR).map(PathBuf::from);
         let mut records: Vec<StudyRecord> = Vec::new();
@@ -511,6 +607,13 @@ impl Study {
                 ));
             }
             let steps = crate::record::resample(&record.acceleration, record.dt, c.dt, 1.0).len();
+            let longest = sweep.iter().flat_map(|s| s.delays.iter()).max().copied().unwrap_or(0);
+            if longest >= steps {
+                return Err(invalid(
+                    "sweep.delays",
+                    format!("delay of {longest} steps is not shorter than record `{name}`"),
+                ));
+            }
             if let Some((j, &l)) = c.delays.iter().enumerate().find(|&(_, &l)| l as usize >= steps) {
                 return Err(invalid(
                     &format!("control.delays[{j}]"),
@@ -531,6 +634,7 @@ impl Study {
             compensation: c.compensation.clone(),
             predictors: c.predictor.clone(),
             plants,
+            sweep,
             records,
         })
     }

@@ -23,6 +23,7 @@ pub mod record;
 pub mod riccati;
 pub mod simulate;
 pub mod suite;
+pub mod sweep;
 
 /// Standard gravity (m/s²), used for records in units of g and for K_u (Eq. 47).
 pub const STANDARD_GRAVITY: f64 = 9.80665;

@@ -54,8 +54,20 @@ impl Design {
     pub fn new(study: &Study) -> Result<Self, SuiteError> {
         let continuous = study.model.state_space();
         let discrete = discretize(&continuous, study.dt)?;
+        Self::with_weights(continuous, discrete, &study.algorithms)
+    }
+
+    /// The gains of each algorithm with its weights, for a plant already discretised.
+    ///
+    /// # Errors
+    /// [`SuiteError`] if a Riccati equation fails.
+    pub fn with_weights(
+        continuous: StateSpace,
+        discrete: Discrete,
+        algorithms: &[(Algorithm, crate::config::Weights)],
+    ) -> Result<Self, SuiteError> {
         let (mut olc, mut molc) = (None, None);
-        for (alg, w) in &study.algorithms {
+        for (alg, w) in algorithms {
             match alg {
                 Algorithm::Olc => olc = Some(olc_gains(&discrete.a, &discrete.b, &w.q, &w.r)?),
                 Algorithm::Molc => molc = Some(molc_gains(&discrete.a, &discrete.b, &w.q, &w.r)?),
@@ -145,9 +157,14 @@ pub struct Report {
 /// The laws a study asks for, in output order: per algorithm and delay, the ideal law for
 /// L = 0, else each compensation (and each predictor for predictive compensation).
 pub fn laws(study: &Study) -> Vec<Law> {
+    laws_with_delays(study, &study.delays)
+}
+
+/// [`laws`] for other delays than the study's.
+pub fn laws_with_delays(study: &Study, delays: &[usize]) -> Vec<Law> {
     let mut out = Vec::new();
     for (algorithm, _) in &study.algorithms {
-        for &delay_steps in &study.delays {
+        for &delay_steps in delays {
             let law = |compensation, predictor| Law { algorithm: *algorithm, delay_steps, compensation, predictor };
             if delay_steps == 0 {
                 out.push(law(Compensation::None, Predictor::Trapezoid));

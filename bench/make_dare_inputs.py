@@ -1,0 +1,68 @@
+#!/usr/bin/env python3
+"""Writes the deterministic DARE benchmark inputs bench/data/dare_n{20,80,160}.json.
+
+Each file holds A (n×n), B (n×m), Q (n×n), R (m×m), row-major nested lists, read by both
+`crates/mpolc-core/benches/dare.rs` (mpolc_core::riccati::dare) and `bench/peers.py`
+(scipy.linalg.solve_discrete_are), so the two solve the very same matrices.
+
+The systems are random but stabilizable and detectable, with a few unstable modes:
+  A = G / sqrt(n) with G standard normal, rescaled to spectral radius 1.05;
+  B standard normal, m = max(1, n // 10) inputs (generically controllable);
+  Q = X Xᵀ / n + I (positive definite, so (Q, A) is observable);
+  R = diag(uniform(0.5, 2)).
+Generated with numpy's PCG64 generator, seed 20240605 + n; values are written with
+repr() (17 significant digits, round-trip exact), so the JSON is the input, not numpy.
+
+Run: python3 bench/make_dare_inputs.py   (numpy only; files stay below 2 MB)
+"""
+import json
+import pathlib
+import sys
+
+import numpy as np
+
+SIZES = (20, 80, 160)
+OUT = pathlib.Path(__file__).resolve().parent / "data"
+
+
+def system(n: int):
+    rng = np.random.Generator(np.random.PCG64(20240605 + n))
+    m = max(1, n // 10)
+    a = rng.standard_normal((n, n)) / np.sqrt(n)
+    a *= 1.05 / np.max(np.abs(np.linalg.eigvals(a)))
+    b = rng.standard_normal((n, m))
+    x = rng.standard_normal((n, n))
+    q = x @ x.T / n + np.eye(n)
+    q = 0.5 * (q + q.T)
+    r = np.diag(rng.uniform(0.5, 2.0, m))
+    return a, b, q, r
+
+
+def main() -> int:
+    OUT.mkdir(parents=True, exist_ok=True)
+    for n in SIZES:
+        a, b, q, r = system(n)
+        unstable = int(np.sum(np.abs(np.linalg.eigvals(a)) >= 1.0))
+        doc = {
+            "description": f"random stabilizable DARE input, n = {n}, m = {b.shape[1]}, "
+            f"{unstable} eigenvalues of A with |lambda| >= 1; made by bench/make_dare_inputs.py",
+            "seed": 20240605 + n,
+            "n": n,
+            "m": int(b.shape[1]),
+            "A": a.tolist(),
+            "B": b.tolist(),
+            "Q": q.tolist(),
+            "R": r.tolist(),
+        }
+        path = OUT / f"dare_n{n}.json"
+        path.write_text(json.dumps(doc, separators=(",", ":")) + "\n")
+        size = path.stat().st_size
+        print(f"{path}: n={n} m={b.shape[1]} unstable={unstable} {size / 1e6:.2f} MB")
+        if size >= 2_000_000:
+            print(f"{path}: larger than 2 MB", file=sys.stderr)
+            return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,283 @@
+//! Criterion benches of the real-time step and of the offline setup (issue 5, targets 1, 2, 6).
+//!
+//! One measured iteration is one step of the closed loop exactly as `simulate::simulate`
+//! runs it, without the history recording: `Controller::step(z_k, d_k)` and then the plant
+//! update z_{k+1} = A z_k + B u_k + E d_k (nalgebra `gemv`/`axpy` into preallocated vectors).
+//! The ground acceleration d_k walks through the El Centro record (RSN6 180, 5372 steps at
+//! 0.01 s); at the end of the record, and whenever a check made every 64 steps finds the
+//! state beyond 10³ (the delayed laws at L = 30 diverge), state and controller are reset,
+//! so the arithmetic always runs on ordinary finite numbers.
+//!
+//! Groups (criterion ids, read back by `bench/peers.py`):
+//! - `step_table1/<law>`: the Table 1 tendon structure (6 states, 1 actuator), every law:
+//!   OLC/MOLC × {ideal L=0, delayed L=30, predictive trapezoid L=30, predictive zoh L=30}.
+//! - `step_mpolc_trapezoid_vs_L/<L>`: MPOLC trapezoid on Table 1 at L = 1, 10, 30, 100.
+//! - `reference_table1/plant_update_only`: the plant update alone (u = 0), for reference.
+//! - `step_shear_mpolc_trapezoid_L10/<n>`: n-storey shear buildings, n = 3 … 100.
+//! - `setup_table1/state_space_discretize_olc_molc` and `setup_shear/<n>`: the offline
+//!   design, `Model::state_space` + `discretize` + `olc_gains` + `molc_gains`.
+//!
+//! Run: `cargo bench -p mpolc-core --bench step` (add `-- --measurement-time 2
+//! --warm-up-time 1` for a quick run). `MPOLC_BENCH_SETUP_MAX_N` (default 100) limits the
+//! setup group's largest n.
+
+use std::hint::black_box;
+use std::path::Path;
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use mpolc_core::controller::{Algorithm, Compensation, Controller, Gains, Law};
+use mpolc_core::discretize::{Discrete, discretize};
+use mpolc_core::gains::{molc_gains, olc_gains};
+use mpolc_core::linalg::block2;
+use mpolc_core::model::{Model, StateSpace};
+use mpolc_core::predictor::Predictor;
+use mpolc_core::record::{read_record, resample};
+use nalgebra::{DMatrix, DVector, DVectorView, SymmetricEigen};
+
+const DT: f64 = 0.01;
+/// A state entry beyond this (m or m/s) resets the loop (checked every 64 steps).
+const RESET_BOUND: f64 = 1e3;
+
+/// The Table 1 structure in SI units (K, C of the paper ×100), one tendon actuator.
+fn table1() -> (Model, DMatrix<f64>, DMatrix<f64>) {
+    let mass = DMatrix::from_diagonal_element(3, 3, 981.0);
+    let stiffness = DMatrix::from_row_slice(
+        3,
+        3,
+        &[27417.0, -16416.0, 3691.0, -16416.0, 30222.0, -16248.0, 3691.0, -16248.0, 13336.0],
+    ) * 100.0;
+    let damping =
+        DMatrix::from_row_slice(3, 3, &[3.828, -0.573, 0.617, -0.573, 4.569, -0.026, 0.617, -0.026, 4.375]) * 100.0;
+    let kc = 372_100.0;
+    let b1 = DMatrix::from_column_slice(3, 1, &[4.0 * kc * 36f64.to_radians().cos(), 0.0, 0.0]);
+    let e1 = DMatrix::from_element(3, 1, -981.0);
+    let q = block2(&stiffness, &DMatrix::zeros(3, 3), &DMatrix::zeros(3, 3), &mass);
+    let r = DMatrix::from_element(1, 1, 4.0 * kc);
+    (Model::new(mass, damping, stiffness, b1, e1).expect("Table 1 model"), q, r)
+}
+
+/// Storey mass (kg), storey stiffness (N/m) and damping ratio of the generated buildings.
+const SHEAR_MASS: f64 = 1000.0;
+const SHEAR_STIFFNESS: f64 = 2e6;
+const SHEAR_ZETA: f64 = 0.02;
+
+/// An n-storey shear building: M = 1000·I kg, storey stiffness 2e6 N/m (tridiagonal K),
+/// Rayleigh damping C = a₀M + a₁K with 2 % in modes 1 and 2 (stiffness-proportional 2 % in
+/// mode 1 for n = 1), one actuator between the ground and floor 1 with B₁ = k_s e₁
+/// (u in m of actuator stroke, like the tendon's), E₁ = −M·1. Weights as Table 1:
+/// Q = diag(K, M), R = k_s.
+fn shear_building(n: usize) -> (Model, DMatrix<f64>, DMatrix<f64>) {
+    let k = SHEAR_STIFFNESS;
+    let mass = DMatrix::from_diagonal_element(n, n, SHEAR_MASS);
+    let stiffness = DMatrix::from_fn(n, n, |i, j| {
+        if i == j {
+            if i + 1 == n { k } else { 2.0 * k }
+        } else if i.abs_diff(j) == 1 {
+            -k
+        } else {
+            0.0
+        }
+    });
+    let mut omega: Vec<f64> =
+        SymmetricEigen::new(&stiffness / SHEAR_MASS).eigenvalues.iter().map(|l| l.max(0.0).sqrt()).collect();
+    omega.sort_by(f64::total_cmp);
+    let damping = if n >= 2 {
+        let (w1, w2) = (omega[0], omega[1]);
+        let a0 = 2.0 * SHEAR_ZETA * w1 * w2 / (w1 + w2);
+        let a1 = 2.0 * SHEAR_ZETA / (w1 + w2);
+        &mass * a0 + &stiffness * a1
+    } else {
+        &stiffness * (2.0 * SHEAR_ZETA / omega[0])
+    };
+    let mut b1 = DMatrix::zeros(n, 1);
+    b1[(0, 0)] = k;
+    let e1 = DMatrix::from_element(n, 1, -SHEAR_MASS);
+    let q = block2(&stiffness, &DMatrix::zeros(n, n), &DMatrix::zeros(n, n), &mass);
+    let r = DMatrix::from_element(1, 1, k);
+    (Model::new(mass, damping, stiffness, b1, e1).expect("shear building"), q, r)
+}
+
+/// El Centro 1940 RSN6 180 resampled to Δt (m/s²).
+fn elcentro() -> Vec<f64> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/earthquakes/elcentro_1940_rsn6_180.txt");
+    let rec = read_record(&path).unwrap_or_else(|e| panic!("{e}"));
+    resample(&rec.acceleration, rec.dt, DT, 1.0)
+}
+
+/// Everything a law needs: model pieces and both gains.
+struct Design {
+    continuous: StateSpace,
+    discrete: Discrete,
+    olc: mpolc_core::gains::OlcGains,
+    molc: mpolc_core::gains::MolcGains,
+}
+
+fn design(model: &Model, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Design {
+    let continuous = model.state_space();
+    let discrete = discretize(&continuous, DT).expect("discretize");
+    let olc = olc_gains(&discrete.a, &discrete.b, q, r).expect("OLC gains");
+    let molc = molc_gains(&discrete.a, &discrete.b, q, r).expect("MOLC gains");
+    Design { continuous, discrete, olc, molc }
+}
+
+fn controller(d: &Design, law: Law) -> Controller {
+    let gains = match law.algorithm {
+        Algorithm::Olc => Gains::Olc(&d.olc),
+        Algorithm::Molc => Gains::Molc(&d.molc),
+    };
+    Controller::new(&d.continuous, &d.discrete, gains, law).expect("controller")
+}
+
+/// The closed loop of `simulate::simulate` minus the history vectors.
+struct Loop {
+    controller: Controller,
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    e: DVector<f64>,
+    z: DVector<f64>,
+    next: DVector<f64>,
+    ground: Vec<f64>,
+    k: usize,
+}
+
+impl Loop {
+    fn new(d: &Design, law: Law, ground: &[f64]) -> Self {
+        let states = d.discrete.a.nrows();
+        Self {
+            controller: controller(d, law),
+            a: d.discrete.a.clone(),
+            b: d.discrete.b.clone(),
+            e: d.discrete.e.column(0).into_owned(),
+            z: DVector::zeros(states),
+            next: DVector::zeros(states),
+            ground: ground.to_vec(),
+            k: 0,
+        }
+    }
+
+    /// Not inlined, so every bench runs one and the same machine code for the loop (a copy
+    /// inlined into each bench closure was seen to time differently for the same law).
+    #[inline(never)]
+    fn step(&mut self) {
+        let d = self.ground[self.k];
+        let u = self.controller.step(self.z.as_slice(), d);
+        let u = DVectorView::from_slice(u, u.len());
+        self.next.gemv(1.0, &self.a, &self.z, 0.0);
+        self.next.gemv(1.0, &self.b, &u, 1.0);
+        self.next.axpy(d, &self.e, 1.0);
+        std::mem::swap(&mut self.z, &mut self.next);
+        self.k += 1;
+        if self.k == self.ground.len()
+            || (self.k % 64 == 0 && self.z.iter().any(|x| x.is_nan() || x.abs() > RESET_BOUND))
+        {
+            self.k = 0;
+            self.z.fill(0.0);
+            self.controller.reset();
+        }
+    }
+}
+
+fn law(algorithm: Algorithm, delay_steps: usize, compensation: Compensation, predictor: Predictor) -> Law {
+    Law { algorithm, delay_steps, compensation, predictor }
+}
+
+fn bench_table1(c: &mut Criterion) {
+    let ground = elcentro();
+    let (model, q, r) = table1();
+    let d = design(&model, &q, &r);
+    let mut group = c.benchmark_group("step_table1");
+    for alg in [Algorithm::Olc, Algorithm::Molc] {
+        let name = alg.as_str();
+        let laws = [
+            (format!("{name}_ideal_L0"), law(alg, 0, Compensation::None, Predictor::Trapezoid)),
+            (format!("{name}_delayed_L30"), law(alg, 30, Compensation::None, Predictor::Trapezoid)),
+            (format!("{name}_predictive_trapezoid_L30"), law(alg, 30, Compensation::Predictive, Predictor::Trapezoid)),
+            (format!("{name}_predictive_zoh_L30"), law(alg, 30, Compensation::Predictive, Predictor::Zoh)),
+        ];
+        for (id, law) in laws {
+            let mut lp = Loop::new(&d, law, &ground);
+            group.bench_function(id, |b| b.iter(|| lp.step()));
+            black_box(lp.z[0]);
+        }
+    }
+    group.finish();
+
+    let mut group = c.benchmark_group("step_mpolc_trapezoid_vs_L");
+    for delay in [1usize, 10, 30, 100] {
+        let mut lp =
+            Loop::new(&d, law(Algorithm::Molc, delay, Compensation::Predictive, Predictor::Trapezoid), &ground);
+        group.bench_function(BenchmarkId::from_parameter(delay), |b| b.iter(|| lp.step()));
+        black_box(lp.z[0]);
+    }
+    group.finish();
+
+    // Reference: the plant update alone (u = 0, no controller), the part of every step above
+    // that no control law can remove.
+    let mut group = c.benchmark_group("reference_table1");
+    {
+        let (a, b, e) = (&d.discrete.a, &d.discrete.b, d.discrete.e.column(0).into_owned());
+        let (mut z, mut next) = (DVector::zeros(a.nrows()), DVector::zeros(a.nrows()));
+        let u = DVector::zeros(b.ncols());
+        let mut k = 0;
+        group.bench_function("plant_update_only", |bch| {
+            bch.iter(|| {
+                let dk = ground[k];
+                next.gemv(1.0, a, &z, 0.0);
+                next.gemv(1.0, b, &u, 1.0);
+                next.axpy(dk, &e, 1.0);
+                std::mem::swap(&mut z, &mut next);
+                k += 1;
+                if k == ground.len() {
+                    k = 0;
+                    z.fill(0.0);
+                }
+            })
+        });
+        black_box(z[0]);
+    }
+    group.finish();
+
+    let mut group = c.benchmark_group("setup_table1");
+    group.bench_function("state_space_discretize_olc_molc", |b| {
+        b.iter(|| {
+            let d = design(black_box(&model), &q, &r);
+            (d.olc.kss[0], d.molc.g2[0])
+        })
+    });
+    group.finish();
+}
+
+const SHEAR_SIZES: [usize; 5] = [3, 10, 20, 50, 100];
+
+fn bench_shear(c: &mut Criterion) {
+    let ground = elcentro();
+    let mut group = c.benchmark_group("step_shear_mpolc_trapezoid_L10");
+    for n in SHEAR_SIZES {
+        let (model, q, r) = shear_building(n);
+        let d = design(&model, &q, &r);
+        let mut lp = Loop::new(&d, law(Algorithm::Molc, 10, Compensation::Predictive, Predictor::Trapezoid), &ground);
+        group.bench_function(BenchmarkId::from_parameter(n), |b| b.iter(|| lp.step()));
+        black_box(lp.z[0]);
+    }
+    group.finish();
+
+    let max_n: usize = std::env::var("MPOLC_BENCH_SETUP_MAX_N").ok().and_then(|s| s.parse().ok()).unwrap_or(100);
+    let mut group = c.benchmark_group("setup_shear");
+    group.sample_size(10);
+    for n in SHEAR_SIZES.into_iter().filter(|&n| n <= max_n) {
+        let (model, q, r) = shear_building(n);
+        group.bench_function(BenchmarkId::from_parameter(n), |b| {
+            b.iter(|| {
+                let continuous = black_box(&model).state_space();
+                let discrete = discretize(&continuous, DT).expect("discretize");
+                let olc = olc_gains(&discrete.a, &discrete.b, &q, &r).expect("OLC gains");
+                let molc = molc_gains(&discrete.a, &discrete.b, &q, &r).expect("MOLC gains");
+                (olc.kss[0], molc.g2[0])
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_table1, bench_shear);
+criterion_main!(benches);
