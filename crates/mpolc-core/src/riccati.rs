@@ -147,6 +147,39 @@ fn min_symmetric_eigenvalue(m: &DMatrix<f64>) -> f64 {
     ((m + m.transpose()) * 0.5).symmetric_eigenvalues().min()
 }
 
+/// X solving the Stein equation X = Fᵀ X F + W for ρ(F) < 1, by doubling
+/// (X = Σ_j (F^j)ᵀ W F^j, summed 2^k terms at a time).
+fn stein(f: &DMatrix<f64>, w: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let mut x = w.clone();
+    let mut fk = f.clone();
+    for _ in 0..64 {
+        let increment = fk.transpose() * &x * &fk;
+        x += &increment;
+        fk = &fk * &fk;
+        if increment.norm() <= f64::EPSILON * x.norm() || fk.amax() == 0.0 {
+            return Some((&x + x.transpose()) * 0.5);
+        }
+    }
+    None
+}
+
+/// One Newton step for Eq. (10) at P with its gain K: P + ΔP where ΔP = A_clᵀ ΔP A_cl + 𝓡(P),
+/// A_cl = A − BK and 𝓡 the residual matrix.
+fn newton_step(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    p: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+) -> Option<DMatrix<f64>> {
+    let a_cl = a - b * k;
+    if spectral_radius(&a_cl) >= 1.0 {
+        return None;
+    }
+    let res = a.transpose() * p * a - p - (a.transpose() * p * b) * k + q;
+    Some(p + stein(&a_cl, &((&res + res.transpose()) * 0.5))?)
+}
+
 /// Checks that Q is symmetric positive semidefinite and R symmetric positive definite
 /// (relative tolerance 1e-9), as Eq. (8) requires.
 ///
@@ -171,8 +204,9 @@ pub fn check_weights(q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<(), DareError
 /// error). Then runs the structured doubling algorithm (Chu, Fan, Lin 2005; Anderson
 /// 1978): with G₀ = BR⁻¹Bᵀ, H₀ = Q, A₀ = A and W = I + G_kH_k,
 /// A_{k+1} = A_k W⁻¹ A_k, G_{k+1} = G_k + A_k W⁻¹ G_k A_kᵀ, H_{k+1} = H_k + A_kᵀ H_k W⁻¹ A_k,
-/// where H_k → P quadratically. The result is accepted only if its relative residual is
-/// below 1e-8 and ρ(A − BK) < 1.
+/// where H_k → P quadratically; up to two Newton steps (each a Stein equation solved by
+/// doubling) then remove the doubling's rounding. The result is accepted only if its
+/// relative residual is below 1e-8 and ρ(A − BK) < 1.
 ///
 /// # Errors
 /// [`DareError`] for wrong shapes, non-finite input, Q not PSD, R not PD, a mode that
@@ -223,7 +257,17 @@ pub fn dare(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f6
             break;
         }
     }
-    let (residual, k) = residual(a, b, q, r, &h);
+    let (mut residual, mut k) = self::residual(a, b, q, r, &h);
+    // Newton (Hewer) refinement from the doubling result: the doubling's rounding grows with
+    // n, one or two Newton steps bring the residual back to the roundoff of P itself.
+    for _ in 0..2 {
+        let Some(p_next) = newton_step(a, b, q, &h, &k) else { break };
+        let (res_next, k_next) = self::residual(a, b, q, r, &p_next);
+        if !(res_next < residual) {
+            break;
+        }
+        (h, residual, k) = (p_next, res_next, k_next);
+    }
     let rho = spectral_radius(&(a - b * &k));
     if !(residual <= MAX_RESIDUAL && rho < 1.0) {
         return Err(DareError::NoConvergence { iterations, relative_change, residual, spectral_radius: rho });
