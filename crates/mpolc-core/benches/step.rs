@@ -32,7 +32,7 @@ use mpolc_core::linalg::block2;
 use mpolc_core::model::{Model, StateSpace};
 use mpolc_core::predictor::Predictor;
 use mpolc_core::record::{read_record, resample};
-use nalgebra::{DMatrix, DVector, DVectorView, SymmetricEigen};
+use nalgebra::{Const, DMatrix, DVector, DVectorView, SMatrix, SVector, SymmetricEigen};
 
 const DT: f64 = 0.01;
 /// A state entry beyond this (m or m/s) resets the loop (checked every 64 steps).
@@ -177,6 +177,77 @@ impl Loop {
     }
 }
 
+/// The same loop with sizes fixed at compile time: `Controller<Const<6>, Const<1>>` and a
+/// stack-allocated plant.
+struct FixedLoop {
+    controller: Controller<Const<6>, Const<1>>,
+    a: SMatrix<f64, 6, 6>,
+    b: SVector<f64, 6>,
+    e: SVector<f64, 6>,
+    z: SVector<f64, 6>,
+    ground: Vec<f64>,
+    k: usize,
+}
+
+impl FixedLoop {
+    fn new(d: &Design, law: Law, ground: &[f64]) -> Self {
+        Self {
+            controller: controller(d, law).fixed::<6, 1>().expect("Table 1 has 6 states, 1 actuator"),
+            a: SMatrix::from_iterator(d.discrete.a.iter().copied()),
+            b: SVector::from_iterator(d.discrete.b.iter().copied()),
+            e: SVector::from_iterator(d.discrete.e.iter().copied()),
+            z: SVector::zeros(),
+            ground: ground.to_vec(),
+            k: 0,
+        }
+    }
+
+    #[inline(never)]
+    fn step(&mut self) {
+        let d = self.ground[self.k];
+        let u = self.controller.step(self.z.as_slice(), d)[0];
+        self.z = self.a * self.z + self.b * u + self.e * d;
+        self.k += 1;
+        if self.k == self.ground.len()
+            || (self.k % 64 == 0 && self.z.iter().any(|x| x.is_nan() || x.abs() > RESET_BOUND))
+        {
+            self.k = 0;
+            self.z.fill(0.0);
+            self.controller.reset();
+        }
+    }
+}
+
+fn bench_table1_fixed(c: &mut Criterion) {
+    let ground = elcentro();
+    let (model, q, r) = table1();
+    let d = design(&model, &q, &r);
+    let mut group = c.benchmark_group("step_table1_fixed");
+    for alg in [Algorithm::Olc, Algorithm::Molc] {
+        let name = alg.as_str();
+        let laws = [
+            (format!("{name}_ideal_L0"), law(alg, 0, Compensation::None, Predictor::Trapezoid)),
+            (format!("{name}_delayed_L30"), law(alg, 30, Compensation::None, Predictor::Trapezoid)),
+            (format!("{name}_predictive_trapezoid_L30"), law(alg, 30, Compensation::Predictive, Predictor::Trapezoid)),
+            (format!("{name}_predictive_zoh_L30"), law(alg, 30, Compensation::Predictive, Predictor::Zoh)),
+        ];
+        for (id, law) in laws {
+            let mut lp = FixedLoop::new(&d, law, &ground);
+            group.bench_function(id, |b| b.iter(|| lp.step()));
+            black_box(lp.z[0]);
+        }
+    }
+    group.finish();
+    let mut group = c.benchmark_group("step_fixed_mpolc_trapezoid_vs_L");
+    for delay in [1usize, 10, 30, 100] {
+        let mut lp =
+            FixedLoop::new(&d, law(Algorithm::Molc, delay, Compensation::Predictive, Predictor::Trapezoid), &ground);
+        group.bench_function(BenchmarkId::from_parameter(delay), |b| b.iter(|| lp.step()));
+        black_box(lp.z[0]);
+    }
+    group.finish();
+}
+
 fn law(algorithm: Algorithm, delay_steps: usize, compensation: Compensation, predictor: Predictor) -> Law {
     Law { algorithm, delay_steps, compensation, predictor }
 }
@@ -279,5 +350,5 @@ fn bench_shear(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_table1, bench_shear);
+criterion_group!(benches, bench_table1, bench_table1_fixed, bench_shear);
 criterion_main!(benches);

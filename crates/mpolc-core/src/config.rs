@@ -18,6 +18,9 @@ use crate::predictor::Predictor;
 use crate::record::{Record, read_record};
 use crate::riccati::{DareError, check_weights};
 
+/// Most control steps one record may be resampled to (10⁸ steps of 2n floats each).
+pub const MAX_STEPS: usize = 100_000_000;
+
 /// Environment variable naming a directory where record paths are also looked up.
 pub const RECORDS_DIR_VAR: &str = "MPOLC_RECORDS_DIR";
 
@@ -25,13 +28,12 @@ pub const RECORDS_DIR_VAR: &str = "MPOLC_RECORDS_DIR";
 #[derive(Debug, Error)]
 pub enum ConfigError {
     /// The file could not be read.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {error}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
-        /// The I/O error.
-        #[source]
-        source: std::io::Error,
+        /// The I/O error (in the message, so not also a `source`).
+        error: std::io::Error,
     },
     /// TOML syntax, an unknown or missing key, or a wrong type.
     #[error("{}:{line}: {key}: {message}", path.display())]
@@ -397,7 +399,8 @@ impl Study {
     /// # Errors
     /// [`ConfigError`] naming the file, the key path and the problem.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io { path: path.to_owned(), source })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|source| ConfigError::Io { path: path.to_owned(), error: source })?;
         Self::from_toml(&text, path)
     }
 
@@ -451,12 +454,7 @@ impl Study {
         let sized = |key: &str, mat: DMatrix<f64>, r: usize, cols: usize| sized_matrix(path, key, mat, r, cols);
         let state_weight = |key: &str, w: &StateWeight| -> Result<DMatrix<f64>, ConfigError> {
             match w {
-                StateWeight::Energy => Ok(block2(
-                    model.stiffness(),
-                    &DMatrix::zeros(model.dofs(), model.dofs()),
-                    &DMatrix::zeros(model.dofs(), model.dofs()),
-                    model.mass(),
-                )),
+                StateWeight::Energy => Ok(energy_weight(&model)),
                 StateWeight::Matrix(rows) => sized(key, matrix(key, rows)?, states, states),
             }
         };
@@ -606,7 +604,13 @@ impl Study {
                     format!("two records are named `{name}`; give one a `name`"),
                 ));
             }
-            let steps = crate::record::resample(&record.acceleration, record.dt, c.dt, 1.0).len();
+            let steps = crate::record::resampled_len(record.acceleration.len(), record.dt, c.dt);
+            if steps > MAX_STEPS {
+                return Err(invalid(
+                    "control.dt",
+                    format!("{} s gives {steps} steps over record `{name}`; at most {MAX_STEPS} are simulated", c.dt),
+                ));
+            }
             let longest = sweep.iter().flat_map(|s| s.delays.iter()).max().copied().unwrap_or(0);
             if longest >= steps {
                 return Err(invalid(
@@ -638,6 +642,12 @@ impl Study {
             records,
         })
     }
+}
+
+/// The state weight of Table 1, Q = diag(K, M): twice the strain plus kinetic energy.
+pub fn energy_weight(model: &Model) -> DMatrix<f64> {
+    let zeros = DMatrix::zeros(model.dofs(), model.dofs());
+    block2(model.stiffness(), &zeros, &zeros, model.mass())
 }
 
 fn sized_matrix(

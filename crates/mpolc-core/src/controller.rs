@@ -5,7 +5,8 @@
 //! Delay convention (Eq. 32): the force computed at step k from z_k is applied at step
 //! k + L. Forces u_m for m < L are zero, as are ẑ_m for m < L, z_{−1} and u_{−1}.
 
-use nalgebra::{DMatrix, DVector, DVectorView};
+use nalgebra::allocator::Allocator;
+use nalgebra::{Const, DMatrix, DVector, DefaultAllocator, Dim, Dyn, MatrixView, OMatrix, OVector, U1};
 use thiserror::Error;
 
 use crate::discretize::Discrete;
@@ -98,33 +99,110 @@ pub enum ControllerError {
     Predictor(#[from] PredictorError),
 }
 
+/// The allocations a controller with state dimension `S` and `C` actuators needs: with
+/// `S = C = Dyn` (any model, sized at construction) or `Const<N>` (fixed size, no indirection).
+pub trait ControllerStorage<S: Dim, C: Dim>:
+    Allocator<S, S> + Allocator<S> + Allocator<C, S> + Allocator<S, C> + Allocator<C> + Allocator<C, Dyn>
+{
+}
+
+impl<S: Dim, C: Dim> ControllerStorage<S, C> for DefaultAllocator where
+    DefaultAllocator:
+        Allocator<S, S> + Allocator<S> + Allocator<C, S> + Allocator<S, C> + Allocator<C> + Allocator<C, Dyn>
+{
+}
+
+/// A dynamic matrix in the controller's storage.
+fn cast<R: Dim, K: Dim>(m: &DMatrix<f64>, rows: R, cols: K) -> OMatrix<f64, R, K>
+where
+    DefaultAllocator: Allocator<R, K>,
+{
+    OMatrix::from_iterator_generic(rows, cols, m.iter().copied())
+}
+
 #[derive(Clone)]
-enum OwnedGains {
-    Olc { kss: DMatrix<f64> },
-    Molc { g1: DMatrix<f64>, g2: DMatrix<f64> },
+struct Running<S: Dim, C: Dim>
+where
+    DefaultAllocator: ControllerStorage<S, C>,
+{
+    a: OMatrix<f64, S, S>,
+    input: OMatrix<f64, S, C>,
+    oldest: OMatrix<f64, S, C>,
+    readout: OMatrix<f64, S, S>,
+}
+
+/// [`PredictionMatrices`] in the controller's storage.
+#[derive(Clone)]
+struct Prediction<S: Dim, C: Dim>
+where
+    DefaultAllocator: ControllerStorage<S, C>,
+{
+    pz: OMatrix<f64, S, S>,
+    pd: OVector<f64, S>,
+    running: Option<Running<S, C>>,
+    w_oldest: Option<OMatrix<f64, S, C>>,
+    w_newest: Option<OMatrix<f64, S, C>>,
+    ph: Option<OMatrix<f64, S, S>>,
+}
+
+impl<S: Dim, C: Dim> Prediction<S, C>
+where
+    DefaultAllocator: ControllerStorage<S, C>,
+{
+    fn new(p: &PredictionMatrices, s: S, c: C) -> Self {
+        Self {
+            pz: cast(&p.pz, s, s),
+            pd: OVector::from_iterator_generic(s, U1, p.pd.iter().copied()),
+            running: p.running.as_ref().map(|r| Running {
+                a: cast(&r.a, s, s),
+                input: cast(&r.input, s, c),
+                oldest: cast(&r.oldest, s, c),
+                readout: cast(&r.readout, s, s),
+            }),
+            w_oldest: p.w_oldest.as_ref().map(|w| cast(w, s, c)),
+            w_newest: p.w_newest.as_ref().map(|w| cast(w, s, c)),
+            ph: p.ph.as_ref().map(|m| cast(m, s, s)),
+        }
+    }
+}
+
+#[derive(Clone)]
+enum OwnedGains<S: Dim, C: Dim>
+where
+    DefaultAllocator: ControllerStorage<S, C>,
+{
+    Olc { kss: OMatrix<f64, C, S> },
+    Molc { g1: OMatrix<f64, C, S>, g2: OMatrix<f64, C, S> },
 }
 
 /// A real-time controller for one [`Law`]. [`Controller::step`] takes the measured state
 /// and ground acceleration at the current step and returns the force to apply now. All
 /// storage is sized in [`Controller::new`]; `step` performs no heap allocation.
+///
+/// `Controller` (dynamic sizes) serves any model; [`Controller::fixed`] gives the same
+/// controller with sizes fixed at compile time (e.g. `Controller<Const<6>, Const<1>>` for
+/// the paper's structure), whose step runs on stack matrices with the same code.
 #[derive(Clone)]
-pub struct Controller {
+pub struct Controller<S: Dim = Dyn, C: Dim = Dyn>
+where
+    DefaultAllocator: ControllerStorage<S, C>,
+{
     law: Law,
-    prediction: PredictionMatrices,
-    feedback: OwnedGains,
+    prediction: Prediction<S, C>,
+    feedback: OwnedGains<S, C>,
     /// ẑ of the previous computation (ẑ_{k−1}); zero before the first step.
-    zhat_prev: DVector<f64>,
-    zhat: DVector<f64>,
+    zhat_prev: OVector<f64, S>,
+    zhat: OVector<f64, S>,
     /// Forces waiting in the delay line, columns in a ring starting at `head` (oldest).
-    pending: DMatrix<f64>,
+    pending: OMatrix<f64, C, Dyn>,
     head: usize,
-    /// The running sum r over the pending forces (empty without a predictor).
-    running: DVector<f64>,
-    running_scratch: DVector<f64>,
+    /// The running sum r over the pending forces (used only with a predictor).
+    running: OVector<f64, S>,
+    running_scratch: OVector<f64, S>,
     /// The force computed last (u_{k−1} in Eq. 31/43).
-    u_last: DVector<f64>,
-    u_new: DVector<f64>,
-    u_out: DVector<f64>,
+    u_last: OVector<f64, C>,
+    u_new: OVector<f64, C>,
+    u_out: OVector<f64, C>,
 }
 
 impl Controller {
@@ -141,11 +219,9 @@ impl Controller {
         law: Law,
     ) -> Result<Self, ControllerError> {
         let (states, nc) = discrete.b.shape();
-        let (feedback, fb) = match (law.algorithm, gains) {
-            (Algorithm::Olc, Gains::Olc(g)) => (OwnedGains::Olc { kss: g.kss.clone() }, Feedback::Olc { kss: &g.kss }),
-            (Algorithm::Molc, Gains::Molc(g)) => {
-                (OwnedGains::Molc { g1: g.g1.clone(), g2: g.g2.clone() }, Feedback::Molc { g1: &g.g1, g2: &g.g2 })
-            }
+        let fb = match (law.algorithm, gains) {
+            (Algorithm::Olc, Gains::Olc(g)) => Feedback::Olc { kss: &g.kss },
+            (Algorithm::Molc, Gains::Molc(g)) => Feedback::Molc { g1: &g.g1, g2: &g.g2 },
             (law_alg, Gains::Olc(_)) => {
                 return Err(ControllerError::AlgorithmMismatch { law: law_alg.as_str(), gains: "olc" });
             }
@@ -157,21 +233,61 @@ impl Controller {
             Some(p) => predictor::predictive(continuous, discrete, fb, p, law.delay_steps)?,
             None => predictor::uncompensated(states),
         };
-        let running_len = if prediction.running.is_some() { states } else { 0 };
-        Ok(Self {
+        Ok(Self::build(law, &prediction, fb, Dyn(states), Dyn(nc)))
+    }
+
+    /// The same controller with sizes fixed at compile time: `S` states and `C` actuators.
+    /// `None` if the sizes differ from this controller's.
+    pub fn fixed<const S: usize, const C: usize>(&self) -> Option<Controller<Const<S>, Const<C>>> {
+        if self.states() != S || self.actuators() != C {
+            return None;
+        }
+        let prediction = PredictionMatrices {
+            pz: self.prediction.pz.clone(),
+            pd: self.prediction.pd.clone(),
+            running: self.prediction.running.as_ref().map(|r| predictor::RunningSum {
+                a: r.a.clone(),
+                input: r.input.clone(),
+                oldest: r.oldest.clone(),
+                readout: r.readout.clone(),
+            }),
+            w_oldest: self.prediction.w_oldest.clone(),
+            w_newest: self.prediction.w_newest.clone(),
+            ph: self.prediction.ph.clone(),
+        };
+        let fb = match &self.feedback {
+            OwnedGains::Olc { kss } => Feedback::Olc { kss },
+            OwnedGains::Molc { g1, g2 } => Feedback::Molc { g1, g2 },
+        };
+        Some(Controller::build(self.law, &prediction, fb, Const::<S>, Const::<C>))
+    }
+}
+
+impl<S: Dim, C: Dim> Controller<S, C>
+where
+    DefaultAllocator: ControllerStorage<S, C>,
+{
+    fn build(law: Law, prediction: &PredictionMatrices, fb: Feedback<'_>, s: S, c: C) -> Self {
+        let feedback = match fb {
+            Feedback::Olc { kss } => OwnedGains::Olc { kss: cast(kss, c, s) },
+            Feedback::Molc { g1, g2 } => OwnedGains::Molc { g1: cast(g1, c, s), g2: cast(g2, c, s) },
+        };
+        let zeros_s = || OVector::<f64, S>::zeros_generic(s, U1);
+        let zeros_c = || OVector::<f64, C>::zeros_generic(c, U1);
+        Self {
             law,
-            prediction,
+            prediction: Prediction::new(prediction, s, c),
             feedback,
-            zhat_prev: DVector::zeros(states),
-            zhat: DVector::zeros(states),
-            pending: DMatrix::zeros(nc, law.delay_steps),
+            zhat_prev: zeros_s(),
+            zhat: zeros_s(),
+            pending: OMatrix::zeros_generic(c, Dyn(law.delay_steps)),
             head: 0,
-            running: DVector::zeros(running_len),
-            running_scratch: DVector::zeros(states),
-            u_last: DVector::zeros(nc),
-            u_new: DVector::zeros(nc),
-            u_out: DVector::zeros(nc),
-        })
+            running: zeros_s(),
+            running_scratch: zeros_s(),
+            u_last: zeros_c(),
+            u_new: zeros_c(),
+            u_out: zeros_c(),
+        }
     }
 
     /// The law this controller runs.
@@ -199,9 +315,14 @@ impl Controller {
         self.u_out.fill(0.0);
     }
 
+    /// Length of the running sum in the internal state (0 without a predictor).
+    fn running_len(&self) -> usize {
+        if self.prediction.running.is_some() { self.running.len() } else { 0 }
+    }
+
     /// Length of the controller's internal state (see [`Controller::closed_loop`]).
     pub fn internal_states(&self) -> usize {
-        self.zhat_prev.len() + self.pending.len() + self.running.len() + self.u_last.len()
+        self.zhat_prev.len() + self.pending.len() + self.running_len() + self.u_last.len()
     }
 
     /// Internal state as [ẑ_{k−1}; pending forces oldest first; r; last computed force].
@@ -210,20 +331,23 @@ impl Controller {
         out[..states].copy_from_slice(self.zhat_prev.as_slice());
         for i in 0..delay {
             let slot = (self.head + i) % delay;
-            out[states + i * nc..states + (i + 1) * nc].copy_from_slice(self.pending.column(slot).as_slice());
+            // Column-major with n_c rows: column `slot` is one contiguous run.
+            out[states + i * nc..states + (i + 1) * nc]
+                .copy_from_slice(&self.pending.as_slice()[slot * nc..(slot + 1) * nc]);
         }
         let rest = &mut out[states + delay * nc..];
-        rest[..self.running.len()].copy_from_slice(self.running.as_slice());
-        rest[self.running.len()..].copy_from_slice(self.u_last.as_slice());
+        let running = self.running_len();
+        rest[..running].copy_from_slice(&self.running.as_slice()[..running]);
+        rest[running..].copy_from_slice(self.u_last.as_slice());
     }
 
     /// The inverse of [`Controller::store_state`].
     fn load_state(&mut self, x: &[f64]) {
-        let (states, pending, running) = (self.zhat_prev.len(), self.pending.len(), self.running.len());
+        let (states, pending, running) = (self.zhat_prev.len(), self.pending.len(), self.running_len());
         self.zhat_prev.copy_from_slice(&x[..states]);
         self.head = 0;
         self.pending.as_mut_slice().copy_from_slice(&x[states..states + pending]);
-        self.running.copy_from_slice(&x[states + pending..states + pending + running]);
+        self.running.as_mut_slice()[..running].copy_from_slice(&x[states + pending..states + pending + running]);
         self.u_last.copy_from_slice(&x[states + pending + running..]);
     }
 
@@ -265,7 +389,7 @@ impl Controller {
             let flight = &x[states + internal..];
             let applied = match actual_delay {
                 None => design_force,
-                Some(0) => c.u_last.clone(),
+                Some(0) => DVector::from_column_slice(c.u_last.as_slice()),
                 Some(_) => DVector::from_column_slice(&flight[..nc]),
             };
             let z = DVector::from_column_slice(&x[..states]);
@@ -297,7 +421,7 @@ impl Controller {
     pub fn step(&mut self, z: &[f64], ground_acc: f64) -> &[f64] {
         assert_eq!(z.len(), self.zhat.len(), "state length");
         let p = &self.prediction;
-        let z = DVectorView::from_slice(z, z.len());
+        let z = MatrixView::<f64, S, U1>::from_slice_generic(z, self.zhat.shape_generic().0, U1);
         self.zhat.gemv(1.0, &p.pz, &z, 0.0);
         self.zhat.axpy(ground_acc, &p.pd, 1.0);
         let delay = self.law.delay_steps;

@@ -17,6 +17,12 @@ pub enum DiscretizeError {
     /// The matrix to exponentiate holds NaN or infinity.
     #[error("matrix exponential: input is not finite")]
     NonFinite,
+    /// e^{A_cΔt} overflows.
+    #[error("dt: e^(Ac·dt) overflows for dt = {dt} s; the step is far too long for this model")]
+    Overflow {
+        /// The offending Δt (s).
+        dt: f64,
+    },
 }
 
 /// Discrete state space of Eq. (5): z_{k+1} = A z_k + B u_k + E d_k.
@@ -53,6 +59,10 @@ pub fn discretize(ss: &StateSpace, dt: f64) -> Result<Discrete, DiscretizeError>
     let a = phi.view((0, 0), (n, n)).into_owned();
     let b = phi.view((0, n), (n, nc)).into_owned();
     let e = &a * &ss.e * dt;
+    // An exponential that overflows (absurd Δt·‖A_c‖) is refused, not passed on.
+    if a.iter().chain(b.iter()).chain(e.iter()).any(|x| !x.is_finite()) {
+        return Err(DiscretizeError::Overflow { dt });
+    }
     Ok(Discrete { a, b, e, dt })
 }
 

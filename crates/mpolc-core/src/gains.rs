@@ -4,7 +4,7 @@ use nalgebra::DMatrix;
 use thiserror::Error;
 
 use crate::linalg::block2;
-use crate::riccati::{DareError, DareSolution, dare};
+use crate::riccati::{DareError, DareSolution, check_shapes, dare};
 
 /// Why a gain could not be computed.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -89,6 +89,8 @@ pub fn molc_gains(
     q: &DMatrix<f64>,
     r: &DMatrix<f64>,
 ) -> Result<MolcGains, GainError> {
+    // The blocks below need consistent shapes; refuse others with the DARE's messages.
+    check_shapes(a, b, q, r).map_err(GainError::Molc)?;
     let (n, m) = b.shape();
     let zeros_mn = DMatrix::zeros(m, n);
     let a_xi = block2(a, b, &zeros_mn, &DMatrix::identity(m, m));
@@ -124,6 +126,7 @@ pub fn molc_gains_by_recursion(
     tol: f64,
     max_iterations: usize,
 ) -> Result<(DMatrix<f64>, DMatrix<f64>), GainError> {
+    check_shapes(a, b, q, r).map_err(GainError::Molc)?;
     let n = a.nrows();
     let ident = DMatrix::identity(n, n);
     let a_t = block2(a, &ident, &DMatrix::zeros(n, n), &ident);

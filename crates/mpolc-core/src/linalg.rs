@@ -17,13 +17,21 @@ pub fn to_rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
     m.row_iter().map(|r| r.iter().copied().collect()).collect()
 }
 
-/// Eigenvalues of a real square matrix (real Schur form), as complex numbers.
+/// Eigenvalues of a real square matrix (real Schur form), as complex numbers; all NaN for a
+/// matrix with a non-finite entry (the Schur iteration would not terminate on it).
 pub fn eigenvalues(a: &DMatrix<f64>) -> Vec<Complex64> {
+    if a.iter().any(|x| !x.is_finite()) {
+        return vec![Complex64::new(f64::NAN, f64::NAN); a.nrows()];
+    }
     a.complex_eigenvalues().iter().copied().collect()
 }
 
-/// Largest eigenvalue modulus of a real square matrix.
+/// Largest eigenvalue modulus of a real square matrix; infinite (unstable) for a matrix with
+/// a non-finite entry.
 pub fn spectral_radius(a: &DMatrix<f64>) -> f64 {
+    if a.iter().any(|x| !x.is_finite()) {
+        return f64::INFINITY;
+    }
     eigenvalues(a).iter().map(|l| l.norm()).fold(0.0, f64::max)
 }
 

@@ -13,13 +13,12 @@ use crate::STANDARD_GRAVITY;
 #[derive(Debug, Error)]
 pub enum RecordError {
     /// The file could not be opened or read.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {error}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
-        /// The I/O error.
-        #[source]
-        source: std::io::Error,
+        /// The I/O error (in the message, so not also a `source`).
+        error: std::io::Error,
     },
     /// The plain format needs a `# dt_s: <seconds>` header line.
     #[error("{}: no `# dt_s: <seconds>` header line", path.display())]
@@ -99,7 +98,7 @@ pub struct Record {
 /// # Errors
 /// [`RecordError`] naming the file (and line) for every malformed input.
 pub fn read_record(path: &Path) -> Result<Record, RecordError> {
-    let io = |source| RecordError::Io { path: path.to_owned(), source };
+    let io = |source| RecordError::Io { path: path.to_owned(), error: source };
     let file = File::open(path).map_err(io)?;
     if file.metadata().map_err(io)?.is_dir() {
         return Err(io(std::io::Error::new(
@@ -116,7 +115,7 @@ pub fn read_record(path: &Path) -> Result<Record, RecordError> {
 
 fn lines(path: &Path, reader: impl BufRead) -> impl Iterator<Item = Result<(usize, String), RecordError>> {
     reader.lines().enumerate().map(move |(i, line)| {
-        let mut line = line.map_err(|source| RecordError::Io { path: path.to_owned(), source })?;
+        let mut line = line.map_err(|source| RecordError::Io { path: path.to_owned(), error: source })?;
         if i == 0 && line.starts_with('\u{feff}') {
             line.drain(..'\u{feff}'.len_utf8());
         }
@@ -207,6 +206,17 @@ fn parse_at2(path: &Path, reader: impl BufRead) -> Result<(f64, Vec<f64>), Recor
     finish(path, dt.ok_or_else(bad_header)?, npts, values)
 }
 
+/// Number of control steps t = k·dt, k = 0, 1, … with t ≤ the last sample time of a record
+/// of `len` samples at `dt_record` (a 1e-9 relative slack keeps the last sample when the
+/// grids meet).
+pub fn resampled_len(len: usize, dt_record: f64, dt: f64) -> usize {
+    if len == 0 {
+        return 0;
+    }
+    let last_time = (len - 1) as f64 * dt_record;
+    ((last_time / dt) * (1.0 + 1e-12) + 1e-9).floor() as usize + 1
+}
+
 /// Resamples `acc` (sample interval `dt_record`, s) to the control step `dt` (s) by linear
 /// interpolation at t = k·dt for k = 0, 1, … while t ≤ the last sample time, after
 /// multiplying by `scale`. A 1e-9·dt slack keeps the last sample when the two grids meet.
@@ -214,11 +224,15 @@ pub fn resample(acc: &[f64], dt_record: f64, dt: f64, scale: f64) -> Vec<f64> {
     if acc.is_empty() {
         return Vec::new();
     }
-    let last_time = (acc.len() - 1) as f64 * dt_record;
-    let steps = ((last_time / dt) * (1.0 + 1e-12) + 1e-9).floor() as usize + 1;
+    let steps = resampled_len(acc.len(), dt_record, dt);
+    let ratio = dt / dt_record;
     (0..steps)
         .map(|k| {
-            let x = (k as f64 * dt / dt_record).min((acc.len() - 1) as f64);
+            let mut x = (k as f64 * ratio).min((acc.len() - 1) as f64);
+            // On a shared grid point take the sample itself, not an interpolation of rounding.
+            if (x - x.round()).abs() < 1e-9 {
+                x = x.round();
+            }
             let i = (x.floor() as usize).min(acc.len() - 1);
             let frac = x - i as f64;
             let next = acc.get(i + 1).copied().unwrap_or(acc[i]);

@@ -147,6 +147,18 @@ fn min_symmetric_eigenvalue(m: &DMatrix<f64>) -> f64 {
     ((m + m.transpose()) * 0.5).symmetric_eigenvalues().min()
 }
 
+/// Checks that A is n×n, B n×m, Q n×n and R m×m with n, m ≥ 1, all finite.
+///
+/// # Errors
+/// [`DareError::Shape`] or [`DareError::NonFinite`] naming the matrix.
+pub fn check_shapes(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<(), DareError> {
+    let (n, m) = (a.nrows().max(1), b.ncols().max(1));
+    check_shape("A", a, n, n)?;
+    check_shape("B", b, n, m)?;
+    check_shape("Q", q, n, n)?;
+    check_shape("R", r, m, m)
+}
+
 /// X solving the Stein equation X = Fᵀ X F + W for ρ(F) < 1, by doubling
 /// (X = Σ_j (F^j)ᵀ W F^j, summed 2^k terms at a time).
 fn stein(f: &DMatrix<f64>, w: &DMatrix<f64>) -> Option<DMatrix<f64>> {
@@ -212,13 +224,9 @@ pub fn check_weights(q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<(), DareError
 /// [`DareError`] for wrong shapes, non-finite input, Q not PSD, R not PD, a mode that
 /// cannot be stabilized or detected, or an iteration that does not converge.
 pub fn dare(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<DareSolution, DareError> {
-    let n = a.nrows();
-    let m = b.ncols();
-    check_shape("A", a, n, n)?;
-    check_shape("B", b, n, m)?;
-    check_shape("Q", q, n, n)?;
-    check_shape("R", r, m, m)?;
+    check_shapes(a, b, q, r)?;
     check_weights(q, r)?;
+    let n = a.nrows();
     let to_modes = |v: Vec<Complex64>| v.into_iter().map(Eigenvalue).collect::<Vec<_>>();
     let unreachable = unreachable_modes(a, b, 1.0 - UNIT_CIRCLE_MARGIN, PBH_TOL);
     if !unreachable.is_empty() {

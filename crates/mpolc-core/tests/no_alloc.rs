@@ -92,8 +92,41 @@ fn controller_step_does_not_allocate() {
             let after = ALLOCATIONS.load(Ordering::SeqCst);
             assert!(sum.is_finite());
             assert_eq!(after - before, 0, "{law:?} allocated {} times in 20000 steps", after - before);
+            // The fixed-size controller, and a sweep's plant update on stack matrices.
+            let mut fixed = controller.fixed::<6, 1>().unwrap();
+            let a = nalgebra::SMatrix::<f64, 6, 6>::from_iterator(plant.a.iter().copied());
+            let b = nalgebra::SVector::<f64, 6>::from_iterator(plant.b.iter().copied());
+            let mut zf = nalgebra::SVector::<f64, 6>::zeros();
+            let before = ALLOCATIONS.load(Ordering::SeqCst);
+            for step in 0..20_000 {
+                let d = ((step as f64) * 0.37).sin();
+                let u = fixed.step(zf.as_slice(), d)[0];
+                zf = a * zf * 0.5 + b * (u * 1e-9);
+            }
+            assert_eq!(ALLOCATIONS.load(Ordering::SeqCst) - before, 0, "{law:?} fixed-size step allocated");
             checked += 1;
         }
     }
     assert_eq!(checked, 8);
+
+    // The sweep path, `simulate`: its allocations (history buffers sized up front) do not
+    // grow with the number of steps.
+    let law = Law {
+        algorithm: Algorithm::Molc,
+        delay_steps: 30,
+        compensation: Compensation::Predictive,
+        predictor: Predictor::Trapezoid,
+    };
+    let mut controller = Controller::new(&ss, &plant, Gains::Molc(&molc), law).unwrap();
+    let mut count = |steps: usize| {
+        let ground: Vec<f64> = (0..steps).map(|k| (k as f64 * 0.1).sin()).collect();
+        controller.reset();
+        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let sim = mpolc_core::simulate::simulate(&plant, &ground, Some(&mut controller), f64::INFINITY);
+        let n = ALLOCATIONS.load(Ordering::SeqCst) - before;
+        assert_eq!(sim.steps(), steps);
+        n
+    };
+    let (short, long) = (count(1_000), count(50_000));
+    assert_eq!(short, long, "simulate allocates per step ({short} allocations for 1000 steps, {long} for 50000)");
 }

@@ -296,3 +296,18 @@ fn dare_random_stabilizable_systems() {
         "random DARE (50 cases): worst residual {worst_res:.3e}, asymmetry {worst_asym:.3e}, min eig(P)/‖P‖ {worst_psd:.3e}, rho(A-BK) {worst_rho:.6}"
     );
 }
+
+#[test]
+fn empty_and_mis_shaped_inputs_are_refused_not_panicking() {
+    use mpolc_core::gains::{GainError, molc_gains};
+    let e = DMatrix::<f64>::zeros(0, 0);
+    let one = DMatrix::<f64>::identity(1, 1);
+    assert!(matches!(dare(&e, &DMatrix::zeros(0, 1), &e, &one), Err(DareError::Shape { .. })));
+    assert!(matches!(dare(&one, &DMatrix::zeros(1, 0), &one, &e), Err(DareError::Shape { .. })));
+    let a = DMatrix::<f64>::identity(2, 2) * 0.5;
+    let bad_b = DMatrix::<f64>::zeros(3, 1);
+    assert!(matches!(molc_gains(&a, &bad_b, &a, &one), Err(GainError::Molc(DareError::Shape { matrix: "B", .. }))));
+    let bad_q = DMatrix::<f64>::identity(3, 3);
+    let b = DMatrix::<f64>::from_element(2, 1, 1.0);
+    assert!(matches!(molc_gains(&a, &b, &bad_q, &one), Err(GainError::Molc(DareError::Shape { matrix: "Q", .. }))));
+}

@@ -119,3 +119,28 @@ fn running_sum_equals_direct_sums_for_l_1_to_100() {
     }
     eprintln!("worst relative force difference over L = 1..100: {worst:.3e}");
 }
+
+#[test]
+fn fixed_size_controller_gives_the_dynamic_forces() {
+    use mpolc_core::config::Study;
+    use mpolc_core::suite::{Design, laws};
+    let study = Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/elcentro.toml")).unwrap();
+    let design = Design::new(&study).unwrap();
+    let ground = resample(&study.records[0].record.acceleration, study.records[0].record.dt, 0.01, 1.0);
+    for law in laws(&study) {
+        let mut dynamic = design.controller(law).unwrap();
+        let mut fixed = dynamic.fixed::<6, 1>().expect("the Table 1 model has 6 states and 1 actuator");
+        assert!(dynamic.fixed::<4, 1>().is_none());
+        let mut z = DVector::<f64>::zeros(6);
+        for &d in ground.iter().take(3000) {
+            let u = dynamic.step(z.as_slice(), d)[0];
+            let v = fixed.step(z.as_slice(), d)[0];
+            // Same arithmetic in another storage: equal to rounding of the products' order.
+            assert!((u - v).abs() <= 1e-12 * u.abs().max(1e-3), "{law:?}: {u} vs {v}");
+            z = &design.discrete.a * &z + &design.discrete.b * u + &design.discrete.e * d;
+            if z.amax() > 1e3 {
+                break; // an uncompensated law diverging; the comparison up to here suffices
+            }
+        }
+    }
+}

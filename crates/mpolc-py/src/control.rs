@@ -1,7 +1,7 @@
 //! Riccati solutions, gains and the real-time `mpolc.Controller`.
 
 use mpolc_core::controller::{Algorithm, Compensation, Controller, Gains, Law};
-use mpolc_core::discretize::{Discrete, discretize};
+use mpolc_core::discretize::Discrete;
 use mpolc_core::gains::{MolcGains, OlcGains, molc_gains as core_molc_gains, olc_gains};
 use mpolc_core::linalg::block2;
 use mpolc_core::model::{Model, StateSpace};
@@ -16,13 +16,15 @@ use serde::de::value::{Error as DeError, StrDeserializer};
 
 use crate::convert::{check_finite, matrix, matrix_or_scalar, to_numpy1, to_numpy2, vector};
 use crate::errors::{Error, Result};
-use crate::model::{PyModel, Triple};
+use crate::model::{PyModel, Triple, discrete_plant};
 
 /// Largest delay accepted, in control steps: the predictor stores L matrix powers and
-/// the delay line L forces, so absurd values would exhaust memory.
-pub(crate) const MAX_DELAY_STEPS: i64 = 100_000;
+/// the delay line L forces, and `simulate` judges stability from the eigenvalues of a
+/// closed-loop matrix of size about 4n + L·n_c.
+pub(crate) const MAX_DELAY_STEPS: i64 = 1_000;
 
-type Four<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+type Four<'py> =
+    (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
 
 /// A name as the config spells it (`olc`, `predictive`, `zoh`, …), parsed by the core's
 /// own serde names so the two can never disagree.
@@ -30,19 +32,22 @@ fn parse_name<'de, T: Deserialize<'de>>(what: &str, name: &'de str) -> Result<T>
     T::deserialize(StrDeserializer::<DeError>::new(name)).map_err(|e| Error::value(format!("{what}: {e}")))
 }
 
-/// Fails unless the design matrices fit together: A square (2n×2n), B with 2n rows,
-/// Q of A's shape and R n_c×n_c. (The MOLC construction assembles block matrices from
-/// them before its Riccati equation could report a shape.)
+/// Fails unless the design matrices fit together: A square and not empty, B with A's rows
+/// and at least one column, Q of A's shape and R m×m. (The MOLC construction assembles
+/// block matrices from them before its Riccati equation could report a shape, and the
+/// core's weight check panics on empty matrices.)
 fn check_design_shapes(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<()> {
     let n = a.nrows();
     let m = b.ncols();
+    if n == 0 {
+        return Err(Error::shape("A: needs at least one state (found 0 rows)".to_owned()));
+    }
+    if m == 0 {
+        return Err(Error::shape("B: needs at least one input (found 0 columns)".to_owned()));
+    }
     for (name, mat, rows, cols) in [("A", a, n, n), ("B", b, n, m), ("Q", q, n, n), ("R", r, m, m)] {
         if mat.shape() != (rows, cols) {
-            return Err(Error::shape(format!(
-                "{name}: expected {rows}×{cols}, found {}×{}",
-                mat.nrows(),
-                mat.ncols()
-            )));
+            return Err(Error::shape(format!("{name}: expected {rows}×{cols}, found {}×{}", mat.nrows(), mat.ncols())));
         }
     }
     Ok(())
@@ -74,6 +79,7 @@ pub(crate) fn dare<'py>(
     r: &Bound<'py, PyAny>,
 ) -> Result<(Bound<'py, PyArray2<f64>>, f64)> {
     let (a, b, q, r) = (matrix(a, "A")?, matrix(b, "B")?, matrix(q, "Q")?, matrix_or_scalar(r, "R")?);
+    check_design_shapes(&a, &b, &q, &r)?;
     let solution = py.detach(|| riccati::dare(&a, &b, &q, &r))?;
     Ok((to_numpy2(py, &solution.p), solution.residual))
 }
@@ -100,6 +106,7 @@ pub(crate) fn olc_gain<'py>(
     r: &Bound<'py, PyAny>,
 ) -> Result<Bound<'py, PyArray2<f64>>> {
     let (a, b, q, r) = (matrix(a, "A")?, matrix(b, "B")?, matrix(q, "Q")?, matrix_or_scalar(r, "R")?);
+    check_design_shapes(&a, &b, &q, &r)?;
     let gains = py.detach(|| olc_gains(&a, &b, &q, &r))?;
     Ok(to_numpy2(py, &gains.kss))
 }
@@ -137,8 +144,6 @@ pub(crate) enum DesignGains {
     Molc(MolcGains),
 }
 
-/// A controller and everything it was designed from.
-///
 /// Real-time controller of one control law: ideal OLC (Eq. 11) or MOLC (Eq. 31),
 /// delayed (Eq. 32–35) or predictive POLC / MPOLC (Eq. 41–45). It runs the same Rust
 /// code as `mpolc run`: `step` is `mpolc_core::controller::Controller::step`.
@@ -164,7 +169,7 @@ pub(crate) enum DesignGains {
 #[pyclass(module = "mpolc", name = "Controller")]
 pub(crate) struct PyController {
     pub(crate) inner: Controller,
-    model: Model,
+    pub(crate) model: Model,
     continuous: StateSpace,
     pub(crate) discrete: Discrete,
     gains: DesignGains,
@@ -176,7 +181,14 @@ impl PyController {
     /// Designs a controller exactly as `mpolc_core::suite::Design` does for a study:
     /// the model's continuous state space, its ZOH discretisation with `dt`, the gains of
     /// the law's algorithm from (A, B, Q, R), then `Controller::new`. Releases the GIL.
-    pub(crate) fn design(py: Python<'_>, model: Model, dt: f64, law: Law, q: DMatrix<f64>, r: DMatrix<f64>) -> Result<Self> {
+    pub(crate) fn design(
+        py: Python<'_>,
+        model: Model,
+        dt: f64,
+        law: Law,
+        q: DMatrix<f64>,
+        r: DMatrix<f64>,
+    ) -> Result<Self> {
         let states = 2 * model.dofs();
         let nc = model.actuators();
         for (name, w, size) in [("state_weight", &q, states), ("control_weight", &r, nc)] {
@@ -186,7 +198,7 @@ impl PyController {
         }
         py.detach(move || {
             let continuous = model.state_space();
-            let discrete = discretize(&continuous, dt)?;
+            let discrete = discrete_plant(&continuous, dt)?;
             let gains = match law.algorithm {
                 Algorithm::Olc => DesignGains::Olc(olc_gains(&discrete.a, &discrete.b, &q, &r)?),
                 Algorithm::Molc => DesignGains::Molc(core_molc_gains(&discrete.a, &discrete.b, &q, &r)?),
@@ -272,7 +284,12 @@ impl PyController {
     /// Raises:
     ///     ShapeError: z does not hold 2n values.
     ///     MpolcError: z or ground_acc is not finite.
-    fn step<'py>(&mut self, py: Python<'py>, z: &Bound<'py, PyAny>, ground_acc: f64) -> Result<Bound<'py, PyArray1<f64>>> {
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        z: &Bound<'py, PyAny>,
+        ground_acc: f64,
+    ) -> Result<Bound<'py, PyArray1<f64>>> {
         let z = vector(z, "z")?;
         let states = self.inner.states();
         if z.len() != states {

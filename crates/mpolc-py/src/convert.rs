@@ -5,19 +5,34 @@
 use nalgebra::DMatrix;
 use numpy::ndarray::{Array2, ArrayViewD};
 use numpy::prelude::*;
-use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn};
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayDyn, PyArrayLikeDyn};
 use pyo3::prelude::*;
 
 use crate::errors::{Error, Result};
 
-/// Reads `obj` as a float64 array of any dimension; `name` is used in messages.
+/// Reads `obj` as a float64 array of any dimension; `name` is used in messages. A float64
+/// ndarray is used as it is (any memory order); anything else goes through
+/// `numpy.asarray` and must hold real numbers (bool, int or float: complex, object and
+/// string data are refused rather than silently cast).
 fn array<'py>(obj: &Bound<'py, PyAny>, name: &str) -> Result<PyArrayLikeDyn<'py, f64, AllowTypeChange>> {
-    obj.extract::<PyArrayLikeDyn<'py, f64, AllowTypeChange>>()
-        .map_err(|e| Error::value(format!("{name}: cannot be read as an array of float64 ({e})")))
+    let unreadable = |e: PyErr| Error::value(format!("{name}: cannot be read as an array of float64 ({e})"));
+    if obj.cast::<PyArrayDyn<f64>>().is_err() {
+        let asarray = obj.py().import("numpy")?.call_method1("asarray", (obj,)).map_err(unreadable)?;
+        let dtype = asarray.getattr("dtype")?;
+        let kind: String = dtype.getattr("kind")?.extract()?;
+        if !matches!(kind.as_str(), "b" | "i" | "u" | "f") {
+            return Err(Error::value(format!("{name}: expected real numbers, got an array of dtype {dtype}")));
+        }
+        return asarray.extract::<PyArrayLikeDyn<'py, f64, AllowTypeChange>>().map_err(unreadable);
+    }
+    obj.extract::<PyArrayLikeDyn<'py, f64, AllowTypeChange>>().map_err(unreadable)
 }
 
+/// "a 1-D array of shape (3,)", with the shape as Python prints it.
 fn describe(view: &ArrayViewD<'_, f64>) -> String {
-    format!("a {}-D array of shape {:?}", view.ndim(), view.shape())
+    let dims: Vec<String> = view.shape().iter().map(ToString::to_string).collect();
+    let shape = if dims.len() == 1 { format!("({},)", dims[0]) } else { format!("({})", dims.join(", ")) };
+    format!("a {}-D array of shape {shape}", view.ndim())
 }
 
 fn from_view2(view: &ArrayViewD<'_, f64>) -> DMatrix<f64> {
@@ -67,6 +82,12 @@ pub(crate) fn vector(obj: &Bound<'_, PyAny>, name: &str) -> Result<Vec<f64>> {
     Ok(view.iter().copied().collect())
 }
 
+/// A number for a message, the way Python prints it: exponent notation when very large or
+/// very small (Rust's `{}` would write out all 300 digits of 1e300).
+pub(crate) fn num(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-4..1e16).contains(&x.abs()) { format!("{x:e}") } else { format!("{x}") }
+}
+
 /// Fails with an [`crate::errors::MpolcError`] naming the first non-finite entry.
 pub(crate) fn check_finite(values: &[f64], name: &str) -> Result<()> {
     match values.iter().position(|x| !x.is_finite()) {
@@ -81,7 +102,12 @@ pub(crate) fn to_numpy2<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, Py
 }
 
 /// A new numpy array of `rows` × `cols` from row-major data.
-pub(crate) fn rows_to_numpy2<'py>(py: Python<'py>, data: &[f64], rows: usize, cols: usize) -> Bound<'py, PyArray2<f64>> {
+pub(crate) fn rows_to_numpy2<'py>(
+    py: Python<'py>,
+    data: &[f64],
+    rows: usize,
+    cols: usize,
+) -> Bound<'py, PyArray2<f64>> {
     Array2::from_shape_vec((rows, cols), data.to_vec()).expect("row-major data of rows × cols").into_pyarray(py)
 }
 

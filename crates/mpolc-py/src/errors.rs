@@ -16,37 +16,59 @@ use mpolc_core::predictor::PredictorError;
 use mpolc_core::record::RecordError;
 use mpolc_core::riccati::DareError;
 use mpolc_core::suite::SuiteError;
-use pyo3::exceptions::PyValueError;
-use pyo3::{PyErr, create_exception};
+use pyo3::PyErr;
 
-create_exception!(
-    mpolc,
-    MpolcError,
-    PyValueError,
-    "Base class of every error raised by mpolc (a ValueError): bad input or a failed design."
-);
-create_exception!(mpolc, ShapeError, MpolcError, "An array has the wrong number of dimensions or the wrong size.");
-create_exception!(
-    mpolc,
-    ModelError,
-    MpolcError,
-    "The structural model is refused: a non-finite entry, M or K not symmetric, M not positive definite, K not positive semidefinite."
-);
-create_exception!(mpolc, ConfigError, MpolcError, "A study file (TOML) is unreadable or invalid; the message names the file and key.");
-create_exception!(mpolc, RecordError, MpolcError, "A ground-acceleration record is unreadable or malformed; the message names the file and line.");
-create_exception!(
-    mpolc,
-    NotStabilizableError,
-    MpolcError,
-    "(A, B) is not stabilizable: B cannot reach a mode with |lambda| >= 1, so the DARE has no stabilizing solution."
-);
-create_exception!(
-    mpolc,
-    NotDetectableError,
-    MpolcError,
-    "(Q, A) is not detectable: the state weight Q does not see a mode with |lambda| >= 1."
-);
-create_exception!(mpolc, ConvergenceError, MpolcError, "An iteration (the DARE doubling or the Riccati recursion) did not converge.");
+/// The exception classes (a module of their own: their names are those of core error types).
+pub(crate) mod py {
+    use pyo3::create_exception;
+    use pyo3::exceptions::PyValueError;
+
+    create_exception!(
+        mpolc,
+        MpolcError,
+        PyValueError,
+        "Base class of every error raised by mpolc (a ValueError): bad input or a failed design."
+    );
+    create_exception!(mpolc, ShapeError, MpolcError, "An array has the wrong number of dimensions or the wrong size.");
+    create_exception!(
+        mpolc,
+        ModelError,
+        MpolcError,
+        "The structural model is refused: a non-finite entry, M or K not symmetric, M not positive definite, K not positive semidefinite."
+    );
+    create_exception!(
+        mpolc,
+        ConfigError,
+        MpolcError,
+        "A study file (TOML) is unreadable or invalid; the message names the file and key."
+    );
+    create_exception!(
+        mpolc,
+        RecordError,
+        MpolcError,
+        "A ground-acceleration record is unreadable or malformed; the message names the file and line."
+    );
+    create_exception!(
+        mpolc,
+        NotStabilizableError,
+        MpolcError,
+        "(A, B) is not stabilizable: B cannot reach a mode with |lambda| >= 1, so the DARE has no stabilizing solution."
+    );
+    create_exception!(
+        mpolc,
+        NotDetectableError,
+        MpolcError,
+        "(Q, A) is not detectable: the state weight Q does not see a mode with |lambda| >= 1."
+    );
+    create_exception!(
+        mpolc,
+        ConvergenceError,
+        MpolcError,
+        "An iteration (the DARE doubling or the Riccati recursion) did not converge."
+    );
+}
+
+use py::{ConvergenceError, MpolcError, NotDetectableError, NotStabilizableError, ShapeError};
 
 /// Which Python class an error becomes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -66,9 +88,9 @@ impl Kind {
         match self {
             Self::Base => MpolcError::new_err(message),
             Self::Shape => ShapeError::new_err(message),
-            Self::Model => ModelError::new_err(message),
-            Self::Config => ConfigError::new_err(message),
-            Self::Record => RecordError::new_err(message),
+            Self::Model => py::ModelError::new_err(message),
+            Self::Config => py::ConfigError::new_err(message),
+            Self::Record => py::RecordError::new_err(message),
             Self::NotStabilizable => NotStabilizableError::new_err(message),
             Self::NotDetectable => NotDetectableError::new_err(message),
             Self::Convergence => ConvergenceError::new_err(message),
@@ -97,7 +119,7 @@ impl Classify for ModelError {
 impl Classify for DiscretizeError {
     fn kind(&self) -> Kind {
         match self {
-            Self::BadTimeStep { .. } | Self::NonFinite => Kind::Base,
+            Self::BadTimeStep { .. } | Self::NonFinite | Self::Overflow { .. } => Kind::Base,
         }
     }
 }

@@ -3,16 +3,30 @@
 use std::path::PathBuf;
 
 use mpolc_core::config::Study;
-use mpolc_core::discretize::discretize;
-use mpolc_core::model::Model;
+use mpolc_core::discretize::{Discrete, discretize};
+use mpolc_core::model::{Model, StateSpace};
 use nalgebra::DMatrix;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyImportError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{matrix, matrix_or_column, to_numpy1, to_numpy2};
-use crate::errors::Result;
+use crate::convert::{matrix, matrix_or_column, num, to_numpy1, to_numpy2};
+use crate::errors::{Error, Result};
+
+/// The core's ZOH discretisation, refusing a plant that overflowed: for a very large `dt`
+/// e^{Ac·dt} can leave the range of f64, and later eigenvalue computations on such a
+/// matrix would not terminate.
+pub(crate) fn discrete_plant(ss: &StateSpace, dt: f64) -> Result<Discrete> {
+    let d = discretize(ss, dt)?;
+    if [&d.a, &d.b, &d.e].iter().any(|m| m.iter().any(|x| !x.is_finite())) {
+        return Err(Error::value(format!(
+            "dt: the discrete plant is not finite for dt = {} s (e^(Ac·dt) overflows); use a smaller step",
+            num(dt)
+        )));
+    }
+    Ok(d)
+}
 
 /// (A, B, E) as new numpy arrays.
 pub(crate) type Triple<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
@@ -145,7 +159,7 @@ impl PyModel {
     ///     MpolcError: `dt` is not a positive finite number of seconds.
     fn discretize<'py>(&self, py: Python<'py>, dt: f64) -> Result<Triple<'py>> {
         let ss = self.inner.state_space();
-        let d = py.detach(|| discretize(&ss, dt))?;
+        let d = py.detach(|| discrete_plant(&ss, dt))?;
         Ok((to_numpy2(py, &d.a), to_numpy2(py, &d.b), to_numpy2(py, &d.e)))
     }
 
@@ -176,7 +190,7 @@ impl PyModel {
         let ss = self.inner.state_space();
         let (a, b, e) = match dt {
             Some(dt) => {
-                let d = py.detach(|| discretize(&ss, dt))?;
+                let d = py.detach(|| discrete_plant(&ss, dt))?;
                 (d.a, d.b, d.e)
             }
             None => (ss.a, ss.b, ss.e),
@@ -188,7 +202,8 @@ impl PyModel {
         let d = DMatrix::<f64>::zeros(states, nc + 1);
         let kwargs = PyDict::new(py);
         let input_names: Vec<String> = (1..=nc).map(|j| format!("u{j}")).chain(["ground_acc".to_owned()]).collect();
-        let state_names: Vec<String> = (1..=n).map(|i| format!("x{i}")).chain((1..=n).map(|i| format!("v{i}"))).collect();
+        let state_names: Vec<String> =
+            (1..=n).map(|i| format!("x{i}")).chain((1..=n).map(|i| format!("v{i}"))).collect();
         kwargs.set_item("inputs", input_names)?;
         kwargs.set_item("outputs", state_names.clone())?;
         kwargs.set_item("states", state_names)?;
@@ -221,9 +236,13 @@ impl PyModel {
 #[pyfunction]
 pub(crate) fn chung_tendon_3() -> Result<PyModel> {
     let mass = DMatrix::from_diagonal_element(3, 3, 981.0);
-    let stiffness = DMatrix::from_row_slice(3, 3, &[27417.0, -16416.0, 3691.0, -16416.0, 30222.0, -16248.0, 3691.0, -16248.0, 13336.0])
-        * 100.0;
-    let damping = DMatrix::from_row_slice(3, 3, &[3.828, -0.573, 0.617, -0.573, 4.569, -0.026, 0.617, -0.026, 4.375]) * 100.0;
+    let stiffness = DMatrix::from_row_slice(
+        3,
+        3,
+        &[27417.0, -16416.0, 3691.0, -16416.0, 30222.0, -16248.0, 3691.0, -16248.0, 13336.0],
+    ) * 100.0;
+    let damping =
+        DMatrix::from_row_slice(3, 3, &[3.828, -0.573, 0.617, -0.573, 4.569, -0.026, 0.617, -0.026, 4.375]) * 100.0;
     let kc = 372_100.0;
     let control_location = DMatrix::from_column_slice(3, 1, &[4.0 * kc * 36f64.to_radians().cos(), 0.0, 0.0]);
     let load_location = DMatrix::from_element(3, 1, -981.0);

@@ -3,21 +3,21 @@
 use std::path::PathBuf;
 
 use mpolc_core::controller::{Controller, Law};
-use mpolc_core::discretize::{DiscretizeError, discretize};
+use mpolc_core::linalg::spectral_radius;
 use mpolc_core::metrics::{Metrics, actuator_force_factors, kd_percent, metrics};
-use mpolc_core::model::Model;
+use mpolc_core::model::{Model, StateSpace};
 use mpolc_core::predictor::Predictor;
 use mpolc_core::record::{read_record as core_read_record, resample as core_resample};
-use mpolc_core::simulate::{Outcome, Simulation, simulate as core_simulate};
+use mpolc_core::simulate::{ActuatorDelay, Outcome, Simulation, simulate as core_simulate, simulate_with_delay};
 use mpolc_core::suite::{DIVERGENCE_FACTOR, RunResult};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
-use crate::control::PyController;
-use crate::convert::{check_finite, rows_to_numpy2, to_numpy1, vector};
+use crate::control::{MAX_DELAY_STEPS, PyController};
+use crate::convert::{check_finite, num, rows_to_numpy2, to_numpy1, vector};
 use crate::errors::{Error, Result};
-use crate::model::PyModel;
+use crate::model::{PyModel, discrete_plant};
 
 /// `json.loads(text)`.
 pub(crate) fn json_loads<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
@@ -46,8 +46,26 @@ fn check_step(name: &str, dt: f64) -> Result<()> {
     if dt.is_finite() && dt > 0.0 {
         Ok(())
     } else {
-        Err(Error::value(format!("{name}: must be a positive finite number of seconds, got {dt}")))
+        Err(Error::value(format!("{name}: must be a positive finite number of seconds, got {}", num(dt))))
     }
+}
+
+/// Most control steps a resampled record may have (80 MB per state of history).
+pub(crate) const MAX_STEPS: f64 = 1e7;
+
+/// Fails if resampling `samples` values at `dt_record` onto `dt` would give more than
+/// [`MAX_STEPS`] steps (the core would try to allocate them all).
+fn check_steps(samples: usize, dt_record: f64, dt: f64) -> Result<()> {
+    let steps = (samples.saturating_sub(1)) as f64 * dt_record / dt + 1.0;
+    if steps > MAX_STEPS {
+        return Err(Error::value(format!(
+            "dt: resampling {samples} samples of dt_record = {} s at dt = {} s gives {steps:.3e} steps, \
+             more than the limit of {MAX_STEPS:.0e}",
+            num(dt_record),
+            num(dt)
+        )));
+    }
+    Ok(())
 }
 
 fn check_record(acc: &[f64], dt_record: f64, scale: f64) -> Result<()> {
@@ -77,7 +95,8 @@ fn check_record(acc: &[f64], dt_record: f64, scale: f64) -> Result<()> {
 ///
 /// Raises:
 ///     ShapeError: acc is not 1-D.
-///     MpolcError: empty or non-finite acc, non-positive dt_record or dt, non-finite scale.
+///     MpolcError: empty or non-finite acc, non-positive dt_record or dt, non-finite scale,
+///         more than 10⁷ resampled steps.
 #[pyfunction]
 #[pyo3(signature = (acc, dt_record, dt, scale = 1.0))]
 pub(crate) fn resample<'py>(
@@ -90,59 +109,104 @@ pub(crate) fn resample<'py>(
     let acc = vector(acc, "acc")?;
     check_record(&acc, dt_record, scale)?;
     check_step("dt", dt)?;
+    check_steps(acc.len(), dt_record, dt)?;
     let out = py.detach(|| core_resample(&acc, dt_record, dt, scale));
     Ok(to_numpy1(py, &out))
 }
 
-/// The result of a run in the CLI's form, as `mpolc_core::suite` builds it.
-fn run_result(record: &str, law: Option<Law>, sim: Simulation, metrics: Option<Metrics>, rms_uncontrolled: f64) -> RunResult {
-    let unstable_step = match sim.outcome {
-        Outcome::Stable => None,
-        Outcome::Unstable { step } => Some(step),
-    };
-    RunResult {
-        record: record.to_owned(),
-        algorithm: law.map_or("none", |l| l.algorithm.as_str()),
-        delay_steps: law.map_or(0, |l| l.delay_steps),
-        compensation: law.map_or("none", |l| l.compensation.as_str()),
-        predictor: law.and_then(|l| l.effective_predictor()).map(Predictor::as_str),
-        stable: unstable_step.is_none(),
-        unstable_step,
-        kd_percent: metrics
-            .as_ref()
-            .filter(|_| rms_uncontrolled > 0.0)
-            .map(|m| kd_percent(rms_uncontrolled, m.rms_top_displacement_m())),
-        ku_percent: metrics.as_ref().map(|m| m.ku_percent.clone()),
-        rms_top_displacement_m: metrics.as_ref().map(Metrics::rms_top_displacement_m),
-        peak_top_displacement_m: metrics.as_ref().map(Metrics::peak_top_displacement_m),
-        rms_control_force_n: metrics.as_ref().map(|m| m.rms_control_force_n.clone()),
-        metrics,
-        simulation: Some(sim),
+/// What the runs of one record share: the true plant, its labels relative to the design
+/// model, and the record name (the core's private `suite::Context`).
+struct Context<'a> {
+    model: &'a Model,
+    continuous: &'a StateSpace,
+    record: &'a str,
+    /// True K / design K and true C / design C (NaN when not known).
+    stiffness_scale: f64,
+    damping_scale: f64,
+}
+
+impl Context<'_> {
+    /// The result of a run in the CLI's form, as `mpolc_core::suite` builds it (its private
+    /// `Context::result`): stable means bounded and a closed-loop spectral radius below 1,
+    /// and only a stable run has metrics.
+    fn result(
+        &self,
+        law: Option<Law>,
+        actual_delay: usize,
+        rho: f64,
+        sim: Simulation,
+        rms_uncontrolled: f64,
+    ) -> RunResult {
+        let unstable_step = match sim.outcome {
+            Outcome::Stable => None,
+            Outcome::Unstable { step } => Some(step),
+        };
+        let stable = unstable_step.is_none() && rho < 1.0;
+        let metrics = if stable { metrics(self.model, self.continuous, &sim) } else { None };
+        RunResult {
+            record: self.record.to_owned(),
+            algorithm: law.map_or("none", |l| l.algorithm.as_str()),
+            delay_steps: law.map_or(0, |l| l.delay_steps),
+            actual_delay_steps: law.map_or(0, |_| actual_delay),
+            stiffness_scale: self.stiffness_scale,
+            damping_scale: self.damping_scale,
+            compensation: law.map_or("none", |l| l.compensation.as_str()),
+            predictor: law.and_then(|l| l.effective_predictor()).map(Predictor::as_str),
+            stable,
+            unstable_step,
+            spectral_radius: rho,
+            kd_percent: metrics
+                .as_ref()
+                .filter(|_| rms_uncontrolled > 0.0)
+                .map(|m| kd_percent(rms_uncontrolled, m.rms_top_displacement_m())),
+            ku_percent: metrics.as_ref().map(|m| m.ku_percent.clone()),
+            rms_top_displacement_m: metrics.as_ref().map(Metrics::rms_top_displacement_m),
+            peak_top_displacement_m: metrics.as_ref().map(Metrics::peak_top_displacement_m),
+            rms_control_force_n: metrics.as_ref().map(|m| m.rms_control_force_n.clone()),
+            metrics,
+            simulation: Some(sim),
+        }
     }
 }
 
-/// The uncontrolled run and, with a controller, the controlled run of one record, as one
-/// record of `mpolc_core::suite::run` does them.
+/// K_true / K_design and C_true / C_design as the results label them: 1 for the design
+/// model itself, NaN (null in `to_dict`) for any other plant.
+fn scales(plant: &Model, design: Option<&Model>) -> (f64, f64) {
+    match design {
+        Some(d) if d != plant => (f64::NAN, f64::NAN),
+        _ => (1.0, 1.0),
+    }
+}
+
+/// The uncontrolled run and, with a controller, the controlled run of one record on one
+/// true plant, as `mpolc_core::suite::run` does them. `actual_delay` is the true loop's
+/// delay when it differs from the controller's design delay (forces in flight that the
+/// predictor does not know of).
 fn runs(
     model: &Model,
+    design: Option<&Model>,
     record: &str,
     ground: &[f64],
     dt: f64,
     controller: Option<&mut Controller>,
-) -> std::result::Result<(RunResult, Option<RunResult>), DiscretizeError> {
+    actual_delay: Option<usize>,
+) -> Result<(RunResult, Option<RunResult>)> {
     let continuous = model.state_space();
-    let plant = discretize(&continuous, dt)?;
+    let plant = discrete_plant(&continuous, dt)?;
+    let (stiffness_scale, damping_scale) = scales(model, design);
+    let ctx = Context { model, continuous: &continuous, record, stiffness_scale, damping_scale };
     let free = core_simulate(&plant, ground, None, f64::INFINITY);
-    let free_metrics = metrics(model, &continuous, &free);
-    let rms_free = free_metrics.as_ref().map_or(f64::NAN, Metrics::rms_top_displacement_m);
+    let rms_free = metrics(model, &continuous, &free).map_or(f64::NAN, |m| m.rms_top_displacement_m());
     let bound = DIVERGENCE_FACTOR * free.z.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    let free_result = run_result(record, None, free, free_metrics, rms_free);
+    let free_result = ctx.result(None, 0, spectral_radius(&plant.a), free, rms_free);
     let controlled = controller.map(|c| {
         let law = c.law();
+        let flight = actual_delay.filter(|&a| a != law.delay_steps);
+        let rho = spectral_radius(&c.closed_loop_with_delay(&plant, flight).0);
         c.reset();
-        let sim = core_simulate(&plant, ground, Some(c), bound);
-        let m = metrics(model, &continuous, &sim);
-        run_result(record, Some(law), sim, m, rms_free)
+        let actuator = flight.map(|a| ActuatorDelay::new(a, c.actuators()));
+        let sim = simulate_with_delay(&plant, ground, Some(&mut *c), actuator, bound);
+        ctx.result(Some(law), flight.unwrap_or(law.delay_steps), rho, sim, rms_free)
     });
     Ok((free_result, controlled))
 }
@@ -167,16 +231,21 @@ fn runs(
 ///     dt: control and simulation step (s); default the controller's dt, else
 ///         dt_record. With a controller it must equal the controller's dt.
 ///     scale: factor applied to the accelerations (dimensionless).
+///     actual_delay_steps: delay of the true loop (control steps) when it differs from
+///         the controller's design delay L, e.g. an unmodelled delay (the CLI's
+///         `[plant] delay-offset`); default L. Needs a controller.
 ///
 /// Returns:
 ///     A `SimulationResult` (its `uncontrolled` holds the uncontrolled run).
 ///
 /// Raises:
 ///     ShapeError: ground_acc not 1-D, or a controller of another size than the model.
-///     MpolcError: empty or non-finite ground_acc, bad dt / dt_record / scale.
+///     MpolcError: empty or non-finite ground_acc, bad dt / dt_record / scale, more than
+///         10⁷ control steps, a dt so large that the discrete plant overflows.
 ///     RecordError: the record file is unreadable or malformed.
 #[pyfunction]
-#[pyo3(signature = (model, ground_acc, dt_record = None, controller = None, dt = None, scale = 1.0))]
+#[pyo3(signature = (model, ground_acc, dt_record = None, controller = None, dt = None, scale = 1.0, *, actual_delay_steps = None))]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate<'py>(
     py: Python<'py>,
     model: PyRef<'py, PyModel>,
@@ -185,6 +254,7 @@ pub(crate) fn simulate<'py>(
     controller: Option<PyRefMut<'py, PyController>>,
     dt: Option<f64>,
     scale: f64,
+    actual_delay_steps: Option<i64>,
 ) -> Result<PySimulationResult> {
     let is_path = ground_acc.is_instance_of::<PyString>() || ground_acc.hasattr("__fspath__")?;
     let (name, acc, dt_record) = if is_path {
@@ -192,15 +262,17 @@ pub(crate) fn simulate<'py>(
         let record = py.detach(|| core_read_record(&path))?;
         if let Some(given) = dt_record.filter(|&given| given != record.dt) {
             return Err(Error::value(format!(
-                "dt_record: the record file has dt = {} s, got dt_record = {given} s",
-                record.dt
+                "dt_record: the record file has dt = {} s, got dt_record = {} s",
+                num(record.dt),
+                num(given)
             )));
         }
         (record.name, record.acceleration, record.dt)
     } else {
         let acc = vector(ground_acc, "ground_acc")?;
-        let dt_record = dt_record
-            .ok_or_else(|| Error::value("dt_record: required when ground_acc is an array (sample interval, s)".to_owned()))?;
+        let dt_record = dt_record.ok_or_else(|| {
+            Error::value("dt_record: required when ground_acc is an array (sample interval, s)".to_owned())
+        })?;
         (String::new(), acc, dt_record)
     };
     check_record(&acc, dt_record, scale)?;
@@ -209,8 +281,9 @@ pub(crate) fn simulate<'py>(
     let dt = match (&controller, dt) {
         (Some(c), Some(dt)) if dt != c.discrete.dt => {
             return Err(Error::value(format!(
-                "dt: the controller was designed for dt = {} s, simulate got dt = {dt} s",
-                c.discrete.dt
+                "dt: the controller was designed for dt = {} s, simulate got dt = {} s",
+                num(c.discrete.dt),
+                num(dt)
             )));
         }
         (Some(c), _) => c.discrete.dt,
@@ -218,6 +291,7 @@ pub(crate) fn simulate<'py>(
         (None, None) => dt_record,
     };
     check_step("dt", dt)?;
+    check_steps(acc.len(), dt_record, dt)?;
     if let Some(c) = &controller {
         let (states, nc) = (2 * model.dofs(), model.actuators());
         if (c.inner.states(), c.inner.actuators()) != (states, nc) {
@@ -228,16 +302,31 @@ pub(crate) fn simulate<'py>(
             )));
         }
     }
-    let inner = controller.as_deref_mut().map(|c| &mut c.inner);
+    let actual_delay = match (actual_delay_steps, &controller) {
+        (None, _) => None,
+        (Some(_), None) => {
+            return Err(Error::value("actual_delay_steps: needs a controller".to_owned()));
+        }
+        (Some(a), Some(_)) if !(0..=MAX_DELAY_STEPS).contains(&a) => {
+            return Err(Error::value(format!(
+                "actual_delay_steps: must be a whole number of steps from 0 to {MAX_DELAY_STEPS}, got {a}"
+            )));
+        }
+        (Some(a), Some(_)) => Some(a as usize),
+    };
+    let (inner, design) = match controller.as_deref_mut() {
+        Some(c) => (Some(&mut c.inner), Some(&c.model)),
+        None => (None, None),
+    };
     let (free, controlled) = py.detach(|| {
         let ground = core_resample(&acc, dt_record, dt, scale);
-        runs(model, &name, &ground, dt, inner)
+        runs(model, design, &name, &ground, dt, inner, actual_delay)
     })?;
     let factors = actuator_force_factors(model);
     let free = PySimulationResult::new(py, free, &factors, None)?;
     match controlled {
         None => Ok(free),
-        Some(run) => PySimulationResult::new(py, run, &factors, Some(Py::new(py, free)?)),
+        Some(run) => Ok(PySimulationResult::new(py, run, &factors, Some(Py::new(py, free)?))?),
     }
 }
 
@@ -245,7 +334,7 @@ pub(crate) fn simulate<'py>(
 ///
 /// Arrays are numpy float64 arrays over the simulated steps k (all of the record when
 /// stable; a diverged run stops before its first out-of-bounds step). Metric attributes
-/// are None when the run diverged.
+/// are None when the run is not stable.
 #[pyclass(frozen, module = "mpolc", name = "SimulationResult")]
 pub(crate) struct PySimulationResult {
     run: RunResult,
@@ -276,7 +365,8 @@ impl PySimulationResult {
         let sim = run.simulation.as_ref().expect("the binding keeps every history");
         let steps = sim.steps();
         let t: Vec<f64> = (0..steps).map(|k| k as f64 * sim.dt).collect();
-        let force: Vec<f64> = sim.u.chunks(sim.actuators.max(1)).flat_map(|u| u.iter().zip(factors).map(|(u, b)| u * b)).collect();
+        let force: Vec<f64> =
+            sim.u.chunks(sim.actuators.max(1)).flat_map(|u| u.iter().zip(factors).map(|(u, b)| u * b)).collect();
         Ok(Self {
             t: to_numpy1(py, &t).unbind(),
             z: rows_to_numpy2(py, &sim.z, steps, sim.states).unbind(),
@@ -329,6 +419,26 @@ impl PySimulationResult {
         self.run.delay_steps
     }
 
+    /// Delay of the true loop (control steps): `delay_steps` unless simulate was given
+    /// another `actual_delay_steps`; 0 for an uncontrolled run.
+    #[getter]
+    fn actual_delay_steps(&self) -> usize {
+        self.run.actual_delay_steps
+    }
+
+    /// True K / design K: 1.0 when the simulated model is the controller's model (or
+    /// there is no controller), None for another plant.
+    #[getter]
+    fn stiffness_scale(&self) -> Option<f64> {
+        Some(self.run.stiffness_scale).filter(|s| !s.is_nan())
+    }
+
+    /// True C / design C: as `stiffness_scale`.
+    #[getter]
+    fn damping_scale(&self) -> Option<f64> {
+        Some(self.run.damping_scale).filter(|s| !s.is_nan())
+    }
+
     /// "none" or "predictive".
     #[getter]
     fn compensation(&self) -> &'static str {
@@ -341,13 +451,22 @@ impl PySimulationResult {
         self.run.predictor
     }
 
-    /// Whether the run stayed bounded.
+    /// Whether the loop is stable: the closed-loop spectral radius is below 1 and the
+    /// run stayed within the divergence bound.
     #[getter]
     fn stable(&self) -> bool {
         self.run.stable
     }
 
-    /// First out-of-bounds step of a diverged run, else None.
+    /// Spectral radius of the closed loop (plant, delay line and predictor as one linear
+    /// system, `Controller::closed_loop` in the core); the plant's A for an uncontrolled run.
+    #[getter]
+    fn spectral_radius(&self) -> f64 {
+        self.run.spectral_radius
+    }
+
+    /// First step whose state left the bound (`DIVERGENCE_FACTOR` × the uncontrolled
+    /// peak), else None (an unstable loop can grow slowly and stay within it).
     #[getter]
     fn unstable_step(&self) -> Option<usize> {
         self.run.unstable_step
@@ -417,7 +536,8 @@ impl PySimulationResult {
         if let Some(record) = record {
             run.record = record;
         }
-        let text = serde_json::to_string(&run).map_err(|e| Error::value(format!("cannot serialize the result: {e}")))?;
+        let text =
+            serde_json::to_string(&run).map_err(|e| Error::value(format!("cannot serialize the result: {e}")))?;
         Ok(json_loads(py, &text)?)
     }
 

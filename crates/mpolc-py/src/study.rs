@@ -15,6 +15,9 @@ use crate::errors::{Error, Result};
 use crate::model::PyModel;
 use crate::sim::json_loads;
 
+/// (Q, R) as new numpy arrays.
+type Pair<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+
 /// A validated study file (TOML), as `mpolc run` reads it: model, control design, laws
 /// and records. Made by `load_config(path)`.
 #[pyclass(frozen, module = "mpolc", name = "Study")]
@@ -157,7 +160,7 @@ impl PyStudy {
     ///
     /// Raises:
     ///     MpolcError: the study does not run that algorithm.
-    fn weights<'py>(&self, py: Python<'py>, algorithm: &str) -> Result<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+    fn weights<'py>(&self, py: Python<'py>, algorithm: &str) -> Result<Pair<'py>> {
         let w = self.find(algorithm)?;
         Ok((to_numpy2(py, &w.q), to_numpy2(py, &w.r)))
     }
@@ -175,7 +178,14 @@ impl PyStudy {
     ///     MpolcError: an unknown name or an algorithm the study does not run;
     ///     the errors of `Controller`.
     #[pyo3(signature = (algorithm, delay_steps = 0, compensation = "none", predictor = "trapezoid"))]
-    fn controller(&self, py: Python<'_>, algorithm: &str, delay_steps: i64, compensation: &str, predictor: &str) -> Result<PyController> {
+    fn controller(
+        &self,
+        py: Python<'_>,
+        algorithm: &str,
+        delay_steps: i64,
+        compensation: &str,
+        predictor: &str,
+    ) -> Result<PyController> {
         let law = law(algorithm, delay_steps, compensation, predictor)?;
         let w = self.find(algorithm)?;
         PyController::design(py, self.inner.model.clone(), self.inner.dt, law, w.q.clone(), w.r.clone())

@@ -1,0 +1,313 @@
+"""Type stubs of the extension module ``mpolc._mpolc`` (crate ``crates/mpolc-py``).
+
+Hand-written; keep in step with the Rust sources (``python -m mypy.stubtest mpolc``
+checks them against the built module). Units are SI: kg, N/m, N·s/m, s, m, m/s², N.
+"""
+
+import os
+from typing import Any, Dict, List, Optional, Tuple, Union, final
+
+import numpy as np
+import numpy.typing as npt
+
+_Array = npt.NDArray[np.float64]
+_ArrayLike = npt.ArrayLike
+_Path = Union[str, "os.PathLike[str]"]
+
+__all__ = [
+    "__version__",
+    "STANDARD_GRAVITY",
+    "DIVERGENCE_FACTOR",
+    "MAX_DELAY_STEPS",
+    "MpolcError",
+    "ShapeError",
+    "ModelError",
+    "ConfigError",
+    "RecordError",
+    "NotStabilizableError",
+    "NotDetectableError",
+    "ConvergenceError",
+    "Model",
+    "Controller",
+    "SimulationResult",
+    "Study",
+    "StudyRecord",
+    "chung_tendon_3",
+    "dare",
+    "olc_gain",
+    "molc_gains",
+    "read_record",
+    "resample",
+    "simulate",
+    "load_config",
+    "run_config",
+]
+
+__version__: str
+STANDARD_GRAVITY: float
+DIVERGENCE_FACTOR: float
+MAX_DELAY_STEPS: int
+
+class MpolcError(ValueError):
+    """Base class of every error raised by mpolc (a ValueError)."""
+
+class ShapeError(MpolcError):
+    """An array has the wrong number of dimensions or the wrong size."""
+
+class ModelError(MpolcError):
+    """The structural model is refused (non-finite, not symmetric, M not PD, K not PSD)."""
+
+class ConfigError(MpolcError):
+    """A study file (TOML) is unreadable or invalid."""
+
+class RecordError(MpolcError):
+    """A ground-acceleration record is unreadable or malformed."""
+
+class NotStabilizableError(MpolcError):
+    """(A, B) is not stabilizable."""
+
+class NotDetectableError(MpolcError):
+    """(Q, A) is not detectable."""
+
+class ConvergenceError(MpolcError):
+    """An iteration did not converge."""
+
+@final
+class Model:
+    """Structure of Eq. (1), M Ẍ + C Ẋ + K X = E₁ ẍ_g + B₁ u, in SI units."""
+
+    def __new__(
+        cls,
+        mass: _ArrayLike,
+        stiffness: _ArrayLike,
+        damping: _ArrayLike,
+        control_location: _ArrayLike,
+        load_location: _ArrayLike,
+    ) -> "Model": ...
+    @staticmethod
+    def from_config(path: _Path) -> "Model":
+        """The ``[model]`` of a study file (TOML), in SI units."""
+    @property
+    def frequencies_hz(self) -> _Array:
+        """Natural frequencies, ascending (Hz)."""
+    @property
+    def damping_ratios(self) -> _Array:
+        """Damping ratios of the modes (fraction)."""
+    @property
+    def dofs(self) -> int: ...
+    @property
+    def actuators(self) -> int: ...
+    @property
+    def mass(self) -> _Array:
+        """M (kg)."""
+    @property
+    def stiffness(self) -> _Array:
+        """K (N/m)."""
+    @property
+    def damping(self) -> _Array:
+        """C (N·s/m)."""
+    @property
+    def control_location(self) -> _Array:
+        """B₁ (n×n_c)."""
+    @property
+    def load_location(self) -> _Array:
+        """E₁ (n×1)."""
+    def continuous(self) -> Tuple[_Array, _Array, _Array]:
+        """(Ac, Bc, Ec) of Eq. (3)."""
+    def discretize(self, dt: float) -> Tuple[_Array, _Array, _Array]:
+        """(A, B, E) of Eq. (5)–(6) for the step dt (s)."""
+    def to_statespace(self, dt: Optional[float] = None) -> Any:
+        """A ``control.StateSpace`` (needs python-control)."""
+
+@final
+class Controller:
+    """Real-time controller of one law (OLC / MOLC, delayed or predictive)."""
+
+    def __new__(
+        cls,
+        model: Model,
+        dt: float,
+        *,
+        algorithm: str = "olc",
+        delay_steps: int = 0,
+        compensation: str = "none",
+        predictor: str = "trapezoid",
+        state_weight: Union[None, str, _ArrayLike] = None,
+        control_weight: _ArrayLike,
+    ) -> "Controller": ...
+    def step(self, z: _ArrayLike, ground_acc: float) -> _Array:
+        """u_m for the state z_m (m, m/s) and ground acceleration d_m (m/s²)."""
+    def reset(self) -> None:
+        """Back to the state before the first step."""
+    @property
+    def algorithm(self) -> str: ...
+    @property
+    def delay_steps(self) -> int: ...
+    @property
+    def compensation(self) -> str: ...
+    @property
+    def predictor(self) -> Optional[str]: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def states(self) -> int: ...
+    @property
+    def actuators(self) -> int: ...
+    @property
+    def model(self) -> Model: ...
+    @property
+    def state_weight(self) -> _Array: ...
+    @property
+    def control_weight(self) -> _Array: ...
+    @property
+    def plant(self) -> Tuple[_Array, _Array, _Array]: ...
+    @property
+    def continuous(self) -> Tuple[_Array, _Array, _Array]: ...
+    @property
+    def gains(self) -> Dict[str, Any]: ...
+
+@final
+class SimulationResult:
+    """Histories and metrics of one run."""
+
+    @property
+    def t(self) -> _Array:
+        """t_k = k·dt (s), shape (steps,)."""
+    @property
+    def z(self) -> _Array:
+        """z_k, shape (steps, 2n): displacements (m), then velocities (m/s)."""
+    @property
+    def u(self) -> _Array:
+        """u_k, shape (steps, n_c)."""
+    @property
+    def force(self) -> _Array:
+        """Actuator force (N), shape (steps, n_c)."""
+    @property
+    def ground_acc(self) -> _Array:
+        """d_k (m/s²), shape (steps,)."""
+    @property
+    def uncontrolled(self) -> Optional["SimulationResult"]: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def record(self) -> str: ...
+    @property
+    def algorithm(self) -> str: ...
+    @property
+    def delay_steps(self) -> int: ...
+    @property
+    def actual_delay_steps(self) -> int: ...
+    @property
+    def stiffness_scale(self) -> Optional[float]: ...
+    @property
+    def damping_scale(self) -> Optional[float]: ...
+    @property
+    def compensation(self) -> str: ...
+    @property
+    def predictor(self) -> Optional[str]: ...
+    @property
+    def stable(self) -> bool: ...
+    @property
+    def spectral_radius(self) -> float: ...
+    @property
+    def unstable_step(self) -> Optional[int]: ...
+    @property
+    def kd_percent(self) -> Optional[float]:
+        """K_d of Eq. (46) (%)."""
+    @property
+    def ku_percent(self) -> Optional[_Array]:
+        """K_u of Eq. (47) per actuator (%)."""
+    @property
+    def rms_top_displacement_m(self) -> Optional[float]: ...
+    @property
+    def peak_top_displacement_m(self) -> Optional[float]: ...
+    @property
+    def rms_control_force_n(self) -> Optional[_Array]: ...
+    @property
+    def metrics(self) -> Optional[Dict[str, _Array]]: ...
+    def to_dict(self, record: Optional[str] = None) -> Dict[str, Any]:
+        """The run as one entry of ``mpolc run --format json``'s results."""
+
+@final
+class StudyRecord:
+    """One ``[[record]]`` of a study."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def path(self) -> str: ...
+    @property
+    def scale(self) -> float: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def acceleration(self) -> _Array: ...
+
+@final
+class Study:
+    """A validated study file (TOML), as ``mpolc run`` reads it."""
+
+    @property
+    def source(self) -> str: ...
+    @property
+    def model(self) -> Model: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def algorithms(self) -> List[str]: ...
+    @property
+    def delays(self) -> List[int]: ...
+    @property
+    def compensation(self) -> List[str]: ...
+    @property
+    def predictors(self) -> List[str]: ...
+    @property
+    def records(self) -> List[StudyRecord]: ...
+    def weights(self, algorithm: str) -> Tuple[_Array, _Array]:
+        """(Q, R) of one algorithm."""
+    def controller(
+        self, algorithm: str, delay_steps: int = 0, compensation: str = "none", predictor: str = "trapezoid"
+    ) -> Controller:
+        """The controller ``mpolc run`` uses for one law of the study."""
+    def run(self) -> Dict[str, Any]:
+        """The report of ``mpolc run --format json``."""
+
+def chung_tendon_3() -> Model:
+    """The 3-storey tendon structure of Table 1, in SI units."""
+
+def dare(a: _ArrayLike, b: _ArrayLike, q: _ArrayLike, r: _ArrayLike) -> Tuple[_Array, float]:
+    """(P, relative residual) of the DARE of Eq. (10)."""
+
+def olc_gain(a: _ArrayLike, b: _ArrayLike, q: _ArrayLike, r: _ArrayLike) -> _Array:
+    """K_ss of Eq. (12)."""
+
+def molc_gains(
+    a: _ArrayLike, b: _ArrayLike, q: _ArrayLike, r: _ArrayLike
+) -> Tuple[_Array, _Array, _Array, _Array]:
+    """(K1, K2, G1, G2) of Eq. (28) and (31)."""
+
+def read_record(path: _Path) -> Tuple[_Array, float]:
+    """(accelerations in m/s², sample interval in s)."""
+
+def resample(acc: _ArrayLike, dt_record: float, dt: float, scale: float = 1.0) -> _Array:
+    """The record at the control step (m/s²)."""
+
+def simulate(
+    model: Model,
+    ground_acc: Union[_ArrayLike, _Path],
+    dt_record: Optional[float] = None,
+    controller: Optional[Controller] = None,
+    dt: Optional[float] = None,
+    scale: float = 1.0,
+    *,
+    actual_delay_steps: Optional[int] = None,
+) -> SimulationResult:
+    """Uncontrolled and controlled runs with the CLI's metrics."""
+
+def load_config(path: _Path) -> Study:
+    """Reads and validates a study file (TOML)."""
+
+def run_config(path: _Path) -> List[Dict[str, Any]]:
+    """The ``results`` list of ``mpolc run PATH --format json``."""
