@@ -118,7 +118,7 @@ def test_discretize_rejects_bad_steps(model: mpolc.Model) -> None:
     for dt in (0.0, -0.01, float("nan"), float("inf")):
         with pytest.raises(mpolc.MpolcError, match="dt: must be a positive finite number of seconds"):
             model.discretize(dt)
-    with pytest.raises(mpolc.MpolcError, match="dt: the discrete plant is not finite for dt = 1e300 s"):
+    with pytest.raises(mpolc.MpolcError, match=r"dt: e\^\(Ac·dt\) overflows for dt = 1e300 s"):
         model.discretize(1e300)
 
 

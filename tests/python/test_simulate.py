@@ -128,7 +128,7 @@ def test_an_unstable_loop_is_reported(model: mpolc.Model, elcentro: Any) -> None
         (lambda m, c: mpolc.simulate(m, "no/such/record.txt"), mpolc.RecordError, "No such file or directory"),
         (lambda m, c: mpolc.simulate(m, [1.0, 2.0], 10.0, dt=1e-300), mpolc.MpolcError, "more than the limit of 1e7"),
         (lambda m, c: mpolc.resample([1.0, 2.0], 10.0, 1e-300), mpolc.MpolcError, "more than the limit of 1e7"),
-        (lambda m, c: mpolc.simulate(m, [1.0, 2.0], 1e300), mpolc.MpolcError, "dt: the discrete plant is not finite"),
+        (lambda m, c: mpolc.simulate(m, [1.0, 2.0], 1e300), mpolc.MpolcError, "dt: e^(Ac·dt) overflows for dt = 1e300 s"),
     ],
 )
 def test_simulate_errors(model: mpolc.Model, call: Callable[..., Any], error: type, message: str) -> None:

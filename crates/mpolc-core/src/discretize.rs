@@ -18,7 +18,7 @@ pub enum DiscretizeError {
     #[error("matrix exponential: input is not finite")]
     NonFinite,
     /// e^{A_cΔt} overflows.
-    #[error("dt: e^(Ac·dt) overflows for dt = {dt} s; the step is far too long for this model")]
+    #[error("dt: e^(Ac·dt) overflows for dt = {dt:e} s; the step is far too long for this model")]
     Overflow {
         /// The offending Δt (s).
         dt: f64,

@@ -16,7 +16,8 @@ use serde::de::value::{Error as DeError, StrDeserializer};
 
 use crate::convert::{check_finite, matrix, matrix_or_scalar, to_numpy1, to_numpy2, vector};
 use crate::errors::{Error, Result};
-use crate::model::{PyModel, Triple, discrete_plant};
+use crate::model::{PyModel, Triple};
+use mpolc_core::discretize::discretize;
 
 /// Largest delay accepted, in control steps: the predictor stores L matrix powers and
 /// the delay line L forces, and `simulate` judges stability from the eigenvalues of a
@@ -198,7 +199,7 @@ impl PyController {
         }
         py.detach(move || {
             let continuous = model.state_space();
-            let discrete = discrete_plant(&continuous, dt)?;
+            let discrete = discretize(&continuous, dt)?;
             let gains = match law.algorithm {
                 Algorithm::Olc => DesignGains::Olc(olc_gains(&discrete.a, &discrete.b, &q, &r)?),
                 Algorithm::Molc => DesignGains::Molc(core_molc_gains(&discrete.a, &discrete.b, &q, &r)?),

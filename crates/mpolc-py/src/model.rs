@@ -3,30 +3,16 @@
 use std::path::PathBuf;
 
 use mpolc_core::config::Study;
-use mpolc_core::discretize::{Discrete, discretize};
-use mpolc_core::model::{Model, StateSpace};
+use mpolc_core::discretize::discretize;
+use mpolc_core::model::Model;
 use nalgebra::DMatrix;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyImportError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{matrix, matrix_or_column, num, to_numpy1, to_numpy2};
-use crate::errors::{Error, Result};
-
-/// The core's ZOH discretisation, refusing a plant that overflowed: for a very large `dt`
-/// e^{Ac·dt} can leave the range of f64, and later eigenvalue computations on such a
-/// matrix would not terminate.
-pub(crate) fn discrete_plant(ss: &StateSpace, dt: f64) -> Result<Discrete> {
-    let d = discretize(ss, dt)?;
-    if [&d.a, &d.b, &d.e].iter().any(|m| m.iter().any(|x| !x.is_finite())) {
-        return Err(Error::value(format!(
-            "dt: the discrete plant is not finite for dt = {} s (e^(Ac·dt) overflows); use a smaller step",
-            num(dt)
-        )));
-    }
-    Ok(d)
-}
+use crate::convert::{matrix, matrix_or_column, to_numpy1, to_numpy2};
+use crate::errors::Result;
 
 /// (A, B, E) as new numpy arrays.
 pub(crate) type Triple<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
@@ -159,7 +145,7 @@ impl PyModel {
     ///     MpolcError: `dt` is not a positive finite number of seconds.
     fn discretize<'py>(&self, py: Python<'py>, dt: f64) -> Result<Triple<'py>> {
         let ss = self.inner.state_space();
-        let d = py.detach(|| discrete_plant(&ss, dt))?;
+        let d = py.detach(|| discretize(&ss, dt))?;
         Ok((to_numpy2(py, &d.a), to_numpy2(py, &d.b), to_numpy2(py, &d.e)))
     }
 
@@ -190,7 +176,7 @@ impl PyModel {
         let ss = self.inner.state_space();
         let (a, b, e) = match dt {
             Some(dt) => {
-                let d = py.detach(|| discrete_plant(&ss, dt))?;
+                let d = py.detach(|| discretize(&ss, dt))?;
                 (d.a, d.b, d.e)
             }
             None => (ss.a, ss.b, ss.e),

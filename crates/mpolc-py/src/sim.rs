@@ -17,7 +17,8 @@ use pyo3::types::{PyDict, PyString};
 use crate::control::{MAX_DELAY_STEPS, PyController};
 use crate::convert::{check_finite, num, rows_to_numpy2, to_numpy1, vector};
 use crate::errors::{Error, Result};
-use crate::model::{PyModel, discrete_plant};
+use crate::model::PyModel;
+use mpolc_core::discretize::discretize;
 
 /// `json.loads(text)`.
 pub(crate) fn json_loads<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
@@ -192,7 +193,7 @@ fn runs(
     actual_delay: Option<usize>,
 ) -> Result<(RunResult, Option<RunResult>)> {
     let continuous = model.state_space();
-    let plant = discrete_plant(&continuous, dt)?;
+    let plant = discretize(&continuous, dt)?;
     let (stiffness_scale, damping_scale) = scales(model, design);
     let ctx = Context { model, continuous: &continuous, record, stiffness_scale, damping_scale };
     let free = core_simulate(&plant, ground, None, f64::INFINITY);
