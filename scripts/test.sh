@@ -14,6 +14,8 @@ fi
 echo "MPOLC_RECORDS_DIR=${MPOLC_RECORDS_DIR:-<not set: tests needing the unbundled records will say they were skipped>}"
 
 cargo test --release --all-targets
+# The fuzz targets' checks replayed over their seed inputs (the fuzzing itself: fuzz/README.md).
+cargo test --release --manifest-path fuzz/Cargo.toml
 
 # The Python wheel, tested as installed (not an editable install).
 venv=.venv-test

@@ -101,7 +101,7 @@ fn shear_building(n: usize) -> (Model, DMatrix<f64>, DMatrix<f64>) {
 fn elcentro() -> Vec<f64> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/earthquakes/elcentro_1940_rsn6_180.txt");
     let rec = read_record(&path).unwrap_or_else(|e| panic!("{e}"));
-    resample(&rec.acceleration, rec.dt, DT, 1.0)
+    resample(&rec.acceleration, rec.dt, DT, 1.0).expect("El Centro at 0.01 s")
 }
 
 /// Everything a law needs: model pieces and both gains.

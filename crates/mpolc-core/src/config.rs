@@ -15,11 +15,8 @@ use crate::controller::{Algorithm, Compensation};
 use crate::linalg::{block2, from_rows};
 use crate::model::Model;
 use crate::predictor::Predictor;
-use crate::record::{Record, read_record};
+use crate::record::{MAX_STEPS, Record, read_record};
 use crate::riccati::{DareError, check_weights};
-
-/// Most control steps one record may be resampled to (10⁸ steps of 2n floats each).
-pub const MAX_STEPS: usize = 100_000_000;
 
 /// Environment variable naming a directory where record paths are also looked up.
 pub const RECORDS_DIR_VAR: &str = "MPOLC_RECORDS_DIR";

@@ -18,12 +18,23 @@ pub fn to_rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
 }
 
 /// Eigenvalues of a real square matrix (real Schur form), as complex numbers; all NaN for a
-/// matrix with a non-finite entry (the Schur iteration would not terminate on it).
+/// matrix with a non-finite entry or on which the Schur iteration does not converge.
+///
+/// nalgebra's `complex_eigenvalues` iterates without limit and was seen to cycle forever on
+/// some augmented MOLC matrices, so the Schur form is computed with an iteration cap, and
+/// with a looser deflation threshold if that fails.
 pub fn eigenvalues(a: &DMatrix<f64>) -> Vec<Complex64> {
+    let nan = || vec![Complex64::new(f64::NAN, f64::NAN); a.nrows()];
     if a.iter().any(|x| !x.is_finite()) {
-        return vec![Complex64::new(f64::NAN, f64::NAN); a.nrows()];
+        return nan();
     }
-    a.complex_eigenvalues().iter().copied().collect()
+    let max_iterations = 1000 * a.nrows().max(1);
+    for eps in [f64::EPSILON, 16.0 * f64::EPSILON, 256.0 * f64::EPSILON] {
+        if let Some(schur) = nalgebra::Schur::try_new(a.clone(), eps, max_iterations) {
+            return schur.complex_eigenvalues().iter().copied().collect();
+        }
+    }
+    nan()
 }
 
 /// Largest eigenvalue modulus of a real square matrix; infinite (unstable) for a matrix with
@@ -38,10 +49,15 @@ pub fn spectral_radius(a: &DMatrix<f64>) -> f64 {
 /// The eigenvalues λ of `a` with |λ| ≥ `min_modulus` at which the PBH matrix
 /// `[a − λI, b]` loses rank, i.e. the modes that `b` cannot move (Hautus test).
 ///
-/// Rank is judged by the smallest singular value relative to ‖[a, b]‖_F with the
-/// relative threshold `rel_tol`. Pass `b = cᵀ` and `a = aᵀ` for observability.
+/// Rank is judged by the smallest singular value relative to ‖[a, b]‖_F, after scaling b to
+/// the norm of a, with the relative threshold `rel_tol`. Pass `b = cᵀ` and `a = aᵀ` for observability.
 pub fn unreachable_modes(a: &DMatrix<f64>, b: &DMatrix<f64>, min_modulus: f64, rel_tol: f64) -> Vec<Complex64> {
     let n = a.nrows();
+    // Rank does not change when B is scaled, but a B (or Q) far larger or smaller than A
+    // would swamp the threshold: bring it to A's norm first, so units do not matter.
+    let (a_norm, b_norm) = (a.norm(), b.norm());
+    let b = if b_norm > 0.0 && a_norm > 0.0 { b * (a_norm / b_norm) } else { b.clone() };
+    let b = &b;
     let scale = (a.norm_squared() + b.norm_squared()).sqrt().max(f64::MIN_POSITIVE);
     let mut found: Vec<Complex64> = Vec::new();
     for lambda in eigenvalues(a) {

@@ -206,6 +206,19 @@ fn parse_at2(path: &Path, reader: impl BufRead) -> Result<(f64, Vec<f64>), Recor
     finish(path, dt.ok_or_else(bad_header)?, npts, values)
 }
 
+/// Most control steps one record may be resampled to (10⁸).
+pub const MAX_STEPS: usize = 100_000_000;
+
+/// A record resampled to a control step so short that it would have too many steps.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[error("dt: {dt} s would resample the record to {steps} steps; at most {} are simulated", MAX_STEPS)]
+pub struct TooManySteps {
+    /// Steps it would take.
+    pub steps: usize,
+    /// The control step (s).
+    pub dt: f64,
+}
+
 /// Number of control steps t = k·dt, k = 0, 1, … with t ≤ the last sample time of a record
 /// of `len` samples at `dt_record` (a 1e-9 relative slack keeps the last sample when the
 /// grids meet).
@@ -214,19 +227,28 @@ pub fn resampled_len(len: usize, dt_record: f64, dt: f64) -> usize {
         return 0;
     }
     let last_time = (len - 1) as f64 * dt_record;
-    ((last_time / dt) * (1.0 + 1e-12) + 1e-9).floor() as usize + 1
+    // `as` saturates for absurd ratios; callers compare the result with their limits.
+    (((last_time / dt) * (1.0 + 1e-12) + 1e-9).floor() as usize).saturating_add(1)
 }
 
 /// Resamples `acc` (sample interval `dt_record`, s) to the control step `dt` (s) by linear
 /// interpolation at t = k·dt for k = 0, 1, … while t ≤ the last sample time, after
 /// multiplying by `scale`. A 1e-9·dt slack keeps the last sample when the two grids meet.
-pub fn resample(acc: &[f64], dt_record: f64, dt: f64, scale: f64) -> Vec<f64> {
+/// The output has [`resampled_len`] samples.
+///
+/// # Errors
+/// [`TooManySteps`] if that is more than [`MAX_STEPS`] (a control step absurdly short for
+/// the record), rather than trying to allocate it.
+pub fn resample(acc: &[f64], dt_record: f64, dt: f64, scale: f64) -> Result<Vec<f64>, TooManySteps> {
     if acc.is_empty() {
-        return Vec::new();
+        return Ok(Vec::new());
     }
     let steps = resampled_len(acc.len(), dt_record, dt);
+    if steps > MAX_STEPS {
+        return Err(TooManySteps { steps, dt });
+    }
     let ratio = dt / dt_record;
-    (0..steps)
+    Ok((0..steps)
         .map(|k| {
             let mut x = (k as f64 * ratio).min((acc.len() - 1) as f64);
             // On a shared grid point take the sample itself, not an interpolation of rounding.
@@ -238,5 +260,5 @@ pub fn resample(acc: &[f64], dt_record: f64, dt: f64, scale: f64) -> Vec<f64> {
             let next = acc.get(i + 1).copied().unwrap_or(acc[i]);
             scale * (acc[i] + frac * (next - acc[i]))
         })
-        .collect()
+        .collect())
 }

@@ -30,6 +30,9 @@ pub enum SuiteError {
     /// A controller could not be built.
     #[error(transparent)]
     Controller(#[from] ControllerError),
+    /// A record would be resampled to too many steps.
+    #[error(transparent)]
+    Resample(#[from] crate::record::TooManySteps),
 }
 
 /// Discrete plant and gains of a study, computed once.
@@ -275,7 +278,7 @@ pub fn run(study: &Study, keep_histories: bool) -> Result<Report, SuiteError> {
         .collect();
     let mut results = Vec::new();
     for rec in &study.records {
-        let ground = resample(&rec.record.acceleration, rec.record.dt, study.dt, rec.scale);
+        let ground = resample(&rec.record.acceleration, rec.record.dt, study.dt, rec.scale)?;
         for (plant, radii) in plants.iter().zip(&radii) {
             let ctx = Context { plant, record: &rec.name, keep: keep_histories };
             let free = simulate(&plant.discrete, &ground, None, f64::INFINITY);

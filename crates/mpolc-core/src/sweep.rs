@@ -113,8 +113,12 @@ pub fn run_sweep(
         .par_iter()
         .map(|d| laws.iter().map(|&l| Ok(spectral_radius(&d.controller(l)?.closed_loop(&d.discrete).0))).collect())
         .collect::<Result<_, SuiteError>>()?;
-    let grounds: Vec<Vec<f64>> =
-        study.records.iter().map(|r| resample(&r.record.acceleration, r.record.dt, study.dt, r.scale)).collect();
+    let grounds: Vec<Vec<f64>> = study
+        .records
+        .iter()
+        .map(|r| resample(&r.record.acceleration, r.record.dt, study.dt, r.scale))
+        .collect::<Result<_, _>>()
+        .map_err(SuiteError::from)?;
     let free: Vec<(f64, f64)> = grounds
         .iter()
         .map(|g| {

@@ -86,13 +86,15 @@ fn malformed_records_are_refused_with_file_and_line() {
 fn resampling_interpolates_linearly_up_to_the_last_sample() {
     // 0.02 s record onto a 0.01 s grid: midpoints are averages; t runs to 0.06 s inclusive.
     let acc = [0.0, 1.0, -1.0, 2.0];
-    let r = resample(&acc, 0.02, 0.01, 2.0);
+    let r = resample(&acc, 0.02, 0.01, 2.0).unwrap();
     let expected = [0.0, 1.0, 2.0, 0.0, -2.0, 1.0, 4.0];
     assert_eq!(r.len(), expected.len());
     for (x, y) in r.iter().zip(expected) {
         assert!((x - y).abs() < 1e-12, "{r:?}");
     }
     // Same grid: identity. Coarser grid: every other sample.
-    assert_eq!(resample(&acc, 0.01, 0.01, 1.0), acc.to_vec());
-    assert_eq!(resample(&acc, 0.01, 0.02, 1.0), vec![0.0, -1.0]);
+    assert_eq!(resample(&acc, 0.01, 0.01, 1.0).unwrap(), acc.to_vec());
+    assert_eq!(resample(&acc, 0.01, 0.02, 1.0).unwrap(), vec![0.0, -1.0]);
+    // A step absurdly short for the record is refused, not allocated.
+    assert!(resample(&acc, 0.01, 1e-300, 1.0).is_err());
 }

@@ -41,7 +41,7 @@ fn running_sum_equals_direct_sums_for_l_1_to_100() {
     let rec =
         read_record(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/earthquakes/elcentro_1940_rsn6_180.txt"))
             .unwrap();
-    let ground = resample(&rec.acceleration, rec.dt, 0.01, 1.0);
+    let ground = resample(&rec.acceleration, rec.dt, 0.01, 1.0).unwrap();
     let (a, b, e, dt) = (&plant.a, &plant.b, plant.e.column(0).into_owned(), plant.dt);
     let bc = &ss.b;
     let ec = ss.e.column(0).into_owned();
@@ -126,7 +126,7 @@ fn fixed_size_controller_gives_the_dynamic_forces() {
     use mpolc_core::suite::{Design, laws};
     let study = Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/elcentro.toml")).unwrap();
     let design = Design::new(&study).unwrap();
-    let ground = resample(&study.records[0].record.acceleration, study.records[0].record.dt, 0.01, 1.0);
+    let ground = resample(&study.records[0].record.acceleration, study.records[0].record.dt, 0.01, 1.0).unwrap();
     for law in laws(&study) {
         let mut dynamic = design.controller(law).unwrap();
         let mut fixed = dynamic.fixed::<6, 1>().expect("the Table 1 model has 6 states and 1 actuator");

@@ -169,6 +169,7 @@ impl Classify for SuiteError {
             Self::Discretize(e) => e.kind(),
             Self::Gains(e) => e.kind(),
             Self::Controller(e) => e.kind(),
+            Self::Resample(_) => Kind::Base,
         }
     }
 }

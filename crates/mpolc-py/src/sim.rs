@@ -111,7 +111,7 @@ pub(crate) fn resample<'py>(
     check_record(&acc, dt_record, scale)?;
     check_step("dt", dt)?;
     check_steps(acc.len(), dt_record, dt)?;
-    let out = py.detach(|| core_resample(&acc, dt_record, dt, scale));
+    let out = py.detach(|| core_resample(&acc, dt_record, dt, scale)).map_err(|e| Error::value(e.to_string()))?;
     Ok(to_numpy1(py, &out))
 }
 
@@ -320,7 +320,7 @@ pub(crate) fn simulate<'py>(
         None => (None, None),
     };
     let (free, controlled) = py.detach(|| {
-        let ground = core_resample(&acc, dt_record, dt, scale);
+        let ground = core_resample(&acc, dt_record, dt, scale).map_err(|e| Error::value(e.to_string()))?;
         runs(model, design, &name, &ground, dt, inner, actual_delay)
     })?;
     let factors = actuator_force_factors(model);

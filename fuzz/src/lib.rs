@@ -1,0 +1,62 @@
+//! The checks behind the fuzz targets, shared by the libFuzzer binaries in
+//! `fuzz_targets/` and by the stable-toolchain replay test in `tests/replay.rs`.
+//!
+//! Each function must return normally for every input: a panic (including a failed
+//! `assert!` on the invariants below) is a finding.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use mpolc_core::config::Study;
+use mpolc_core::record::read_record;
+
+/// A per-process scratch file with the given extension (`txt`, `AT2`), rewritten for each input.
+fn scratch(extension: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("mpolc-fuzz-{}.{extension}", std::process::id()))
+}
+
+fn record(data: &[u8], extension: &str) {
+    let path = scratch(extension);
+    {
+        let mut file = std::fs::File::create(&path).expect("create scratch record");
+        file.write_all(data).expect("write scratch record");
+    }
+    match read_record(&path) {
+        Ok(rec) => {
+            assert!(rec.dt.is_finite() && rec.dt > 0.0, "accepted dt {}", rec.dt);
+            assert!(!rec.acceleration.is_empty(), "accepted an empty record");
+            assert!(rec.acceleration.iter().all(|a| a.is_finite()), "accepted a non-finite sample");
+        }
+        Err(e) => {
+            let message = e.to_string();
+            assert!(!message.is_empty());
+        }
+    }
+}
+
+/// Bytes → `<tmp>/mpolc-fuzz-<pid>.txt` → `read_record` (the plain format).
+pub fn plain_record(data: &[u8]) {
+    record(data, "txt");
+}
+
+/// Bytes → `<tmp>/mpolc-fuzz-<pid>.AT2` → `read_record` (the PEER AT2 format).
+pub fn at2_record(data: &[u8]) {
+    record(data, "AT2");
+}
+
+/// Bytes (if UTF-8) → `Study::from_toml(text, "/nonexistent/fuzz.toml")`. Record paths
+/// are resolved against `/nonexistent` (and `$MPOLC_RECORDS_DIR`, unset when fuzzing), so
+/// relative record paths are never found; absolute ones are read.
+pub fn config(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    match Study::from_toml(text, Path::new("/nonexistent/fuzz.toml")) {
+        Ok(study) => {
+            assert!(study.dt.is_finite() && study.dt > 0.0);
+            assert!(!study.records.is_empty());
+        }
+        Err(e) => {
+            let message = e.to_string();
+            assert!(!message.is_empty());
+        }
+    }
+}
