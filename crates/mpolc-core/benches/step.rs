@@ -25,11 +25,11 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use mpolc_core::config::energy_weight;
 use mpolc_core::controller::{Algorithm, Compensation, Controller, Gains, Law};
 use mpolc_core::discretize::{Discrete, discretize};
 use mpolc_core::gains::{molc_gains, olc_gains};
-use mpolc_core::linalg::block2;
-use mpolc_core::model::{Model, StateSpace};
+use mpolc_core::model::{Model, StateSpace, TABLE1_TENDON_STIFFNESS};
 use mpolc_core::predictor::Predictor;
 use mpolc_core::record::{read_record, resample};
 use nalgebra::{Const, DMatrix, DVector, DVectorView, SMatrix, SVector, SymmetricEigen};
@@ -40,20 +40,10 @@ const RESET_BOUND: f64 = 1e3;
 
 /// The Table 1 structure in SI units (K, C of the paper ×100), one tendon actuator.
 fn table1() -> (Model, DMatrix<f64>, DMatrix<f64>) {
-    let mass = DMatrix::from_diagonal_element(3, 3, 981.0);
-    let stiffness = DMatrix::from_row_slice(
-        3,
-        3,
-        &[27417.0, -16416.0, 3691.0, -16416.0, 30222.0, -16248.0, 3691.0, -16248.0, 13336.0],
-    ) * 100.0;
-    let damping =
-        DMatrix::from_row_slice(3, 3, &[3.828, -0.573, 0.617, -0.573, 4.569, -0.026, 0.617, -0.026, 4.375]) * 100.0;
-    let kc = 372_100.0;
-    let b1 = DMatrix::from_column_slice(3, 1, &[4.0 * kc * 36f64.to_radians().cos(), 0.0, 0.0]);
-    let e1 = DMatrix::from_element(3, 1, -981.0);
-    let q = block2(&stiffness, &DMatrix::zeros(3, 3), &DMatrix::zeros(3, 3), &mass);
-    let r = DMatrix::from_element(1, 1, 4.0 * kc);
-    (Model::new(mass, damping, stiffness, b1, e1).expect("Table 1 model"), q, r)
+    let model = Model::chung_tendon_3();
+    let q = energy_weight(&model);
+    let r = DMatrix::from_element(1, 1, 4.0 * TABLE1_TENDON_STIFFNESS);
+    (model, q, r)
 }
 
 /// Storey mass (kg), storey stiffness (N/m) and damping ratio of the generated buildings.
@@ -92,9 +82,10 @@ fn shear_building(n: usize) -> (Model, DMatrix<f64>, DMatrix<f64>) {
     let mut b1 = DMatrix::zeros(n, 1);
     b1[(0, 0)] = k;
     let e1 = DMatrix::from_element(n, 1, -SHEAR_MASS);
-    let q = block2(&stiffness, &DMatrix::zeros(n, n), &DMatrix::zeros(n, n), &mass);
+    let model = Model::new(mass, damping, stiffness, b1, e1).expect("shear building");
+    let q = energy_weight(&model);
     let r = DMatrix::from_element(1, 1, k);
-    (Model::new(mass, damping, stiffness, b1, e1).expect("shear building"), q, r)
+    (model, q, r)
 }
 
 /// El Centro 1940 RSN6 180 resampled to Δt (m/s²).

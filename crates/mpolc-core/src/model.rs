@@ -102,7 +102,34 @@ pub struct Mode {
     pub damping_ratio: f64,
 }
 
+/// Tendon stiffness k_c of Table 1 (3721 N/cm) in N/m; the paper's control weight is R = 4k_c.
+pub const TABLE1_TENDON_STIFFNESS: f64 = 372_100.0;
+
 impl Model {
+    /// The 3-storey tendon structure of Table 1 in SI units: M = 981·I kg, K and C of the
+    /// table × 100 (N/cm → N/m, N·s/cm → N·s/m), B₁ = [4k_c cos 36°; 0; 0] (tendon force on the
+    /// first floor per m of actuator displacement), E₁ = −M·1. Natural frequencies 2.2367,
+    /// 6.8044, 11.4874 Hz.
+    pub fn chung_tendon_3() -> Self {
+        #[rustfmt::skip]
+        let k = DMatrix::from_row_slice(3, 3, &[
+            27417.0, -16416.0, 3691.0,
+            -16416.0, 30222.0, -16248.0,
+            3691.0, -16248.0, 13336.0,
+        ]) * 100.0;
+        #[rustfmt::skip]
+        let c = DMatrix::from_row_slice(3, 3, &[
+            3.828, -0.573, 0.617,
+            -0.573, 4.569, -0.026,
+            0.617, -0.026, 4.375,
+        ]) * 100.0;
+        let m = DMatrix::identity(3, 3) * 981.0;
+        let b1 =
+            DMatrix::from_column_slice(3, 1, &[4.0 * TABLE1_TENDON_STIFFNESS * 36f64.to_radians().cos(), 0.0, 0.0]);
+        let e1 = DMatrix::from_element(3, 1, -981.0);
+        Self::new(m, c, k, b1, e1).expect("Table 1 is a valid model")
+    }
+
     /// Validates and builds the model of Eq. (1) from M (kg), C (N·s/m), K (N/m),
     /// B₁ (n×n_c, N per unit control) and E₁ (n×1, N per m/s² of ground acceleration).
     ///

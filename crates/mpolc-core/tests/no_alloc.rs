@@ -8,10 +8,10 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use mpolc_core::config::energy_weight;
 use mpolc_core::controller::{Algorithm, Compensation, Controller, Gains, Law};
 use mpolc_core::discretize::discretize;
 use mpolc_core::gains::{molc_gains, olc_gains};
-use mpolc_core::linalg::{block2, from_rows};
 use mpolc_core::model::Model;
 use mpolc_core::predictor::Predictor;
 use nalgebra::DMatrix;
@@ -40,25 +40,10 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn controller_step_does_not_allocate() {
-    let m = from_rows(&[vec![981.0, 0.0, 0.0], vec![0.0, 981.0, 0.0], vec![0.0, 0.0, 981.0]]).unwrap();
-    let k = from_rows(&[
-        vec![2741700.0, -1641600.0, 369100.0],
-        vec![-1641600.0, 3022200.0, -1624800.0],
-        vec![369100.0, -1624800.0, 1333600.0],
-    ])
-    .unwrap();
-    let c = from_rows(&[vec![382.8, -57.3, 61.7], vec![-57.3, 456.9, -2.6], vec![61.7, -2.6, 437.5]]).unwrap();
-    let model = Model::new(
-        m.clone(),
-        c,
-        k.clone(),
-        DMatrix::from_column_slice(3, 1, &[1204140.8944, 0.0, 0.0]),
-        DMatrix::from_element(3, 1, -981.0),
-    )
-    .unwrap();
+    let model = Model::chung_tendon_3();
     let ss = model.state_space();
     let plant = discretize(&ss, 0.01).unwrap();
-    let q = block2(&k, &DMatrix::zeros(3, 3), &DMatrix::zeros(3, 3), &m);
+    let q = energy_weight(&model);
     let r = DMatrix::from_element(1, 1, 1488400.0);
     let olc = olc_gains(&plant.a, &plant.b, &q, &r).unwrap();
     let molc = molc_gains(&plant.a, &plant.b, &q, &r).unwrap();

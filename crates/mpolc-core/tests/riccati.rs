@@ -47,17 +47,9 @@ fn min_eigenvalue(p: &DMatrix<f64>) -> f64 {
     SymmetricEigen::new((p + p.transpose()) * 0.5).eigenvalues.min()
 }
 
+/// The Table 1 structure (SI).
 fn table1() -> Model {
-    let k = DMatrix::from_row_slice(
-        3,
-        3,
-        &[27417.0, -16416.0, 3691.0, -16416.0, 30222.0, -16248.0, 3691.0, -16248.0, 13336.0],
-    ) * 100.0;
-    let c = DMatrix::from_row_slice(3, 3, &[3.828, -0.573, 0.617, -0.573, 4.569, -0.026, 0.617, -0.026, 4.375]) * 100.0;
-    let m = DMatrix::identity(3, 3) * 981.0;
-    let b1 = DMatrix::from_column_slice(3, 1, &[4.0 * 372100.0 * 36f64.to_radians().cos(), 0.0, 0.0]);
-    let e1 = DMatrix::from_element(3, 1, -981.0);
-    Model::new(m, c, k, b1, e1).expect("Table 1 model is valid")
+    Model::chung_tendon_3()
 }
 
 /// Every SciPy `dare` case: P and K normwise ≤ 1e-9, residual ≤ 1e-10 (1e-9 for n = 20),

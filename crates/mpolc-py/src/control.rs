@@ -1,9 +1,9 @@
 //! Riccati solutions, gains and the real-time `mpolc.Controller`.
 
+use mpolc_core::config::energy_weight;
 use mpolc_core::controller::{Algorithm, Compensation, Controller, Gains, Law};
 use mpolc_core::discretize::Discrete;
 use mpolc_core::gains::{MolcGains, OlcGains, molc_gains as core_molc_gains, olc_gains};
-use mpolc_core::linalg::block2;
 use mpolc_core::model::{Model, StateSpace};
 use mpolc_core::predictor::Predictor;
 use mpolc_core::riccati;
@@ -225,12 +225,6 @@ pub(crate) fn law(algorithm: &str, delay_steps: i64, compensation: &str, predict
         )));
     }
     Ok(Law { algorithm, delay_steps: delay_steps as usize, compensation, predictor })
-}
-
-/// Q = diag(K, M), the "energy" state weight of Table 1 (as `state-weight = "energy"`).
-pub(crate) fn energy_weight(model: &Model) -> DMatrix<f64> {
-    let zeros = DMatrix::zeros(model.dofs(), model.dofs());
-    block2(model.stiffness(), &zeros, &zeros, model.mass())
 }
 
 fn state_weight(model: &Model, w: Option<&Bound<'_, PyAny>>) -> Result<DMatrix<f64>> {

@@ -220,17 +220,6 @@ impl PyModel {
 /// 2.2367, 6.8044 and 11.4874 Hz. The paper's control weight for it is R = 4·k_c =
 /// 1488400 and its state weight Q = diag(K, M) (the `Controller` default).
 #[pyfunction]
-pub(crate) fn chung_tendon_3() -> Result<PyModel> {
-    let mass = DMatrix::from_diagonal_element(3, 3, 981.0);
-    let stiffness = DMatrix::from_row_slice(
-        3,
-        3,
-        &[27417.0, -16416.0, 3691.0, -16416.0, 30222.0, -16248.0, 3691.0, -16248.0, 13336.0],
-    ) * 100.0;
-    let damping =
-        DMatrix::from_row_slice(3, 3, &[3.828, -0.573, 0.617, -0.573, 4.569, -0.026, 0.617, -0.026, 4.375]) * 100.0;
-    let kc = 372_100.0;
-    let control_location = DMatrix::from_column_slice(3, 1, &[4.0 * kc * 36f64.to_radians().cos(), 0.0, 0.0]);
-    let load_location = DMatrix::from_element(3, 1, -981.0);
-    Ok(PyModel { inner: Model::new(mass, damping, stiffness, control_location, load_location)? })
+pub(crate) fn chung_tendon_3() -> PyModel {
+    PyModel { inner: Model::chung_tendon_3() }
 }
