@@ -288,6 +288,24 @@ def molc_gains(
 ) -> Tuple[_Array, _Array, _Array, _Array]:
     """(K1, K2, G1, G2) of Eq. (28) and (31)."""
 
+def frequency_response(
+    model: Model, dt: float, frequencies_hz: Optional[_ArrayLike] = None, controller: Optional[Controller] = None
+) -> Tuple[_Array, _Array, float]:
+    """(frequencies in Hz, |H| top-floor displacement per ground acceleration in s², spectral radius)."""
+
+def critical_delay(
+    model: Model,
+    dt: float,
+    *,
+    algorithm: str = "olc",
+    compensation: str = "none",
+    predictor: str = "trapezoid",
+    state_weight: Optional[Union[str, _ArrayLike]] = None,
+    control_weight: Union[float, _ArrayLike],
+    max_delay: int = 60,
+) -> Tuple[Optional[int], _Array]:
+    """(smallest unstable delay L or None, spectral radius for L = 0…max_delay)."""
+
 def read_record(path: _Path) -> Tuple[_Array, float]:
     """(accelerations in m/s², sample interval in s)."""
 

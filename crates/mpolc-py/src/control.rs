@@ -415,3 +415,109 @@ impl PyController {
         )
     }
 }
+
+/// Frequency response of the top-floor displacement to ground acceleration, |H(e^{iωΔt})|
+/// (s² = m per m/s²), of `model` discretised with step `dt`: uncontrolled, or in closed loop
+/// with `controller` (plant, delay line and predictor as one linear system, as in
+/// `mpolc frf`). The controller may have been designed for another model of the same size
+/// (model mismatch). Releases the GIL.
+///
+/// Args:
+///     model: the true structure.
+///     dt: control step (s); with a controller it must be the controller's.
+///     frequencies_hz: the frequencies (Hz, 1-D); default 2001 points from 0 to 25 Hz.
+///     controller: a `Controller`, or None.
+///
+/// Returns:
+///     (frequencies_hz, magnitude, spectral_radius): new arrays and the loop's ρ (above 1
+///     the loop is unstable and |H| is not a steady state).
+///
+/// Raises:
+///     MpolcError: bad dt, non-finite frequencies, a controller of another dt.
+///     ShapeError: a controller of another size than the model.
+#[pyfunction]
+#[pyo3(signature = (model, dt, frequencies_hz = None, controller = None))]
+pub(crate) fn frequency_response<'py>(
+    py: Python<'py>,
+    model: PyRef<'py, PyModel>,
+    dt: f64,
+    frequencies_hz: Option<&Bound<'py, PyAny>>,
+    controller: Option<PyRef<'py, PyController>>,
+) -> Result<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, f64)> {
+    let grid = match frequencies_hz {
+        Some(f) => vector(f, "frequencies_hz")?,
+        None => mpolc_core::frequency::linear_grid(0.0, 25.0, 2001),
+    };
+    check_finite(&grid, "frequencies_hz")?;
+    if let Some(c) = &controller {
+        if c.discrete.dt != dt {
+            return Err(Error::value(format!(
+                "dt: the controller was designed for dt = {} s, got {dt} s",
+                c.discrete.dt
+            )));
+        }
+        if c.model.dofs() != model.inner.dofs() || c.model.actuators() != model.inner.actuators() {
+            return Err(Error::shape("controller: designed for a model of another size".into()));
+        }
+    }
+    let ss = model.inner.state_space();
+    let inner = controller.as_ref().map(|c| &c.inner);
+    let (magnitude, rho) = py.detach(|| -> Result<(Vec<f64>, f64)> {
+        let plant = discretize(&ss, dt)?;
+        let (phi, gamma) = match inner {
+            Some(c) => c.closed_loop(&plant),
+            None => (plant.a.clone(), plant.e.clone()),
+        };
+        let top = plant.a.nrows() / 2 - 1;
+        let rho = mpolc_core::linalg::spectral_radius(&phi);
+        Ok((mpolc_core::frequency::magnitude(&phi, &gamma, top, dt, &grid), rho))
+    })?;
+    Ok((to_numpy1(py, &grid), to_numpy1(py, &magnitude), rho))
+}
+
+/// Closed-loop spectral radius for delays L = 0…`max_delay` of one law family on its design
+/// model, and the critical delay: the smallest L whose loop is unstable (ρ ≥ 1), as
+/// `mpolc stability`. L = 0 is the ideal law. Releases the GIL.
+///
+/// Args:
+///     model: the structure. dt: control step (s). algorithm, compensation, predictor,
+///     state_weight, control_weight: as for `Controller`. max_delay: largest L checked.
+///
+/// Returns:
+///     (critical_delay or None if stable up to max_delay, spectral radii for L = 0…max_delay).
+///
+/// Raises:
+///     MpolcError and subclasses: as for `Controller`.
+#[pyfunction]
+#[pyo3(signature = (model, dt, *, algorithm = "olc", compensation = "none", predictor = "trapezoid", state_weight = None, control_weight, max_delay = 60))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn critical_delay<'py>(
+    py: Python<'py>,
+    model: PyRef<'py, PyModel>,
+    dt: f64,
+    algorithm: &str,
+    compensation: &str,
+    predictor: &str,
+    state_weight: Option<&Bound<'py, PyAny>>,
+    control_weight: &Bound<'py, PyAny>,
+    max_delay: i64,
+) -> Result<(Option<usize>, Bound<'py, PyArray1<f64>>)> {
+    let template = law(algorithm, 0, compensation, predictor)?;
+    law(algorithm, max_delay, compensation, predictor)?; // the same bounds on max_delay
+    let q = self::state_weight(&model.inner, state_weight)?;
+    let r = matrix_or_scalar(control_weight, "control_weight")?;
+    let c = PyController::design(py, model.inner.clone(), dt, template, q, r)?;
+    let radii = py.detach(|| -> Result<Vec<f64>> {
+        let gains = match &c.gains {
+            DesignGains::Olc(g) => Gains::Olc(g),
+            DesignGains::Molc(g) => Gains::Molc(g),
+        };
+        (0..=max_delay as usize)
+            .map(|delay_steps| {
+                let ctrl = Controller::new(&c.continuous, &c.discrete, gains, Law { delay_steps, ..template })?;
+                Ok(mpolc_core::linalg::spectral_radius(&ctrl.closed_loop(&c.discrete).0))
+            })
+            .collect()
+    })?;
+    Ok((radii.iter().position(|&rho| rho >= 1.0), to_numpy1(py, &radii)))
+}

@@ -1,0 +1,45 @@
+"""Frequency response and critical delay from Python equal the CLI's `frf` and `stability`."""
+
+import json
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+import mpolc
+
+ROOT = Path(__file__).resolve().parents[2]
+R_PAPER = 1488400.0  # R = 4 kc of Table 1
+
+
+def test_frequency_response_equals_cli_frf(cli: Callable[..., Any]) -> None:
+    # The config's model (its SI numbers, bit for bit), not chung_tendon_3() whose C = 100 ×
+    # Table 1 differs from the typed SI values in the last bit.
+    model = mpolc.load_config(ROOT / "configs" / "elcentro.toml").model
+    done = cli("frf", ROOT / "configs" / "elcentro.toml", "--format", "json", "--points", "201")
+    assert done.returncode == 0, done.stderr
+    frf = json.loads(done.stdout)
+    grid = np.array(frf["frequencies_hz"])
+    curves = {(c["algorithm"], c["delay_steps"], c["compensation"]): c for c in frf["curves"]}
+    f, h, rho = mpolc.frequency_response(model, 0.01, grid)
+    np.testing.assert_allclose(h, curves[("none", 0, "none")]["magnitude"], rtol=1e-12)
+    assert f.shape == grid.shape and 0.99 < rho < 1.0
+    c = mpolc.Controller(model, 0.01, algorithm="molc", delay_steps=10, compensation="predictive", control_weight=R_PAPER)
+    _, h, rho = mpolc.frequency_response(model, 0.01, grid, controller=c)
+    reference = curves[("molc", 10, "predictive")]
+    np.testing.assert_allclose(h, reference["magnitude"], rtol=1e-12)
+    assert rho == reference["spectral_radius"]
+
+
+def test_critical_delay_equals_cli_stability(model: mpolc.Model, cli: Callable[..., Any]) -> None:
+    done = cli("stability", ROOT / "configs" / "elcentro.toml", "--format", "json", "--max-delay", "15")
+    assert done.returncode == 0, done.stderr
+    critical = {(c["algorithm"], c["compensation"]): c["critical_delay"] for c in json.loads(done.stdout)["critical_delays"]}
+    for algorithm in ("olc", "molc"):
+        for compensation in ("none", "predictive"):
+            got, radii = mpolc.critical_delay(
+                model, 0.01, algorithm=algorithm, compensation=compensation, control_weight=R_PAPER, max_delay=15
+            )
+            assert got == critical[(algorithm, compensation)]
+            assert radii.shape == (16,)
+    assert critical[("olc", "none")] == 2 and critical[("molc", "none")] == 1
