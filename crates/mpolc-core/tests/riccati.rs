@@ -303,3 +303,20 @@ fn empty_and_mis_shaped_inputs_are_refused_not_panicking() {
     let b = DMatrix::<f64>::from_element(2, 1, 1.0);
     assert!(matches!(molc_gains(&a, &b, &bad_q, &one), Err(GainError::Molc(DareError::Shape { matrix: "Q", .. }))));
 }
+
+#[test]
+fn molc_gains_name_the_mode_that_cannot_be_stabilized() {
+    // (A, B) with an unreachable unstable mode 1.2: the (z, u) problem behind MOLC inherits it.
+    use mpolc_core::gains::{GainError, molc_gains};
+    let a = DMatrix::from_row_slice(2, 2, &[1.2, 0.0, 0.0, 0.5]);
+    let b = DMatrix::from_column_slice(2, 1, &[0.0, 1.0]);
+    let q = DMatrix::identity(2, 2);
+    let r = DMatrix::identity(1, 1);
+    match molc_gains(&a, &b, &q, &r) {
+        Err(e @ GainError::Molc(DareError::NotStabilizable { .. })) => {
+            let chain = format!("{e}: {}", std::error::Error::source(&e).unwrap());
+            assert!(chain.contains("1.200000"), "{chain}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
