@@ -184,36 +184,49 @@ pub fn laws_with_delays(study: &Study, delays: &[usize]) -> Vec<Law> {
     out
 }
 
-/// A run's outcome and metrics.
-struct Run {
-    law: Option<Law>,
-    spectral_radius: f64,
-    sim: Simulation,
+/// What the runs of one record on one true plant share, and how a finished simulation
+/// becomes a [`RunResult`]: stable means bounded and a closed-loop spectral radius below 1,
+/// and only a stable run has metrics (of `model`, the true plant).
+pub struct RunContext<'a> {
+    /// The true plant.
+    pub model: &'a Model,
+    /// Its continuous matrices.
+    pub continuous: &'a StateSpace,
+    /// Record name.
+    pub record: &'a str,
+    /// True K / design K.
+    pub stiffness_scale: f64,
+    /// True C / design C.
+    pub damping_scale: f64,
+    /// Keep the time histories in the result.
+    pub keep: bool,
 }
 
-/// What every result of one record on one true plant shares.
-struct Context<'a> {
-    plant: &'a TruePlant<'a>,
-    record: &'a str,
-    keep: bool,
-}
-
-impl Context<'_> {
-    fn result(&self, run: Run, rms_uncontrolled: f64) -> RunResult {
-        let Run { law, spectral_radius, sim } = run;
+impl RunContext<'_> {
+    /// The result of a run of `law` (`None`: uncontrolled) whose true delay is
+    /// `actual_delay_steps`, with loop spectral radius `spectral_radius`, K_d against
+    /// `rms_uncontrolled` (m).
+    pub fn result(
+        &self,
+        law: Option<Law>,
+        actual_delay_steps: usize,
+        spectral_radius: f64,
+        sim: Simulation,
+        rms_uncontrolled: f64,
+    ) -> RunResult {
         let unstable_step = match sim.outcome {
             Outcome::Stable => None,
             Outcome::Unstable { step } => Some(step),
         };
         let stable = unstable_step.is_none() && spectral_radius < 1.0;
-        let metrics = if stable { metrics(self.plant.model, &self.plant.continuous, &sim) } else { None };
+        let metrics = if stable { metrics(self.model, self.continuous, &sim) } else { None };
         RunResult {
             record: self.record.to_owned(),
             algorithm: law.map_or("none", |l| l.algorithm.as_str()),
             delay_steps: law.map_or(0, |l| l.delay_steps),
-            actual_delay_steps: law.and_then(|l| actual_delay(&l, &self.plant.variant)).unwrap_or(0),
-            stiffness_scale: self.plant.variant.stiffness_scale,
-            damping_scale: self.plant.variant.damping_scale,
+            actual_delay_steps: law.map_or(0, |_| actual_delay_steps),
+            stiffness_scale: self.stiffness_scale,
+            damping_scale: self.damping_scale,
             compensation: law.map_or("none", |l| l.compensation.as_str()),
             predictor: law.and_then(|l| l.effective_predictor()).map(Predictor::as_str),
             stable,
@@ -280,20 +293,27 @@ pub fn run(study: &Study, keep_histories: bool) -> Result<Report, SuiteError> {
     for rec in &study.records {
         let ground = resample(&rec.record.acceleration, rec.record.dt, study.dt, rec.scale)?;
         for (plant, radii) in plants.iter().zip(&radii) {
-            let ctx = Context { plant, record: &rec.name, keep: keep_histories };
+            let ctx = RunContext {
+                model: plant.model,
+                continuous: &plant.continuous,
+                record: &rec.name,
+                stiffness_scale: plant.variant.stiffness_scale,
+                damping_scale: plant.variant.damping_scale,
+                keep: keep_histories,
+            };
             let free = simulate(&plant.discrete, &ground, None, f64::INFINITY);
             let rms_free =
                 metrics(plant.model, &plant.continuous, &free).map_or(f64::NAN, |m| m.rms_top_displacement_m());
             let bound = DIVERGENCE_FACTOR * free.z.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             let plant_radius = spectral_radius(&plant.discrete.a);
-            results.push(ctx.result(Run { law: None, spectral_radius: plant_radius, sim: free }, rms_free));
+            results.push(ctx.result(None, 0, plant_radius, free, rms_free));
             for ((law, controller), rho) in laws.iter().zip(&mut controllers).zip(radii) {
                 let (Some(rho), Some(actual)) = (*rho, actual_delay(law, &plant.variant)) else { continue };
                 controller.reset();
                 let actuator =
                     (plant.variant.delay_offset != 0).then(|| ActuatorDelay::new(actual, controller.actuators()));
                 let sim = simulate_with_delay(&plant.discrete, &ground, Some(controller), actuator, bound);
-                results.push(ctx.result(Run { law: Some(*law), spectral_radius: rho, sim }, rms_free));
+                results.push(ctx.result(Some(*law), actual, rho, sim, rms_free));
             }
         }
     }

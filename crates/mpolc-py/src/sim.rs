@@ -2,14 +2,13 @@
 
 use std::path::PathBuf;
 
-use mpolc_core::controller::{Controller, Law};
+use mpolc_core::controller::Controller;
 use mpolc_core::linalg::spectral_radius;
-use mpolc_core::metrics::{Metrics, actuator_force_factors, kd_percent, metrics};
-use mpolc_core::model::{Model, StateSpace};
-use mpolc_core::predictor::Predictor;
+use mpolc_core::metrics::{actuator_force_factors, metrics};
+use mpolc_core::model::Model;
 use mpolc_core::record::{read_record as core_read_record, resample as core_resample};
-use mpolc_core::simulate::{ActuatorDelay, Outcome, Simulation, simulate as core_simulate, simulate_with_delay};
-use mpolc_core::suite::{DIVERGENCE_FACTOR, RunResult};
+use mpolc_core::simulate::{ActuatorDelay, Simulation, simulate as core_simulate, simulate_with_delay};
+use mpolc_core::suite::{DIVERGENCE_FACTOR, RunContext, RunResult};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -115,61 +114,6 @@ pub(crate) fn resample<'py>(
     Ok(to_numpy1(py, &out))
 }
 
-/// What the runs of one record share: the true plant, its labels relative to the design
-/// model, and the record name (the core's private `suite::Context`).
-struct Context<'a> {
-    model: &'a Model,
-    continuous: &'a StateSpace,
-    record: &'a str,
-    /// True K / design K and true C / design C (NaN when not known).
-    stiffness_scale: f64,
-    damping_scale: f64,
-}
-
-impl Context<'_> {
-    /// The result of a run in the CLI's form, as `mpolc_core::suite` builds it (its private
-    /// `Context::result`): stable means bounded and a closed-loop spectral radius below 1,
-    /// and only a stable run has metrics.
-    fn result(
-        &self,
-        law: Option<Law>,
-        actual_delay: usize,
-        rho: f64,
-        sim: Simulation,
-        rms_uncontrolled: f64,
-    ) -> RunResult {
-        let unstable_step = match sim.outcome {
-            Outcome::Stable => None,
-            Outcome::Unstable { step } => Some(step),
-        };
-        let stable = unstable_step.is_none() && rho < 1.0;
-        let metrics = if stable { metrics(self.model, self.continuous, &sim) } else { None };
-        RunResult {
-            record: self.record.to_owned(),
-            algorithm: law.map_or("none", |l| l.algorithm.as_str()),
-            delay_steps: law.map_or(0, |l| l.delay_steps),
-            actual_delay_steps: law.map_or(0, |_| actual_delay),
-            stiffness_scale: self.stiffness_scale,
-            damping_scale: self.damping_scale,
-            compensation: law.map_or("none", |l| l.compensation.as_str()),
-            predictor: law.and_then(|l| l.effective_predictor()).map(Predictor::as_str),
-            stable,
-            unstable_step,
-            spectral_radius: rho,
-            kd_percent: metrics
-                .as_ref()
-                .filter(|_| rms_uncontrolled > 0.0)
-                .map(|m| kd_percent(rms_uncontrolled, m.rms_top_displacement_m())),
-            ku_percent: metrics.as_ref().map(|m| m.ku_percent.clone()),
-            rms_top_displacement_m: metrics.as_ref().map(Metrics::rms_top_displacement_m),
-            peak_top_displacement_m: metrics.as_ref().map(Metrics::peak_top_displacement_m),
-            rms_control_force_n: metrics.as_ref().map(|m| m.rms_control_force_n.clone()),
-            metrics,
-            simulation: Some(sim),
-        }
-    }
-}
-
 /// K_true / K_design and C_true / C_design as the results label them: 1 for the design
 /// model itself, NaN (null in `to_dict`) for any other plant.
 fn scales(plant: &Model, design: Option<&Model>) -> (f64, f64) {
@@ -195,7 +139,7 @@ fn runs(
     let continuous = model.state_space();
     let plant = discretize(&continuous, dt)?;
     let (stiffness_scale, damping_scale) = scales(model, design);
-    let ctx = Context { model, continuous: &continuous, record, stiffness_scale, damping_scale };
+    let ctx = RunContext { model, continuous: &continuous, record, stiffness_scale, damping_scale, keep: true };
     let free = core_simulate(&plant, ground, None, f64::INFINITY);
     let rms_free = metrics(model, &continuous, &free).map_or(f64::NAN, |m| m.rms_top_displacement_m());
     let bound = DIVERGENCE_FACTOR * free.z.iter().fold(0.0f64, |m, x| m.max(x.abs()));
