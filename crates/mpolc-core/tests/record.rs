@@ -59,7 +59,7 @@ fn plain_format_accepts_crlf_bom_and_checks_npts() {
 #[test]
 fn malformed_records_are_refused_with_file_and_line() {
     let dir = tempfile::tempdir().unwrap();
-    let cases: [(&str, &[u8], &str); 9] = [
+    let cases: [(&str, &[u8], &str); 10] = [
         ("empty.txt", b"", "no `# dt_s: <seconds>` header line"),
         ("nodt.txt", b"# npts: 1\n1.0\n", "no `# dt_s: <seconds>` header line"),
         ("nodata.txt", b"# dt_s: 0.01\n", "no acceleration samples"),
@@ -69,6 +69,7 @@ fn malformed_records_are_refused_with_file_and_line() {
         ("baddt.txt", b"# dt_s: -0.01\n1\n", "line 1: time step must be a positive number of seconds, got `-0.01`"),
         ("head.AT2", b"a\nb\nc\nNPTS= 2\n1 2\n", "line 4: expected `NPTS= <count>, DT= <seconds>`"),
         ("count.AT2", b"a\nb\nc\nNPTS= 3, DT= .01 SEC\n1 2\n", "header declares 3 samples, found 2"),
+        ("more.AT2", b"a\nb\nc\nNPTS= 1, DT= .01 SEC\n1 2\n", "header declares 1 samples, found 2"),
     ];
     for (name, text, expected) in cases {
         let path = write(&dir, name, text);
