@@ -251,7 +251,7 @@ pub fn stability(
                     if study.plants.len() > 1 {
                         writeln!(s, "{}", variant_title(v))?;
                     }
-                    writeln!(s, "{:<22} {:>15} {:>12}  {}", "law", "critical delay", "max ρ", "stable for L in")?;
+                    writeln!(s, "{:<22} {:>15} {:>12}  stable for L in", "law", "critical delay", "max ρ")?;
                     last = Some(*v);
                 }
                 let name = label(scan.algorithm, 1, scan.predictor).replace(" L=1", "");

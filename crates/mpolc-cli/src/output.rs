@@ -9,6 +9,9 @@ use mpolc_core::config::{PlantVariant, Study};
 use mpolc_core::metrics::actuator_force_factors;
 use mpolc_core::suite::{Report, RunResult};
 
+/// How a table cell is written from a run (`None`: no value).
+type CellText = Box<dyn Fn(&RunResult) -> Option<String>>;
+
 /// One row of Tables 2–3: a law family; L = 0 shows the ideal law, L ≥ 1 the family.
 struct Row {
     label: String,
@@ -103,7 +106,7 @@ fn write_variant_tables(study: &Study, report: &Report, out: &mut impl Write) ->
     let width = records.iter().map(|r| r.len()).max().unwrap_or(0).max(9);
     let label_width = rows.iter().map(|r| r.label.len()).max().unwrap_or(0).max(18);
     let mut s = String::new();
-    let tables: [(&str, Box<dyn Fn(&RunResult) -> Option<String>>); 2] = [
+    let tables: [(&str, CellText); 2] = [
         (
             "Table 2. K_d (%): reduction of the RMS top-floor displacement (Eq. 46)",
             Box::new(|r| r.kd_percent.map(|k| format!("{k:.2}"))),

@@ -99,6 +99,9 @@ pub enum ControllerError {
     Predictor(#[from] PredictorError),
 }
 
+/// A closed loop x_{k+1} = Φ x_k + Γ d_k as (Φ, Γ).
+pub type ClosedLoop = (DMatrix<f64>, DMatrix<f64>);
+
 /// The allocations a controller with state dimension `S` and `C` actuators needs: with
 /// `S = C = Dyn` (any model, sized at construction) or `Const<N>` (fixed size, no indirection).
 pub trait ControllerStorage<S: Dim, C: Dim>:
@@ -356,7 +359,7 @@ where
     /// state is [ẑ_{k−1}; the L pending forces, oldest first; r; the last computed force].
     /// Its spectral radius decides stability exactly. Built by applying one step to each
     /// unit vector, so it is the very arithmetic of [`Controller::step`].
-    pub fn closed_loop(&self, plant: &Discrete) -> (DMatrix<f64>, DMatrix<f64>) {
+    pub fn closed_loop(&self, plant: &Discrete) -> ClosedLoop {
         self.closed_loop_with_delay(plant, None)
     }
 
@@ -364,11 +367,7 @@ where
     /// after they are computed instead of the design delay L (a delay the predictor does not
     /// know); the extra states are the forces in flight, oldest first. `None` is the design
     /// delay.
-    pub fn closed_loop_with_delay(
-        &self,
-        plant: &Discrete,
-        actual_delay: Option<usize>,
-    ) -> (DMatrix<f64>, DMatrix<f64>) {
+    pub fn closed_loop_with_delay(&self, plant: &Discrete, actual_delay: Option<usize>) -> ClosedLoop {
         let (states, nc) = (self.zhat.len(), self.u_out.len());
         let internal = self.internal_states();
         let in_flight = actual_delay.map_or(0, |a| a * nc);

@@ -89,6 +89,8 @@ const PADE13: [f64; 14] = [
     182.0,
     1.0,
 ];
+// The θ_m as published, more digits than an f64 holds.
+#[allow(clippy::excessive_precision)]
 /// Largest 1-norms for which the Padé approximant of degree 3, 5, 7, 9, 13 is accurate to
 /// unit roundoff (Higham 2005, Table 2.3).
 const THETA: [f64; 5] =

@@ -9,7 +9,7 @@
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
-use crate::controller::{Compensation, Law};
+use crate::controller::{ClosedLoop, Compensation, Law};
 use crate::discretize::Discrete;
 use crate::linalg::spectral_radius;
 use crate::suite::{Design, SuiteError};
@@ -97,12 +97,7 @@ fn curve(
 ///
 /// # Errors
 /// [`SuiteError`] if the controller cannot be built.
-pub fn true_loop(
-    design: &Design,
-    law: Law,
-    plant: &Discrete,
-    offset: i64,
-) -> Result<Option<(DMatrix<f64>, DMatrix<f64>)>, SuiteError> {
+pub fn true_loop(design: &Design, law: Law, plant: &Discrete, offset: i64) -> Result<Option<ClosedLoop>, SuiteError> {
     let Ok(actual) = usize::try_from(law.delay_steps as i64 + offset) else { return Ok(None) };
     let c = design.controller(law)?;
     Ok(Some(c.closed_loop_with_delay(plant, (offset != 0).then_some(actual))))

@@ -271,7 +271,7 @@ pub fn dare(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f6
     for _ in 0..2 {
         let Some(p_next) = newton_step(a, b, q, &h, &k) else { break };
         let (res_next, k_next) = self::residual(a, b, q, r, &p_next);
-        if !(res_next < residual) {
+        if res_next.is_nan() || res_next >= residual {
             break;
         }
         (h, residual, k) = (p_next, res_next, k_next);

@@ -129,7 +129,7 @@ pub fn simulate_with_delay(
         next.gemv(1.0, &plant.b, &DVectorView::from_slice(u, actuators), 1.0);
         next.axpy(d, &e, 1.0);
         std::mem::swap(&mut z, &mut next);
-        if z.iter().any(|x| !(x.abs() <= bound)) {
+        if z.iter().any(|x| !x.is_finite() || x.abs() > bound) {
             outcome = Outcome::Unstable { step: k + 1 };
             break;
         }

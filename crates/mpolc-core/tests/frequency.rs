@@ -131,7 +131,7 @@ fn critical_delays_match_time_domain_runs() {
         let scan =
             scan_delays(&d, law(algorithm, 0, Compensation::None, Predictor::Trapezoid), 40, &d.discrete, 0).unwrap();
         let critical = scan.critical_delay.expect("uncompensated delay destabilises");
-        assert!(critical >= 1 && critical <= 10, "{algorithm:?}: {critical}");
+        assert!((1..=10).contains(&critical), "{algorithm:?}: {critical}");
         for (delay, should_diverge) in [(critical - 1, false), (critical, true)] {
             let mut c = d.controller(law(algorithm, delay, Compensation::None, Predictor::Trapezoid)).unwrap();
             let sim = simulate(&d.discrete, &ground, Some(&mut c), bound);
