@@ -209,30 +209,42 @@ impl FixedLoop {
     }
 }
 
+/// The eight laws of the table benches, with their criterion ids.
+fn table1_laws() -> Vec<(String, Law)> {
+    let mut laws = Vec::new();
+    for alg in [Algorithm::Olc, Algorithm::Molc] {
+        let name = alg.as_str();
+        laws.extend([
+            (format!("{name}_ideal_L0"), law(alg, 0, Compensation::None, Predictor::Trapezoid)),
+            (format!("{name}_delayed_L30"), law(alg, 30, Compensation::None, Predictor::Trapezoid)),
+            (format!("{name}_predictive_trapezoid_L30"), law(alg, 30, Compensation::Predictive, Predictor::Trapezoid)),
+            (format!("{name}_predictive_zoh_L30"), law(alg, 30, Compensation::Predictive, Predictor::Zoh)),
+        ]);
+    }
+    laws
+}
+
+/// MPOLC (trapezoid) at `delay`, for the step-against-L groups.
+fn mpolc(delay: usize) -> Law {
+    law(Algorithm::Molc, delay, Compensation::Predictive, Predictor::Trapezoid)
+}
+
+const DELAYS_VS_L: [usize; 4] = [1, 10, 30, 100];
+
 fn bench_table1_fixed(c: &mut Criterion) {
     let ground = elcentro();
     let (model, q, r) = table1();
     let d = design(&model, &q, &r);
     let mut group = c.benchmark_group("step_table1_fixed");
-    for alg in [Algorithm::Olc, Algorithm::Molc] {
-        let name = alg.as_str();
-        let laws = [
-            (format!("{name}_ideal_L0"), law(alg, 0, Compensation::None, Predictor::Trapezoid)),
-            (format!("{name}_delayed_L30"), law(alg, 30, Compensation::None, Predictor::Trapezoid)),
-            (format!("{name}_predictive_trapezoid_L30"), law(alg, 30, Compensation::Predictive, Predictor::Trapezoid)),
-            (format!("{name}_predictive_zoh_L30"), law(alg, 30, Compensation::Predictive, Predictor::Zoh)),
-        ];
-        for (id, law) in laws {
-            let mut lp = FixedLoop::new(&d, law, &ground);
-            group.bench_function(id, |b| b.iter(|| lp.step()));
-            black_box(lp.z[0]);
-        }
+    for (id, law) in table1_laws() {
+        let mut lp = FixedLoop::new(&d, law, &ground);
+        group.bench_function(id, |b| b.iter(|| lp.step()));
+        black_box(lp.z[0]);
     }
     group.finish();
     let mut group = c.benchmark_group("step_fixed_mpolc_trapezoid_vs_L");
-    for delay in [1usize, 10, 30, 100] {
-        let mut lp =
-            FixedLoop::new(&d, law(Algorithm::Molc, delay, Compensation::Predictive, Predictor::Trapezoid), &ground);
+    for delay in DELAYS_VS_L {
+        let mut lp = FixedLoop::new(&d, mpolc(delay), &ground);
         group.bench_function(BenchmarkId::from_parameter(delay), |b| b.iter(|| lp.step()));
         black_box(lp.z[0]);
     }
@@ -248,26 +260,16 @@ fn bench_table1(c: &mut Criterion) {
     let (model, q, r) = table1();
     let d = design(&model, &q, &r);
     let mut group = c.benchmark_group("step_table1");
-    for alg in [Algorithm::Olc, Algorithm::Molc] {
-        let name = alg.as_str();
-        let laws = [
-            (format!("{name}_ideal_L0"), law(alg, 0, Compensation::None, Predictor::Trapezoid)),
-            (format!("{name}_delayed_L30"), law(alg, 30, Compensation::None, Predictor::Trapezoid)),
-            (format!("{name}_predictive_trapezoid_L30"), law(alg, 30, Compensation::Predictive, Predictor::Trapezoid)),
-            (format!("{name}_predictive_zoh_L30"), law(alg, 30, Compensation::Predictive, Predictor::Zoh)),
-        ];
-        for (id, law) in laws {
-            let mut lp = Loop::new(&d, law, &ground);
-            group.bench_function(id, |b| b.iter(|| lp.step()));
-            black_box(lp.z[0]);
-        }
+    for (id, law) in table1_laws() {
+        let mut lp = Loop::new(&d, law, &ground);
+        group.bench_function(id, |b| b.iter(|| lp.step()));
+        black_box(lp.z[0]);
     }
     group.finish();
 
     let mut group = c.benchmark_group("step_mpolc_trapezoid_vs_L");
-    for delay in [1usize, 10, 30, 100] {
-        let mut lp =
-            Loop::new(&d, law(Algorithm::Molc, delay, Compensation::Predictive, Predictor::Trapezoid), &ground);
+    for delay in DELAYS_VS_L {
+        let mut lp = Loop::new(&d, mpolc(delay), &ground);
         group.bench_function(BenchmarkId::from_parameter(delay), |b| b.iter(|| lp.step()));
         black_box(lp.z[0]);
     }

@@ -6,12 +6,13 @@
 
 use mpolc_core::discretize::{Discrete, discretize};
 use mpolc_core::gains::{MolcGains, molc_gains, molc_gains_by_recursion, olc_gains};
-use mpolc_core::linalg::{from_rows, spectral_radius};
+use mpolc_core::linalg::spectral_radius;
 use mpolc_core::model::Model;
 use nalgebra::DMatrix;
 use serde_json::Value;
 
-const VECTORS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/reference/scipy_vectors.json");
+mod common;
+use common::*;
 
 fn dare_case(name: &str) -> Value {
     let text = std::fs::read_to_string(VECTORS).unwrap_or_else(|e| panic!("{VECTORS}: {e}"));
@@ -23,17 +24,6 @@ fn dare_case(name: &str) -> Value {
         .find(|c| c["name"] == name)
         .unwrap_or_else(|| panic!("dare case {name}"))
         .clone()
-}
-
-fn mat(v: &Value) -> DMatrix<f64> {
-    let rows: Vec<Vec<f64>> = serde_json::from_value(v.clone()).expect("matrix is a list of lists of numbers");
-    from_rows(&rows).expect("matrix is not ragged")
-}
-
-/// ‖x − reference‖_F / ‖reference‖_F.
-fn rel(x: &DMatrix<f64>, reference: &DMatrix<f64>) -> f64 {
-    assert_eq!(x.shape(), reference.shape(), "shape");
-    (x - reference).norm() / reference.norm()
 }
 
 /// The Table 1 structure (SI).

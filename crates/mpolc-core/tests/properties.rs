@@ -38,6 +38,9 @@ use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, RngSeed};
 
+mod common;
+use common::*;
+
 /// The (z, u) closed-loop spectral radius above which the recursion cross-check is skipped.
 const RECURSION_MAX_RHO: f64 = 0.995;
 
@@ -50,26 +53,6 @@ fn config(cases: u32, seed: u64) -> Config {
         max_global_rejects: 10_000,
         ..Config::default()
     }
-}
-
-/// ‖x − reference‖_F / ‖reference‖_F.
-fn rel(x: &DMatrix<f64>, reference: &DMatrix<f64>) -> f64 {
-    assert_eq!(x.shape(), reference.shape(), "shape");
-    (x - reference).norm() / reference.norm()
-}
-
-/// ‖AᵀPA − P − AᵀPB(R + BᵀPB)⁻¹BᵀPA + Q‖_F / ‖P‖_F, computed here independently of src.
-fn independent_residual(
-    a: &DMatrix<f64>,
-    b: &DMatrix<f64>,
-    q: &DMatrix<f64>,
-    r: &DMatrix<f64>,
-    p: &DMatrix<f64>,
-) -> f64 {
-    let s = r + b.transpose() * p * b;
-    let k = s.cholesky().expect("R + BᵀPB is SPD").solve(&(b.transpose() * p * a));
-    let res = a.transpose() * p * a - p - a.transpose() * p * b * k + q;
-    res.norm() / p.norm()
 }
 
 fn min_eigenvalue(p: &DMatrix<f64>) -> f64 {

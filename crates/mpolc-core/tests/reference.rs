@@ -5,36 +5,20 @@
 //! against a 60-digit Taylor evaluation) and the paper's Section 6 modal values.
 
 use mpolc_core::discretize::{discretize, expm};
-use mpolc_core::linalg::from_rows;
 use mpolc_core::model::{Model, StateSpace};
 use nalgebra::DMatrix;
 use serde_json::Value;
 
-const VECTORS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/reference/scipy_vectors.json");
-
-fn vectors() -> Value {
-    let text = std::fs::read_to_string(VECTORS).unwrap_or_else(|e| panic!("{VECTORS}: {e}"));
-    serde_json::from_str(&text).expect("scipy_vectors.json parses")
-}
+mod common;
+use common::*;
 
 /// A row-major nested JSON list as a matrix.
-fn mat(v: &Value) -> DMatrix<f64> {
-    let rows: Vec<Vec<f64>> = serde_json::from_value(v.clone()).expect("matrix is a list of lists of numbers");
-    from_rows(&rows).expect("matrix is not ragged")
-}
-
 fn cases<'a>(doc: &'a Value, kind: &str) -> &'a [Value] {
     doc[kind].as_array().unwrap_or_else(|| panic!("{kind}: array")).as_slice()
 }
 
 fn name(case: &Value) -> &str {
     case["name"].as_str().expect("case name")
-}
-
-/// ‖x − reference‖_F / ‖reference‖_F.
-fn rel(x: &DMatrix<f64>, reference: &DMatrix<f64>) -> f64 {
-    assert_eq!(x.shape(), reference.shape(), "shape");
-    (x - reference).norm() / reference.norm()
 }
 
 /// Table 1 of the paper in SI units (K in N/cm and C in N·s/cm times 100; k_c = 3721 N/cm).

@@ -1,0 +1,45 @@
+//! Helpers shared by the integration tests: the SciPy reference vectors
+//! (`tests/reference/scipy_vectors.json`, made by `tests/reference/make_vectors.py`) and
+//! error measures computed here, independently of the library.
+
+// Each test binary uses a different subset.
+#![allow(dead_code)]
+
+use mpolc_core::linalg::from_rows;
+use nalgebra::DMatrix;
+use serde_json::Value;
+
+/// The SciPy reference vectors.
+pub const VECTORS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/reference/scipy_vectors.json");
+
+/// The parsed reference vectors.
+pub fn vectors() -> Value {
+    let text = std::fs::read_to_string(VECTORS).unwrap_or_else(|e| panic!("{VECTORS}: {e}"));
+    serde_json::from_str(&text).expect("scipy_vectors.json parses")
+}
+
+/// A row-major nested JSON list as a matrix.
+pub fn mat(v: &Value) -> DMatrix<f64> {
+    let rows: Vec<Vec<f64>> = serde_json::from_value(v.clone()).expect("matrix is a list of lists of numbers");
+    from_rows(&rows).expect("matrix is not ragged")
+}
+
+/// ‖x − reference‖_F / ‖reference‖_F.
+pub fn rel(x: &DMatrix<f64>, reference: &DMatrix<f64>) -> f64 {
+    assert_eq!(x.shape(), reference.shape(), "shape");
+    (x - reference).norm() / reference.norm()
+}
+
+/// ‖AᵀPA − P − AᵀPB(R + BᵀPB)⁻¹BᵀPA + Q‖_F / ‖P‖_F, computed here independently of src.
+pub fn independent_residual(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    p: &DMatrix<f64>,
+) -> f64 {
+    let s = r + b.transpose() * p * b;
+    let k = s.lu().solve(&(b.transpose() * p * a)).expect("R + BᵀPB invertible");
+    let res = a.transpose() * p * a - p - a.transpose() * p * b * k + q;
+    res.norm() / p.norm()
+}
