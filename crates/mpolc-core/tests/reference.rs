@@ -12,7 +12,7 @@ use serde_json::Value;
 mod common;
 use common::*;
 
-/// A row-major nested JSON list as a matrix.
+/// The cases of one kind (`expm`, `cont2discrete`, `dare`).
 fn cases<'a>(doc: &'a Value, kind: &str) -> &'a [Value] {
     doc[kind].as_array().unwrap_or_else(|| panic!("{kind}: array")).as_slice()
 }
