@@ -231,24 +231,64 @@ fn mpolc(delay: usize) -> Law {
 
 const DELAYS_VS_L: [usize; 4] = [1, 10, 30, 100];
 
-fn bench_table1_fixed(c: &mut Criterion) {
-    let ground = elcentro();
-    let (model, q, r) = table1();
-    let d = design(&model, &q, &r);
-    let mut group = c.benchmark_group("step_table1_fixed");
+/// A closed loop that criterion can step: the dynamic [`Loop`] or the [`FixedLoop`].
+trait Stepper {
+    fn new(d: &Design, law: Law, ground: &[f64]) -> Self;
+    fn step(&mut self);
+    fn top(&self) -> f64;
+}
+
+impl Stepper for Loop {
+    fn new(d: &Design, law: Law, ground: &[f64]) -> Self {
+        Loop::new(d, law, ground)
+    }
+    fn step(&mut self) {
+        Loop::step(self)
+    }
+    fn top(&self) -> f64 {
+        self.z[0]
+    }
+}
+
+impl Stepper for FixedLoop {
+    fn new(d: &Design, law: Law, ground: &[f64]) -> Self {
+        FixedLoop::new(d, law, ground)
+    }
+    fn step(&mut self) {
+        FixedLoop::step(self)
+    }
+    fn top(&self) -> f64 {
+        self.z[0]
+    }
+}
+
+/// The eight laws in group `table`, and MPOLC against L in group `vs_l`, with loop type `S`.
+fn bench_laws<S: Stepper>(c: &mut Criterion, d: &Design, ground: &[f64], table: &str, vs_l: &str) {
+    let mut group = c.benchmark_group(table);
     for (id, law) in table1_laws() {
-        let mut lp = FixedLoop::new(&d, law, &ground);
+        let mut lp = S::new(d, law, ground);
         group.bench_function(id, |b| b.iter(|| lp.step()));
-        black_box(lp.z[0]);
+        black_box(lp.top());
     }
     group.finish();
-    let mut group = c.benchmark_group("step_fixed_mpolc_trapezoid_vs_L");
+    let mut group = c.benchmark_group(vs_l);
     for delay in DELAYS_VS_L {
-        let mut lp = FixedLoop::new(&d, mpolc(delay), &ground);
+        let mut lp = S::new(d, mpolc(delay), ground);
         group.bench_function(BenchmarkId::from_parameter(delay), |b| b.iter(|| lp.step()));
-        black_box(lp.z[0]);
+        black_box(lp.top());
     }
     group.finish();
+}
+
+fn bench_table1_fixed(c: &mut Criterion) {
+    let (model, q, r) = table1();
+    bench_laws::<FixedLoop>(
+        c,
+        &design(&model, &q, &r),
+        &elcentro(),
+        "step_table1_fixed",
+        "step_fixed_mpolc_trapezoid_vs_L",
+    );
 }
 
 fn law(algorithm: Algorithm, delay_steps: usize, compensation: Compensation, predictor: Predictor) -> Law {
@@ -259,21 +299,7 @@ fn bench_table1(c: &mut Criterion) {
     let ground = elcentro();
     let (model, q, r) = table1();
     let d = design(&model, &q, &r);
-    let mut group = c.benchmark_group("step_table1");
-    for (id, law) in table1_laws() {
-        let mut lp = Loop::new(&d, law, &ground);
-        group.bench_function(id, |b| b.iter(|| lp.step()));
-        black_box(lp.z[0]);
-    }
-    group.finish();
-
-    let mut group = c.benchmark_group("step_mpolc_trapezoid_vs_L");
-    for delay in DELAYS_VS_L {
-        let mut lp = Loop::new(&d, mpolc(delay), &ground);
-        group.bench_function(BenchmarkId::from_parameter(delay), |b| b.iter(|| lp.step()));
-        black_box(lp.z[0]);
-    }
-    group.finish();
+    bench_laws::<Loop>(c, &d, &ground, "step_table1", "step_mpolc_trapezoid_vs_L");
 
     // Reference: the plant update alone (u = 0, no controller), the part of every step above
     // that no control law can remove.

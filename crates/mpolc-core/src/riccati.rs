@@ -47,6 +47,16 @@ pub enum DareError {
         /// Columns found.
         cols: usize,
     },
+    /// A or B has no states or no inputs.
+    #[error("{matrix}: needs at least one {what} (found 0 {dimension})")]
+    Empty {
+        /// `A` or `B`.
+        matrix: &'static str,
+        /// `state` or `input`.
+        what: &'static str,
+        /// `rows` or `columns`.
+        dimension: &'static str,
+    },
     /// An input holds NaN or infinity.
     #[error("{matrix}: not finite")]
     NonFinite {
@@ -149,10 +159,17 @@ fn min_symmetric_eigenvalue(m: &DMatrix<f64>) -> f64 {
 
 /// Checks that A is n×n, B n×m, Q n×n and R m×m with n, m ≥ 1, all finite.
 ///
+///
 /// # Errors
-/// [`DareError::Shape`] or [`DareError::NonFinite`] naming the matrix.
+/// [`DareError::Empty`], [`DareError::Shape`] or [`DareError::NonFinite`] naming the matrix.
 pub fn check_shapes(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<(), DareError> {
-    let (n, m) = (a.nrows().max(1), b.ncols().max(1));
+    let (n, m) = (a.nrows(), b.ncols());
+    if n == 0 {
+        return Err(DareError::Empty { matrix: "A", what: "state", dimension: "rows" });
+    }
+    if m == 0 {
+        return Err(DareError::Empty { matrix: "B", what: "input", dimension: "columns" });
+    }
     check_shape("A", a, n, n)?;
     check_shape("B", b, n, m)?;
     check_shape("Q", q, n, n)?;

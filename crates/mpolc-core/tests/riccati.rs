@@ -264,8 +264,8 @@ fn empty_and_mis_shaped_inputs_are_refused_not_panicking() {
     use mpolc_core::gains::{GainError, molc_gains};
     let e = DMatrix::<f64>::zeros(0, 0);
     let one = DMatrix::<f64>::identity(1, 1);
-    assert!(matches!(dare(&e, &DMatrix::zeros(0, 1), &e, &one), Err(DareError::Shape { .. })));
-    assert!(matches!(dare(&one, &DMatrix::zeros(1, 0), &one, &e), Err(DareError::Shape { .. })));
+    assert!(matches!(dare(&e, &DMatrix::zeros(0, 1), &e, &one), Err(DareError::Empty { matrix: "A", .. })));
+    assert!(matches!(dare(&one, &DMatrix::zeros(1, 0), &one, &e), Err(DareError::Empty { matrix: "B", .. })));
     let a = DMatrix::<f64>::identity(2, 2) * 0.5;
     let bad_b = DMatrix::<f64>::zeros(3, 1);
     assert!(matches!(molc_gains(&a, &bad_b, &a, &one), Err(GainError::Molc(DareError::Shape { matrix: "B", .. }))));

@@ -33,27 +33,6 @@ fn parse_name<'de, T: Deserialize<'de>>(what: &str, name: &'de str) -> Result<T>
     T::deserialize(StrDeserializer::<DeError>::new(name)).map_err(|e| Error::value(format!("{what}: {e}")))
 }
 
-/// Fails unless the design matrices fit together: A square and not empty, B with A's rows
-/// and at least one column, Q of A's shape and R m×m. (The MOLC construction assembles
-/// block matrices from them before its Riccati equation could report a shape, and the
-/// core's weight check panics on empty matrices.)
-fn check_design_shapes(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<()> {
-    let n = a.nrows();
-    let m = b.ncols();
-    if n == 0 {
-        return Err(Error::shape("A: needs at least one state (found 0 rows)".to_owned()));
-    }
-    if m == 0 {
-        return Err(Error::shape("B: needs at least one input (found 0 columns)".to_owned()));
-    }
-    for (name, mat, rows, cols) in [("A", a, n, n), ("B", b, n, m), ("Q", q, n, n), ("R", r, m, m)] {
-        if mat.shape() != (rows, cols) {
-            return Err(Error::shape(format!("{name}: expected {rows}×{cols}, found {}×{}", mat.nrows(), mat.ncols())));
-        }
-    }
-    Ok(())
-}
-
 /// The stabilizing solution P of the discrete algebraic Riccati equation of Eq. (10),
 /// AᵀPA − P − AᵀPB(R + BᵀPB)⁻¹BᵀPA + Q = 0 (the equation of
 /// `scipy.linalg.solve_discrete_are(a, b, q, r)`).
@@ -80,7 +59,7 @@ pub(crate) fn dare<'py>(
     r: &Bound<'py, PyAny>,
 ) -> Result<(Bound<'py, PyArray2<f64>>, f64)> {
     let (a, b, q, r) = (matrix(a, "A")?, matrix(b, "B")?, matrix(q, "Q")?, matrix_or_scalar(r, "R")?);
-    check_design_shapes(&a, &b, &q, &r)?;
+    riccati::check_shapes(&a, &b, &q, &r)?;
     let solution = py.detach(|| riccati::dare(&a, &b, &q, &r))?;
     Ok((to_numpy2(py, &solution.p), solution.residual))
 }
@@ -107,7 +86,7 @@ pub(crate) fn olc_gain<'py>(
     r: &Bound<'py, PyAny>,
 ) -> Result<Bound<'py, PyArray2<f64>>> {
     let (a, b, q, r) = (matrix(a, "A")?, matrix(b, "B")?, matrix(q, "Q")?, matrix_or_scalar(r, "R")?);
-    check_design_shapes(&a, &b, &q, &r)?;
+    riccati::check_shapes(&a, &b, &q, &r)?;
     let gains = py.detach(|| olc_gains(&a, &b, &q, &r))?;
     Ok(to_numpy2(py, &gains.kss))
 }
@@ -134,7 +113,7 @@ pub(crate) fn molc_gains<'py>(
     r: &Bound<'py, PyAny>,
 ) -> Result<Four<'py>> {
     let (a, b, q, r) = (matrix(a, "A")?, matrix(b, "B")?, matrix(q, "Q")?, matrix_or_scalar(r, "R")?);
-    check_design_shapes(&a, &b, &q, &r)?;
+    riccati::check_shapes(&a, &b, &q, &r)?;
     let g = py.detach(|| core_molc_gains(&a, &b, &q, &r))?;
     Ok((to_numpy2(py, &g.k1), to_numpy2(py, &g.k2), to_numpy2(py, &g.g1), to_numpy2(py, &g.g2)))
 }

@@ -127,7 +127,7 @@ impl Classify for DiscretizeError {
 impl Classify for DareError {
     fn kind(&self) -> Kind {
         match self {
-            Self::Shape { .. } => Kind::Shape,
+            Self::Empty { .. } | Self::Shape { .. } => Kind::Shape,
             Self::NonFinite { .. } | Self::StateWeightNotPsd { .. } | Self::ControlWeightNotPd { .. } => Kind::Base,
             Self::NotStabilizable { .. } => Kind::NotStabilizable,
             Self::NotDetectable { .. } => Kind::NotDetectable,
