@@ -201,10 +201,16 @@ pub fn stability(
         let rows: Vec<_> = scans
             .iter()
             .flat_map(|(v, s)| {
-                s.spectral_radius.iter().enumerate().map(move |(l, rho)| {
-                    serde_json::json!({"algorithm": s.algorithm, "delay_steps": l, "compensation": s.compensation,
-                            "predictor": s.predictor, "rho": rho, "stiffness_scale": v.stiffness_scale,
-                            "damping_scale": v.damping_scale, "delay_offset": v.delay_offset})
+                s.spectral_radius.iter().zip(&s.realized_spectral_radius).enumerate().map(move |(l, (rho, real))| {
+                    let mut row = serde_json::json!({"algorithm": s.algorithm, "delay_steps": l,
+                            "compensation": s.compensation, "predictor": s.predictor, "rho": rho,
+                            "stiffness_scale": v.stiffness_scale, "damping_scale": v.damping_scale,
+                            "delay_offset": v.delay_offset});
+                    // Only where the implementation's running sum adds modes of its own.
+                    if let Some(real) = real {
+                        row["realized_spectral_radius"] = serde_json::json!(real);
+                    }
+                    row
                 })
             })
             .collect();
@@ -228,7 +234,8 @@ pub fn stability(
                     .filter(|(v, _)| v == variant)
                     .map(|(_, s)| (label(s.algorithm, 1, s.predictor).replace(" L=1", ""), s.spectral_radius.clone()))
                     .collect();
-                let title = format!("Closed-loop spectral radius against the delay{}", variant_tag(variant));
+                let title =
+                    format!("Spectral radius of each law's closed loop against the delay{}", variant_tag(variant));
                 let name = format!("spectral_radius{}.svg", variant_tag(variant));
                 crate::plot::stability_figure(&tmp.join(name), &title, &series)?;
             }

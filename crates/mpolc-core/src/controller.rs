@@ -102,6 +102,108 @@ pub enum ControllerError {
 /// A closed loop x_{k+1} = Φ x_k + Γ d_k as (Φ, Γ).
 pub type ClosedLoop = (DMatrix<f64>, DMatrix<f64>);
 
+/// The coordinates a controller's state is described in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Coordinates {
+    /// The law's own state: [ẑ_{k−1} (MOLC); pending forces, oldest first; u_{k−1} (MOLC,
+    /// L = 0 only: for L ≥ 1 it is the newest pending force)].
+    Law,
+    /// Everything the implementation stores: [ẑ_{k−1}; pending forces, oldest first;
+    /// running sum r (with a predictor); last computed force].
+    Implementation,
+}
+
+/// A controller as a discrete LTI system with state x_c. At step k it takes the measured
+/// state z_k (2n, m and m/s) and ground acceleration d_k (m/s²) and returns the control input
+/// applied during step k:
+///
+/// u_k = c x_c + d_z z_k + d_d d_k,   x_c ← a x_c + b_z z_k + b_d d_k.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Realization {
+    /// State update (dim × dim).
+    pub a: DMatrix<f64>,
+    /// Effect of z_k on the next state (dim × 2n).
+    pub b_z: DMatrix<f64>,
+    /// Effect of d_k on the next state (dim × 1, per m/s²).
+    pub b_d: DMatrix<f64>,
+    /// Applied input from the state (n_c × dim).
+    pub c: DMatrix<f64>,
+    /// Applied input from z_k (n_c × 2n).
+    pub d_z: DMatrix<f64>,
+    /// Applied input from d_k (n_c × 1).
+    pub d_d: DMatrix<f64>,
+    /// Rows of the next state holding the force computed at step k (u_{k+L}); `None` for
+    /// L = 0, where the computed force is the applied one.
+    pub computed: Option<std::ops::Range<usize>>,
+}
+
+impl Realization {
+    /// The force computed at step k as [on z_k, on x_c, on d_k].
+    fn computed_force(&self) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+        match &self.computed {
+            None => (self.d_z.clone(), self.c.clone(), self.d_d.clone()),
+            Some(rows) => {
+                let (start, len) = (rows.start, rows.len());
+                (
+                    self.b_z.rows(start, len).into_owned(),
+                    self.a.rows(start, len).into_owned(),
+                    self.b_d.rows(start, len).into_owned(),
+                )
+            }
+        }
+    }
+
+    /// This controller around `plant` (Eq. 5) as x_{k+1} = Φ x_k + Γ d_k with
+    /// x = [z_k; x_c; forces in flight]. With `actual_delay = None` the plant receives the
+    /// controller's output u_k; with `Some(a)` it receives instead the force computed `a`
+    /// steps earlier (a true delay the controller does not know), and the a·n_c forces in
+    /// flight, oldest first, are states too.
+    pub fn close(&self, plant: &Discrete, actual_delay: Option<usize>) -> ClosedLoop {
+        let (states, nc) = plant.b.shape();
+        let dim = self.a.nrows();
+        let flight = actual_delay.map_or(0, |a| a * nc);
+        let total = states + dim + flight;
+        // The applied force as G x + g d.
+        let mut g = DMatrix::zeros(nc, total);
+        let mut g_d = DMatrix::zeros(nc, 1);
+        let (comp_z, comp_c, comp_d) = self.computed_force();
+        match actual_delay {
+            None => {
+                g.columns_mut(0, states).copy_from(&self.d_z);
+                g.columns_mut(states, dim).copy_from(&self.c);
+                g_d.copy_from(&self.d_d);
+            }
+            Some(0) => {
+                g.columns_mut(0, states).copy_from(&comp_z);
+                g.columns_mut(states, dim).copy_from(&comp_c);
+                g_d.copy_from(&comp_d);
+            }
+            Some(_) => g.view_mut((0, states + dim), (nc, nc)).fill_with_identity(),
+        }
+        let mut phi = DMatrix::zeros(total, total);
+        let mut gamma = DMatrix::zeros(total, 1);
+        phi.rows_mut(0, states).copy_from(&(&plant.b * &g));
+        let mut plant_block = phi.view_mut((0, 0), (states, states));
+        plant_block += &plant.a;
+        gamma.rows_mut(0, states).copy_from(&(&plant.e + &plant.b * &g_d));
+        phi.view_mut((states, 0), (dim, states)).copy_from(&self.b_z);
+        phi.view_mut((states, states), (dim, dim)).copy_from(&self.a);
+        gamma.rows_mut(states, dim).copy_from(&self.b_d);
+        if flight > 0 {
+            let first = states + dim;
+            // Each force moves one place towards the plant; the newest is the one computed now.
+            for i in 0..flight - nc {
+                phi[(first + i, first + i + nc)] = 1.0;
+            }
+            let newest = total - nc;
+            phi.view_mut((newest, 0), (nc, states)).copy_from(&comp_z);
+            phi.view_mut((newest, states), (nc, dim)).copy_from(&comp_c);
+            gamma.rows_mut(newest, nc).copy_from(&comp_d);
+        }
+        (phi, gamma)
+    }
+}
+
 /// The allocations a controller with state dimension `S` and `C` actuators needs: with
 /// `S = C = Dyn` (any model, sized at construction) or `Const<N>` (fixed size, no indirection).
 pub trait ControllerStorage<S: Dim, C: Dim>:
@@ -202,6 +304,10 @@ where
     /// The running sum r over the pending forces (used only with a predictor).
     running: OVector<f64, S>,
     running_scratch: OVector<f64, S>,
+    /// The same sum over the forces computed since the last refresh, built by additions only
+    /// (see [`Controller::step`]); `fresh_count` forces so far.
+    fresh: OVector<f64, S>,
+    fresh_count: usize,
     /// The force computed last (u_{k−1} in Eq. 31/43).
     u_last: OVector<f64, C>,
     u_new: OVector<f64, C>,
@@ -287,6 +393,8 @@ where
             head: 0,
             running: zeros_s(),
             running_scratch: zeros_s(),
+            fresh: zeros_s(),
+            fresh_count: 0,
             u_last: zeros_c(),
             u_new: zeros_c(),
             u_out: zeros_c(),
@@ -314,53 +422,182 @@ where
         self.pending.fill(0.0);
         self.head = 0;
         self.running.fill(0.0);
+        self.fresh.fill(0.0);
+        self.fresh_count = 0;
         self.u_last.fill(0.0);
         self.u_out.fill(0.0);
     }
 
-    /// Length of the running sum in the internal state (0 without a predictor).
+    /// Length of the running sum in the implementation's state (0 without a predictor).
     fn running_len(&self) -> usize {
         if self.prediction.running.is_some() { self.running.len() } else { 0 }
     }
 
-    /// Length of the controller's internal state (see [`Controller::closed_loop`]).
-    pub fn internal_states(&self) -> usize {
-        self.zhat_prev.len() + self.pending.len() + self.running_len() + self.u_last.len()
+    /// Whether the law reads ẑ_{k−1} and u_{k−1}: MOLC's G₁ and u_{k−1} terms (Eq. 31, 33,
+    /// 43, 45). An OLC controller overwrites both at every step without reading them.
+    fn reads_history(&self) -> bool {
+        matches!(self.feedback, OwnedGains::Molc { .. })
     }
 
-    /// Internal state as [ẑ_{k−1}; pending forces oldest first; r; last computed force].
-    fn store_state(&self, out: &mut [f64]) {
-        let (states, nc, delay) = (self.zhat_prev.len(), self.u_last.len(), self.law.delay_steps);
-        out[..states].copy_from_slice(self.zhat_prev.as_slice());
-        for i in 0..delay {
-            let slot = (self.head + i) % delay;
-            // Column-major with n_c rows: column `slot` is one contiguous run.
-            out[states + i * nc..states + (i + 1) * nc]
-                .copy_from_slice(&self.pending.as_slice()[slot * nc..(slot + 1) * nc]);
+    /// Dimension of the controller's state in `coordinates`.
+    fn dimension(&self, coordinates: Coordinates) -> usize {
+        let (states, nc, pending) = (self.zhat.len(), self.u_out.len(), self.pending.len());
+        match coordinates {
+            Coordinates::Law if self.reads_history() => states + pending + if pending == 0 { nc } else { 0 },
+            Coordinates::Law => pending,
+            Coordinates::Implementation => states + pending + self.running_len() + nc,
         }
-        let rest = &mut out[states + delay * nc..];
-        let running = self.running_len();
-        rest[..running].copy_from_slice(&self.running.as_slice()[..running]);
-        rest[running..].copy_from_slice(self.u_last.as_slice());
     }
 
-    /// The inverse of [`Controller::store_state`].
-    fn load_state(&mut self, x: &[f64]) {
-        let (states, pending, running) = (self.zhat_prev.len(), self.pending.len(), self.running_len());
-        self.zhat_prev.copy_from_slice(&x[..states]);
+    /// Writes the controller's state in `coordinates` (layouts in [`Coordinates`]).
+    fn store(&self, coordinates: Coordinates, out: &mut [f64]) {
+        let (nc, delay) = (self.u_last.len(), self.law.delay_steps);
+        let law_history = coordinates == Coordinates::Law && self.reads_history();
+        let mut at = 0;
+        let mut put = |values: &[f64]| {
+            out[at..at + values.len()].copy_from_slice(values);
+            at += values.len();
+        };
+        if coordinates == Coordinates::Implementation || law_history {
+            put(self.zhat_prev.as_slice());
+        }
+        for i in 0..delay {
+            // Column-major with n_c rows: column `slot` is one contiguous run.
+            let slot = (self.head + i) % delay;
+            put(&self.pending.as_slice()[slot * nc..(slot + 1) * nc]);
+        }
+        if coordinates == Coordinates::Implementation {
+            put(&self.running.as_slice()[..self.running_len()]);
+            put(self.u_last.as_slice());
+        } else if law_history && delay == 0 {
+            put(self.u_last.as_slice());
+        }
+    }
+
+    /// The inverse of [`Controller::store`]. In law coordinates the running sum is rebuilt
+    /// from the pending forces as the direct sum `window · pending` (see [`Controller::window`])
+    /// and u_{k−1} is the newest pending force; what the law does not read is zero.
+    fn load(&mut self, coordinates: Coordinates, x: &[f64], window: Option<&DMatrix<f64>>) {
+        let (states, nc, pending) = (self.zhat_prev.len(), self.u_last.len(), self.pending.len());
+        let law_history = coordinates == Coordinates::Law && self.reads_history();
+        let mut at = 0;
+        let mut take = |len: usize| {
+            at += len;
+            &x[at - len..at]
+        };
+        self.zhat_prev.fill(0.0);
+        self.u_last.fill(0.0);
+        self.running.fill(0.0);
         self.head = 0;
-        self.pending.as_mut_slice().copy_from_slice(&x[states..states + pending]);
-        self.running.as_mut_slice()[..running].copy_from_slice(&x[states + pending..states + pending + running]);
-        self.u_last.copy_from_slice(&x[states + pending + running..]);
+        if coordinates == Coordinates::Implementation || law_history {
+            self.zhat_prev.copy_from_slice(take(states));
+        }
+        let forces = take(pending);
+        self.pending.as_mut_slice().copy_from_slice(forces);
+        match coordinates {
+            Coordinates::Implementation => {
+                let running = self.running_len();
+                self.running.as_mut_slice()[..running].copy_from_slice(take(running));
+                self.u_last.copy_from_slice(take(nc));
+            }
+            Coordinates::Law => {
+                if let Some(w) = window {
+                    self.running.copy_from_slice((w * DVector::from_column_slice(forces)).as_slice());
+                }
+                if pending > 0 {
+                    self.u_last.copy_from_slice(&forces[pending - nc..]);
+                } else if law_history {
+                    self.u_last.copy_from_slice(take(nc));
+                }
+            }
+        }
     }
 
-    /// The loop of this controller around `plant` (Eq. 5) as one linear time-invariant
-    /// system x_{k+1} = Φ x_k + Γ d_k, with x = [z_k; controller state] where the controller
-    /// state is [ẑ_{k−1}; the L pending forces, oldest first; r; the last computed force].
-    /// Its spectral radius decides stability exactly. Built by applying one step to each
-    /// unit vector, so it is the very arithmetic of [`Controller::step`].
+    /// [A^{L−1}X, …, AX, X] (2n × L·n_c): the running sum r as the direct sum over the
+    /// pending forces, oldest first (the sums of Eq. 44–45 and of the ZOH predictor).
+    fn window(&self) -> Option<DMatrix<f64>> {
+        let run = self.prediction.running.as_ref()?;
+        let (states, nc, delay) = (self.zhat.len(), self.u_out.len(), self.law.delay_steps);
+        let a = DMatrix::from_column_slice(states, states, run.a.as_slice());
+        let mut block = DMatrix::from_column_slice(states, nc, run.input.as_slice());
+        let mut w = DMatrix::zeros(states, delay * nc);
+        for i in (0..delay).rev() {
+            w.columns_mut(i * nc, nc).copy_from(&block);
+            block = &a * block;
+        }
+        Some(w)
+    }
+
+    /// The controller in `coordinates` as an LTI system, by applying one step to each unit
+    /// state and input: the very arithmetic of [`Controller::step`].
+    fn realize(&self, coordinates: Coordinates) -> Realization {
+        let (states, nc, delay) = (self.zhat.len(), self.u_out.len(), self.law.delay_steps);
+        let dim = self.dimension(coordinates);
+        let window = match coordinates {
+            Coordinates::Law => self.window(),
+            Coordinates::Implementation => None,
+        };
+        let mut c = self.clone();
+        let (mut x, mut z, mut next) = (vec![0.0; dim], vec![0.0; states], vec![0.0; dim]);
+        let mut r = Realization {
+            a: DMatrix::zeros(dim, dim),
+            b_z: DMatrix::zeros(dim, states),
+            b_d: DMatrix::zeros(dim, 1),
+            c: DMatrix::zeros(nc, dim),
+            d_z: DMatrix::zeros(nc, states),
+            d_d: DMatrix::zeros(nc, 1),
+            // Both layouts end with the newest force: the last pending one, or u_last.
+            computed: (delay > 0).then(|| dim - nc..dim),
+        };
+        for j in 0..dim + states + 1 {
+            x.fill(0.0);
+            z.fill(0.0);
+            let mut d = 0.0;
+            match j {
+                j if j < dim => x[j] = 1.0,
+                j if j < dim + states => z[j - dim] = 1.0,
+                _ => d = 1.0,
+            }
+            c.load(coordinates, &x, window.as_ref());
+            let u = c.advance(&z, d);
+            let (state_col, out_col) = match j {
+                j if j < dim => (r.a.column_mut(j), r.c.column_mut(j)),
+                j if j < dim + states => (r.b_z.column_mut(j - dim), r.d_z.column_mut(j - dim)),
+                _ => (r.b_d.column_mut(0), r.d_d.column_mut(0)),
+            };
+            let mut out_col = out_col;
+            out_col.copy_from_slice(u);
+            c.store(coordinates, &mut next);
+            let mut state_col = state_col;
+            state_col.copy_from_slice(&next);
+        }
+        r
+    }
+
+    /// The control law as an LTI system in its own coordinates: [ẑ_{k−1} (MOLC laws);
+    /// the L pending forces, oldest first; u_{k−1} (MOLC at L = 0)]. The predictor's sums
+    /// are the direct sums of Eq. (44)–(45) / the ZOH formula over the pending forces, so
+    /// this carries none of the implementation's internal modes (see
+    /// [`Controller::implementation_realization`]).
+    pub fn realization(&self) -> Realization {
+        self.realize(Coordinates::Law)
+    }
+
+    /// The controller as implemented, in the coordinates [ẑ_{k−1}; pending forces oldest
+    /// first; running sum r; last computed force]. The running sum adds the modes of the
+    /// design A (its deviation from the direct sum evolves as r ← A r), which cancel exactly
+    /// and are invisible from outside; the refresh in [`Controller::step`] keeps its rounding
+    /// from accumulating. For diagnostics: its spectral radius is that of the
+    /// implementation, not of the law.
+    pub fn implementation_realization(&self) -> Realization {
+        self.realize(Coordinates::Implementation)
+    }
+
+    /// The law's loop around `plant` (Eq. 5) as one LTI system x_{k+1} = Φ x_k + Γ d_k with
+    /// x = [z_k; the law's state of [`Controller::realization`]]. Its spectral radius decides
+    /// the law's stability exactly.
     pub fn closed_loop(&self, plant: &Discrete) -> ClosedLoop {
-        self.closed_loop_with_delay(plant, None)
+        self.realization().close(plant, None)
     }
 
     /// As [`Controller::closed_loop`], but the forces reach `plant` `actual_delay` steps
@@ -368,43 +605,8 @@ where
     /// know); the extra states are the forces in flight, oldest first. `None` is the design
     /// delay.
     pub fn closed_loop_with_delay(&self, plant: &Discrete, actual_delay: Option<usize>) -> ClosedLoop {
-        let (states, nc) = (self.zhat.len(), self.u_out.len());
-        let internal = self.internal_states();
-        let in_flight = actual_delay.map_or(0, |a| a * nc);
-        let dim = states + internal + in_flight;
-        let mut phi = DMatrix::zeros(dim, dim);
-        let mut gamma = DMatrix::zeros(dim, 1);
-        let mut x = vec![0.0; dim];
-        let mut column = vec![0.0; dim];
-        for j in 0..=dim {
-            x.fill(0.0);
-            let d = if j == dim { 1.0 } else { 0.0 };
-            if j < dim {
-                x[j] = 1.0;
-            }
-            let mut c = self.clone();
-            c.load_state(&x[states..states + internal]);
-            let design_force = DVector::from_column_slice(c.step(&x[..states], d));
-            let flight = &x[states + internal..];
-            let applied = match actual_delay {
-                None => design_force,
-                Some(0) => DVector::from_column_slice(c.u_last.as_slice()),
-                Some(_) => DVector::from_column_slice(&flight[..nc]),
-            };
-            let z = DVector::from_column_slice(&x[..states]);
-            let z_next = &plant.a * z + &plant.b * applied + &plant.e * d;
-            column[..states].copy_from_slice(z_next.as_slice());
-            c.store_state(&mut column[states..states + internal]);
-            if in_flight > 0 {
-                column[states + internal..dim - nc].copy_from_slice(&flight[nc..]);
-                column[dim - nc..].copy_from_slice(c.u_last.as_slice());
-            }
-            let mut target = if j < dim { phi.column_mut(j) } else { gamma.column_mut(0) };
-            target.copy_from_slice(&column);
-        }
-        (phi, gamma)
+        self.realization().close(plant, actual_delay)
     }
-
     /// The force computed by the last [`Controller::step`] (u_{m+L}, to be applied L steps
     /// later by design).
     pub fn computed(&self) -> &[f64] {
@@ -418,6 +620,34 @@ where
     /// # Panics
     /// If `z.len()` is not 2n.
     pub fn step(&mut self, z: &[f64], ground_acc: f64) -> &[f64] {
+        self.advance(z, ground_acc);
+        self.refresh();
+        self.u_out.as_slice()
+    }
+
+    /// Keeps the running sum true to the direct sum. Its recurrence subtracts at every step
+    /// the term it added L steps earlier; for modes of A on the unit circle (no damping, a
+    /// rigid-body mode) the rounding of those subtractions never decays, and r would drift
+    /// away from the sum it stands for. So a second sum over the forces computed since the
+    /// last refresh is built by additions only (f ← A f + X u_new) and, once it holds L
+    /// forces, it is the whole window and replaces r: no rounding outlives L steps. One
+    /// more product per step, flat in L.
+    fn refresh(&mut self) {
+        let Some(run) = &self.prediction.running else { return };
+        self.running_scratch.copy_from(&self.fresh);
+        self.fresh.gemv(1.0, &run.a, &self.running_scratch, 0.0);
+        self.fresh.gemv(1.0, &run.input, &self.u_last, 1.0);
+        self.fresh_count += 1;
+        if self.fresh_count == self.law.delay_steps {
+            std::mem::swap(&mut self.running, &mut self.fresh);
+            self.fresh.fill(0.0);
+            self.fresh_count = 0;
+        }
+    }
+
+    /// [`Controller::step`] without the refresh: a linear time-invariant map of the state,
+    /// which [`Controller::realize`] samples.
+    fn advance(&mut self, z: &[f64], ground_acc: f64) -> &[f64] {
         assert_eq!(z.len(), self.zhat.len(), "state length");
         let p = &self.prediction;
         let z = MatrixView::<f64, S, U1>::from_slice_generic(z, self.zhat.shape_generic().0, U1);

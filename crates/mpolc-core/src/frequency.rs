@@ -2,8 +2,9 @@
 //! (the paper's Fig. 9 and its remark that prediction "lengthens the acceptable delay range").
 //!
 //! Every law, with its delay line and predictor, is one linear time-invariant system
-//! x_{k+1} = Φ x_k + Γ d_k ([`crate::controller::Controller::closed_loop`]). Its spectral radius decides
-//! stability exactly, and H(e^{iωΔt}) = c (e^{iωΔt} I − Φ)⁻¹ Γ with c picking the top-floor
+//! x_{k+1} = Φ x_k + Γ d_k, the law's own loop ([`crate::controller::Controller::closed_loop`]:
+//! the predictor's sums as direct sums, without the implementation's running sum). Its
+//! spectral radius decides the law's stability exactly, and H(e^{iωΔt}) = c (e^{iωΔt} I − Φ)⁻¹ Γ with c picking the top-floor
 //! displacement is the frequency response from ground acceleration to that displacement.
 
 use nalgebra::DMatrix;
@@ -92,15 +93,22 @@ fn curve(
     }
 }
 
-/// The true loop: the design's controller for `law` on `plant`, whose delay is L + `offset`
-/// steps; `None` if that delay is negative.
+/// The delay of the true loop for a `law` whose plant delays forces by L + `offset` steps:
+/// `None` if that is negative, `Some(None)` for the design delay, `Some(Some(a))` otherwise
+/// (as [`crate::controller::Controller::closed_loop_with_delay`] takes it).
+fn true_delay(law: Law, offset: i64) -> Option<Option<usize>> {
+    let actual = usize::try_from(law.delay_steps as i64 + offset).ok()?;
+    Some((offset != 0).then_some(actual))
+}
+
+/// The true loop: the law's closed loop of the design's controller for `law` on `plant`,
+/// whose delay is L + `offset` steps; `None` if that delay is negative.
 ///
 /// # Errors
 /// [`SuiteError`] if the controller cannot be built.
 pub fn true_loop(design: &Design, law: Law, plant: &Discrete, offset: i64) -> Result<Option<ClosedLoop>, SuiteError> {
-    let Ok(actual) = usize::try_from(law.delay_steps as i64 + offset) else { return Ok(None) };
-    let c = design.controller(law)?;
-    Ok(Some(c.closed_loop_with_delay(plant, (offset != 0).then_some(actual))))
+    let Some(actual) = true_delay(law, offset) else { return Ok(None) };
+    Ok(Some(design.controller(law)?.closed_loop_with_delay(plant, actual)))
 }
 
 /// Top-floor displacement responses of the uncontrolled `plant` and of each law on it (true
@@ -136,10 +144,14 @@ pub struct DelayScan {
     pub compensation: &'static str,
     /// Predictor, if predictive.
     pub predictor: Option<&'static str>,
-    /// ρ of the loop for design delays L = 0, 1, …, `max_delay_checked` (`None` where the
-    /// true delay L + offset would be negative).
+    /// ρ of the law's loop for design delays L = 0, 1, …, `max_delay_checked` (`None` where
+    /// the true delay L + offset would be negative).
     pub spectral_radius: Vec<Option<f64>>,
-    /// Smallest L whose loop is unstable (ρ ≥ 1), `None` if stable up to the maximum.
+    /// ρ of the loop as implemented, running sum included, where it has modes the law does
+    /// not (predictive laws with L ≥ 1; `None` elsewhere). It is at least ρ(A) of the design
+    /// plant; those modes cancel and are invisible from outside.
+    pub realized_spectral_radius: Vec<Option<f64>>,
+    /// Smallest L whose law's loop is unstable (ρ ≥ 1), `None` if stable up to the maximum.
     pub critical_delay: Option<usize>,
     /// The largest L checked.
     pub max_delay_checked: usize,
@@ -159,9 +171,19 @@ pub fn scan_delays(
     offset: i64,
 ) -> Result<DelayScan, SuiteError> {
     let mut radii = Vec::with_capacity(max_delay + 1);
+    let mut realized = Vec::with_capacity(max_delay + 1);
     for delay_steps in 0..=max_delay {
-        let lp = true_loop(design, Law { delay_steps, ..template }, plant, offset)?;
-        radii.push(lp.map(|(phi, _)| spectral_radius(&phi)));
+        let law = Law { delay_steps, ..template };
+        let Some(actual) = true_delay(law, offset) else {
+            radii.push(None);
+            realized.push(None);
+            continue;
+        };
+        let c = design.controller(law)?;
+        radii.push(Some(spectral_radius(&c.closed_loop_with_delay(plant, actual).0)));
+        realized.push(
+            law.effective_predictor().map(|_| spectral_radius(&c.implementation_realization().close(plant, actual).0)),
+        );
     }
     Ok(DelayScan {
         algorithm: template.algorithm.as_str(),
@@ -169,6 +191,7 @@ pub fn scan_delays(
         predictor: (template.compensation == Compensation::Predictive).then(|| template.predictor.as_str()),
         critical_delay: radii.iter().position(|rho| rho.is_some_and(|r| r >= 1.0)),
         spectral_radius: radii,
+        realized_spectral_radius: realized,
         max_delay_checked: max_delay,
     })
 }

@@ -4,11 +4,14 @@
 //! forces u_{k−L}, …, u_{k−1} already computed and waiting in the delay line, and (MPOLC)
 //! its previous prediction ẑ_{k−1}. Both predictors are sums over the pending forces with
 //! weights that are powers of A = e^{A_cΔt}. Rather than summing L terms per step, the sum
-//! is kept as a running state (issue: step cost flat in L)
+//! is kept as a running state, so the step cost is flat in L:
 //!
 //! r_m = Σ_{i=0}^{L−1} A^{L−1−i} X u_{m+i},  r_{m+1} = A (r_m − A^{L−1} X u_m) + X u_{m+L},
 //!
-//! with X = B_c (trapezoid) or X = B (ZOH). The prediction is then
+//! with X = B_c (trapezoid) or X = B (ZOH), rebuilt from additions only every L steps so that
+//! its rounding cannot accumulate on modes of A that do not decay
+//! ([`crate::controller::Controller::step`]). The law itself is the direct sum: its closed
+//! loop ([`crate::controller::Controller::closed_loop`]) has no state r. The prediction is then
 //!
 //! ẑ_k = P_z z_{k−L} + p_d d_{k−L} + P_r r_m + W_o u_{k−L} + W_n u_{k−1} + P_h ẑ_{k−1}.
 //!

@@ -58,7 +58,8 @@ fn zero_gain_loop_has_the_plant_response() {
     )
     .unwrap();
     let (phi, gamma) = c.closed_loop(&d.discrete);
-    assert_eq!(phi.nrows(), 6 + 6 + 5 + 1);
+    // The law's loop: the plant and the five pending forces (OLC reads no other history).
+    assert_eq!(phi.nrows(), 6 + 5);
     let grid = [0.3, 2.2, 2.2367, 7.0, 11.4874, 24.0];
     let a = magnitude(&phi, &gamma, 2, 0.01, &grid);
     let b = magnitude(&d.discrete.a, &d.discrete.e, 2, 0.01, &grid);
