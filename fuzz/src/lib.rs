@@ -1,5 +1,7 @@
 //! The checks behind the fuzz targets, shared by the libFuzzer binaries in
-//! `fuzz_targets/` and by the stable-toolchain replay test in `tests/replay.rs`.
+//! `fuzz_targets/` and by the stable-toolchain replays: `tests/replay.rs` here, and
+//! `crates/mpolc-core/tests/fuzz_replay.rs`, which includes this file so that the root
+//! workspace's `cargo test` replays the seeds without building this separate workspace.
 //!
 //! Each function must return normally for every input: a panic (including a failed
 //! `assert!` on the invariants below) is a finding.
@@ -59,4 +61,25 @@ pub fn config(data: &[u8]) {
             assert!(!message.is_empty());
         }
     }
+}
+
+/// Runs `check` on every input of `target` under `fuzz_dir` (this crate's folder): the
+/// seeds (`seeds/<target>/`) and, when present, the run corpus (`corpus/<target>/`) and
+/// crash artifacts (`artifacts/<target>/`). Panics if there is no input at all.
+pub fn replay(fuzz_dir: &Path, target: &str, check: fn(&[u8])) {
+    let mut count = 0;
+    for dir in ["seeds", "corpus", "artifacts"] {
+        let Ok(entries) = std::fs::read_dir(fuzz_dir.join(dir).join(target)) else { continue };
+        for entry in entries {
+            let path = entry.expect("readable directory entry").path();
+            if path.is_file() {
+                let data = std::fs::read(&path).expect("readable input");
+                eprintln!("{}", path.display());
+                check(&data);
+                count += 1;
+            }
+        }
+    }
+    assert!(count > 0, "no inputs for {target}");
+    eprintln!("{target}: {count} inputs replayed");
 }

@@ -4,36 +4,23 @@
 
 use std::path::Path;
 
-fn replay(target: &str, check: fn(&[u8])) {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut count = 0;
-    for dir in ["seeds", "corpus", "artifacts"] {
-        let Ok(entries) = std::fs::read_dir(root.join(dir).join(target)) else { continue };
-        for entry in entries {
-            let path = entry.unwrap().path();
-            if path.is_file() {
-                let data = std::fs::read(&path).unwrap();
-                eprintln!("{}", path.display());
-                check(&data);
-                count += 1;
-            }
-        }
-    }
-    assert!(count > 0, "no inputs for {target}");
-    eprintln!("{target}: {count} inputs replayed");
+use mpolc_fuzz::replay;
+
+fn here() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
 #[test]
 fn plain_record() {
-    replay("plain_record", mpolc_fuzz::plain_record);
+    replay(here(), "plain_record", mpolc_fuzz::plain_record);
 }
 
 #[test]
 fn at2_record() {
-    replay("at2_record", mpolc_fuzz::at2_record);
+    replay(here(), "at2_record", mpolc_fuzz::at2_record);
 }
 
 #[test]
 fn config() {
-    replay("config", mpolc_fuzz::config);
+    replay(here(), "config", mpolc_fuzz::config);
 }

@@ -16,6 +16,10 @@
 //! - `step_shear_mpolc_trapezoid_L10/<n>`: n-storey shear buildings, n = 3 … 100.
 //! - `setup_table1/state_space_discretize_olc_molc` and `setup_shear/<n>`: the offline
 //!   design, `Model::state_space` + `discretize` + `olc_gains` + `molc_gains`.
+//! - `simulate_run_table1_1e6/<case>` (issue 13): `simulate::run`, the loop behind `mpolc
+//!   run`, `mpolc sweep` and Python's `simulate` — controller, plant and every metric in one
+//!   pass, no history — over 10⁶ steps (El Centro repeated), MPOLC trapezoid L = 30 and
+//!   uncontrolled; one iteration is the whole run, so ns per step = time / 10⁶.
 //!
 //! Run: `cargo bench -p mpolc-core --bench step` (add `-- --measurement-time 2
 //! --warm-up-time 1` for a quick run). `MPOLC_BENCH_SETUP_MAX_N` (default 100) limits the
@@ -369,5 +373,31 @@ fn bench_shear(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_table1, bench_table1_fixed, bench_shear);
+/// Steps of the `simulate_run` group's record.
+const RUN_STEPS: usize = 1_000_000;
+
+fn bench_simulate_run(c: &mut Criterion) {
+    use mpolc_core::metrics::ResponseModel;
+    use mpolc_core::simulate::{RunOptions, run};
+    let ground: Vec<f64> = elcentro().into_iter().cycle().take(RUN_STEPS).collect();
+    let (model, q, r) = table1();
+    let d = design(&model, &q, &r);
+    let responses = ResponseModel::new(&model, &d.continuous);
+    let mpolc_l30 = controller(&d, mpolc(30));
+    let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history: false };
+    let mut group = c.benchmark_group("simulate_run_table1_1e6");
+    group.sample_size(10);
+    for (id, ctrl) in [("mpolc_trapezoid_L30", Some(&mpolc_l30)), ("uncontrolled", None)] {
+        group.bench_function(id, |b| {
+            b.iter(|| {
+                let result = run(&d.discrete, &responses, black_box(&ground), ctrl, &options).expect("sizes fit");
+                assert_eq!(result.steps, RUN_STEPS);
+                result.metrics.map(|m| m.rms_top_displacement_m())
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_table1, bench_table1_fixed, bench_shear, bench_simulate_run);
 criterion_main!(benches);

@@ -12,10 +12,11 @@ use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use thiserror::Error;
 
 use crate::controller::{Algorithm, Compensation};
+use crate::limits;
 use crate::linalg::{block2, from_rows};
 use crate::model::Model;
 use crate::predictor::Predictor;
-use crate::record::{MAX_STEPS, Record, read_record};
+use crate::record::{Record, glob, read_records};
 use crate::riccati::{DareError, check_weights};
 
 /// Environment variable naming a directory where record paths are also looked up.
@@ -306,17 +307,42 @@ impl PlantVariant {
     pub const NOMINAL: Self = Self { stiffness_scale: 1.0, damping_scale: 1.0, delay_offset: 0 };
 }
 
-/// `[[record]]`.
+/// `[[record]]`: one file (`path`) or every file matching a pattern (`glob`).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
 pub struct RecordConfig {
     /// Record file, relative to the study file (then to `$MPOLC_RECORDS_DIR`).
-    pub path: PathBuf,
+    pub path: Option<PathBuf>,
+    /// Record files, relative to the study file: a path whose file name may hold `*` and
+    /// `?` (`"records/*.AT2"`), taken in sorted order, each named by its file stem.
+    pub glob: Option<String>,
     /// Factor applied to the accelerations (default 1).
     #[serde(default = "default_scale")]
     pub scale: f64,
-    /// Name in outputs (default the file stem).
+    /// Name in outputs (default the file stem); not with `glob`.
     pub name: Option<String>,
+}
+
+/// How a study file is loaded.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// Skip record files that cannot be read (listed in [`Study::skipped_records`])
+    /// instead of refusing the study.
+    pub keep_going: bool,
+    /// Read and check only these of the study's record files (0-based, in the order of
+    /// `[[record]]` entries with each glob's files sorted; [`Study::record_files`] counts
+    /// them), for one part of a study split across machines. `None`: all of them, and a
+    /// study must have at least one.
+    pub records: Option<std::ops::Range<usize>>,
+}
+
+/// A record file left out under [`LoadOptions::keep_going`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SkippedRecord {
+    /// The file.
+    pub path: PathBuf,
+    /// Why it was skipped (the record error).
+    pub reason: String,
 }
 
 /// The file as written.
@@ -382,6 +408,11 @@ pub struct Study {
     pub sweep: Option<Sweep>,
     /// Records.
     pub records: Vec<StudyRecord>,
+    /// Record files skipped because they could not be read ([`LoadOptions::keep_going`]).
+    pub skipped_records: Vec<SkippedRecord>,
+    /// Number of record files the study names, also those not loaded
+    /// ([`LoadOptions::records`]).
+    pub record_files: usize,
 }
 
 /// Line (1-based) of a byte offset.
@@ -396,9 +427,17 @@ impl Study {
     /// # Errors
     /// [`ConfigError`] naming the file, the key path and the problem.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        Self::load_with(path, &LoadOptions::default())
+    }
+
+    /// [`Study::load`] with `options`.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the file, the key path and the problem.
+    pub fn load_with(path: &Path, options: &LoadOptions) -> Result<Self, ConfigError> {
         let text =
             std::fs::read_to_string(path).map_err(|source| ConfigError::Io { path: path.to_owned(), error: source })?;
-        Self::from_toml(&text, path)
+        Self::from_toml_with(&text, path, options)
     }
 
     /// Parses and validates study text; `path` is used in messages and to resolve records.
@@ -406,6 +445,14 @@ impl Study {
     /// # Errors
     /// [`ConfigError`] naming the file, the key path and the problem.
     pub fn from_toml(text: &str, path: &Path) -> Result<Self, ConfigError> {
+        Self::from_toml_with(text, path, &LoadOptions::default())
+    }
+
+    /// [`Study::from_toml`] with `options`.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the file, the key path and the problem.
+    pub fn from_toml_with(text: &str, path: &Path, options: &LoadOptions) -> Result<Self, ConfigError> {
         let parse_error = |err: toml::de::Error, key: String| ConfigError::Parse {
             path: path.to_owned(),
             line: err.span().map_or(0, |s| line_of(text, s.start)),
@@ -417,10 +464,10 @@ impl Study {
             let key = e.path().to_string();
             parse_error(e.into_inner(), key)
         })?;
-        Self::from_file(file, path)
+        Self::from_file(file, path, options)
     }
 
-    fn from_file(file: ConfigFile, path: &Path) -> Result<Self, ConfigError> {
+    fn from_file(file: ConfigFile, path: &Path, options: &LoadOptions) -> Result<Self, ConfigError> {
         let invalid =
             |key: &str, message: String| ConfigError::Invalid { path: path.to_owned(), key: key.to_owned(), message };
         let matrix =
@@ -444,9 +491,7 @@ impl Study {
         })?;
 
         let c = &file.control;
-        if !(c.dt.is_finite() && c.dt > 0.0) {
-            return Err(invalid("control.dt", format!("must be a positive number of seconds, got {}", c.dt)));
-        }
+        limits::time_step(c.dt).map_err(|e| invalid("control.dt", e.to_string()))?;
         let (states, nc) = (2 * model.dofs(), model.actuators());
         let sized = |key: &str, mat: DMatrix<f64>, r: usize, cols: usize| sized_matrix(path, key, mat, r, cols);
         let state_weight = |key: &str, w: &StateWeight| -> Result<DMatrix<f64>, ConfigError> {
@@ -495,8 +540,7 @@ impl Study {
         let mut delays = Vec::new();
         for (i, &l) in c.delays.iter().enumerate() {
             let key = format!("control.delays[{i}]");
-            let l = usize::try_from(l)
-                .map_err(|_| invalid(&key, format!("delay must be a whole number of steps ≥ 0, got {l}")))?;
+            let l = limits::delay(l).map_err(|e| invalid(&key, e.to_string()))?;
             if delays.contains(&l) {
                 return Err(invalid(&key, format!("delay {l} is listed twice")));
             }
@@ -568,7 +612,11 @@ impl Study {
                     Some(r) if r.step == 0 || r.from > r.to => {
                         return Err(invalid("sweep.delays", format!("needs from ≤ to and step ≥ 1, got {r:?}")));
                     }
-                    Some(r) => (r.from..=r.to).step_by(r.step).collect(),
+                    Some(r) => {
+                        limits::delay(i64::try_from(r.to).unwrap_or(i64::MAX))
+                            .map_err(|e| invalid("sweep.delays.to", e.to_string()))?;
+                        (r.from..=r.to).step_by(r.step).collect()
+                    }
                 };
                 Some(Sweep { control_weight_factors, delays })
             }
@@ -576,38 +624,70 @@ impl Study {
 
         let base = path.parent().unwrap_or(Path::new("."));
         let records_dir = std::env::var_os(RECORDS_DIR_VAR).map(PathBuf::from);
-        let mut records: Vec<StudyRecord> = Vec::new();
+        // Every file first (key, file, scale, name), then all of them read in parallel.
+        let mut files: Vec<(String, PathBuf, f64, Option<String>)> = Vec::new();
         for (i, rc) in file.records.iter().enumerate() {
             let key = format!("record[{i}]");
-            let candidates: Vec<PathBuf> =
-                std::iter::once(base.join(&rc.path)).chain(records_dir.iter().map(|d| d.join(&rc.path))).collect();
-            let found = candidates.iter().find(|p| p.exists()).ok_or_else(|| {
-                let tried = candidates.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ");
-                let hint = if records_dir.is_none() {
-                    format!("; set {RECORDS_DIR_VAR} to a folder holding it")
-                } else {
-                    String::new()
-                };
-                invalid(&format!("{key}.path"), format!("record not found (looked for {tried}){hint}"))
-            })?;
-            let record = read_record(found).map_err(|e| invalid(&format!("{key}.path"), e.to_string()))?;
-            if !rc.scale.is_finite() {
-                return Err(invalid(&format!("{key}.scale"), format!("must be a finite number, got {}", rc.scale)));
+            limits::finite(rc.scale).map_err(|e| invalid(&format!("{key}.scale"), e.to_string()))?;
+            match (&rc.path, &rc.glob) {
+                (Some(p), None) => {
+                    let candidates: Vec<PathBuf> =
+                        std::iter::once(base.join(p)).chain(records_dir.iter().map(|d| d.join(p))).collect();
+                    let found = candidates.iter().find(|p| p.exists()).ok_or_else(|| {
+                        let tried = candidates.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ");
+                        let hint = if records_dir.is_none() {
+                            format!("; set {RECORDS_DIR_VAR} to a folder holding it")
+                        } else {
+                            String::new()
+                        };
+                        invalid(&format!("{key}.path"), format!("record not found (looked for {tried}){hint}"))
+                    })?;
+                    files.push((format!("{key}.path"), found.clone(), rc.scale, rc.name.clone()));
+                }
+                (None, Some(pattern)) => {
+                    if rc.name.is_some() {
+                        return Err(invalid(
+                            &format!("{key}.name"),
+                            "not with `glob`: each file is named by its stem".into(),
+                        ));
+                    }
+                    let matched = glob(base, pattern).map_err(|e| {
+                        invalid(&format!("{key}.glob"), format!("{}: {e}", base.join(pattern).display()))
+                    })?;
+                    if matched.is_empty() {
+                        return Err(invalid(
+                            &format!("{key}.glob"),
+                            format!("no file matches {}", base.join(pattern).display()),
+                        ));
+                    }
+                    files.extend(matched.into_iter().map(|f| (format!("{key}.glob"), f, rc.scale, None)));
+                }
+                _ => return Err(invalid(&key, "give one of `path` or `glob`".into())),
             }
-            let name = rc.name.clone().unwrap_or_else(|| record.name.clone());
+        }
+        let record_files = files.len();
+        if let Some(range) = &options.records {
+            files = files.into_iter().skip(range.start).take(range.end.saturating_sub(range.start)).collect();
+        }
+        let paths: Vec<PathBuf> = files.iter().map(|f| f.1.clone()).collect();
+        let mut records: Vec<StudyRecord> = Vec::new();
+        let mut skipped_records = Vec::new();
+        for ((key, found, scale, name), read) in files.into_iter().zip(read_records(&paths)) {
+            let record = match read {
+                Ok(r) => r,
+                Err(e) if options.keep_going => {
+                    skipped_records.push(SkippedRecord { path: found, reason: e.to_string() });
+                    continue;
+                }
+                Err(e) => return Err(invalid(&key, e.to_string())),
+            };
+            let name = name.unwrap_or_else(|| record.name.clone());
             if records.iter().any(|r| r.name == name) {
-                return Err(invalid(
-                    &format!("{key}.name"),
-                    format!("two records are named `{name}`; give one a `name`"),
-                ));
+                let name_key = key.replace(".path", ".name");
+                return Err(invalid(&name_key, format!("two records are named `{name}`; give one a `name`")));
             }
-            let steps = crate::record::resampled_len(record.acceleration.len(), record.dt, c.dt);
-            if steps > MAX_STEPS {
-                return Err(invalid(
-                    "control.dt",
-                    format!("{} s gives {steps} steps over record `{name}`; at most {MAX_STEPS} are simulated", c.dt),
-                ));
-            }
+            let steps = limits::resampled_steps(record.acceleration.len(), record.dt, c.dt)
+                .map_err(|e| invalid("control.dt", format!("record `{name}`: {e}")))?;
             let longest = sweep.iter().flat_map(|s| s.delays.iter()).max().copied().unwrap_or(0);
             if longest >= steps {
                 return Err(invalid(
@@ -621,9 +701,9 @@ impl Study {
                     format!("delay of {l} steps is not shorter than record `{name}` ({steps} steps of {} s)", c.dt),
                 ));
             }
-            records.push(StudyRecord { name, path: found.clone(), scale: rc.scale, record });
+            records.push(StudyRecord { name, path: found, scale, record });
         }
-        if records.is_empty() {
+        if records.is_empty() && options.records.is_none() {
             return Err(invalid("record", "no [[record]] given".into()));
         }
         Ok(Self {
@@ -637,6 +717,8 @@ impl Study {
             plants,
             sweep,
             records,
+            skipped_records,
+            record_files,
         })
     }
 }

@@ -15,6 +15,7 @@ pub mod controller;
 pub mod discretize;
 pub mod frequency;
 pub mod gains;
+pub mod limits;
 pub mod linalg;
 pub mod metrics;
 pub mod model;

@@ -1,11 +1,12 @@
 //! Performance criteria: K_d of Eq. (46), K_u of Eq. (47), and the peak and RMS responses
 //! a structural engineer checks.
 
-use nalgebra::{DVector, DVectorView};
+use nalgebra::allocator::Allocator;
+use nalgebra::{DMatrix, DVector, DefaultAllocator, Dim, Dyn, OMatrix, OVector, U1};
 
 use crate::STANDARD_GRAVITY;
 use crate::model::{Model, StateSpace};
-use crate::simulate::Simulation;
+use crate::simulate::{Outcome, Simulation};
 
 /// Responses of one stable run. Vectors over floors run from the first floor to the top.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -22,10 +23,20 @@ pub struct Metrics {
     pub rms_absolute_acceleration_m_s2: Vec<f64>,
     /// Peak |absolute acceleration| (m/s²).
     pub peak_absolute_acceleration_m_s2: Vec<f64>,
+    /// RMS base shear V = 1ᵀM ä_abs, the inertia force of all floors (Σ mᵢ aᵢ for a
+    /// lumped mass) that the foundation must carry (N).
+    pub rms_base_shear_n: f64,
+    /// Peak |base shear| (N).
+    pub peak_base_shear_n: f64,
     /// RMS force of each actuator (N), see [`actuator_force_factors`].
     pub rms_control_force_n: Vec<f64>,
     /// Peak |force| of each actuator (N).
     pub peak_control_force_n: Vec<f64>,
+    /// RMS control input u of each actuator: its stroke, in m for a tendon or any actuator
+    /// whose column of B₁ is a stiffness (N/m), as in the paper.
+    pub rms_actuator_stroke: Vec<f64>,
+    /// Peak |u| of each actuator (units of u, as `rms_actuator_stroke`).
+    pub peak_actuator_stroke: Vec<f64>,
     /// K_u of Eq. (47) for each actuator: RMS force / (tr(M)·g) × 100 (%).
     pub ku_percent: Vec<f64>,
 }
@@ -59,68 +70,237 @@ pub fn actuator_force_factors(model: &Model) -> Vec<f64> {
         .collect()
 }
 
-struct Accumulator {
-    sum_sq: Vec<f64>,
-    peak: Vec<f64>,
+/// What the metrics need of a structure, computed once: the rows of the continuous
+/// model that give the floor accelerations (Eq. 3), the floor masses for the base shear and
+/// the actuator force factors. [`Accumulator`] holds it in the loop's matrix sizes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResponseModel {
+    /// Rows n…2n−1 of A_c (n×2n): relative floor acceleration per state (1/s², 1/s).
+    acceleration_state: DMatrix<f64>,
+    /// Rows n…2n−1 of B_c (n×n_c).
+    acceleration_input: DMatrix<f64>,
+    /// Rows n…2n−1 of E_c (n): relative floor acceleration per m/s² of ground motion.
+    acceleration_ground: DVector<f64>,
+    /// 1ᵀM (kg per floor): base shear per absolute floor acceleration.
+    floor_mass: DVector<f64>,
+    /// b_j of [`actuator_force_factors`] (N per unit u).
+    force_factors: DVector<f64>,
+    /// tr(M)·g (N), the denominator of K_u (Eq. 47).
+    weight: f64,
 }
 
-impl Accumulator {
-    fn new(len: usize) -> Self {
-        Self { sum_sq: vec![0.0; len], peak: vec![0.0; len] }
-    }
-
-    fn add(&mut self, values: impl Iterator<Item = f64>) {
-        for ((s, p), v) in self.sum_sq.iter_mut().zip(&mut self.peak).zip(values) {
-            *s += v * v;
-            *p = p.max(v.abs());
+impl ResponseModel {
+    /// The response model of `model`, whose continuous matrices are `continuous`.
+    pub fn new(model: &Model, continuous: &StateSpace) -> Self {
+        let n = model.dofs();
+        Self {
+            acceleration_state: continuous.a.rows(n, n).into_owned(),
+            acceleration_input: continuous.b.rows(n, n).into_owned(),
+            acceleration_ground: continuous.e.view((n, 0), (n, 1)).column(0).into_owned(),
+            floor_mass: model.mass().row_sum().transpose(),
+            force_factors: DVector::from_vec(actuator_force_factors(model)),
+            weight: model.mass().trace() * STANDARD_GRAVITY,
         }
     }
 
-    fn finish(self, count: usize) -> (Vec<f64>, Vec<f64>) {
-        (self.sum_sq.iter().map(|s| (s / count as f64).sqrt()).collect(), self.peak)
+    /// Number of floors n.
+    pub fn dofs(&self) -> usize {
+        self.acceleration_state.nrows()
+    }
+
+    /// Number of actuators n_c.
+    pub fn actuators(&self) -> usize {
+        self.force_factors.len()
     }
 }
 
-/// Metrics of a stable run of `model` whose continuous matrices are `continuous`.
+/// The matrix sizes of an [`Accumulator`]: `N` floors, `S` = 2n states, `C` actuators,
+/// each `Dyn` or a `Const`.
+pub trait AccumulatorStorage<N: Dim, S: Dim, C: Dim>:
+    Allocator<N, S> + Allocator<N, C> + Allocator<N> + Allocator<C> + Allocator<S> + Allocator<S, S> + Allocator<S, C>
+{
+}
+
+impl<N: Dim, S: Dim, C: Dim> AccumulatorStorage<N, S, C> for DefaultAllocator where
+    DefaultAllocator: Allocator<N, S>
+        + Allocator<N, C>
+        + Allocator<N>
+        + Allocator<C>
+        + Allocator<S>
+        + Allocator<S, S>
+        + Allocator<S, C>
+{
+}
+
+/// Sum of squares and peak magnitude of each of a set of responses.
+#[derive(Clone)]
+struct Extremes<D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    sum_sq: OVector<f64, D>,
+    peak: OVector<f64, D>,
+}
+
+impl<D: Dim> Extremes<D>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    fn new(d: D) -> Self {
+        Self { sum_sq: OVector::zeros_generic(d, U1), peak: OVector::zeros_generic(d, U1) }
+    }
+
+    #[inline(always)]
+    fn add(&mut self, i: usize, v: f64) {
+        self.sum_sq[i] += v * v;
+        self.peak[i] = self.peak[i].max(v.abs());
+    }
+
+    /// (RMS, peak) over `count` samples.
+    fn finish(&self, count: usize) -> (Vec<f64>, Vec<f64>) {
+        (self.sum_sq.iter().map(|s| (s / count as f64).sqrt()).collect(), self.peak.iter().copied().collect())
+    }
+}
+
+/// The metrics of a run accumulated step by step, in one pass and without storing the
+/// history: each step adds z_k, u_k and d_k. Sized `N` floors, `S` states, `C` actuators
+/// (fixed sizes for the common structures, `Dyn` for any); [`Accumulator::add`] does not
+/// allocate.
+#[derive(Clone)]
+pub struct Accumulator<N: Dim, S: Dim, C: Dim>
+where
+    DefaultAllocator: AccumulatorStorage<N, S, C>,
+{
+    acceleration_state: OMatrix<f64, N, S>,
+    acceleration_input: OMatrix<f64, N, C>,
+    acceleration_ground: OVector<f64, N>,
+    floor_mass: OVector<f64, N>,
+    force_factors: OVector<f64, C>,
+    weight: f64,
+    acceleration: OVector<f64, N>,
+    displacement: Extremes<N>,
+    drift: Extremes<N>,
+    absolute_acceleration: Extremes<N>,
+    base_shear: Extremes<U1>,
+    stroke: Extremes<C>,
+    force: Extremes<C>,
+    steps: usize,
+}
+
+/// A column-major matrix in the accumulator's storage.
+fn cast<R: Dim, K: Dim>(column_major: &[f64], rows: R, cols: K) -> OMatrix<f64, R, K>
+where
+    DefaultAllocator: Allocator<R, K>,
+{
+    OMatrix::from_iterator_generic(rows, cols, column_major.iter().copied())
+}
+
+impl Accumulator<Dyn, Dyn, Dyn> {
+    /// An accumulator of any size.
+    pub fn dynamic(model: &ResponseModel) -> Self {
+        let (n, c) = (model.dofs(), model.actuators());
+        Self::new(model, Dyn(n), Dyn(2 * n), Dyn(c))
+    }
+}
+
+impl<N: Dim, S: Dim, C: Dim> Accumulator<N, S, C>
+where
+    DefaultAllocator: AccumulatorStorage<N, S, C>,
+{
+    /// An empty accumulator for `model` in the sizes `n`, `s`, `c` (which must be the
+    /// model's n, 2n and n_c).
+    pub fn new(model: &ResponseModel, n: N, s: S, c: C) -> Self {
+        assert_eq!((n.value(), s.value(), c.value()), (model.dofs(), 2 * model.dofs(), model.actuators()));
+        Self {
+            acceleration_state: cast(model.acceleration_state.as_slice(), n, s),
+            acceleration_input: cast(model.acceleration_input.as_slice(), n, c),
+            acceleration_ground: cast(model.acceleration_ground.as_slice(), n, U1),
+            floor_mass: cast(model.floor_mass.as_slice(), n, U1),
+            force_factors: cast(model.force_factors.as_slice(), c, U1),
+            weight: model.weight,
+            acceleration: OVector::zeros_generic(n, U1),
+            displacement: Extremes::new(n),
+            drift: Extremes::new(n),
+            absolute_acceleration: Extremes::new(n),
+            base_shear: Extremes::new(U1),
+            stroke: Extremes::new(c),
+            force: Extremes::new(c),
+            steps: 0,
+        }
+    }
+
+    /// Adds step k: the state z_k (2n), the input u_k applied during it (n_c) and the ground
+    /// acceleration d_k (m/s²). The absolute floor acceleration is the relative one of
+    /// Eq. (3), ż = A_c z + B_c u + E_c d, plus d.
+    #[inline]
+    pub fn add(&mut self, z: &OVector<f64, S>, u: &OVector<f64, C>, d: f64) {
+        let n = self.acceleration.len();
+        let mut below = 0.0;
+        for i in 0..n {
+            let x = z[i];
+            self.displacement.add(i, x);
+            self.drift.add(i, x - below);
+            below = x;
+        }
+        self.acceleration.gemv(1.0, &self.acceleration_state, z, 0.0);
+        self.acceleration.gemv(1.0, &self.acceleration_input, u, 1.0);
+        self.acceleration.axpy(d, &self.acceleration_ground, 1.0);
+        let mut shear = 0.0;
+        for i in 0..n {
+            let a = self.acceleration[i] + d;
+            self.absolute_acceleration.add(i, a);
+            shear += self.floor_mass[i] * a;
+        }
+        self.base_shear.add(0, shear);
+        for j in 0..u.len() {
+            self.stroke.add(j, u[j]);
+            self.force.add(j, u[j] * self.force_factors[j]);
+        }
+        self.steps += 1;
+    }
+
+    /// The metrics of the steps added; `None` if there were none.
+    pub fn finish(&self) -> Option<Metrics> {
+        let steps = self.steps;
+        if steps == 0 {
+            return None;
+        }
+        let (rms_displacement_m, peak_displacement_m) = self.displacement.finish(steps);
+        let (rms_drift_m, peak_drift_m) = self.drift.finish(steps);
+        let (rms_absolute_acceleration_m_s2, peak_absolute_acceleration_m_s2) =
+            self.absolute_acceleration.finish(steps);
+        let (rms_base_shear, peak_base_shear) = self.base_shear.finish(steps);
+        let (rms_actuator_stroke, peak_actuator_stroke) = self.stroke.finish(steps);
+        let (rms_control_force_n, peak_control_force_n) = self.force.finish(steps);
+        let ku_percent = rms_control_force_n.iter().map(|f| f / self.weight * 100.0).collect();
+        Some(Metrics {
+            rms_displacement_m,
+            peak_displacement_m,
+            rms_drift_m,
+            peak_drift_m,
+            rms_absolute_acceleration_m_s2,
+            peak_absolute_acceleration_m_s2,
+            rms_base_shear_n: rms_base_shear[0],
+            peak_base_shear_n: peak_base_shear[0],
+            rms_control_force_n,
+            peak_control_force_n,
+            rms_actuator_stroke,
+            peak_actuator_stroke,
+            ku_percent,
+        })
+    }
+}
+
+/// Metrics of a recorded stable run of `model` whose continuous matrices are `continuous`
+/// (the same [`Accumulator`] the simulation loop runs, fed from the history).
 /// Returns `None` for an empty or unstable run (its numbers would mean nothing).
 pub fn metrics(model: &Model, continuous: &StateSpace, sim: &Simulation) -> Option<Metrics> {
-    if sim.steps() == 0 || sim.outcome != crate::simulate::Outcome::Stable {
+    if sim.outcome != Outcome::Stable {
         return None;
     }
-    let n = model.dofs();
-    let factors = actuator_force_factors(model);
-    let (mut disp, mut drift, mut acc, mut force) =
-        (Accumulator::new(n), Accumulator::new(n), Accumulator::new(n), Accumulator::new(factors.len()));
-    let mut zdot = DVector::<f64>::zeros(2 * n);
-    let e = continuous.e.column(0);
+    let mut acc = Accumulator::dynamic(&ResponseModel::new(model, continuous));
     for k in 0..sim.steps() {
-        let z = sim.state(k);
-        let u = sim.input(k);
-        let d = sim.ground[k];
-        disp.add(z[..n].iter().copied());
-        drift.add((0..n).map(|i| z[i] - if i == 0 { 0.0 } else { z[i - 1] }));
-        zdot.gemv(1.0, &continuous.a, &DVectorView::from_slice(z, 2 * n), 0.0);
-        zdot.gemv(1.0, &continuous.b, &DVectorView::from_slice(u, u.len()), 1.0);
-        zdot.axpy(d, &e, 1.0);
-        acc.add(zdot.as_slice()[n..].iter().map(|a| a + d));
-        force.add(u.iter().zip(&factors).map(|(u, b)| u * b));
+        acc.add(&DVector::from_column_slice(sim.state(k)), &DVector::from_column_slice(sim.input(k)), sim.ground[k]);
     }
-    let steps = sim.steps();
-    let (rms_displacement_m, peak_displacement_m) = disp.finish(steps);
-    let (rms_drift_m, peak_drift_m) = drift.finish(steps);
-    let (rms_absolute_acceleration_m_s2, peak_absolute_acceleration_m_s2) = acc.finish(steps);
-    let (rms_control_force_n, peak_control_force_n) = force.finish(steps);
-    let weight = model.mass().trace() * STANDARD_GRAVITY;
-    let ku_percent = rms_control_force_n.iter().map(|f| f / weight * 100.0).collect();
-    Some(Metrics {
-        rms_displacement_m,
-        peak_displacement_m,
-        rms_drift_m,
-        peak_drift_m,
-        rms_absolute_acceleration_m_s2,
-        peak_absolute_acceleration_m_s2,
-        rms_control_force_n,
-        peak_control_force_n,
-        ku_percent,
-    })
+    acc.finish()
 }

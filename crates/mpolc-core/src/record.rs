@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 use crate::STANDARD_GRAVITY;
+use crate::limits::InputError;
 
 /// Why a record could not be read.
 #[derive(Debug, Error)]
@@ -209,16 +210,6 @@ fn parse_at2(path: &Path, reader: impl BufRead) -> Result<(f64, Vec<f64>), Recor
 /// Most control steps one record may be resampled to (10⁸).
 pub const MAX_STEPS: usize = 100_000_000;
 
-/// A record resampled to a control step so short that it would have too many steps.
-#[derive(Debug, Error, Clone, PartialEq)]
-#[error("dt: {dt} s would resample the record to {steps} steps; at most {} are simulated", MAX_STEPS)]
-pub struct TooManySteps {
-    /// Steps it would take.
-    pub steps: usize,
-    /// The control step (s).
-    pub dt: f64,
-}
-
 /// Number of control steps t = k·dt, k = 0, 1, … with t ≤ the last sample time of a record
 /// of `len` samples at `dt_record` (a 1e-9 relative slack keeps the last sample when the
 /// grids meet).
@@ -237,16 +228,13 @@ pub fn resampled_len(len: usize, dt_record: f64, dt: f64) -> usize {
 /// The output has [`resampled_len`] samples.
 ///
 /// # Errors
-/// [`TooManySteps`] if that is more than [`MAX_STEPS`] (a control step absurdly short for
-/// the record), rather than trying to allocate it.
-pub fn resample(acc: &[f64], dt_record: f64, dt: f64, scale: f64) -> Result<Vec<f64>, TooManySteps> {
+/// [`InputError::TooManySteps`] if that is more than [`MAX_STEPS`]
+/// ([`crate::limits::resampled_steps`]).
+pub fn resample(acc: &[f64], dt_record: f64, dt: f64, scale: f64) -> Result<Vec<f64>, InputError> {
     if acc.is_empty() {
         return Ok(Vec::new());
     }
-    let steps = resampled_len(acc.len(), dt_record, dt);
-    if steps > MAX_STEPS {
-        return Err(TooManySteps { steps, dt });
-    }
+    let steps = crate::limits::resampled_steps(acc.len(), dt_record, dt)?;
     let ratio = dt / dt_record;
     Ok((0..steps)
         .map(|k| {
@@ -261,4 +249,56 @@ pub fn resample(acc: &[f64], dt_record: f64, dt: f64, scale: f64) -> Result<Vec<
             scale * (acc[i] + frac * (next - acc[i]))
         })
         .collect())
+}
+
+/// Whether `name` matches `pattern`, where `*` stands for any run of characters (also
+/// none) and `?` for any one character; everything else matches itself.
+pub fn wildcard_match(pattern: &str, name: &str) -> bool {
+    let (p, n): (Vec<char>, Vec<char>) = (pattern.chars().collect(), name.chars().collect());
+    // Greedy matching with one backtrack point (the last `*`): each pass of the loop
+    // advances `i` through the name or moves the backtrack point forward, so it ends after
+    // at most (|name| + 1)·(|pattern| + 1) passes.
+    let (mut i, mut j) = (0, 0);
+    let mut star: Option<(usize, usize)> = None;
+    while i < n.len() {
+        if j < p.len() && (p[j] == '?' || (p[j] != '*' && p[j] == n[i])) {
+            i += 1;
+            j += 1;
+        } else if j < p.len() && p[j] == '*' {
+            star = Some((j, i));
+            j += 1;
+        } else if let Some((sj, si)) = star {
+            star = Some((sj, si + 1));
+            i = si + 1;
+            j = sj + 1;
+        } else {
+            return false;
+        }
+    }
+    p[j..].iter().all(|&c| c == '*')
+}
+
+/// The files matching `pattern` (a path whose last component may hold `*` and `?`, e.g.
+/// `records/*.AT2`; the folders before it are literal), relative to `base`, sorted by path.
+///
+/// # Errors
+/// The I/O error of listing the folder.
+pub fn glob(base: &Path, pattern: &str) -> std::io::Result<Vec<PathBuf>> {
+    let full = base.join(pattern);
+    let dir = full.parent().map_or_else(|| base.to_owned(), Path::to_owned);
+    let name_pattern = full.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)?
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| p.is_file())
+        .filter(|p| p.file_name().is_some_and(|n| wildcard_match(&name_pattern, &n.to_string_lossy())))
+        .collect();
+    files.sort();
+    Ok(files)
+}
+
+/// Reads every file of `paths` in parallel ([`read_record`]), results in the same order.
+pub fn read_records(paths: &[PathBuf]) -> Vec<Result<Record, RecordError>> {
+    use rayon::prelude::*;
+    paths.par_iter().map(|p| read_record(p)).collect()
 }

@@ -1,9 +1,18 @@
 //! Time-history simulation of the discrete plant, Eq. (5): z_{k+1} = A z_k + B u_k + E d_k.
+//!
+//! [`run`] is the one loop behind `mpolc run`, `mpolc sweep` and Python's `simulate`: the
+//! controller's step, the plant update and the metrics ([`Accumulator`]) in one pass, the
+//! history only when asked for, and no allocation per step. The structures people study
+//! most — n ≤ [`MAX_FIXED_DOFS`] floors with up to [`MAX_FIXED_ACTUATORS`] actuators — run
+//! it monomorphised on fixed-size (stack) matrices, any other size on dynamic ones; the
+//! arithmetic is the same, so so are the results.
 
-use nalgebra::{DVector, DVectorView};
+use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OMatrix, OVector, U1};
+use thiserror::Error;
 
-use crate::controller::Controller;
+use crate::controller::{Controller, ControllerStorage};
 use crate::discretize::Discrete;
+use crate::metrics::{Accumulator, AccumulatorStorage, Metrics, ResponseModel};
 
 /// How a simulation ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -74,6 +83,7 @@ impl ActuatorDelay {
 
     /// Takes the force just computed and returns the force to apply now (the one computed
     /// `steps` steps ago), into `applied`.
+    #[inline]
     fn pass(&mut self, computed: &[f64], applied: &mut [f64]) {
         if self.ring.is_empty() {
             applied.copy_from_slice(computed);
@@ -86,11 +96,272 @@ impl ActuatorDelay {
     }
 }
 
-/// Runs Eq. (5) from z₀ = 0 over the ground accelerations `ground` (m/s², one per control
-/// step), asking `controller` (if any) for u_k at every step k given z_k and d_k.
+/// Largest number of floors run on fixed-size matrices.
+pub const MAX_FIXED_DOFS: usize = 10;
+/// Largest number of actuators run on fixed-size matrices.
+pub const MAX_FIXED_ACTUATORS: usize = 3;
+
+/// Why a run was refused.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum SimulateError {
+    /// The controller was designed for another number of states or actuators.
+    #[error(
+        "controller: designed for {controller_states} states and {controller_actuators} actuators, \
+         the model has {states} and {actuators}"
+    )]
+    Sizes {
+        /// 2n of the controller.
+        controller_states: usize,
+        /// n_c of the controller.
+        controller_actuators: usize,
+        /// 2n of the plant.
+        states: usize,
+        /// n_c of the plant.
+        actuators: usize,
+    },
+}
+
+/// How to run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunOptions {
+    /// The run stops as unstable at the first step whose state is non-finite or has an
+    /// entry larger in magnitude than this (m or m/s).
+    pub bound: f64,
+    /// The delay (steps) after which the computed forces reach the plant, when it differs
+    /// from the controller's design delay ([`ActuatorDelay`]); `None`: the design delay.
+    pub actual_delay: Option<usize>,
+    /// Keep the time histories ([`Run::history`]).
+    pub keep_history: bool,
+}
+
+/// The result of [`run`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    /// Stable, or where it diverged.
+    pub outcome: Outcome,
+    /// Steps simulated (all of the record when stable).
+    pub steps: usize,
+    /// Largest |z_k| entry over the simulated steps (m or m/s).
+    pub peak_state: f64,
+    /// Metrics of a stable, non-empty run.
+    pub metrics: Option<Metrics>,
+    /// The histories, when asked for.
+    pub history: Option<Simulation>,
+}
+
+/// Whether `controller` was designed for the states and actuators of `plant`.
 ///
-/// The run stops as unstable at the first step whose state is non-finite or has an entry
-/// larger in magnitude than `bound` (m or m/s).
+/// # Errors
+/// [`SimulateError::Sizes`] if not.
+pub fn check_fits(plant: &Discrete, controller: &Controller) -> Result<(), SimulateError> {
+    let (states, actuators) = plant.b.shape();
+    if (controller.states(), controller.actuators()) != (states, actuators) {
+        return Err(SimulateError::Sizes {
+            controller_states: controller.states(),
+            controller_actuators: controller.actuators(),
+            states,
+            actuators,
+        });
+    }
+    Ok(())
+}
+
+/// Runs Eq. (5) from z₀ = 0 over the ground accelerations `ground` (m/s², one per control
+/// step) with u_k from a fresh copy of `controller` (reset; `None`: uncontrolled) and the
+/// metrics of `responses` (the structure simulated) accumulated in the loop.
+///
+/// # Errors
+/// [`SimulateError::Sizes`] if the controller does not fit the plant.
+pub fn run(
+    plant: &Discrete,
+    responses: &ResponseModel,
+    ground: &[f64],
+    controller: Option<&Controller>,
+    options: &RunOptions,
+) -> Result<Run, SimulateError> {
+    let (states, actuators) = plant.b.shape();
+    assert_eq!((2 * responses.dofs(), responses.actuators()), (states, actuators), "plant and response model");
+    if let Some(c) = controller {
+        check_fits(plant, c)?;
+    }
+    macro_rules! fixed {
+        ($(($n:literal, $c:literal)),* $(,)?) => {
+            match (states / 2, actuators) {
+                $(($n, $c) => {
+                    let mut fixed = controller.map(|c| c.fixed::<{ 2 * $n }, $c>().expect("sizes checked"));
+                    let mut acc = Accumulator::new(responses, Const::<$n>, Const::<{ 2 * $n }>, Const::<$c>);
+                    return Ok(sized(plant, ground, fixed.as_mut(), &mut acc, options));
+                })*
+                _ => {}
+            }
+        };
+    }
+    fixed!(
+        (1, 1),
+        (2, 1),
+        (3, 1),
+        (4, 1),
+        (5, 1),
+        (6, 1),
+        (7, 1),
+        (8, 1),
+        (9, 1),
+        (10, 1),
+        (1, 2),
+        (2, 2),
+        (3, 2),
+        (4, 2),
+        (5, 2),
+        (6, 2),
+        (7, 2),
+        (8, 2),
+        (9, 2),
+        (10, 2),
+        (1, 3),
+        (2, 3),
+        (3, 3),
+        (4, 3),
+        (5, 3),
+        (6, 3),
+        (7, 3),
+        (8, 3),
+        (9, 3),
+        (10, 3),
+    );
+    let mut dynamic = controller.cloned();
+    if let Some(c) = dynamic.as_mut() {
+        c.reset();
+    }
+    let mut acc = Accumulator::dynamic(responses);
+    Ok(sized(plant, ground, dynamic.as_mut(), &mut acc, options))
+}
+
+/// [`run`] in the sizes of `acc` and `controller`.
+fn sized<N: Dim, S: Dim, C: Dim>(
+    plant: &Discrete,
+    ground: &[f64],
+    controller: Option<&mut Controller<S, C>>,
+    acc: &mut Accumulator<N, S, C>,
+    options: &RunOptions,
+) -> Run
+where
+    DefaultAllocator: ControllerStorage<S, C> + AccumulatorStorage<N, S, C>,
+{
+    let (s, c) = (S::from_usize(plant.b.nrows()), C::from_usize(plant.b.ncols()));
+    let sized_plant = SizedPlant::new(plant, s, c);
+    let mut actuator = options.actual_delay.map(|a| ActuatorDelay::new(a, c.value()));
+    let mut history = options.keep_history.then(|| Simulation::with_capacity(plant, ground.len()));
+    let (outcome, steps, peak_state) =
+        kernel(&sized_plant, ground, controller, actuator.as_mut(), options.bound, Some(acc), history.as_mut());
+    if let Some(h) = history.as_mut() {
+        h.outcome = outcome;
+        h.ground = ground[..steps].to_vec();
+    }
+    let metrics = if outcome == Outcome::Stable { acc.finish() } else { None };
+    Run { outcome, steps, peak_state, metrics, history }
+}
+
+/// A, B, E of the plant in the loop's sizes.
+struct SizedPlant<S: Dim, C: Dim>
+where
+    DefaultAllocator: ControllerStorage<S, C>,
+{
+    a: OMatrix<f64, S, S>,
+    b: OMatrix<f64, S, C>,
+    e: OVector<f64, S>,
+}
+
+impl<S: Dim, C: Dim> SizedPlant<S, C>
+where
+    DefaultAllocator: ControllerStorage<S, C>,
+{
+    fn new(plant: &Discrete, s: S, c: C) -> Self {
+        Self {
+            a: OMatrix::from_iterator_generic(s, s, plant.a.iter().copied()),
+            b: OMatrix::from_iterator_generic(s, c, plant.b.iter().copied()),
+            e: OVector::from_iterator_generic(s, U1, plant.e.iter().copied()),
+        }
+    }
+}
+
+/// The loop: at every step k the controller's u_k (through the actuator delay, if any),
+/// the metrics and history of (z_k, u_k, d_k), then z_{k+1} of Eq. (5) and the bound check.
+/// Returns the outcome, the steps simulated and the largest |z_k| entry.
+fn kernel<N: Dim, S: Dim, C: Dim>(
+    plant: &SizedPlant<S, C>,
+    ground: &[f64],
+    mut controller: Option<&mut Controller<S, C>>,
+    mut actuator: Option<&mut ActuatorDelay>,
+    bound: f64,
+    mut acc: Option<&mut Accumulator<N, S, C>>,
+    mut history: Option<&mut Simulation>,
+) -> (Outcome, usize, f64)
+where
+    DefaultAllocator: ControllerStorage<S, C> + AccumulatorStorage<N, S, C>,
+{
+    let (s, c) = plant.b.shape_generic();
+    let mut z = OVector::<f64, S>::zeros_generic(s, U1);
+    let mut next = OVector::<f64, S>::zeros_generic(s, U1);
+    let mut u = OVector::<f64, C>::zeros_generic(c, U1);
+    // A state entry is out of bounds unless |x| ≤ limit (false for NaN and ±∞ too).
+    let limit = bound.min(f64::MAX);
+    let (mut peak, mut current) = (0.0f64, 0.0f64);
+    for (k, &d) in ground.iter().enumerate() {
+        match (controller.as_deref_mut(), actuator.as_deref_mut()) {
+            (Some(ctrl), None) => u.copy_from_slice(ctrl.step(z.as_slice(), d)),
+            (Some(ctrl), Some(line)) => {
+                ctrl.step(z.as_slice(), d);
+                line.pass(ctrl.computed(), u.as_mut_slice());
+            }
+            (None, _) => {}
+        }
+        peak = peak.max(current);
+        if let Some(acc) = acc.as_deref_mut() {
+            acc.add(&z, &u, d);
+        }
+        if let Some(h) = history.as_deref_mut() {
+            h.z.extend_from_slice(z.as_slice());
+            h.u.extend_from_slice(u.as_slice());
+        }
+        next.gemv(1.0, &plant.a, &z, 0.0);
+        next.gemv(1.0, &plant.b, &u, 1.0);
+        next.axpy(d, &plant.e, 1.0);
+        std::mem::swap(&mut z, &mut next);
+        let mut inside = true;
+        current = 0.0;
+        for &x in z.iter() {
+            let magnitude = x.abs();
+            inside &= magnitude <= limit;
+            current = current.max(magnitude);
+        }
+        if !inside {
+            return (Outcome::Unstable { step: k + 1 }, k + 1, peak);
+        }
+    }
+    (Outcome::Stable, ground.len(), peak)
+}
+
+impl Simulation {
+    /// Empty histories for up to `steps` steps of `plant`, allocated once.
+    fn with_capacity(plant: &Discrete, steps: usize) -> Self {
+        let (states, actuators) = plant.b.shape();
+        Self {
+            dt: plant.dt,
+            states,
+            actuators,
+            z: Vec::with_capacity(steps * states),
+            u: Vec::with_capacity(steps * actuators),
+            ground: Vec::new(),
+            outcome: Outcome::Stable,
+        }
+    }
+}
+
+/// Runs Eq. (5) from z₀ = 0 over `ground` (m/s² per control step) with u_k from
+/// `controller` as it stands (not reset: it continues from its current state, and is left
+/// where the run ends), keeping the histories; no metrics. The run stops as unstable at
+/// the first step whose state is non-finite or has an entry larger in magnitude than
+/// `bound` (m or m/s). Runs on dynamic matrices; [`run`] is the fast path.
 pub fn simulate(plant: &Discrete, ground: &[f64], controller: Option<&mut Controller>, bound: f64) -> Simulation {
     simulate_with_delay(plant, ground, controller, None, bound)
 }
@@ -100,40 +371,17 @@ pub fn simulate(plant: &Discrete, ground: &[f64], controller: Option<&mut Contro
 pub fn simulate_with_delay(
     plant: &Discrete,
     ground: &[f64],
-    mut controller: Option<&mut Controller>,
+    controller: Option<&mut Controller>,
     mut actuator: Option<ActuatorDelay>,
     bound: f64,
 ) -> Simulation {
     let (states, actuators) = plant.b.shape();
-    let mut delayed = vec![0.0; actuators];
-    let mut z = DVector::<f64>::zeros(states);
-    let mut next = DVector::<f64>::zeros(states);
-    let mut zs = Vec::with_capacity(ground.len() * states);
-    let mut us = Vec::with_capacity(ground.len() * actuators);
-    let zero_force = vec![0.0; actuators];
-    let e = plant.e.column(0);
-    let mut outcome = Outcome::Stable;
-    for (k, &d) in ground.iter().enumerate() {
-        let u = match (controller.as_deref_mut(), actuator.as_mut()) {
-            (Some(c), None) => c.step(z.as_slice(), d),
-            (Some(c), Some(line)) => {
-                c.step(z.as_slice(), d);
-                line.pass(c.computed(), &mut delayed);
-                &delayed
-            }
-            (None, _) => &zero_force,
-        };
-        zs.extend_from_slice(z.as_slice());
-        us.extend_from_slice(u);
-        next.gemv(1.0, &plant.a, &z, 0.0);
-        next.gemv(1.0, &plant.b, &DVectorView::from_slice(u, actuators), 1.0);
-        next.axpy(d, &e, 1.0);
-        std::mem::swap(&mut z, &mut next);
-        if z.iter().any(|x| !x.is_finite() || x.abs() > bound) {
-            outcome = Outcome::Unstable { step: k + 1 };
-            break;
-        }
-    }
-    let simulated = zs.len() / states;
-    Simulation { dt: plant.dt, states, actuators, z: zs, u: us, ground: ground[..simulated].to_vec(), outcome }
+    let sized_plant = SizedPlant::new(plant, Dyn(states), Dyn(actuators));
+    let mut history = Simulation::with_capacity(plant, ground.len());
+    let no_metrics: Option<&mut Accumulator<Dyn, Dyn, Dyn>> = None;
+    let (outcome, steps, _) =
+        kernel(&sized_plant, ground, controller, actuator.as_mut(), bound, no_metrics, Some(&mut history));
+    history.outcome = outcome;
+    history.ground = ground[..steps].to_vec();
+    history
 }

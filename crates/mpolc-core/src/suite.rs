@@ -3,16 +3,16 @@
 
 use thiserror::Error;
 
-use crate::config::{PlantVariant, Study};
+use crate::config::{PlantVariant, SkippedRecord, Study};
 use crate::controller::{Algorithm, Compensation, Controller, ControllerError, Gains, Law};
 use crate::discretize::{Discrete, DiscretizeError, discretize};
 use crate::gains::{GainError, MolcGains, OlcGains, molc_gains, olc_gains};
 use crate::linalg::spectral_radius;
-use crate::metrics::{Metrics, kd_percent, metrics};
-use crate::model::{Model, StateSpace};
+use crate::metrics::{Metrics, ResponseModel, kd_percent};
+use crate::model::StateSpace;
 use crate::predictor::Predictor;
 use crate::record::resample;
-use crate::simulate::{ActuatorDelay, Outcome, Simulation, simulate, simulate_with_delay};
+use crate::simulate::{self, Outcome, Run, RunOptions, SimulateError, Simulation};
 
 /// A controlled run counts as diverged once a state exceeds this multiple of the largest
 /// |state| of the uncontrolled run of the same record.
@@ -30,9 +30,12 @@ pub enum SuiteError {
     /// A controller could not be built.
     #[error(transparent)]
     Controller(#[from] ControllerError),
-    /// A record would be resampled to too many steps.
+    /// An input out of its limits (a record resampled to too many steps).
     #[error(transparent)]
-    Resample(#[from] crate::record::TooManySteps),
+    Input(#[from] crate::limits::Invalid),
+    /// A controller does not fit the plant it is run on.
+    #[error(transparent)]
+    Simulate(#[from] SimulateError),
 }
 
 /// Discrete plant and gains of a study, computed once.
@@ -143,6 +146,9 @@ pub struct RunResult {
     pub rms_control_force_n: Option<Vec<f64>>,
     /// Every floor's peaks and RMS.
     pub metrics: Option<Metrics>,
+    /// Steps simulated (all of the record when stable).
+    #[serde(skip)]
+    pub steps: usize,
     /// Time histories, kept on request.
     #[serde(skip)]
     pub simulation: Option<Simulation>,
@@ -155,6 +161,9 @@ pub struct Report {
     pub model: ModelSummary,
     /// Runs: per record the uncontrolled run first, then the laws in config order.
     pub results: Vec<RunResult>,
+    /// Record files skipped as unreadable (`--keep-going`); absent from JSON when none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub skipped_records: Vec<SkippedRecord>,
 }
 
 /// The laws a study asks for, in output order: per algorithm and delay, the ideal law for
@@ -165,18 +174,30 @@ pub fn laws(study: &Study) -> Vec<Law> {
 
 /// [`laws`] for other delays than the study's.
 pub fn laws_with_delays(study: &Study, delays: &[usize]) -> Vec<Law> {
+    let algorithms: Vec<Algorithm> = study.algorithms.iter().map(|(a, _)| *a).collect();
+    law_grid(&algorithms, delays, &study.compensation, &study.predictors)
+}
+
+/// Every law of algorithms × delays × compensations (× predictors for predictive
+/// compensation), in that order; L = 0 gives the ideal law once.
+pub fn law_grid(
+    algorithms: &[Algorithm],
+    delays: &[usize],
+    compensation: &[Compensation],
+    predictors: &[Predictor],
+) -> Vec<Law> {
     let mut out = Vec::new();
-    for (algorithm, _) in &study.algorithms {
+    for &algorithm in algorithms {
         for &delay_steps in delays {
-            let law = |compensation, predictor| Law { algorithm: *algorithm, delay_steps, compensation, predictor };
+            let law = |compensation, predictor| Law { algorithm, delay_steps, compensation, predictor };
             if delay_steps == 0 {
                 out.push(law(Compensation::None, Predictor::Trapezoid));
                 continue;
             }
-            for &c in &study.compensation {
+            for &c in compensation {
                 match c {
                     Compensation::None => out.push(law(c, Predictor::Trapezoid)),
-                    Compensation::Predictive => out.extend(study.predictors.iter().map(|&p| law(c, p))),
+                    Compensation::Predictive => out.extend(predictors.iter().map(|&p| law(c, p))),
                 }
             }
         }
@@ -186,20 +207,14 @@ pub fn laws_with_delays(study: &Study, delays: &[usize]) -> Vec<Law> {
 
 /// What the runs of one record on one true plant share, and how a finished simulation
 /// becomes a [`RunResult`]: stable means bounded and a closed-loop spectral radius below 1,
-/// and only a stable run has metrics (of `model`, the true plant).
+/// and only a stable run has metrics (of the true plant, accumulated in the run).
 pub struct RunContext<'a> {
-    /// The true plant.
-    pub model: &'a Model,
-    /// Its continuous matrices.
-    pub continuous: &'a StateSpace,
     /// Record name.
     pub record: &'a str,
     /// True K / design K.
     pub stiffness_scale: f64,
     /// True C / design C.
     pub damping_scale: f64,
-    /// Keep the time histories in the result.
-    pub keep: bool,
 }
 
 impl RunContext<'_> {
@@ -211,15 +226,15 @@ impl RunContext<'_> {
         law: Option<Law>,
         actual_delay_steps: usize,
         spectral_radius: f64,
-        sim: Simulation,
+        run: Run,
         rms_uncontrolled: f64,
     ) -> RunResult {
-        let unstable_step = match sim.outcome {
+        let unstable_step = match run.outcome {
             Outcome::Stable => None,
             Outcome::Unstable { step } => Some(step),
         };
         let stable = unstable_step.is_none() && spectral_radius < 1.0;
-        let metrics = if stable { metrics(self.model, self.continuous, &sim) } else { None };
+        let metrics = run.metrics.filter(|_| stable);
         RunResult {
             record: self.record.to_owned(),
             algorithm: law.map_or("none", |l| l.algorithm.as_str()),
@@ -241,16 +256,16 @@ impl RunContext<'_> {
             peak_top_displacement_m: metrics.as_ref().map(Metrics::peak_top_displacement_m),
             rms_control_force_n: metrics.as_ref().map(|m| m.rms_control_force_n.clone()),
             metrics,
-            simulation: self.keep.then_some(sim),
+            steps: run.steps,
+            simulation: run.history,
         }
     }
 }
 
 /// A true plant of the study, discretised.
-struct TruePlant<'a> {
+struct TruePlant {
     variant: PlantVariant,
-    model: &'a Model,
-    continuous: StateSpace,
+    responses: ResponseModel,
     discrete: Discrete,
 }
 
@@ -268,12 +283,12 @@ pub fn run(study: &Study, keep_histories: bool) -> Result<Report, SuiteError> {
     let design = Design::new(study)?;
     let modes = study.model.modes();
     let laws = laws(study);
-    let mut controllers = laws.iter().map(|&l| design.controller(l)).collect::<Result<Vec<_>, _>>()?;
+    let controllers = laws.iter().map(|&l| design.controller(l)).collect::<Result<Vec<_>, _>>()?;
     let mut plants = Vec::new();
     for (variant, model) in &study.plants {
         let continuous = model.state_space();
         let discrete = discretize(&continuous, study.dt)?;
-        plants.push(TruePlant { variant: *variant, model, continuous, discrete });
+        plants.push(TruePlant { variant: *variant, responses: ResponseModel::new(model, &continuous), discrete });
     }
     // ρ of every (plant, law) loop; `None` where the true delay would be negative.
     let radii: Vec<Vec<Option<f64>>> = plants
@@ -291,29 +306,26 @@ pub fn run(study: &Study, keep_histories: bool) -> Result<Report, SuiteError> {
         .collect();
     let mut results = Vec::new();
     for rec in &study.records {
-        let ground = resample(&rec.record.acceleration, rec.record.dt, study.dt, rec.scale)?;
+        let ground =
+            resample(&rec.record.acceleration, rec.record.dt, study.dt, rec.scale).map_err(|e| e.at("control.dt"))?;
         for (plant, radii) in plants.iter().zip(&radii) {
             let ctx = RunContext {
-                model: plant.model,
-                continuous: &plant.continuous,
                 record: &rec.name,
                 stiffness_scale: plant.variant.stiffness_scale,
                 damping_scale: plant.variant.damping_scale,
-                keep: keep_histories,
             };
-            let free = simulate(&plant.discrete, &ground, None, f64::INFINITY);
-            let rms_free =
-                metrics(plant.model, &plant.continuous, &free).map_or(f64::NAN, |m| m.rms_top_displacement_m());
-            let bound = DIVERGENCE_FACTOR * free.z.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history: keep_histories };
+            let free = simulate::run(&plant.discrete, &plant.responses, &ground, None, &options)?;
+            let rms_free = free.metrics.as_ref().map_or(f64::NAN, Metrics::rms_top_displacement_m);
+            let bound = DIVERGENCE_FACTOR * free.peak_state;
             let plant_radius = spectral_radius(&plant.discrete.a);
             results.push(ctx.result(None, 0, plant_radius, free, rms_free));
-            for ((law, controller), rho) in laws.iter().zip(&mut controllers).zip(radii) {
+            for ((law, controller), rho) in laws.iter().zip(&controllers).zip(radii) {
                 let (Some(rho), Some(actual)) = (*rho, actual_delay(law, &plant.variant)) else { continue };
-                controller.reset();
-                let actuator =
-                    (plant.variant.delay_offset != 0).then(|| ActuatorDelay::new(actual, controller.actuators()));
-                let sim = simulate_with_delay(&plant.discrete, &ground, Some(controller), actuator, bound);
-                results.push(ctx.result(Some(*law), actual, rho, sim, rms_free));
+                let actual_delay = (plant.variant.delay_offset != 0).then_some(actual);
+                let options = RunOptions { bound, actual_delay, ..options };
+                let run = simulate::run(&plant.discrete, &plant.responses, &ground, Some(controller), &options)?;
+                results.push(ctx.result(Some(*law), actual, rho, run, rms_free));
             }
         }
     }
@@ -323,5 +335,6 @@ pub fn run(study: &Study, keep_histories: bool) -> Result<Report, SuiteError> {
             damping_ratios: modes.iter().map(|m| m.damping_ratio).collect(),
         },
         results,
+        skipped_records: study.skipped_records.clone(),
     })
 }

@@ -1,6 +1,8 @@
 //! Parameter sweeps: records × algorithms × delays × compensations × control-weight factors,
 //! run in parallel (rayon). Each control weight R is multiplied by the factor and the gains
-//! are recomputed; the uncontrolled run of each record is shared.
+//! are recomputed; the uncontrolled run of each record is shared. [`run_grid`] runs such a
+//! grid without a study file and [`run_controllers`] a list of ready controllers (Python's
+//! `simulate_many`); `mpolc sweep` is [`run_sweep`].
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
@@ -8,14 +10,15 @@ use std::time::Instant;
 use rayon::prelude::*;
 use thiserror::Error;
 
-use crate::config::{Study, Sweep, Weights};
-use crate::controller::Law;
-use crate::discretize::discretize;
+use crate::config::{SkippedRecord, Study, Sweep, Weights};
+use crate::controller::{Algorithm, Controller, Law};
+use crate::discretize::{Discrete, discretize};
 use crate::linalg::spectral_radius;
-use crate::metrics::{Metrics, kd_percent, metrics};
+use crate::metrics::{Metrics, ResponseModel, kd_percent};
+use crate::model::Model;
 use crate::predictor::Predictor;
 use crate::record::resample;
-use crate::simulate::{Outcome, simulate};
+use crate::simulate::{self, Outcome, Run, RunOptions};
 use crate::suite::{DIVERGENCE_FACTOR, Design, SuiteError, laws_with_delays};
 
 /// Why a sweep stopped.
@@ -50,7 +53,8 @@ pub struct SweepRow {
     pub compensation: &'static str,
     /// Predictor, if any.
     pub predictor: Option<&'static str>,
-    /// R = factor × the configured control weight.
+    /// R = factor × the configured control weight; NaN for a run of a given controller
+    /// ([`run_controllers`]).
     pub control_weight_factor: f64,
     /// Closed-loop spectral radius.
     pub spectral_radius: f64,
@@ -75,12 +79,68 @@ pub struct SweepReport {
     pub seconds: f64,
     /// Worker threads used.
     pub threads: usize,
+    /// Record files skipped as unreadable (`--keep-going`); absent from JSON when none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub skipped_records: Vec<SkippedRecord>,
 }
 
 /// Number of controlled runs `run_sweep` will make.
 pub fn planned_runs(study: &Study, sweep: &Sweep) -> u64 {
     let laws = laws_with_delays(study, &sweep.delays);
     (study.records.len() * sweep.control_weight_factors.len() * laws.len()) as u64
+}
+
+/// A grid of laws on one structure: every law × every factor on the control weights.
+#[derive(Debug, Clone)]
+pub struct Grid<'a> {
+    /// The structure (design model and plant).
+    pub model: &'a Model,
+    /// Δt (s).
+    pub dt: f64,
+    /// The algorithms with their weights (R before the factor).
+    pub algorithms: &'a [(Algorithm, Weights)],
+    /// The laws, in output order ([`crate::suite::law_grid`]).
+    pub laws: Vec<Law>,
+    /// Factors multiplying each algorithm's R.
+    pub control_weight_factors: &'a [f64],
+}
+
+impl<'a> Grid<'a> {
+    /// The `[sweep]` grid of `study`.
+    pub fn of_study(study: &'a Study, sweep: &'a Sweep) -> Self {
+        Self {
+            model: &study.model,
+            dt: study.dt,
+            algorithms: &study.algorithms,
+            laws: laws_with_delays(study, &sweep.delays),
+            control_weight_factors: &sweep.control_weight_factors,
+        }
+    }
+}
+
+/// A ground motion at the control step (m/s² per step), with its name in the rows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroundMotion {
+    /// Record name.
+    pub name: String,
+    /// d_k (m/s²).
+    pub acceleration: Vec<f64>,
+}
+
+/// The records of `study` resampled to its Δt, in parallel.
+///
+/// # Errors
+/// [`SuiteError::Input`] if a record would have too many steps.
+pub fn ground_motions(study: &Study) -> Result<Vec<GroundMotion>, SuiteError> {
+    study
+        .records
+        .par_iter()
+        .map(|r| {
+            let acceleration =
+                resample(&r.record.acceleration, r.record.dt, study.dt, r.scale).map_err(|e| e.at("control.dt"))?;
+            Ok(GroundMotion { name: r.name.clone(), acceleration })
+        })
+        .collect()
 }
 
 /// Runs the sweep of `study`. `progress` is called with the number of runs finished so far;
@@ -95,16 +155,98 @@ pub fn run_sweep(
 ) -> Result<SweepReport, SweepError> {
     let start = Instant::now();
     let sweep = study.sweep.as_ref().ok_or(SweepError::NoSweep)?;
-    let laws = laws_with_delays(study, &sweep.delays);
-    let continuous = study.model.state_space();
-    let discrete = discretize(&continuous, study.dt).map_err(SuiteError::from)?;
+    let grounds = ground_motions(study)?;
+    let mut report = run_grid(&Grid::of_study(study, sweep), &grounds, progress, cancel)?;
+    report.seconds = start.elapsed().as_secs_f64();
+    report.skipped_records = study.skipped_records.clone();
+    Ok(report)
+}
+
+/// The uncontrolled run of every record on `plant`: its RMS top-floor displacement (m, for
+/// K_d) and the divergence bound of the controlled runs (m or m/s), and the steps it took.
+fn baselines(
+    plant: &Discrete,
+    responses: &ResponseModel,
+    records: &[GroundMotion],
+) -> Result<(Vec<(f64, f64)>, u64), SuiteError> {
+    let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history: false };
+    let free: Vec<(f64, f64)> = records
+        .par_iter()
+        .map(|g| {
+            let run = simulate::run(plant, responses, &g.acceleration, None, &options)?;
+            let rms = run.metrics.as_ref().map_or(f64::NAN, Metrics::rms_top_displacement_m);
+            Ok((rms, DIVERGENCE_FACTOR * run.peak_state))
+        })
+        .collect::<Result<_, SuiteError>>()?;
+    Ok((free, records.iter().map(|g| g.acceleration.len() as u64).sum()))
+}
+
+/// The row of a finished run: stable means bounded and ρ < 1; only a stable run has numbers.
+fn row(record: &str, law: Law, control_weight_factor: f64, rho: f64, run: Run, rms_free: f64) -> SweepRow {
+    let stable = run.outcome == Outcome::Stable && rho < 1.0;
+    let m: Option<Metrics> = run.metrics.filter(|_| stable);
+    SweepRow {
+        record: record.to_owned(),
+        algorithm: law.algorithm.as_str(),
+        delay_steps: law.delay_steps,
+        compensation: law.compensation.as_str(),
+        predictor: law.effective_predictor().map(Predictor::as_str),
+        control_weight_factor,
+        spectral_radius: rho,
+        stable,
+        kd_percent: m.as_ref().filter(|_| rms_free > 0.0).map(|m| kd_percent(rms_free, m.rms_top_displacement_m())),
+        ku_percent: m.as_ref().map(|m| m.ku_percent.clone()),
+        peak_top_displacement_m: m.as_ref().map(Metrics::peak_top_displacement_m),
+    }
+}
+
+/// Runs `job(0..count)` in parallel, each returning its row and the steps it simulated,
+/// polling `cancel` and reporting progress; rows in job order.
+fn parallel_rows(
+    count: usize,
+    progress: &(dyn Fn(u64) + Sync),
+    cancel: &AtomicBool,
+    job: impl Fn(usize) -> Result<(SweepRow, usize), SweepError> + Sync,
+) -> Result<(Vec<SweepRow>, u64), SweepError> {
+    let done = AtomicU64::new(0);
+    let steps = AtomicU64::new(0);
+    let rows = (0..count)
+        .into_par_iter()
+        .map(|i| {
+            if cancel.load(Ordering::Relaxed) {
+                return Err(SweepError::Interrupted { done: done.load(Ordering::Relaxed), total: count as u64 });
+            }
+            let (row, simulated) = job(i)?;
+            steps.fetch_add(simulated as u64, Ordering::Relaxed);
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+            Ok(row)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((rows, steps.into_inner()))
+}
+
+/// Runs every law and factor of `grid` on every record, in parallel; rows in the order
+/// record, factor, law.
+///
+/// # Errors
+/// [`SweepError`] if a design fails or `cancel` was set.
+pub fn run_grid(
+    grid: &Grid<'_>,
+    records: &[GroundMotion],
+    progress: &(dyn Fn(u64) + Sync),
+    cancel: &AtomicBool,
+) -> Result<SweepReport, SweepError> {
+    let start = Instant::now();
+    let laws = &grid.laws;
+    let continuous = grid.model.state_space();
+    let discrete = discretize(&continuous, grid.dt).map_err(SuiteError::from)?;
     // Gains per factor (each a DARE per algorithm), in parallel.
-    let designs: Vec<Design> = sweep
+    let designs: Vec<Design> = grid
         .control_weight_factors
         .par_iter()
         .map(|&factor| {
             let weights: Vec<_> =
-                study.algorithms.iter().map(|(a, w)| (*a, Weights { q: w.q.clone(), r: &w.r * factor })).collect();
+                grid.algorithms.iter().map(|(a, w)| (*a, Weights { q: w.q.clone(), r: &w.r * factor })).collect();
             Design::with_weights(continuous.clone(), discrete.clone(), &weights)
         })
         .collect::<Result<_, _>>()?;
@@ -113,63 +255,67 @@ pub fn run_sweep(
         .par_iter()
         .map(|d| laws.iter().map(|&l| Ok(spectral_radius(&d.controller(l)?.closed_loop(&d.discrete).0))).collect())
         .collect::<Result<_, SuiteError>>()?;
-    let grounds: Vec<Vec<f64>> = study
-        .records
-        .iter()
-        .map(|r| resample(&r.record.acceleration, r.record.dt, study.dt, r.scale))
-        .collect::<Result<_, _>>()
-        .map_err(SuiteError::from)?;
-    let free: Vec<(f64, f64)> = grounds
-        .iter()
-        .map(|g| {
-            let sim = simulate(&discrete, g, None, f64::INFINITY);
-            let rms = metrics(&study.model, &continuous, &sim).map_or(f64::NAN, |m| m.rms_top_displacement_m());
-            (rms, DIVERGENCE_FACTOR * sim.z.iter().fold(0.0f64, |m, x| m.max(x.abs())))
-        })
-        .collect();
+    let responses = ResponseModel::new(grid.model, &continuous);
+    let (free, free_steps) = baselines(&discrete, &responses, records)?;
     let (n_factors, n_laws) = (designs.len(), laws.len());
-    let jobs: Vec<(usize, usize, usize)> = (0..grounds.len())
-        .flat_map(|r| (0..n_factors).flat_map(move |f| (0..n_laws).map(move |l| (r, f, l))))
-        .collect();
-    let done = AtomicU64::new(0);
-    let steps = AtomicU64::new(grounds.iter().map(|g| g.len() as u64).sum());
-    let rows = jobs
-        .par_iter()
-        .map(|&(r, f, l)| {
-            if cancel.load(Ordering::Relaxed) {
-                return Err(SweepError::Interrupted { done: done.load(Ordering::Relaxed), total: jobs.len() as u64 });
-            }
-            let law: Law = laws[l];
-            let design = &designs[f];
-            let mut controller = design.controller(law)?;
-            let sim = simulate(&design.discrete, &grounds[r], Some(&mut controller), free[r].1);
-            steps.fetch_add(sim.steps() as u64, Ordering::Relaxed);
-            let rho = radii[f][l];
-            let stable = sim.outcome == Outcome::Stable && rho < 1.0;
-            let m: Option<Metrics> = if stable { metrics(&study.model, &design.continuous, &sim) } else { None };
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-            Ok(SweepRow {
-                record: study.records[r].name.clone(),
-                algorithm: law.algorithm.as_str(),
-                delay_steps: law.delay_steps,
-                compensation: law.compensation.as_str(),
-                predictor: law.effective_predictor().map(Predictor::as_str),
-                control_weight_factor: sweep.control_weight_factors[f],
-                spectral_radius: rho,
-                stable,
-                kd_percent: m
-                    .as_ref()
-                    .filter(|_| free[r].0 > 0.0)
-                    .map(|m| kd_percent(free[r].0, m.rms_top_displacement_m())),
-                ku_percent: m.as_ref().map(|m| m.ku_percent.clone()),
-                peak_top_displacement_m: m.as_ref().map(Metrics::peak_top_displacement_m),
-            })
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let (rows, steps) = parallel_rows(records.len() * n_factors * n_laws, progress, cancel, |i| {
+        let (r, f, l) = (i / (n_factors * n_laws), i / n_laws % n_factors, i % n_laws);
+        let design = &designs[f];
+        let controller = design.controller(laws[l])?;
+        let options = RunOptions { bound: free[r].1, actual_delay: None, keep_history: false };
+        let run = simulate::run(&design.discrete, &responses, &records[r].acceleration, Some(&controller), &options)
+            .map_err(SuiteError::from)?;
+        let simulated = run.steps;
+        Ok((row(&records[r].name, laws[l], grid.control_weight_factors[f], radii[f][l], run, free[r].0), simulated))
+    })?;
     Ok(SweepReport {
         rows,
-        simulated_steps: steps.into_inner(),
+        simulated_steps: free_steps + steps,
         seconds: start.elapsed().as_secs_f64(),
         threads: rayon::current_num_threads(),
+        skipped_records: Vec::new(),
+    })
+}
+
+/// Runs each of `controllers` on `model` (the plant, discretised with `dt`, s; a controller
+/// may have been designed for another model of the same size) under every record, in
+/// parallel, as [`simulate::run`] after the shared uncontrolled run; rows in the order
+/// record, controller, with `control_weight_factor` NaN.
+///
+/// # Errors
+/// [`SweepError`] if the plant cannot be discretised, a controller does not fit it, or
+/// `cancel` was set.
+pub fn run_controllers(
+    model: &Model,
+    dt: f64,
+    controllers: &[&Controller],
+    records: &[GroundMotion],
+    progress: &(dyn Fn(u64) + Sync),
+    cancel: &AtomicBool,
+) -> Result<SweepReport, SweepError> {
+    let start = Instant::now();
+    let continuous = model.state_space();
+    let discrete = discretize(&continuous, dt).map_err(SuiteError::from)?;
+    for c in controllers {
+        simulate::check_fits(&discrete, c).map_err(SuiteError::from)?;
+    }
+    let radii: Vec<f64> = controllers.par_iter().map(|c| spectral_radius(&c.closed_loop(&discrete).0)).collect();
+    let responses = ResponseModel::new(model, &continuous);
+    let (free, free_steps) = baselines(&discrete, &responses, records)?;
+    let n = controllers.len();
+    let (rows, steps) = parallel_rows(records.len() * n, progress, cancel, |i| {
+        let (r, c) = (i / n, i % n);
+        let options = RunOptions { bound: free[r].1, actual_delay: None, keep_history: false };
+        let run = simulate::run(&discrete, &responses, &records[r].acceleration, Some(controllers[c]), &options)
+            .map_err(SuiteError::from)?;
+        let simulated = run.steps;
+        Ok((row(&records[r].name, controllers[c].law(), f64::NAN, radii[c], run, free[r].0), simulated))
+    })?;
+    Ok(SweepReport {
+        rows,
+        simulated_steps: free_steps + steps,
+        seconds: start.elapsed().as_secs_f64(),
+        threads: rayon::current_num_threads(),
+        skipped_records: Vec::new(),
     })
 }

@@ -55,10 +55,18 @@ fn bad_inputs_name_the_key() {
         (replaced("dt = 0.01", "dt = 0.01\ncolour = 1"), "control.colour", "unknown field `colour`"),
         (replaced("dt = 0.01 ", "# "), "control", "missing field `dt`"),
         (replaced("dt = 0.01", "dt = \"fast\""), "control.dt", "invalid type"),
-        (replaced("dt = 0.01", "dt = 0.0"), "control.dt", "must be a positive number of seconds"),
-        (replaced("dt = 0.01", "dt = -1.0"), "control.dt", "must be a positive number of seconds"),
-        (replaced("delays = [0, 10, 20, 30]", "delays = [0, -3]"), "control.delays[1]", "≥ 0, got -3"),
-        (replaced("delays = [0, 10, 20, 30]", "delays = [0, 1000000]"), "control.delays[1]", "not shorter than record"),
+        (replaced("dt = 0.01", "dt = 0.0"), "control.dt", "must be a positive finite number of seconds"),
+        (replaced("dt = 0.01", "dt = -1.0"), "control.dt", "must be a positive finite number of seconds"),
+        (
+            replaced("delays = [0, 10, 20, 30]", "delays = [0, -3]"),
+            "control.delays[1]",
+            "must be a whole number of steps from 0 to 1000, got -3",
+        ),
+        (
+            replaced("delays = [0, 10, 20, 30]", "delays = [0, 1000]").replace("dt = 0.01 ", "dt = 1.0 "),
+            "control.delays[1]",
+            "not shorter than record",
+        ),
         (replaced("delays = [0, 10, 20, 30]", "delays = [10, 10]"), "control.delays[1]", "listed twice"),
         (
             replaced("algorithms = [\"olc\", \"molc\"]", "algorithms = [\"lqr\"]"),
@@ -188,4 +196,85 @@ fn per_algorithm_control_weight_override() {
     let r = |i: usize| study.algorithms[i].1.r[(0, 0)];
     assert_eq!(r(0), 132.0 * 1488400.0);
     assert_eq!(r(1), 1488400.0);
+}
+
+/// The limits of `mpolc_core::limits` reach study files with the message Python gives for
+/// the same value (tests/python/test_limits.py asserts the Python side of each pair).
+#[test]
+fn limits_are_the_shared_ones() {
+    use mpolc_core::limits::{self, InputError, MAX_DELAY_STEPS};
+    let cases = [
+        (replaced("delays = [0, 10, 20, 30]", "delays = [0, 1001]"), "control.delays[1]", limits::delay(1001)),
+        (replaced("dt = 0.01", "dt = -0.5"), "control.dt", limits::time_step(-0.5).map(|_| 0)),
+    ];
+    for (text, key, expected) in cases {
+        let expected = expected.expect_err("out of the limits").to_string();
+        assert!(error(&text).ends_with(&format!(": {key}: {expected}")), "{} vs {expected}", error(&text));
+    }
+    assert_eq!(
+        limits::delay(MAX_DELAY_STEPS as i64 + 1).unwrap_err().at("delay_steps").to_string(),
+        "delay_steps: must be a whole number of steps from 0 to 1000, got 1001"
+    );
+    assert_eq!(limits::delay(MAX_DELAY_STEPS as i64), Ok(MAX_DELAY_STEPS));
+    let sweep = base()
+        + "\n[sweep]\ncontrol-weight-factor = { from = 1.0, to = 1.0, count = 1 }\ndelays = { from = 0, to = 1001 }\n";
+    assert!(error(&sweep).contains("sweep.delays.to: must be a whole number of steps from 0 to 1000, got 1001"));
+    let too_many = limits::resampled_steps(2, 10.0, 1e-300).unwrap_err();
+    assert!(matches!(too_many, InputError::TooManySteps { samples: 2, .. }), "{too_many:?}");
+    assert!(too_many.to_string().ends_with("at most 100000000 are simulated"), "{too_many}");
+    assert_eq!(limits::samples(&[]).unwrap_err().to_string(), "no acceleration samples");
+    assert_eq!(limits::samples(&[0.0, f64::NAN]).unwrap_err().to_string(), "entry 1 is not finite (NaN)");
+    assert_eq!(limits::finite(f64::INFINITY).unwrap_err().to_string(), "must be a finite number, got inf");
+}
+
+/// `[[record]] glob`: matching files in sorted order, named by their stems, relative to the
+/// study file; an unreadable one refuses the study naming it, or is skipped and listed with
+/// `keep_going`.
+#[test]
+fn record_globs() {
+    use mpolc_core::config::LoadOptions;
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("recs")).unwrap();
+    let data = configs().join("../data/earthquakes");
+    for name in ["kobe_1995_nishi_akashi_000.txt", "elcentro_1940_rsn6_180.txt"] {
+        std::fs::copy(data.join(name), dir.path().join("recs").join(name)).unwrap();
+    }
+    std::fs::write(dir.path().join("recs/zz_broken.txt"), "# dt_s: 0.01\n1.0\nabc\n").unwrap();
+    std::fs::write(dir.path().join("recs/notes.md"), "not a record").unwrap();
+    let text = replaced(
+        "path = \"../data/earthquakes/elcentro_1940_rsn6_180.txt\"\nscale = 1.0",
+        "glob = \"recs/*.txt\"\nscale = 0.5",
+    );
+    let study_path = dir.path().join("study.toml");
+    std::fs::write(&study_path, &text).unwrap();
+    let err = Study::load(&study_path).unwrap_err().to_string();
+    assert!(err.contains("record[0].glob: ") && err.contains("zz_broken.txt: line 3"), "{err}");
+    let study = Study::load_with(&study_path, &LoadOptions { keep_going: true, records: None }).unwrap();
+    let names: Vec<&str> = study.records.iter().map(|r| r.name.as_str()).collect();
+    assert_eq!(names, ["elcentro_1940_rsn6_180", "kobe_1995_nishi_akashi_000"]);
+    assert!(study.records.iter().all(|r| r.scale == 0.5));
+    assert_eq!(study.skipped_records.len(), 1);
+    assert!(study.skipped_records[0].path.ends_with("recs/zz_broken.txt"));
+    assert!(study.skipped_records[0].reason.contains("expected one acceleration value"));
+    assert_eq!(study.record_files, 3);
+    // One part of the study: only the second file is read; none at all is allowed.
+    let part = Study::load_with(&study_path, &LoadOptions { keep_going: false, records: Some(1..2) }).unwrap();
+    assert_eq!(part.records.len(), 1);
+    assert_eq!(part.records[0].name, "kobe_1995_nishi_akashi_000");
+    let none = Study::load_with(&study_path, &LoadOptions { keep_going: false, records: Some(0..0) }).unwrap();
+    assert!(none.records.is_empty() && none.record_files == 3);
+    for (edit, key, message) in [
+        ("glob = \"recs/*.AT2\"", "record[0].glob", "no file matches"),
+        ("glob = \"none/*.txt\"", "record[0].glob", "none"),
+        ("glob = \"recs/*.txt\"\nname = \"x\"", "record[0].name", "not with `glob`"),
+        (
+            "path = \"recs/kobe_1995_nishi_akashi_000.txt\"\nglob = \"recs/*.txt\"",
+            "record[0]",
+            "one of `path` or `glob`",
+        ),
+    ] {
+        let t = text.replace("glob = \"recs/*.txt\"", edit);
+        let e = Study::from_toml(&t, &study_path).unwrap_err().to_string();
+        assert!(e.contains(&format!("{key}: ")) && e.contains(message), "{edit}: {e}");
+    }
 }

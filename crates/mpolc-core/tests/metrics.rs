@@ -50,6 +50,14 @@ fn responses_match_hand_computation() {
         let want = rms(a0[floor], a1[floor]);
         assert!((m.rms_absolute_acceleration_m_s2[floor] - want).abs() < 1e-12 * want, "floor {floor}");
     }
+    // Base shear Σ mᵢ aᵢ (M = diag(2, 1)).
+    let shear = |a: &DMatrix<f64>| 2.0 * a[0] + a[1];
+    let want = rms(shear(&a0), shear(&a1));
+    assert!((m.rms_base_shear_n - want).abs() < 1e-12 * want, "{} vs {want}", m.rms_base_shear_n);
+    assert!((m.peak_base_shear_n - shear(&a0).abs().max(shear(&a1).abs())).abs() < 1e-12 * want);
+    // Stroke: u itself.
+    assert_eq!(m.peak_actuator_stroke, vec![1.0]);
+    assert!((m.rms_actuator_stroke[0] - rms(0.5, 1.0)).abs() < 1e-15);
     // Actuator force = −8 u (largest |entry| of B1, with its sign); K_u = RMS / (tr M · g).
     assert_eq!(actuator_force_factors(&model), vec![-8.0]);
     assert_eq!(m.peak_control_force_n, vec![8.0]);
@@ -75,4 +83,60 @@ fn unstable_or_empty_runs_have_no_metrics() {
     assert!(metrics(&model, &ss, &sim).is_none());
     let empty = Simulation { z: vec![], u: vec![], ground: vec![], outcome: Outcome::Stable, ..sim };
     assert!(metrics(&model, &ss, &empty).is_none());
+}
+
+/// The one-pass metrics of `simulate::run` (fixed-size loop for Table 1, dynamic for a
+/// 12-storey building) equal the metrics of its recorded history, and its history equals
+/// the dynamic `simulate` of the same controller, bit for bit.
+#[test]
+fn one_pass_metrics_equal_the_history_metrics() {
+    use mpolc_core::config::energy_weight;
+    use mpolc_core::controller::{Algorithm, Compensation, Controller, Gains, Law};
+    use mpolc_core::discretize::discretize;
+    use mpolc_core::gains::olc_gains;
+    use mpolc_core::metrics::ResponseModel;
+    use mpolc_core::predictor::Predictor;
+    use mpolc_core::simulate::{RunOptions, run, simulate};
+
+    let twelve = {
+        let n = 12;
+        let k = 2e6;
+        let stiffness = DMatrix::from_fn(n, n, |i, j| match i.abs_diff(j) {
+            0 if i + 1 == n => k,
+            0 => 2.0 * k,
+            1 => -k,
+            _ => 0.0,
+        });
+        let mass = DMatrix::from_diagonal_element(n, n, 1000.0);
+        let b1 = DMatrix::from_fn(n, 1, |i, _| if i == 0 { k } else { 0.0 });
+        let e1 = -&mass * DMatrix::from_element(n, 1, 1.0);
+        Model::new(mass, &stiffness * 1e-3, stiffness, b1, e1).unwrap()
+    };
+    for model in [Model::chung_tendon_3(), twelve] {
+        let ss = model.state_space();
+        let plant = discretize(&ss, 0.01).unwrap();
+        let responses = ResponseModel::new(&model, &ss);
+        let r = DMatrix::from_element(1, 1, model.control_location().amax());
+        let gains = olc_gains(&plant.a, &plant.b, &energy_weight(&model), &r).unwrap();
+        let law = Law {
+            algorithm: Algorithm::Olc,
+            delay_steps: 5,
+            compensation: Compensation::Predictive,
+            predictor: Predictor::Zoh,
+        };
+        let mut controller = Controller::new(&ss, &plant, Gains::Olc(&gains), law).unwrap();
+        let ground: Vec<f64> = (0..3000).map(|k| (k as f64 * 0.05).sin() * (k as f64 * 0.0021).cos()).collect();
+        let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history: true };
+        for c in [None, Some(&controller)] {
+            let result = run(&plant, &responses, &ground, c, &options).unwrap();
+            let history = result.history.as_ref().unwrap();
+            assert_eq!(result.metrics, metrics(&model, &ss, history), "{} dofs", model.dofs());
+            let peak = history.z.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            assert_eq!(result.peak_state, peak);
+        }
+        let fast = run(&plant, &responses, &ground, Some(&controller), &options).unwrap().history.unwrap();
+        controller.reset();
+        let reference = simulate(&plant, &ground, Some(&mut controller), f64::INFINITY);
+        assert_eq!(fast, reference, "{} dofs", model.dofs());
+    }
 }

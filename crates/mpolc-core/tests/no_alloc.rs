@@ -1,12 +1,14 @@
 //! The real-time step never touches the heap: a counting global allocator watches
-//! `Controller::step` for every law over 2·10⁴ steps. (Its own test binary, so no other
-//! test's allocations are counted.)
+//! `Controller::step` for every law over 2·10⁴ steps, and `simulate::run` (controller,
+//! plant and metrics, fixed-size and dynamic loops, with and without histories) allocates
+//! as often for 10³ steps as for 5·10⁴. (Its own test binary, so no other test's
+//! allocations are counted.)
 
 // A global allocator can only be written with `unsafe`.
 #![allow(unsafe_code)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use mpolc_core::config::energy_weight;
 use mpolc_core::controller::{Algorithm, Compensation, Controller, Gains, Law};
@@ -18,19 +20,33 @@ use nalgebra::DMatrix;
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Allocations made by this thread (other test threads of the harness allocate too).
+    static THREAD_ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Counts an allocation of the calling thread.
+fn count() {
+    // `try_with`: a thread being torn down has no thread-local left to count in.
+    let _ = THREAD_ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+/// The allocations of the calling thread so far.
+fn allocations() -> usize {
+    THREAD_ALLOCATIONS.with(Cell::get)
+}
 
 // SAFETY: every call is forwarded unchanged to the system allocator; only a counter is added.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -54,9 +70,9 @@ fn controller_step_does_not_allocate() {
         (30, Compensation::Predictive, Predictor::Zoh),
     ];
     // The counter is live: a heap allocation is seen.
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     drop(std::hint::black_box(vec![1u8; 16]));
-    assert!(ALLOCATIONS.load(Ordering::SeqCst) > before, "counting allocator is not installed");
+    assert!(allocations() > before, "counting allocator is not installed");
     let mut checked = 0;
     for algorithm in [Algorithm::Olc, Algorithm::Molc] {
         let gains = match algorithm {
@@ -67,14 +83,14 @@ fn controller_step_does_not_allocate() {
             let law = Law { algorithm, delay_steps, compensation, predictor };
             let mut controller = Controller::new(&ss, &plant, gains, law).unwrap();
             let mut z = [0.0; 6];
-            let before = ALLOCATIONS.load(Ordering::SeqCst);
+            let before = allocations();
             let mut sum = 0.0;
             for step in 0..20_000 {
                 let d = ((step as f64) * 0.37).sin();
                 z[step % 6] = 1e-3 * d;
                 sum += controller.step(&z, d)[0];
             }
-            let after = ALLOCATIONS.load(Ordering::SeqCst);
+            let after = allocations();
             assert!(sum.is_finite());
             assert_eq!(after - before, 0, "{law:?} allocated {} times in 20000 steps", after - before);
             // The fixed-size controller, and a sweep's plant update on stack matrices.
@@ -82,13 +98,13 @@ fn controller_step_does_not_allocate() {
             let a = nalgebra::SMatrix::<f64, 6, 6>::from_iterator(plant.a.iter().copied());
             let b = nalgebra::SVector::<f64, 6>::from_iterator(plant.b.iter().copied());
             let mut zf = nalgebra::SVector::<f64, 6>::zeros();
-            let before = ALLOCATIONS.load(Ordering::SeqCst);
+            let before = allocations();
             for step in 0..20_000 {
                 let d = ((step as f64) * 0.37).sin();
                 let u = fixed.step(zf.as_slice(), d)[0];
                 zf = a * zf * 0.5 + b * (u * 1e-9);
             }
-            assert_eq!(ALLOCATIONS.load(Ordering::SeqCst) - before, 0, "{law:?} fixed-size step allocated");
+            assert_eq!(allocations() - before, 0, "{law:?} fixed-size step allocated");
             checked += 1;
         }
     }
@@ -106,12 +122,77 @@ fn controller_step_does_not_allocate() {
     let mut count = |steps: usize| {
         let ground: Vec<f64> = (0..steps).map(|k| (k as f64 * 0.1).sin()).collect();
         controller.reset();
-        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let before = allocations();
         let sim = mpolc_core::simulate::simulate(&plant, &ground, Some(&mut controller), f64::INFINITY);
-        let n = ALLOCATIONS.load(Ordering::SeqCst) - before;
+        let n = allocations() - before;
         assert_eq!(sim.steps(), steps);
         n
     };
     let (short, long) = (count(1_000), count(50_000));
     assert_eq!(short, long, "simulate allocates per step ({short} allocations for 1000 steps, {long} for 50000)");
+}
+
+/// An n-storey shear building with one actuator on the first floor (weights as Table 1).
+fn shear_building(n: usize) -> (Model, DMatrix<f64>, DMatrix<f64>) {
+    let k = 2e6;
+    let stiffness = DMatrix::from_fn(n, n, |i, j| match i.abs_diff(j) {
+        0 if i + 1 == n => k,
+        0 => 2.0 * k,
+        1 => -k,
+        _ => 0.0,
+    });
+    let mass = DMatrix::from_diagonal_element(n, n, 1000.0);
+    let damping = &stiffness * 1e-3;
+    let b1 = DMatrix::from_fn(n, 1, |i, _| if i == 0 { k } else { 0.0 });
+    let e1 = -&mass * DMatrix::from_element(n, 1, 1.0);
+    let model = Model::new(mass, damping, stiffness, b1, e1).unwrap();
+    let q = energy_weight(&model);
+    (model, q, DMatrix::from_element(1, 1, k))
+}
+
+#[test]
+fn simulate_run_does_not_allocate_per_step() {
+    use mpolc_core::metrics::ResponseModel;
+    use mpolc_core::simulate::{RunOptions, run};
+    let table1 = {
+        let model = Model::chung_tendon_3();
+        let q = energy_weight(&model);
+        (model, q, DMatrix::from_element(1, 1, 1488400.0))
+    };
+    // Table 1 runs on the fixed-size loop (3 floors, 1 actuator), 12 storeys on the dynamic one.
+    for (model, q, r) in [table1, shear_building(12)] {
+        let ss = model.state_space();
+        let plant = discretize(&ss, 0.01).unwrap();
+        let responses = ResponseModel::new(&model, &ss);
+        let molc = molc_gains(&plant.a, &plant.b, &q, &r).unwrap();
+        let law = Law {
+            algorithm: Algorithm::Molc,
+            delay_steps: 30,
+            compensation: Compensation::Predictive,
+            predictor: Predictor::Zoh,
+        };
+        let controller = Controller::new(&ss, &plant, Gains::Molc(&molc), law).unwrap();
+        for (controlled, keep_history, actual_delay) in
+            [(true, false, None), (false, false, None), (true, true, None), (true, false, Some(30))]
+        {
+            let count = |steps: usize| {
+                let ground: Vec<f64> = (0..steps).map(|k| (k as f64 * 0.1).sin()).collect();
+                let options = RunOptions { bound: f64::INFINITY, actual_delay, keep_history };
+                let before = allocations();
+                let result = run(&plant, &responses, &ground, controlled.then_some(&controller), &options).unwrap();
+                let n = allocations() - before;
+                assert_eq!(result.steps, steps);
+                assert!(result.metrics.is_some());
+                n
+            };
+            let (short, long) = (count(1_000), count(50_000));
+            assert_eq!(
+                short,
+                long,
+                "{} dofs, controlled {controlled}, history {keep_history}: {short} allocations for 1000 steps, \
+                 {long} for 50000",
+                model.dofs()
+            );
+        }
+    }
 }

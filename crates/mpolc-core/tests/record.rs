@@ -99,3 +99,32 @@ fn resampling_interpolates_linearly_up_to_the_last_sample() {
     // A step absurdly short for the record is refused, not allocated.
     assert!(resample(&acc, 0.01, 1e-300, 1.0).is_err());
 }
+
+#[test]
+fn wildcards_and_globs() {
+    use mpolc_core::record::{glob, wildcard_match};
+    for (pattern, name, want) in [
+        ("*.AT2", "a.AT2", true),
+        ("*.AT2", "a.at2", false),
+        ("*.AT2", ".AT2", true),
+        ("RSN?_*", "RSN6_x.AT2", true),
+        ("RSN?_*", "RSN66_x.AT2", false),
+        ("*a*b*c", "xxaybbzc", true),
+        ("*a*b*c", "xxaybbzcd", false),
+        ("abc", "abc", true),
+        ("abc", "abcd", false),
+        ("", "", true),
+        ("**", "anything", true),
+    ] {
+        assert_eq!(wildcard_match(pattern, name), want, "{pattern} vs {name}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["b.AT2", "a.AT2", "c.txt"] {
+        write(&dir, name, b"x");
+    }
+    std::fs::create_dir(dir.path().join("d.AT2")).unwrap();
+    let found = glob(dir.path(), "*.AT2").unwrap();
+    let names: Vec<_> = found.iter().map(|p| p.file_name().unwrap().to_str().unwrap()).collect();
+    assert_eq!(names, ["a.AT2", "b.AT2"], "sorted, files only");
+    assert!(glob(dir.path(), "absent/*.AT2").is_err());
+}
