@@ -296,6 +296,82 @@ def wheel_bench(record: pathlib.Path, runs: int) -> dict:
     }
 
 
+# --------------------------------------------------------------------------- throughput (issue 13)
+
+
+THROUGHPUT_STEPS = 1_000_000
+
+
+def throughput_bench(runs: int) -> dict:
+    """ns per step of the paths a user takes, Table 1, MPOLC trapezoid L = 30, a 10⁶-step
+    record (El Centro repeated): `mpolc.simulate` (controlled: its uncontrolled and
+    controlled runs, per controlled run step; uncontrolled alone), `mpolc.simulate_many`
+    (3 records × 8 controllers), `mpolc run` on a study of that record, and `mpolc sweep
+    configs/sweep.toml` steps/s on 1 and 2 threads (its own stderr line)."""
+    import mpolc  # noqa: PLC0415
+
+    acc, dt_record = mpolc.read_record(str(RECORD))
+    d = np.asarray(mpolc.resample(acc, dt_record, DT))
+    long = np.resize(d, THROUGHPUT_STEPS)
+    model = mpolc.chung_tendon_3()
+    ctrl = mpolc.Controller(
+        model, DT, algorithm="molc", delay_steps=DELAY, compensation="predictive", predictor="trapezoid",
+        control_weight=4 * KC,
+    )
+    out: dict = {"steps": THROUGHPUT_STEPS}
+    t_free, _, _ = timed(lambda: mpolc.simulate(model, long, DT), runs)
+    t_both, _, res = timed(lambda: mpolc.simulate(model, long, DT, ctrl), runs)
+    assert res.stable and res.steps == THROUGHPUT_STEPS
+    out["simulate_uncontrolled_ns_per_step"] = t_free / THROUGHPUT_STEPS * 1e9
+    out["simulate_controlled_ns_per_step"] = (t_both - t_free) / THROUGHPUT_STEPS * 1e9
+    out["simulate_both_runs_ns_per_controlled_step"] = t_both / THROUGHPUT_STEPS * 1e9
+    t_hist, _, _ = timed(lambda: mpolc.simulate(model, long, DT, ctrl, keep_history=True), runs)
+    out["simulate_keep_history_ns_per_controlled_step"] = t_hist / THROUGHPUT_STEPS * 1e9
+    laws = [
+        dict(algorithm=a, delay_steps=L, compensation=c, predictor=p)
+        for a in ("olc", "molc") for (L, c, p) in ((0, "none", "trapezoid"), (10, "predictive", "trapezoid"),
+                                                   (30, "predictive", "trapezoid"), (30, "predictive", "zoh"))
+    ]
+    controllers = [mpolc.Controller(model, DT, control_weight=4 * KC, **law) for law in laws]
+    records = [long[: THROUGHPUT_STEPS // 3]] * 3
+    t_many, _, cols = timed(lambda: mpolc.simulate_many(model, records, controllers, dt_record=DT), runs)
+    many_steps = 3 * (THROUGHPUT_STEPS // 3) * (len(controllers) + 1)
+    out["simulate_many_ns_per_step_wall"] = t_many / many_steps * 1e9
+    out["simulate_many_threads"] = os.cpu_count()
+    assert cols["stable"].all()
+    cli = TARGET / "release" / "mpolc"
+    if cli.exists():
+        import tempfile  # noqa: PLC0415
+
+        with tempfile.TemporaryDirectory() as tmp:
+            rec = pathlib.Path(tmp) / "long.txt"
+            rec.write_text("# dt_s: 0.01\n" + "\n".join(repr(float(x)) for x in long) + "\n")
+            study = (ROOT / "configs" / "elcentro.toml").read_text()
+            study = study.replace('path = "../data/earthquakes/elcentro_1940_rsn6_180.txt"', f'path = "{rec}"')
+            study = study.replace('algorithms = ["olc", "molc"]', 'algorithms = ["molc"]')
+            study = study.replace("delays = [0, 10, 20, 30]", "delays = [30]")
+            study = study.replace('compensation = ["none", "predictive"]', 'compensation = ["predictive"]')
+            cfg = pathlib.Path(tmp) / "long.toml"
+            cfg.write_text(study)
+            t_run, _, _ = timed(lambda: subprocess.run([str(cli), "run", str(cfg), "--format", "json"], check=True,
+                                                       capture_output=True), runs)
+            # Reading the 10⁶-line record is part of it; time it alone to subtract.
+            t_read, _, _ = timed(lambda: mpolc.read_record(str(rec)), runs)
+            out["run_ns_per_controlled_step_including_read"] = t_run / THROUGHPUT_STEPS * 1e9
+            out["record_read_ns_per_sample"] = t_read / THROUGHPUT_STEPS * 1e9
+        for threads in (1, 2):
+            best = None
+            for _ in range(runs):
+                p = subprocess.run([str(cli), "sweep", str(ROOT / "configs" / "sweep.toml")], check=True,
+                                   capture_output=True, text=True, env={**os.environ, "RAYON_NUM_THREADS": str(threads)})
+                line = p.stderr.strip().splitlines()[-1]
+                rate = float(line.rsplit(":", 1)[1].split()[0])
+                best = rate if best is None else max(best, rate)
+                out[f"sweep_stderr_{threads}_threads"] = line
+            out[f"sweep_steps_per_s_{threads}_threads_best"] = best
+    return out
+
+
 # --------------------------------------------------------------------------- main
 
 
@@ -304,8 +380,13 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true", help="fewer repetitions")
     ap.add_argument("--cli-runs", type=int, default=15)
     ap.add_argument("--wheel-only", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--throughput", action="store_true", help="only the issue 13 throughput numbers (needs the wheel)")
     args = ap.parse_args()
     reps = 2 if args.quick else 5
+
+    if args.throughput:
+        print(json.dumps(throughput_bench(reps), indent=1))
+        return 0
 
     if args.wheel_only:  # child mode for MPOLC_WHEEL_PYTHON
         print(json.dumps(wheel_bench(RECORD, reps)))

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Every test of the project, on a fresh machine: the Rust workspace (cargo test), then the
-# Python wheel built from this checkout and installed into a private virtual environment,
-# then its pytest suite. Usage: bash scripts/test.sh
+# Every test of the project, on a fresh machine: the Rust workspace (cargo test, which also
+# replays the fuzz seeds), then the Python wheel built once by maturin into the workspace's
+# target directory (so it reuses the release build of mpolc-core the tests just made),
+# installed into a private virtual environment, then its pytest suite.
+# Usage: bash scripts/test.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -13,13 +15,21 @@ if [ -z "${MPOLC_RECORDS_DIR:-}" ] && [ -d ../shared/data/earthquakes ]; then
 fi
 echo "MPOLC_RECORDS_DIR=${MPOLC_RECORDS_DIR:-<not set: tests needing the unbundled records will say they were skipped>}"
 
-cargo test --release --all-targets
-# The fuzz targets' checks replayed over their seed inputs (the fuzzing itself: fuzz/README.md).
-cargo test --release --manifest-path fuzz/Cargo.toml
-
-# The Python wheel, tested as installed (not an editable install).
+# The virtual environment first: its downloads overlap nothing, and maturin comes from it.
 venv=.venv-test
 python3 -m venv "$venv"
 "$venv/bin/python" -m pip install --quiet --upgrade pip
-"$venv/bin/python" -m pip install --quiet ".[test]"
+"$venv/bin/python" -m pip install --quiet "maturin>=1.9.4,<2"
+
+# One release profile for everything: the tests, the CLI that pytest runs and the wheel.
+cargo test --release --all-targets
+
+# The Python wheel, tested as installed (not an editable install).
+wheels="$venv/wheels"
+rm -rf "$wheels"
+"$venv/bin/maturin" build --release --quiet --out "$wheels"
+wheel=$(ls "$wheels"/mpolc-*.whl)
+"$venv/bin/python" -m pip install --quiet "${wheel}[test]"
+# The same version number as an earlier build: make sure this build is the one installed.
+"$venv/bin/python" -m pip install --quiet --force-reinstall --no-deps "$wheel"
 "$venv/bin/python" -m pytest

@@ -53,6 +53,8 @@ from ._mpolc import (
     run_config,
     simulate,
 )
+from ._mpolc import MAX_STEPS
+from ._mpolc import simulate_many as _simulate_many
 
 __all__ = [
     "DIVERGENCE_FACTOR",
@@ -83,4 +85,40 @@ __all__ = [
     "resample",
     "run_config",
     "simulate",
+    "simulate_many",
+    "Columns",
+    "MAX_STEPS",
 ]
+
+
+class Columns(dict):
+    """The rows of a batch of runs as columns: a dict from field names to numpy arrays of
+    one entry per run (the fields of ``mpolc sweep``)."""
+
+    def to_pandas(self):  # -> pandas.DataFrame
+        """The columns as a ``pandas.DataFrame`` (needs pandas); ``ku_percent`` becomes one
+        column per actuator, ``ku_percent_1``, ``ku_percent_2``, ..."""
+        try:
+            import pandas
+        except ImportError as e:  # pragma: no cover - depends on the environment
+            raise ImportError("Columns.to_pandas needs pandas: pip install pandas") from e
+        flat = {k: v for k, v in self.items() if k != "ku_percent"}
+        for j in range(self["ku_percent"].shape[1]):
+            flat[f"ku_percent_{j + 1}"] = self["ku_percent"][:, j]
+        return pandas.DataFrame(flat)
+
+
+def simulate_many(model, records, controllers, *, dt_record=None, scale=1.0):
+    """Runs many records under many controllers (a list of ``Controller``) or a grid of
+    laws (a dict) in parallel with the GIL released, and returns :class:`Columns`; every
+    run equals the controlled run of :func:`simulate` exactly. See
+    ``mpolc._mpolc.simulate_many`` for the arguments and the columns."""
+    import numpy
+
+    raw = _simulate_many(model, records, controllers, dt_record=dt_record, scale=scale)
+    return Columns({k: numpy.asarray(v, dtype=object) if isinstance(v, list) else v for k, v in raw.items()})
+
+
+simulate_many.__doc__ = (simulate_many.__doc__ or "") + "\n\n" + (_simulate_many.__doc__ or "")
+
+from . import distributed  # noqa: E402  (needs Columns above; imports Dask only when used)

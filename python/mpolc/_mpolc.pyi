@@ -39,6 +39,7 @@ __all__ = [
     "read_record",
     "resample",
     "simulate",
+    "simulate_many",
     "load_config",
     "run_config",
 ]
@@ -47,6 +48,7 @@ __version__: str
 STANDARD_GRAVITY: float
 DIVERGENCE_FACTOR: float
 MAX_DELAY_STEPS: int
+MAX_STEPS: int
 
 class MpolcError(ValueError):
     """Base class of every error raised by mpolc (a ValueError)."""
@@ -171,20 +173,20 @@ class SimulationResult:
     """Histories and metrics of one run."""
 
     @property
-    def t(self) -> _Array:
-        """t_k = k·dt (s), shape (steps,)."""
+    def t(self) -> Optional[_Array]:
+        """t_k = k·dt (s), shape (steps,); None unless keep_history=True."""
     @property
-    def z(self) -> _Array:
-        """z_k, shape (steps, 2n): displacements (m), then velocities (m/s)."""
+    def z(self) -> Optional[_Array]:
+        """z_k, shape (steps, 2n): displacements (m), then velocities (m/s); None unless keep_history=True."""
     @property
-    def u(self) -> _Array:
-        """u_k, shape (steps, n_c)."""
+    def u(self) -> Optional[_Array]:
+        """u_k, shape (steps, n_c); None unless keep_history=True."""
     @property
-    def force(self) -> _Array:
-        """Actuator force (N), shape (steps, n_c)."""
+    def force(self) -> Optional[_Array]:
+        """Actuator force (N), shape (steps, n_c); None unless keep_history=True."""
     @property
-    def ground_acc(self) -> _Array:
-        """d_k (m/s²), shape (steps,)."""
+    def ground_acc(self) -> Optional[_Array]:
+        """d_k (m/s²), shape (steps,); None unless keep_history=True."""
     @property
     def uncontrolled(self) -> Optional["SimulationResult"]: ...
     @property
@@ -321,8 +323,20 @@ def simulate(
     scale: float = 1.0,
     *,
     actual_delay_steps: Optional[int] = None,
+    keep_history: bool = False,
 ) -> SimulationResult:
     """Uncontrolled and controlled runs with the CLI's metrics."""
+
+def simulate_many(
+    model: Model,
+    records: Union[List[Union[_ArrayLike, _Path]], Dict[str, Union[_ArrayLike, _Path]]],
+    controllers: Union[List[Controller], Dict[str, Any]],
+    *,
+    dt_record: Optional[float] = None,
+    scale: float = 1.0,
+) -> Dict[str, Any]:
+    """Many records × controllers (or a grid of laws) in parallel: columns of the rows of
+    ``mpolc sweep``."""
 
 def load_config(path: _Path) -> Study:
     """Reads and validates a study file (TOML)."""

@@ -43,7 +43,7 @@ def plant_step(a: List[List[float]], b: List[List[float]], e: List[float], z: Li
 def test_python_loop_reproduces_simulate_exactly(model: mpolc.Model, elcentro: Any, law: dict) -> None:
     acc, dt_record = elcentro
     controller = mpolc.Controller(model, 0.01, control_weight=R_PAPER, **law)
-    result = mpolc.simulate(model, acc, dt_record, controller)
+    result = mpolc.simulate(model, acc, dt_record, controller, keep_history=True)
     # (Delayed OLC at L = 10 diverges with these weights: its histories stop before the
     # first out-of-bounds step, and the loop below runs as many steps.)
     assert result.steps == len(result.ground_acc) == len(result.z)

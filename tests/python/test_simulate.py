@@ -45,13 +45,13 @@ def test_resample() -> None:
     np.testing.assert_allclose(mpolc.resample(acc, 0.01, 0.01, scale=2.0), 2.0 * acc, rtol=1e-12, atol=1e-15)
     with pytest.raises(mpolc.MpolcError, match="dt_record: must be a positive finite number of seconds"):
         mpolc.resample(acc, 0.0, 0.01)
-    with pytest.raises(mpolc.MpolcError, match="ground_acc: no acceleration samples"):
+    with pytest.raises(mpolc.MpolcError, match="acc: no acceleration samples"):
         mpolc.resample([], 0.01, 0.01)
 
 
 def test_uncontrolled_simulation(model: mpolc.Model, elcentro: Any) -> None:
     acc, dt = elcentro
-    free = mpolc.simulate(model, acc, dt)
+    free = mpolc.simulate(model, acc, dt, keep_history=True)
     assert free.algorithm == "none" and free.uncontrolled is None
     assert free.stable and free.kd_percent == 0.0
     assert free.spectral_radius < 1.0
@@ -69,7 +69,7 @@ def test_uncontrolled_simulation(model: mpolc.Model, elcentro: Any) -> None:
 def test_controlled_simulation_and_metrics(model: mpolc.Model, elcentro: Any) -> None:
     acc, dt = elcentro
     c = mpolc.Controller(model, 0.01, algorithm="molc", delay_steps=20, compensation="predictive", control_weight=R_PAPER)
-    r = mpolc.simulate(model, acc, dt, c)
+    r = mpolc.simulate(model, acc, dt, c, keep_history=True)
     free = r.uncontrolled
     assert free is not None and free.algorithm == "none"
     assert r.stable and r.spectral_radius < 1.0
@@ -84,13 +84,24 @@ def test_controlled_simulation_and_metrics(model: mpolc.Model, elcentro: Any) ->
     d = r.to_dict("elcentro")
     assert d["record"] == "elcentro" and d["kd_percent"] == r.kd_percent and d["predictor"] == "trapezoid"
     assert "SimulationResult(algorithm='molc', delay_steps=20" in repr(r)
+    # Base shear Σ mᵢ aᵢ of the absolute accelerations, and the stroke u (m of tendon).
+    m = r.metrics
+    assert m is not None
+    assert m["peak_actuator_stroke"][0] == np.abs(r.u[:, 0]).max()
+    assert m["rms_actuator_stroke"][0] == pytest.approx(np.sqrt(np.mean(r.u[:, 0] ** 2)), rel=1e-12)
+    assert m["peak_base_shear_n"] > 0.0 and m["rms_base_shear_n"] < m["peak_base_shear_n"]
+    # Without keep_history the metrics are the same and no history is kept.
+    lean = mpolc.simulate(model, acc, dt, c)
+    assert lean.z is None and lean.t is None and lean.u is None and lean.force is None and lean.ground_acc is None
+    assert lean.steps == r.steps and lean.to_dict() == r.to_dict() and lean.metrics.keys() == m.keys()
+    assert all(np.array_equal(lean.metrics[k], m[k]) for k in m)
 
 
 def test_simulate_from_a_path_equals_from_an_array(model: mpolc.Model, elcentro: Any) -> None:
     acc, dt = elcentro
     c = mpolc.Controller(model, 0.01, algorithm="olc", delay_steps=10, compensation="predictive", control_weight=R_PAPER)
-    from_array = mpolc.simulate(model, acc, dt, c, scale=0.5)
-    from_path = mpolc.simulate(model, ELCENTRO, controller=c, scale=0.5)
+    from_array = mpolc.simulate(model, acc, dt, c, scale=0.5, keep_history=True)
+    from_path = mpolc.simulate(model, ELCENTRO, controller=c, scale=0.5, keep_history=True)
     assert from_path.record == "elcentro_1940_rsn6_180"
     assert np.array_equal(from_path.z, from_array.z) and from_path.kd_percent == from_array.kd_percent
     np.testing.assert_array_equal(from_array.ground_acc, mpolc.resample(acc, dt, 0.01, 0.5))
@@ -98,7 +109,7 @@ def test_simulate_from_a_path_equals_from_an_array(model: mpolc.Model, elcentro:
 
 def test_simulate_resamples_to_the_control_step(model: mpolc.Model, elcentro: Any) -> None:
     acc, dt = elcentro
-    r = mpolc.simulate(model, acc, dt, dt=0.005)
+    r = mpolc.simulate(model, acc, dt, dt=0.005, keep_history=True)
     assert r.dt == 0.005
     np.testing.assert_array_equal(r.ground_acc, mpolc.resample(acc, dt, 0.005))
 
@@ -126,8 +137,8 @@ def test_an_unstable_loop_is_reported(model: mpolc.Model, elcentro: Any) -> None
         (lambda m, c: mpolc.simulate(m, [1.0, 2.0], 0.01, scale=np.inf), mpolc.MpolcError, "scale: must be a finite number"),
         (lambda m, c: mpolc.simulate(m, ELCENTRO, 0.02), mpolc.MpolcError, "dt_record: the record file has dt = 0.01 s"),
         (lambda m, c: mpolc.simulate(m, "no/such/record.txt"), mpolc.RecordError, "No such file or directory"),
-        (lambda m, c: mpolc.simulate(m, [1.0, 2.0], 10.0, dt=1e-300), mpolc.MpolcError, "more than the limit of 1e7"),
-        (lambda m, c: mpolc.resample([1.0, 2.0], 10.0, 1e-300), mpolc.MpolcError, "more than the limit of 1e7"),
+        (lambda m, c: mpolc.simulate(m, [1.0, 2.0], 10.0, dt=1e-300), mpolc.MpolcError, "at most 100000000 are simulated"),
+        (lambda m, c: mpolc.resample([1.0, 2.0], 10.0, 1e-300), mpolc.MpolcError, "at most 100000000 are simulated"),
         (lambda m, c: mpolc.simulate(m, [1.0, 2.0], 1e300), mpolc.MpolcError, "dt: e^(Ac·dt) overflows for dt = 1e300 s"),
     ],
 )

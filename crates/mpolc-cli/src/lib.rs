@@ -10,7 +10,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
-use mpolc_core::config::{ConfigError, Study};
+use mpolc_core::config::{ConfigError, LoadOptions, Study};
 use mpolc_core::linalg::to_rows;
 use mpolc_core::suite::{self, Design, Report};
 
@@ -61,6 +61,9 @@ enum Command {
         /// Replace --out DIR if it exists.
         #[arg(long, requires = "out")]
         force: bool,
+        /// Skip record files that cannot be read (with a warning; listed in the JSON output).
+        #[arg(long)]
+        keep_going: bool,
     },
     /// Frequency response |H| from ground acceleration to top-floor displacement of the
     /// uncontrolled structure and of every law of a study (the paper's Fig. 9).
@@ -88,8 +91,8 @@ enum Command {
         /// Study file (TOML).
         config: PathBuf,
         /// Largest delay (steps) to check.
-        #[arg(long, default_value_t = 60, value_parser = clap::value_parser!(u32).range(0..=2000))]
-        max_delay: u32,
+        #[arg(long, default_value_t = 60, allow_negative_numbers = true)]
+        max_delay: i64,
         /// Output format on stdout.
         #[arg(long, value_enum, default_value_t = TableFormat::Table)]
         format: TableFormat,
@@ -114,6 +117,9 @@ enum Command {
         /// Replace --out FILE if it exists.
         #[arg(long, requires = "out")]
         force: bool,
+        /// Skip record files that cannot be read (with a warning; listed in the JSON output).
+        #[arg(long)]
+        keep_going: bool,
     },
     /// Print the discrete plant and the OLC and MOLC gains of a study.
     Gains {
@@ -224,11 +230,11 @@ pub struct UsageError(String);
 /// Any failure, with its context chain; see [`exit_code`].
 pub fn run(cli: Cli, stdout: &mut impl Write) -> Result<()> {
     match cli.command {
-        Command::Run { config, format, out, force } => {
+        Command::Run { config, format, out, force, keep_going } => {
             if let Some(dir) = &out {
                 check_out_dir(dir, force)?;
             }
-            let study = Study::load(&config)?;
+            let study = load(&config, keep_going)?;
             let report = suite::run(&study, out.is_some()).with_context(|| format!("{}", config.display()))?;
             if let Some(dir) = &out {
                 output::atomic_dir(dir, force, |tmp| output::write_run_dir(tmp, &study, &report))?;
@@ -254,16 +260,18 @@ pub fn run(cli: Cli, stdout: &mut impl Write) -> Result<()> {
             if let Some(dir) = &out {
                 check_out_dir(dir, force)?;
             }
+            let max_delay =
+                mpolc_core::limits::delay(max_delay).map_err(|e| UsageError(e.at("--max-delay").to_string()))?;
             let study = Study::load(&config)?;
             let out_dir = out.as_deref().map(|d| (d, force));
-            frequency::stability(&study, max_delay as usize, format, out_dir, stdout)
+            frequency::stability(&study, max_delay, format, out_dir, stdout)
                 .with_context(|| format!("{}", config.display()))
         }
-        Command::Sweep { config, format, out, force } => {
+        Command::Sweep { config, format, out, force, keep_going } => {
             if let Some(file) = &out {
                 check_out_dir(file, force)?;
             }
-            let study = Study::load(&config)?;
+            let study = load(&config, keep_going)?;
             sweep::sweep(&study, format, out.as_deref().map(|f| (f, force)), stdout)
                 .with_context(|| format!("{}", config.display()))
         }
@@ -275,6 +283,16 @@ pub fn run(cli: Cli, stdout: &mut impl Write) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// Loads a study; with `keep_going` unreadable record files are skipped, each with a
+/// warning on stderr.
+fn load(config: &Path, keep_going: bool) -> Result<Study> {
+    let study = Study::load_with(config, &LoadOptions { keep_going, records: None })?;
+    for s in &study.skipped_records {
+        eprintln!("mpolc: warning: skipped record {}: {}", s.path.display(), s.reason);
+    }
+    Ok(study)
 }
 
 /// `--out` must not exist, unless `--force`.

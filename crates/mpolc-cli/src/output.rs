@@ -94,7 +94,11 @@ pub fn write_tables(study: &Study, report: &Report, out: &mut impl Write) -> Res
                 variant.stiffness_scale, variant.damping_scale, variant.delay_offset
             )?;
         }
-        write_variant_tables(study, &Report { model: report.model.clone(), results }, out)?;
+        write_variant_tables(
+            study,
+            &Report { model: report.model.clone(), results, skipped_records: Vec::new() },
+            out,
+        )?;
     }
     writeln!(out, "\nL = 0 columns show the ideal law (no delay); \"unstable\" marks a diverged run.")?;
     Ok(())

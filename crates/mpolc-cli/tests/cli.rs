@@ -111,10 +111,13 @@ fn bad_inputs_exit_2_with_one_line() {
     let absolute = root().join("data/earthquakes/elcentro_1940_rsn6_180.txt");
     let base = base.replace("../data/earthquakes/elcentro_1940_rsn6_180.txt", absolute.to_str().unwrap());
     let cases = [
-        (base.replace("dt = 0.01", "dt = 0.0"), "control.dt: must be a positive number of seconds"),
+        (base.replace("dt = 0.01", "dt = 0.0"), "control.dt: must be a positive finite number of seconds"),
         (base.replace("dt = 0.01", "dt = 0.01\nspeed = 3"), "control.speed: unknown field `speed`"),
         (base.replace("[0.0, 0.0, 981.0]]", "[0.0, 0.0, -981.0]]"), "model.mass: not positive definite"),
-        (base.replace("delays = [0, 10, 20, 30]", "delays = [-1]"), "control.delays[0]: delay must be a whole number"),
+        (
+            base.replace("delays = [0, 10, 20, 30]", "delays = [-1]"),
+            "control.delays[0]: must be a whole number of steps from 0 to 1000, got -1",
+        ),
         (base.replace(absolute.to_str().unwrap(), "missing.txt"), "record[0].path: record not found"),
     ];
     for (text, expected) in cases {

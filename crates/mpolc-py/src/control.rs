@@ -14,22 +14,19 @@ use pyo3::types::{PyDict, PyString};
 use serde::Deserialize;
 use serde::de::value::{Error as DeError, StrDeserializer};
 
-use crate::convert::{check_finite, matrix, matrix_or_scalar, to_numpy1, to_numpy2, vector};
+use mpolc_core::limits;
+
+use crate::convert::{matrix, matrix_or_scalar, to_numpy1, to_numpy2, vector};
 use crate::errors::{Error, Result};
 use crate::model::{PyModel, Triple};
 use mpolc_core::discretize::discretize;
-
-/// Largest delay accepted, in control steps: the predictor stores L matrix powers and
-/// the delay line L forces, and `simulate` judges stability from the eigenvalues of a
-/// closed-loop matrix of size about 4n + L·n_c.
-pub(crate) const MAX_DELAY_STEPS: i64 = 1_000;
 
 type Four<'py> =
     (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
 
 /// A name as the config spells it (`olc`, `predictive`, `zoh`, …), parsed by the core's
 /// own serde names so the two can never disagree.
-fn parse_name<'de, T: Deserialize<'de>>(what: &str, name: &'de str) -> Result<T> {
+pub(crate) fn parse_name<'de, T: Deserialize<'de>>(what: &str, name: &'de str) -> Result<T> {
     T::deserialize(StrDeserializer::<DeError>::new(name)).map_err(|e| Error::value(format!("{what}: {e}")))
 }
 
@@ -198,15 +195,11 @@ pub(crate) fn law(algorithm: &str, delay_steps: i64, compensation: &str, predict
     let algorithm: Algorithm = parse_name("algorithm", algorithm)?;
     let compensation: Compensation = parse_name("compensation", compensation)?;
     let predictor: Predictor = parse_name("predictor", predictor)?;
-    if !(0..=MAX_DELAY_STEPS).contains(&delay_steps) {
-        return Err(Error::value(format!(
-            "delay_steps: must be a whole number of steps from 0 to {MAX_DELAY_STEPS}, got {delay_steps}"
-        )));
-    }
-    Ok(Law { algorithm, delay_steps: delay_steps as usize, compensation, predictor })
+    let delay_steps = limits::delay(delay_steps).map_err(|e| e.at("delay_steps"))?;
+    Ok(Law { algorithm, delay_steps, compensation, predictor })
 }
 
-fn state_weight(model: &Model, w: Option<&Bound<'_, PyAny>>) -> Result<DMatrix<f64>> {
+pub(crate) fn state_weight(model: &Model, w: Option<&Bound<'_, PyAny>>) -> Result<DMatrix<f64>> {
     match w {
         None => Ok(energy_weight(model)),
         Some(w) if w.is_instance_of::<PyString>() => match w.extract::<String>()?.as_str() {
@@ -272,10 +265,8 @@ impl PyController {
                 z.len()
             )));
         }
-        check_finite(&z, "z")?;
-        if !ground_acc.is_finite() {
-            return Err(Error::value(format!("ground_acc: must be a finite number of m/s², got {ground_acc}")));
-        }
+        limits::finite_entries(&z).map_err(|e| e.at("z"))?;
+        limits::finite(ground_acc).map_err(|e| e.at("ground_acc"))?;
         Ok(to_numpy1(py, self.inner.step(&z, ground_acc)))
     }
 
@@ -427,7 +418,7 @@ pub(crate) fn frequency_response<'py>(
         Some(f) => vector(f, "frequencies_hz")?,
         None => mpolc_core::frequency::linear_grid(0.0, 25.0, 2001),
     };
-    check_finite(&grid, "frequencies_hz")?;
+    limits::finite_entries(&grid).map_err(|e| e.at("frequencies_hz"))?;
     if let Some(c) = &controller {
         if c.discrete.dt != dt {
             return Err(Error::value(format!(
@@ -482,7 +473,7 @@ pub(crate) fn critical_delay<'py>(
     max_delay: i64,
 ) -> Result<(Option<usize>, Bound<'py, PyArray1<f64>>)> {
     let template = law(algorithm, 0, compensation, predictor)?;
-    law(algorithm, max_delay, compensation, predictor)?; // the same bounds on max_delay
+    let max_delay = limits::delay(max_delay).map_err(|e| e.at("max_delay"))?;
     let q = self::state_weight(&model.inner, state_weight)?;
     let r = matrix_or_scalar(control_weight, "control_weight")?;
     let c = PyController::design(py, model.inner.clone(), dt, template, q, r)?;
@@ -491,7 +482,7 @@ pub(crate) fn critical_delay<'py>(
             DesignGains::Olc(g) => Gains::Olc(g),
             DesignGains::Molc(g) => Gains::Molc(g),
         };
-        (0..=max_delay as usize)
+        (0..=max_delay)
             .map(|delay_steps| {
                 let ctrl = Controller::new(&c.continuous, &c.discrete, gains, Law { delay_steps, ..template })?;
                 Ok(mpolc_core::linalg::spectral_radius(&ctrl.closed_loop(&c.discrete).0))

@@ -82,20 +82,6 @@ pub(crate) fn vector(obj: &Bound<'_, PyAny>, name: &str) -> Result<Vec<f64>> {
     Ok(view.iter().copied().collect())
 }
 
-/// A number for a message, the way Python prints it: exponent notation when very large or
-/// very small (Rust's `{}` would write out all 300 digits of 1e300).
-pub(crate) fn num(x: f64) -> String {
-    if x != 0.0 && x.is_finite() && !(1e-4..1e16).contains(&x.abs()) { format!("{x:e}") } else { format!("{x}") }
-}
-
-/// Fails with an [`crate::errors::MpolcError`] naming the first non-finite entry.
-pub(crate) fn check_finite(values: &[f64], name: &str) -> Result<()> {
-    match values.iter().position(|x| !x.is_finite()) {
-        Some(i) => Err(Error::value(format!("{name}: entry {i} is not finite ({})", values[i]))),
-        None => Ok(()),
-    }
-}
-
 /// A new C-ordered numpy copy of a matrix.
 pub(crate) fn to_numpy2<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
     Array2::from_shape_fn(m.shape(), |(i, j)| m[(i, j)]).into_pyarray(py)

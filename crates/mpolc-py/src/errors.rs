@@ -11,11 +11,14 @@ use mpolc_core::config::ConfigError;
 use mpolc_core::controller::ControllerError;
 use mpolc_core::discretize::DiscretizeError;
 use mpolc_core::gains::GainError;
+use mpolc_core::limits::{InputError, Invalid};
 use mpolc_core::model::ModelError;
 use mpolc_core::predictor::PredictorError;
 use mpolc_core::record::RecordError;
 use mpolc_core::riccati::DareError;
+use mpolc_core::simulate::SimulateError;
 use mpolc_core::suite::SuiteError;
+use mpolc_core::sweep::SweepError;
 use pyo3::PyErr;
 
 /// The exception classes (a module of their own: their names are those of core error types).
@@ -169,7 +172,38 @@ impl Classify for SuiteError {
             Self::Discretize(e) => e.kind(),
             Self::Gains(e) => e.kind(),
             Self::Controller(e) => e.kind(),
-            Self::Resample(_) => Kind::Base,
+            Self::Input(e) => e.kind(),
+            Self::Simulate(e) => e.kind(),
+        }
+    }
+}
+
+impl Classify for SimulateError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::Sizes { .. } => Kind::Shape,
+        }
+    }
+}
+
+impl Classify for SweepError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::NoSweep | Self::Interrupted { .. } => Kind::Base,
+            Self::Suite(e) => e.kind(),
+        }
+    }
+}
+
+impl Classify for Invalid {
+    fn kind(&self) -> Kind {
+        match self.error {
+            InputError::Delay { .. }
+            | InputError::TimeStep { .. }
+            | InputError::NotFinite { .. }
+            | InputError::NonFiniteEntry { .. }
+            | InputError::NoSamples
+            | InputError::TooManySteps { .. } => Kind::Base,
         }
     }
 }

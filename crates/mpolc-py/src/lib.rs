@@ -6,6 +6,7 @@
 //! every core error to one exception class ([`errors`]) and releases the GIL around the
 //! long computations. All numerics are `mpolc-core`'s.
 
+mod batch;
 mod control;
 mod convert;
 mod errors;
@@ -23,7 +24,8 @@ fn _mpolc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("STANDARD_GRAVITY", mpolc_core::STANDARD_GRAVITY)?;
     m.add("DIVERGENCE_FACTOR", mpolc_core::suite::DIVERGENCE_FACTOR)?;
-    m.add("MAX_DELAY_STEPS", control::MAX_DELAY_STEPS)?;
+    m.add("MAX_DELAY_STEPS", mpolc_core::limits::MAX_DELAY_STEPS)?;
+    m.add("MAX_STEPS", mpolc_core::record::MAX_STEPS)?;
 
     m.add("MpolcError", py.get_type::<errors::py::MpolcError>())?;
     m.add("ShapeError", py.get_type::<errors::py::ShapeError>())?;
@@ -49,6 +51,9 @@ fn _mpolc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::read_record, m)?)?;
     m.add_function(wrap_pyfunction!(sim::resample, m)?)?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::simulate_many, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::sweep_config, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::count_records, m)?)?;
     m.add_function(wrap_pyfunction!(study::load_config, m)?)?;
     m.add_function(wrap_pyfunction!(study::run_config, m)?)?;
     Ok(())

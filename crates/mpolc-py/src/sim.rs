@@ -4,20 +4,21 @@ use std::path::PathBuf;
 
 use mpolc_core::controller::Controller;
 use mpolc_core::linalg::spectral_radius;
-use mpolc_core::metrics::{actuator_force_factors, metrics};
+use mpolc_core::metrics::{Metrics, ResponseModel, actuator_force_factors};
 use mpolc_core::model::Model;
 use mpolc_core::record::{read_record as core_read_record, resample as core_resample};
-use mpolc_core::simulate::{ActuatorDelay, Simulation, simulate as core_simulate, simulate_with_delay};
+use mpolc_core::simulate::{self, RunOptions};
 use mpolc_core::suite::{DIVERGENCE_FACTOR, RunContext, RunResult};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
-use crate::control::{MAX_DELAY_STEPS, PyController};
-use crate::convert::{check_finite, num, rows_to_numpy2, to_numpy1, vector};
+use crate::control::PyController;
+use crate::convert::{rows_to_numpy2, to_numpy1, vector};
 use crate::errors::{Error, Result};
 use crate::model::PyModel;
 use mpolc_core::discretize::discretize;
+use mpolc_core::limits::{self, number};
 
 /// `json.loads(text)`.
 pub(crate) fn json_loads<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
@@ -42,41 +43,12 @@ pub(crate) fn read_record<'py>(py: Python<'py>, path: PathBuf) -> Result<(Bound<
     Ok((to_numpy1(py, &record.acceleration), record.dt))
 }
 
-fn check_step(name: &str, dt: f64) -> Result<()> {
-    if dt.is_finite() && dt > 0.0 {
-        Ok(())
-    } else {
-        Err(Error::value(format!("{name}: must be a positive finite number of seconds, got {}", num(dt))))
-    }
-}
-
-/// Most control steps a resampled record may have (80 MB per state of history).
-pub(crate) const MAX_STEPS: f64 = 1e7;
-
-/// Fails if resampling `samples` values at `dt_record` onto `dt` would give more than
-/// [`MAX_STEPS`] steps (the core would try to allocate them all).
-fn check_steps(samples: usize, dt_record: f64, dt: f64) -> Result<()> {
-    let steps = (samples.saturating_sub(1)) as f64 * dt_record / dt + 1.0;
-    if steps > MAX_STEPS {
-        return Err(Error::value(format!(
-            "dt: resampling {samples} samples of dt_record = {} s at dt = {} s gives {steps:.3e} steps, \
-             more than the limit of {MAX_STEPS:.0e}",
-            num(dt_record),
-            num(dt)
-        )));
-    }
-    Ok(())
-}
-
-fn check_record(acc: &[f64], dt_record: f64, scale: f64) -> Result<()> {
-    if acc.is_empty() {
-        return Err(Error::value("ground_acc: no acceleration samples".to_owned()));
-    }
-    check_finite(acc, "ground_acc")?;
-    check_step("dt_record", dt_record)?;
-    if !scale.is_finite() {
-        return Err(Error::value(format!("scale: must be a finite number, got {scale}")));
-    }
+/// The checks of `mpolc_core::limits` on a record given as an array: samples (named
+/// `name`), its sample interval and the scale factor.
+fn check_record(acc: &[f64], name: &str, dt_record: f64, scale: f64) -> Result<()> {
+    limits::samples(acc).map_err(|e| e.at(name))?;
+    limits::time_step(dt_record).map_err(|e| e.at("dt_record"))?;
+    limits::finite(scale).map_err(|e| e.at("scale"))?;
     Ok(())
 }
 
@@ -96,7 +68,7 @@ fn check_record(acc: &[f64], dt_record: f64, scale: f64) -> Result<()> {
 /// Raises:
 ///     ShapeError: acc is not 1-D.
 ///     MpolcError: empty or non-finite acc, non-positive dt_record or dt, non-finite scale,
-///         more than 10⁷ resampled steps.
+///         more than MAX_STEPS (10⁸) resampled steps.
 #[pyfunction]
 #[pyo3(signature = (acc, dt_record, dt, scale = 1.0))]
 pub(crate) fn resample<'py>(
@@ -107,10 +79,9 @@ pub(crate) fn resample<'py>(
     scale: f64,
 ) -> Result<Bound<'py, PyArray1<f64>>> {
     let acc = vector(acc, "acc")?;
-    check_record(&acc, dt_record, scale)?;
-    check_step("dt", dt)?;
-    check_steps(acc.len(), dt_record, dt)?;
-    let out = py.detach(|| core_resample(&acc, dt_record, dt, scale)).map_err(|e| Error::value(e.to_string()))?;
+    check_record(&acc, "acc", dt_record, scale)?;
+    limits::time_step(dt).map_err(|e| e.at("dt"))?;
+    let out = py.detach(|| core_resample(&acc, dt_record, dt, scale)).map_err(|e| e.at("dt"))?;
     Ok(to_numpy1(py, &out))
 }
 
@@ -127,32 +98,41 @@ fn scales(plant: &Model, design: Option<&Model>) -> (f64, f64) {
 /// true plant, as `mpolc_core::suite::run` does them. `actual_delay` is the true loop's
 /// delay when it differs from the controller's design delay (forces in flight that the
 /// predictor does not know of).
+#[allow(clippy::too_many_arguments)]
 fn runs(
     model: &Model,
     design: Option<&Model>,
     record: &str,
     ground: &[f64],
     dt: f64,
-    controller: Option<&mut Controller>,
+    controller: Option<&Controller>,
     actual_delay: Option<usize>,
+    keep_history: bool,
 ) -> Result<(RunResult, Option<RunResult>)> {
     let continuous = model.state_space();
     let plant = discretize(&continuous, dt)?;
+    if let Some(c) = controller {
+        simulate::check_fits(&plant, c)?;
+    }
+    let responses = ResponseModel::new(model, &continuous);
     let (stiffness_scale, damping_scale) = scales(model, design);
-    let ctx = RunContext { model, continuous: &continuous, record, stiffness_scale, damping_scale, keep: true };
-    let free = core_simulate(&plant, ground, None, f64::INFINITY);
-    let rms_free = metrics(model, &continuous, &free).map_or(f64::NAN, |m| m.rms_top_displacement_m());
-    let bound = DIVERGENCE_FACTOR * free.z.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let ctx = RunContext { record, stiffness_scale, damping_scale };
+    let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history };
+    let free = simulate::run(&plant, &responses, ground, None, &options)?;
+    let rms_free = free.metrics.as_ref().map_or(f64::NAN, Metrics::rms_top_displacement_m);
+    let bound = DIVERGENCE_FACTOR * free.peak_state;
     let free_result = ctx.result(None, 0, spectral_radius(&plant.a), free, rms_free);
-    let controlled = controller.map(|c| {
-        let law = c.law();
-        let flight = actual_delay.filter(|&a| a != law.delay_steps);
-        let rho = spectral_radius(&c.closed_loop_with_delay(&plant, flight).0);
-        c.reset();
-        let actuator = flight.map(|a| ActuatorDelay::new(a, c.actuators()));
-        let sim = simulate_with_delay(&plant, ground, Some(&mut *c), actuator, bound);
-        ctx.result(Some(law), flight.unwrap_or(law.delay_steps), rho, sim, rms_free)
-    });
+    let controlled = match controller {
+        None => None,
+        Some(c) => {
+            let law = c.law();
+            let flight = actual_delay.filter(|&a| a != law.delay_steps);
+            let rho = spectral_radius(&c.closed_loop_with_delay(&plant, flight).0);
+            let options = RunOptions { bound, actual_delay: flight, keep_history };
+            let run = simulate::run(&plant, &responses, ground, Some(c), &options)?;
+            Some(ctx.result(Some(law), flight.unwrap_or(law.delay_steps), rho, run, rms_free))
+        }
+    };
     Ok((free_result, controlled))
 }
 
@@ -161,7 +141,9 @@ fn runs(
 ///
 /// The record is resampled to the control step (`resample`), the plant
 /// z_{k+1} = A z_k + B u_k + E d_k (Eq. 5) is run from z₀ = 0 without control, then, with
-/// a controller, again with u_k = `controller.step(z_k, d_k)` after `controller.reset()`.
+/// a controller, again with u_k = `controller.step(z_k, d_k)` on a reset copy of it (the
+/// controller itself is not advanced). The metrics accumulate in the loop; the time
+/// histories (`t`, `z`, `u`, `force`, `ground_acc`) are kept only with `keep_history=True`.
 /// As in `mpolc run`, a controlled run counts as diverged (and stops) once a state
 /// exceeds `DIVERGENCE_FACTOR` × the largest |state| of the uncontrolled run, and K_d
 /// (Eq. 46) compares the two RMS top-floor displacements. Releases the GIL.
@@ -179,6 +161,8 @@ fn runs(
 ///     actual_delay_steps: delay of the true loop (control steps) when it differs from
 ///         the controller's design delay L, e.g. an unmodelled delay (the CLI's
 ///         `[plant] delay-offset`); default L. Needs a controller.
+///     keep_history: keep the time histories (8·(2n + n_c + 2) bytes per step); else
+///         those attributes are None.
 ///
 /// Returns:
 ///     A `SimulationResult` (its `uncontrolled` holds the uncontrolled run).
@@ -186,20 +170,21 @@ fn runs(
 /// Raises:
 ///     ShapeError: ground_acc not 1-D, or a controller of another size than the model.
 ///     MpolcError: empty or non-finite ground_acc, bad dt / dt_record / scale, more than
-///         10⁷ control steps, a dt so large that the discrete plant overflows.
+///         MAX_STEPS (10⁸) control steps, a dt so large that the discrete plant overflows.
 ///     RecordError: the record file is unreadable or malformed.
 #[pyfunction]
-#[pyo3(signature = (model, ground_acc, dt_record = None, controller = None, dt = None, scale = 1.0, *, actual_delay_steps = None))]
+#[pyo3(signature = (model, ground_acc, dt_record = None, controller = None, dt = None, scale = 1.0, *, actual_delay_steps = None, keep_history = false))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate<'py>(
     py: Python<'py>,
     model: PyRef<'py, PyModel>,
     ground_acc: &Bound<'py, PyAny>,
     dt_record: Option<f64>,
-    controller: Option<PyRefMut<'py, PyController>>,
+    controller: Option<PyRef<'py, PyController>>,
     dt: Option<f64>,
     scale: f64,
     actual_delay_steps: Option<i64>,
+    keep_history: bool,
 ) -> Result<PySimulationResult> {
     let is_path = ground_acc.is_instance_of::<PyString>() || ground_acc.hasattr("__fspath__")?;
     let (name, acc, dt_record) = if is_path {
@@ -208,8 +193,8 @@ pub(crate) fn simulate<'py>(
         if let Some(given) = dt_record.filter(|&given| given != record.dt) {
             return Err(Error::value(format!(
                 "dt_record: the record file has dt = {} s, got dt_record = {} s",
-                num(record.dt),
-                num(given)
+                number(record.dt),
+                number(given)
             )));
         }
         (record.name, record.acceleration, record.dt)
@@ -220,111 +205,107 @@ pub(crate) fn simulate<'py>(
         })?;
         (String::new(), acc, dt_record)
     };
-    check_record(&acc, dt_record, scale)?;
+    check_record(&acc, "ground_acc", dt_record, scale)?;
     let model = &model.inner;
-    let mut controller = controller;
     let dt = match (&controller, dt) {
         (Some(c), Some(dt)) if dt != c.discrete.dt => {
             return Err(Error::value(format!(
                 "dt: the controller was designed for dt = {} s, simulate got dt = {} s",
-                num(c.discrete.dt),
-                num(dt)
+                number(c.discrete.dt),
+                number(dt)
             )));
         }
         (Some(c), _) => c.discrete.dt,
         (None, Some(dt)) => dt,
         (None, None) => dt_record,
     };
-    check_step("dt", dt)?;
-    check_steps(acc.len(), dt_record, dt)?;
-    if let Some(c) = &controller {
-        let (states, nc) = (2 * model.dofs(), model.actuators());
-        if (c.inner.states(), c.inner.actuators()) != (states, nc) {
-            return Err(Error::shape(format!(
-                "controller: designed for {} states and {} actuators, the model has {states} and {nc}",
-                c.inner.states(),
-                c.inner.actuators()
-            )));
-        }
-    }
+    limits::time_step(dt).map_err(|e| e.at("dt"))?;
+    limits::resampled_steps(acc.len(), dt_record, dt).map_err(|e| e.at("dt"))?;
     let actual_delay = match (actual_delay_steps, &controller) {
         (None, _) => None,
         (Some(_), None) => {
             return Err(Error::value("actual_delay_steps: needs a controller".to_owned()));
         }
-        (Some(a), Some(_)) if !(0..=MAX_DELAY_STEPS).contains(&a) => {
-            return Err(Error::value(format!(
-                "actual_delay_steps: must be a whole number of steps from 0 to {MAX_DELAY_STEPS}, got {a}"
-            )));
-        }
-        (Some(a), Some(_)) => Some(a as usize),
+        (Some(a), Some(_)) => Some(limits::delay(a).map_err(|e| e.at("actual_delay_steps"))?),
     };
-    let (inner, design) = match controller.as_deref_mut() {
-        Some(c) => (Some(&mut c.inner), Some(&c.model)),
+    let (inner, design) = match controller.as_deref() {
+        Some(c) => (Some(&c.inner), Some(&c.model)),
         None => (None, None),
     };
     let (free, controlled) = py.detach(|| {
-        let ground = core_resample(&acc, dt_record, dt, scale).map_err(|e| Error::value(e.to_string()))?;
-        runs(model, design, &name, &ground, dt, inner, actual_delay)
+        let ground = core_resample(&acc, dt_record, dt, scale).map_err(|e| e.at("dt"))?;
+        runs(model, design, &name, &ground, dt, inner, actual_delay, keep_history)
     })?;
     let factors = actuator_force_factors(model);
-    let free = PySimulationResult::new(py, free, &factors, None)?;
+    let free = PySimulationResult::new(py, free, dt, &factors, None)?;
     match controlled {
         None => Ok(free),
-        Some(run) => Ok(PySimulationResult::new(py, run, &factors, Some(Py::new(py, free)?))?),
+        Some(run) => Ok(PySimulationResult::new(py, run, dt, &factors, Some(Py::new(py, free)?))?),
     }
 }
 
 /// The histories and metrics of one run.
 ///
 /// Arrays are numpy float64 arrays over the simulated steps k (all of the record when
-/// stable; a diverged run stops before its first out-of-bounds step). Metric attributes
-/// are None when the run is not stable.
+/// stable; a diverged run stops before its first out-of-bounds step), None unless
+/// `simulate` was called with `keep_history=True`. Metric attributes are None when the run
+/// is not stable.
 #[pyclass(frozen, module = "mpolc", name = "SimulationResult")]
 pub(crate) struct PySimulationResult {
     run: RunResult,
+    dt: f64,
     /// Time t_k = k·dt (s), shape (steps,).
     #[pyo3(get)]
-    t: Py<PyArray1<f64>>,
+    t: Option<Py<PyArray1<f64>>>,
     /// State z_k, shape (steps, 2n): displacements relative to the ground (m), then
     /// velocities (m/s).
     #[pyo3(get)]
-    z: Py<PyArray2<f64>>,
+    z: Option<Py<PyArray2<f64>>>,
     /// Control input u_k applied during step k, shape (steps, n_c).
     #[pyo3(get)]
-    u: Py<PyArray2<f64>>,
+    u: Option<Py<PyArray2<f64>>>,
     /// Actuator force u_k,j · b_j, shape (steps, n_c) (N), b_j the largest entry of
     /// column j of B₁ (for the tendon, 4·k_c·cos α).
     #[pyo3(get)]
-    force: Py<PyArray2<f64>>,
+    force: Option<Py<PyArray2<f64>>>,
     /// Ground acceleration d_k at the control steps (m/s², after scaling).
     #[pyo3(get)]
-    ground_acc: Py<PyArray1<f64>>,
+    ground_acc: Option<Py<PyArray1<f64>>>,
     /// The uncontrolled run of the same record (None for an uncontrolled run).
     #[pyo3(get)]
     uncontrolled: Option<Py<PySimulationResult>>,
 }
 
 impl PySimulationResult {
-    fn new(py: Python<'_>, run: RunResult, factors: &[f64], uncontrolled: Option<Py<Self>>) -> PyResult<Self> {
-        let sim = run.simulation.as_ref().expect("the binding keeps every history");
-        let steps = sim.steps();
-        let t: Vec<f64> = (0..steps).map(|k| k as f64 * sim.dt).collect();
-        let force: Vec<f64> =
-            sim.u.chunks(sim.actuators.max(1)).flat_map(|u| u.iter().zip(factors).map(|(u, b)| u * b)).collect();
-        Ok(Self {
-            t: to_numpy1(py, &t).unbind(),
-            z: rows_to_numpy2(py, &sim.z, steps, sim.states).unbind(),
-            u: rows_to_numpy2(py, &sim.u, steps, sim.actuators).unbind(),
-            force: rows_to_numpy2(py, &force, steps, sim.actuators).unbind(),
-            ground_acc: to_numpy1(py, &sim.ground).unbind(),
+    fn new(
+        py: Python<'_>,
+        mut run: RunResult,
+        dt: f64,
+        factors: &[f64],
+        uncontrolled: Option<Py<Self>>,
+    ) -> PyResult<Self> {
+        let mut result = Self {
+            run: RunResult { simulation: None, ..run.clone() },
+            dt,
+            t: None,
+            z: None,
+            u: None,
+            force: None,
+            ground_acc: None,
             uncontrolled,
-            run,
-        })
-    }
-
-    fn sim(&self) -> &Simulation {
-        self.run.simulation.as_ref().expect("the binding keeps every history")
+        };
+        if let Some(sim) = run.simulation.take() {
+            let steps = sim.steps();
+            let t: Vec<f64> = (0..steps).map(|k| k as f64 * sim.dt).collect();
+            let force: Vec<f64> =
+                sim.u.chunks(sim.actuators.max(1)).flat_map(|u| u.iter().zip(factors).map(|(u, b)| u * b)).collect();
+            result.t = Some(to_numpy1(py, &t).unbind());
+            result.z = Some(rows_to_numpy2(py, &sim.z, steps, sim.states).unbind());
+            result.u = Some(rows_to_numpy2(py, &sim.u, steps, sim.actuators).unbind());
+            result.force = Some(rows_to_numpy2(py, &force, steps, sim.actuators).unbind());
+            result.ground_acc = Some(to_numpy1(py, &sim.ground).unbind());
+        }
+        Ok(result)
     }
 }
 
@@ -337,13 +318,13 @@ impl PySimulationResult {
     /// Control step Δt (s).
     #[getter]
     fn dt(&self) -> f64 {
-        self.sim().dt
+        self.dt
     }
 
     /// Number of simulated steps.
     #[getter]
     fn steps(&self) -> usize {
-        self.sim().steps()
+        self.run.steps
     }
 
     /// Record name (the file stem when simulated from a file, else "").
@@ -452,7 +433,9 @@ impl PySimulationResult {
     /// Every floor's peaks and RMS (`mpolc_core::metrics::Metrics`) as a dict of new 1-D
     /// arrays: rms/peak_displacement_m, rms/peak_drift_m (m),
     /// rms/peak_absolute_acceleration_m_s2 (m/s²), rms/peak_control_force_n (N),
-    /// ku_percent (%); None when the run diverged.
+    /// rms/peak_actuator_stroke (units of u), ku_percent (%), and the floats
+    /// rms/peak_base_shear_n (N, 1ᵀM times the absolute accelerations); None when the run
+    /// diverged.
     #[getter]
     fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
         let Some(m) = &self.run.metrics else { return Ok(None) };
@@ -466,10 +449,14 @@ impl PySimulationResult {
             ("peak_absolute_acceleration_m_s2", &m.peak_absolute_acceleration_m_s2),
             ("rms_control_force_n", &m.rms_control_force_n),
             ("peak_control_force_n", &m.peak_control_force_n),
+            ("rms_actuator_stroke", &m.rms_actuator_stroke),
+            ("peak_actuator_stroke", &m.peak_actuator_stroke),
             ("ku_percent", &m.ku_percent),
         ] {
             d.set_item(key, to_numpy1(py, v))?;
         }
+        d.set_item("rms_base_shear_n", m.rms_base_shear_n)?;
+        d.set_item("peak_base_shear_n", m.peak_base_shear_n)?;
         Ok(Some(d))
     }
 
@@ -493,7 +480,7 @@ impl PySimulationResult {
             self.run.algorithm,
             self.run.delay_steps,
             self.run.compensation,
-            self.sim().steps(),
+            self.run.steps,
             if self.run.stable { "True" } else { "False" },
         )
     }

@@ -1,0 +1,309 @@
+//! `simulate_many`: many records × many controllers (or a grid of laws) in parallel, the
+//! rows of `mpolc sweep` as columns.
+
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+
+use mpolc_core::config::{LoadOptions, Study, Weights};
+use mpolc_core::controller::{Algorithm, Compensation, Controller};
+use mpolc_core::limits;
+use mpolc_core::predictor::Predictor;
+use mpolc_core::record::{read_record, resample};
+use mpolc_core::suite::law_grid;
+use mpolc_core::sweep::{Grid, GroundMotion, SweepReport, run_controllers, run_grid, run_sweep};
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyString};
+use rayon::prelude::*;
+
+use crate::control::{PyController, parse_name, state_weight};
+use crate::convert::{matrix_or_scalar, rows_to_numpy2, to_numpy1, vector};
+use crate::errors::{Error, Result};
+use crate::model::PyModel;
+
+/// A record as given: a file, or samples with their interval.
+enum Source {
+    File(PathBuf),
+    Samples { name: String, acc: Vec<f64>, dt_record: f64 },
+}
+
+/// The records argument: a list of paths or 1-D arrays (arrays named `record<i>`), or a
+/// dict from names to paths or arrays.
+fn sources(records: &Bound<'_, PyAny>, dt_record: Option<f64>) -> Result<Vec<(Option<String>, Source)>> {
+    let items: Vec<(Option<String>, Bound<'_, PyAny>)> = match records.cast::<PyDict>() {
+        Ok(d) => d.iter().map(|(k, v)| Ok((Some(k.extract::<String>()?), v))).collect::<PyResult<_>>()?,
+        Err(_) => records.try_iter()?.map(|v| Ok((None, v?))).collect::<PyResult<_>>()?,
+    };
+    if items.is_empty() {
+        return Err(Error::value("records: no record given".to_owned()));
+    }
+    items
+        .into_iter()
+        .enumerate()
+        .map(|(i, (name, item))| {
+            if item.is_instance_of::<PyString>() || item.hasattr("__fspath__")? {
+                return Ok((name, Source::File(item.extract()?)));
+            }
+            let key = format!("records[{i}]");
+            let acc = vector(&item, &key)?;
+            limits::samples(&acc).map_err(|e| e.at(key.as_str()))?;
+            let dt_record = dt_record.ok_or_else(|| {
+                Error::value(format!("dt_record: required when {key} is an array (sample interval, s)"))
+            })?;
+            limits::time_step(dt_record).map_err(|e| e.at("dt_record"))?;
+            Ok((name, Source::Samples { name: format!("record{i}"), acc, dt_record }))
+        })
+        .collect()
+}
+
+/// Reads (in parallel) and resamples every record to `dt`.
+fn ground_motions(sources: Vec<(Option<String>, Source)>, dt: f64, scale: f64) -> Result<Vec<GroundMotion>> {
+    sources
+        .into_par_iter()
+        .map(|(name, source)| {
+            let (stem, acc, dt_record) = match source {
+                Source::File(path) => {
+                    let r = read_record(&path)?;
+                    (r.name, r.acceleration, r.dt)
+                }
+                Source::Samples { name, acc, dt_record } => (name, acc, dt_record),
+            };
+            let acceleration = resample(&acc, dt_record, dt, scale).map_err(|e| e.at("dt"))?;
+            Ok(GroundMotion { name: name.unwrap_or(stem), acceleration })
+        })
+        .collect()
+}
+
+/// A list of names parsed as the config spells them.
+fn names<T: for<'de> serde::Deserialize<'de>>(grid: &Bound<'_, PyDict>, key: &str, default: &[&str]) -> Result<Vec<T>> {
+    let given: Vec<String> = match grid.get_item(key)? {
+        Some(v) => v.extract()?,
+        None => default.iter().map(|s| (*s).to_owned()).collect(),
+    };
+    given.iter().enumerate().map(|(i, n)| parse_name(&format!("grid[{key:?}][{i}]"), n)).collect()
+}
+
+/// The grid's algorithms with their weights and its laws.
+struct GridSpec {
+    dt: f64,
+    algorithms: Vec<(Algorithm, Weights)>,
+    laws: Vec<mpolc_core::controller::Law>,
+    factors: Vec<f64>,
+}
+
+const GRID_KEYS: [&str; 8] = [
+    "dt",
+    "algorithms",
+    "delays",
+    "compensations",
+    "predictors",
+    "state_weight",
+    "control_weight",
+    "control_weight_factors",
+];
+
+fn grid_spec(model: &PyModel, grid: &Bound<'_, PyDict>) -> Result<GridSpec> {
+    for key in grid.keys() {
+        let key: String = key.extract()?;
+        if !GRID_KEYS.contains(&key.as_str()) {
+            return Err(Error::value(format!("grid: unknown key {key:?}; expected one of {GRID_KEYS:?}")));
+        }
+    }
+    let required = |key: &str| grid.get_item(key)?.ok_or_else(|| Error::value(format!("grid: {key:?} is required")));
+    let dt = limits::time_step(required("dt")?.extract()?).map_err(|e| e.at("grid[\"dt\"]"))?;
+    let algorithms: Vec<Algorithm> = names(grid, "algorithms", &["olc", "molc"])?;
+    let compensation: Vec<Compensation> = names(grid, "compensations", &["none", "predictive"])?;
+    let predictors: Vec<Predictor> = names(grid, "predictors", &["trapezoid"])?;
+    let delays: Vec<i64> = required("delays")?.extract()?;
+    let delays = delays
+        .iter()
+        .enumerate()
+        .map(|(i, &l)| limits::delay(l).map_err(|e| e.at(format!("grid[\"delays\"][{i}]"))))
+        .collect::<std::result::Result<Vec<_>, _>>()?;
+    let q = state_weight(&model.inner, grid.get_item("state_weight")?.as_ref())?;
+    let r = matrix_or_scalar(&required("control_weight")?, "grid[\"control_weight\"]")?;
+    let factors: Vec<f64> = match grid.get_item("control_weight_factors")? {
+        Some(f) => f.extract()?,
+        None => vec![1.0],
+    };
+    for (i, &f) in factors.iter().enumerate() {
+        if !(f.is_finite() && f > 0.0) {
+            return Err(Error::value(format!(
+                "grid[\"control_weight_factors\"][{i}]: must be a positive number, got {f}"
+            )));
+        }
+    }
+    let laws = law_grid(&algorithms, &delays, &compensation, &predictors);
+    let algorithms = algorithms.into_iter().map(|a| (a, Weights { q: q.clone(), r: r.clone() })).collect();
+    Ok(GridSpec { dt, algorithms, laws, factors })
+}
+
+/// The rows as columns: a dict of new numpy arrays (strings as lists, turned into numpy
+/// arrays by the Python wrapper).
+fn columns<'py>(py: Python<'py>, report: &SweepReport, actuators: usize) -> Result<Bound<'py, PyDict>> {
+    let rows = &report.rows;
+    let d = PyDict::new(py);
+    let strings = |f: &dyn Fn(&mpolc_core::sweep::SweepRow) -> Option<String>| -> PyResult<Bound<'py, PyList>> {
+        PyList::new(py, rows.iter().map(f))
+    };
+    d.set_item("record", strings(&|r| Some(r.record.clone()))?)?;
+    d.set_item("algorithm", strings(&|r| Some(r.algorithm.to_owned()))?)?;
+    let ints = |f: &dyn Fn(usize) -> usize| -> Bound<'py, PyArray1<i64>> {
+        PyArray1::from_iter(py, (0..rows.len()).map(|i| f(i) as i64))
+    };
+    d.set_item("delay_steps", ints(&|i| rows[i].delay_steps))?;
+    d.set_item("compensation", strings(&|r| Some(r.compensation.to_owned()))?)?;
+    d.set_item("predictor", strings(&|r| r.predictor.map(str::to_owned))?)?;
+    let floats = |f: &dyn Fn(&mpolc_core::sweep::SweepRow) -> Option<f64>| -> Bound<'py, PyArray1<f64>> {
+        to_numpy1(py, &rows.iter().map(|r| f(r).unwrap_or(f64::NAN)).collect::<Vec<_>>())
+    };
+    d.set_item("control_weight_factor", floats(&|r| Some(r.control_weight_factor)))?;
+    d.set_item("spectral_radius", floats(&|r| Some(r.spectral_radius)))?;
+    d.set_item("stable", PyArray1::from_iter(py, rows.iter().map(|r| r.stable)))?;
+    d.set_item("kd_percent", floats(&|r| r.kd_percent))?;
+    let ku: Vec<f64> = rows
+        .iter()
+        .flat_map(|r| (0..actuators).map(move |j| r.ku_percent.as_ref().map_or(f64::NAN, |k| k[j])))
+        .collect();
+    let ku: Bound<'py, PyArray2<f64>> = rows_to_numpy2(py, &ku, rows.len(), actuators);
+    d.set_item("ku_percent", ku)?;
+    d.set_item("peak_top_displacement_m", floats(&|r| r.peak_top_displacement_m))?;
+    Ok(d)
+}
+
+/// Runs many records under many controllers in parallel (all cores, GIL released) and
+/// returns the rows of `mpolc sweep` as columns. Every run is exactly the controlled run
+/// of `simulate(model, record, controller=...)` (same metrics, same spectral radius), after
+/// the uncontrolled run of each record, which is shared.
+///
+/// Args:
+///     model: the structure simulated (the plant).
+///     records: a list of record files (str or os.PathLike) or 1-D arrays of m/s², or a
+///         dict from names to them; names default to the file stems and `record<i>`.
+///     controllers: a list of `Controller` (one dt), or a grid as a dict:
+///         {"dt": s, "delays": [L, ...], "control_weight": R, "algorithms": ["olc",
+///         "molc"], "compensations": ["none", "predictive"], "predictors":
+///         ["trapezoid"], "state_weight": "energy" or Q, "control_weight_factors": [1.0]}
+///         (algorithms × delays × compensations × predictors × factors on R, as the
+///         `[sweep]` of a study).
+///     dt_record: sample interval (s) of the records given as arrays.
+///     scale: factor applied to every record (dimensionless).
+///
+/// Returns:
+///     A dict of columns, one entry per run (record-major, then factor, then law; or
+///     record, then controller): record, algorithm, delay_steps, compensation, predictor
+///     (None without prediction), control_weight_factor (NaN for a controller list),
+///     spectral_radius, stable, kd_percent (NaN when unstable), ku_percent (runs × n_c),
+///     peak_top_displacement_m, and controller (index into the list, list form only).
+///
+/// Raises:
+///     MpolcError and subclasses, RecordError: as `simulate`, `Controller`.
+#[pyfunction]
+#[pyo3(signature = (model, records, controllers, *, dt_record = None, scale = 1.0))]
+pub(crate) fn simulate_many<'py>(
+    py: Python<'py>,
+    model: PyRef<'py, PyModel>,
+    records: &Bound<'py, PyAny>,
+    controllers: &Bound<'py, PyAny>,
+    dt_record: Option<f64>,
+    scale: f64,
+) -> Result<Bound<'py, PyDict>> {
+    limits::finite(scale).map_err(|e| e.at("scale"))?;
+    let sources = sources(records, dt_record)?;
+    let never = AtomicBool::new(false);
+    let progress = |_: u64| {};
+    let inner = &model.inner;
+    let actuators = inner.actuators();
+    if let Ok(grid) = controllers.cast::<PyDict>() {
+        let spec = grid_spec(&model, grid)?;
+        let report = py.detach(|| -> Result<SweepReport> {
+            let grounds = ground_motions(sources, spec.dt, scale)?;
+            let grid = Grid {
+                model: inner,
+                dt: spec.dt,
+                algorithms: &spec.algorithms,
+                laws: spec.laws.clone(),
+                control_weight_factors: &spec.factors,
+            };
+            Ok(run_grid(&grid, &grounds, &progress, &never)?)
+        })?;
+        return columns(py, &report, actuators);
+    }
+    let list: Vec<PyRef<'py, PyController>> = controllers
+        .try_iter()?
+        .enumerate()
+        .map(|(i, c)| {
+            c?.extract::<PyRef<'py, PyController>>()
+                .map_err(|_| Error::value(format!("controllers[{i}]: expected a Controller or a grid dict")))
+        })
+        .collect::<Result<_>>()?;
+    let dt = match list.first() {
+        None => return Err(Error::value("controllers: no controller given".to_owned())),
+        Some(c) => c.discrete.dt,
+    };
+    if let Some((i, c)) = list.iter().enumerate().find(|(_, c)| c.discrete.dt != dt) {
+        return Err(Error::value(format!(
+            "controllers[{i}]: designed for dt = {} s, controllers[0] for dt = {} s; one dt per call",
+            limits::number(c.discrete.dt),
+            limits::number(dt)
+        )));
+    }
+    let refs: Vec<&Controller> = list.iter().map(|c| &c.inner).collect();
+    let report = py.detach(|| -> Result<SweepReport> {
+        let grounds = ground_motions(sources, dt, scale)?;
+        Ok(run_controllers(inner, dt, &refs, &grounds, &progress, &never)?)
+    })?;
+    let d = columns(py, &report, actuators)?;
+    let n = refs.len();
+    d.set_item("controller", PyArray1::from_iter(py, (0..report.rows.len()).map(|i| (i % n) as i64)))?;
+    Ok(d)
+}
+
+/// Loads `path` with only record files `records` (all when None).
+fn load_part(
+    py: Python<'_>,
+    path: &std::path::Path,
+    records: Option<std::ops::Range<usize>>,
+    keep_going: bool,
+) -> Result<Study> {
+    let options = LoadOptions { keep_going, records };
+    Ok(py.detach(|| Study::load_with(path, &options))?)
+}
+
+/// Number of record files a study file names (each `[[record]]` path, and every file of
+/// each glob), without reading any of them: the parts `sweep_config` can be split into.
+///
+/// Raises:
+///     ConfigError: the file is unreadable or invalid.
+#[pyfunction]
+pub(crate) fn count_records(py: Python<'_>, path: PathBuf) -> Result<usize> {
+    Ok(load_part(py, &path, Some(0..0), false)?.record_files)
+}
+
+/// Runs the `[sweep]` of a study file like `mpolc sweep PATH` (in parallel, GIL released)
+/// and returns its rows as columns (the fields of `simulate_many`); with `start`/`stop`,
+/// only record files start…stop−1 (see `count_records`) are read and run, so a study can be
+/// split by record across machines (`mpolc.distributed.sweep`) and the parts concatenated.
+///
+/// Raises:
+///     ConfigError: the file is unreadable or invalid. MpolcError: the study has no
+///     [sweep] table, or a design failed.
+#[pyfunction]
+#[pyo3(signature = (path, start = None, stop = None, *, keep_going = false))]
+pub(crate) fn sweep_config<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    start: Option<usize>,
+    stop: Option<usize>,
+    keep_going: bool,
+) -> Result<Bound<'py, PyDict>> {
+    let range = match (start, stop) {
+        (None, None) => None,
+        (s, e) => Some(s.unwrap_or(0)..e.unwrap_or(usize::MAX)),
+    };
+    let study = load_part(py, &path, range, keep_going)?;
+    let context = study.source.display().to_string();
+    let never = AtomicBool::new(false);
+    let report = py.detach(|| run_sweep(&study, &|_| {}, &never)).map_err(|e| Error::with_context(&context, e))?;
+    columns(py, &report, study.model.actuators())
+}

@@ -1,0 +1,122 @@
+"""simulate_many (issue 13, part 2): many records × controllers or a grid of laws in
+parallel; every row equals the one-by-one `simulate` of the same run exactly."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+
+import mpolc
+
+from conftest import ELCENTRO, KOBE, R_PAPER
+
+FIELDS = [
+    "record",
+    "algorithm",
+    "delay_steps",
+    "compensation",
+    "predictor",
+    "control_weight_factor",
+    "spectral_radius",
+    "stable",
+    "kd_percent",
+    "ku_percent",
+    "peak_top_displacement_m",
+]
+
+
+def _same(a: Any, b: Any) -> bool:
+    """Equal, with NaN equal to None/NaN (an unstable run has no numbers)."""
+    if b is None:
+        return a is None or (isinstance(a, float) and math.isnan(a))
+    return a == b
+
+
+def _check_row(cols: mpolc.Columns, i: int, r: mpolc.SimulationResult) -> None:
+    assert (cols["algorithm"][i], cols["delay_steps"][i], cols["compensation"][i]) == (
+        r.algorithm,
+        r.delay_steps,
+        r.compensation,
+    )
+    assert cols["predictor"][i] == r.predictor
+    assert cols["spectral_radius"][i] == r.spectral_radius
+    assert bool(cols["stable"][i]) == r.stable
+    assert _same(cols["kd_percent"][i], r.kd_percent)
+    assert _same(cols["peak_top_displacement_m"][i], r.peak_top_displacement_m)
+    ku = r.ku_percent
+    if ku is None:
+        assert np.isnan(cols["ku_percent"][i]).all()
+    else:
+        assert np.array_equal(cols["ku_percent"][i], ku)
+
+
+def test_a_list_of_controllers_equals_simulate(model: mpolc.Model) -> None:
+    acc, dt = mpolc.read_record(KOBE)
+    controllers = [
+        mpolc.Controller(model, 0.01, algorithm="molc", delay_steps=30, compensation="predictive", control_weight=R_PAPER),
+        mpolc.Controller(model, 0.01, algorithm="olc", delay_steps=30, control_weight=R_PAPER),  # unstable
+        mpolc.Controller(model, 0.01, algorithm="olc", delay_steps=10, compensation="predictive", predictor="zoh",
+                         control_weight=R_PAPER),
+    ]
+    records = [ELCENTRO, acc]
+    cols = mpolc.simulate_many(model, records, controllers, dt_record=dt)
+    assert set(cols) == set(FIELDS) | {"controller"}
+    assert len(cols["record"]) == 6 and list(cols["controller"]) == [0, 1, 2, 0, 1, 2]
+    assert list(cols["record"][:3]) == ["elcentro_1940_rsn6_180"] * 3 and cols["record"][3] == "record1"
+    assert np.isnan(cols["control_weight_factor"]).all()
+    i = 0
+    for record in records:
+        for c in controllers:
+            one = mpolc.simulate(model, record, dt if record is acc else None, c)
+            _check_row(cols, i, one)
+            i += 1
+    assert not cols["stable"][1] and cols["stable"][0]
+
+
+def test_a_grid_equals_controllers_built_one_by_one(model: mpolc.Model) -> None:
+    grid = {
+        "dt": 0.01,
+        "algorithms": ["olc", "molc"],
+        "delays": [0, 10, 30],
+        "compensations": ["none", "predictive"],
+        "predictors": ["trapezoid", "zoh"],
+        "control_weight": R_PAPER,
+        "control_weight_factors": [0.5, 2.0],
+    }
+    cols = mpolc.simulate_many(model, {"ec": ELCENTRO}, grid)
+    # Per algorithm: L = 0 once, then none + 2 predictors for each L ≥ 1 → 1 + 2·3 = 7 laws.
+    assert len(cols["record"]) == 2 * 2 * 7
+    assert set(cols["record"]) == {"ec"}
+    for i in range(len(cols["record"])):
+        factor = cols["control_weight_factor"][i]
+        c = mpolc.Controller(
+            model,
+            0.01,
+            algorithm=cols["algorithm"][i],
+            delay_steps=int(cols["delay_steps"][i]),
+            compensation=cols["compensation"][i],
+            predictor=cols["predictor"][i] or "trapezoid",
+            control_weight=R_PAPER * factor,
+        )
+        _check_row(cols, i, mpolc.simulate(model, ELCENTRO, controller=c))
+
+
+def test_to_pandas_and_errors(model: mpolc.Model) -> None:
+    pandas = pytest.importorskip("pandas")
+    c = mpolc.Controller(model, 0.01, algorithm="molc", control_weight=R_PAPER)
+    frame = mpolc.simulate_many(model, [ELCENTRO, KOBE], [c]).to_pandas()
+    assert isinstance(frame, pandas.DataFrame) and len(frame) == 2 and "ku_percent_1" in frame
+    with pytest.raises(mpolc.MpolcError, match="dt_record: required when records\\[0\\] is an array"):
+        mpolc.simulate_many(model, [np.zeros(10)], [c])
+    with pytest.raises(mpolc.MpolcError, match="grid\\[\"delays\"\\]\\[0\\]: must be a whole number of steps"):
+        mpolc.simulate_many(model, [ELCENTRO], {"dt": 0.01, "delays": [-1], "control_weight": R_PAPER})
+    with pytest.raises(mpolc.MpolcError, match="grid: unknown key"):
+        mpolc.simulate_many(model, [ELCENTRO], {"dt": 0.01, "delays": [0], "control_weight": R_PAPER, "colour": 1})
+    with pytest.raises(mpolc.RecordError, match="No such file"):
+        mpolc.simulate_many(model, ["no/such.txt"], [c])
+    other = mpolc.Controller(model, 0.02, control_weight=R_PAPER)
+    with pytest.raises(mpolc.MpolcError, match="one dt per call"):
+        mpolc.simulate_many(model, [ELCENTRO], [c, other])
