@@ -284,17 +284,9 @@ impl PySimulationResult {
         factors: &[f64],
         uncontrolled: Option<Py<Self>>,
     ) -> PyResult<Self> {
-        let mut result = Self {
-            run: RunResult { simulation: None, ..run.clone() },
-            dt,
-            t: None,
-            z: None,
-            u: None,
-            force: None,
-            ground_acc: None,
-            uncontrolled,
-        };
-        if let Some(sim) = run.simulation.take() {
+        let history = run.simulation.take();
+        let mut result = Self { run, dt, t: None, z: None, u: None, force: None, ground_acc: None, uncontrolled };
+        if let Some(sim) = history {
             let steps = sim.steps();
             let t: Vec<f64> = (0..steps).map(|k| k as f64 * sim.dt).collect();
             let force: Vec<f64> =
