@@ -7,7 +7,7 @@ use mpolc_core::linalg::spectral_radius;
 use mpolc_core::metrics::{Metrics, ResponseModel, actuator_force_factors};
 use mpolc_core::model::Model;
 use mpolc_core::record::{read_record as core_read_record, resample as core_resample};
-use mpolc_core::simulate::{self, RunOptions};
+use mpolc_core::simulate::{RunOptions, check_fits, run as core_run};
 use mpolc_core::suite::{DIVERGENCE_FACTOR, RunContext, RunResult};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
@@ -112,13 +112,13 @@ fn runs(
     let continuous = model.state_space();
     let plant = discretize(&continuous, dt)?;
     if let Some(c) = controller {
-        simulate::check_fits(&plant, c)?;
+        check_fits(&plant, c)?;
     }
     let responses = ResponseModel::new(model, &continuous);
     let (stiffness_scale, damping_scale) = scales(model, design);
     let ctx = RunContext { record, stiffness_scale, damping_scale };
     let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history };
-    let free = simulate::run(&plant, &responses, ground, None, &options)?;
+    let free = core_run(&plant, &responses, ground, None, &options)?;
     let rms_free = free.metrics.as_ref().map_or(f64::NAN, Metrics::rms_top_displacement_m);
     let bound = DIVERGENCE_FACTOR * free.peak_state;
     let free_result = ctx.result(None, 0, spectral_radius(&plant.a), free, rms_free);
@@ -129,7 +129,7 @@ fn runs(
             let flight = actual_delay.filter(|&a| a != law.delay_steps);
             let rho = spectral_radius(&c.closed_loop_with_delay(&plant, flight).0);
             let options = RunOptions { bound, actual_delay: flight, keep_history };
-            let run = simulate::run(&plant, &responses, ground, Some(c), &options)?;
+            let run = core_run(&plant, &responses, ground, Some(c), &options)?;
             Some(ctx.result(Some(law), flight.unwrap_or(law.delay_steps), rho, run, rms_free))
         }
     };
