@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Writes the deterministic DARE benchmark inputs bench/data/dare_n{20,80,160}.json.
+"""Writes the deterministic DARE benchmark inputs bench/data/dare_n{20,80,160}.json (committed)
+and dare_n400.json (6 MB, so written to target/mpolc-bench/, or $MPOLC_BENCH_OUT, not committed).
 
 Each file holds A (n×n), B (n×m), Q (n×n), R (m×m), row-major nested lists, read by both
 `crates/mpolc-core/benches/dare.rs` (mpolc_core::riccati::dare) and `bench/peers.py`
@@ -7,27 +8,35 @@ Each file holds A (n×n), B (n×m), Q (n×n), R (m×m), row-major nested lists, 
 
 The systems are random but stabilizable and detectable, with a few unstable modes:
   A = G / sqrt(n) with G standard normal, rescaled to spectral radius 1.05;
-  B standard normal, m = max(1, n // 10) inputs (generically controllable);
+  B standard normal, m = max(1, n // 10) inputs for n ≤ 160 and m = 8 for n = 400 (issue 10)
+  (generically controllable);
   Q = X Xᵀ / n + I (positive definite, so (Q, A) is observable);
   R = diag(uniform(0.5, 2)).
 Generated with numpy's PCG64 generator, seed 20240605 + n; values are written with
 repr() (17 significant digits, round-trip exact), so the JSON is the input, not numpy.
 
-Run: python3 bench/make_dare_inputs.py   (numpy only; files stay below 2 MB)
+Run: python3 bench/make_dare_inputs.py   (numpy only; committed files stay below 2 MB)
 """
 import json
+import os
 import pathlib
 import sys
 
 import numpy as np
 
-SIZES = (20, 80, 160)
-OUT = pathlib.Path(__file__).resolve().parent / "data"
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+# n -> (inputs m, output directory): the large input goes where bench/peers.py writes.
+SIZES = {
+    20: (2, ROOT / "bench" / "data"),
+    80: (8, ROOT / "bench" / "data"),
+    160: (16, ROOT / "bench" / "data"),
+    400: (8, pathlib.Path(os.environ.get("MPOLC_BENCH_OUT", ROOT / "target" / "mpolc-bench"))),
+}
+COMMITTED_MAX_BYTES = 2_000_000
 
 
-def system(n: int):
+def system(n: int, m: int):
     rng = np.random.Generator(np.random.PCG64(20240605 + n))
-    m = max(1, n // 10)
     a = rng.standard_normal((n, n)) / np.sqrt(n)
     a *= 1.05 / np.max(np.abs(np.linalg.eigvals(a)))
     b = rng.standard_normal((n, m))
@@ -39,9 +48,9 @@ def system(n: int):
 
 
 def main() -> int:
-    OUT.mkdir(parents=True, exist_ok=True)
-    for n in SIZES:
-        a, b, q, r = system(n)
+    for n, (m, out) in SIZES.items():
+        out.mkdir(parents=True, exist_ok=True)
+        a, b, q, r = system(n, m)
         unstable = int(np.sum(np.abs(np.linalg.eigvals(a)) >= 1.0))
         doc = {
             "description": f"random stabilizable DARE input, n = {n}, m = {b.shape[1]}, "
@@ -54,11 +63,13 @@ def main() -> int:
             "Q": q.tolist(),
             "R": r.tolist(),
         }
-        path = OUT / f"dare_n{n}.json"
-        path.write_text(json.dumps(doc, separators=(",", ":")) + "\n")
+        path = out / f"dare_n{n}.json"
+        tmp = path.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps(doc, separators=(",", ":")) + "\n")
+        tmp.replace(path)
         size = path.stat().st_size
         print(f"{path}: n={n} m={b.shape[1]} unstable={unstable} {size / 1e6:.2f} MB")
-        if size >= 2_000_000:
+        if out.name == "data" and size >= COMMITTED_MAX_BYTES:
             print(f"{path}: larger than 2 MB", file=sys.stderr)
             return 1
     return 0

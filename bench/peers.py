@@ -9,8 +9,9 @@
       "vectorised" (the L terms stacked once into one matrix, one product per step);
   (b) python-control's forced_response on the ideal OLC closed loop (A − B Kss, E) for
       the same record;
-  (c) scipy.linalg.solve_discrete_are on bench/data/dare_n{20,80,160}.json (the inputs of
-      the Rust `dare` bench), median time and relative residual
+  (c) scipy.linalg.solve_discrete_are on bench/data/dare_n{20,80,160}.json and
+      target/mpolc-bench/dare_n400.json (m = 8; bench/make_dare_inputs.py writes all four, the
+      inputs of the Rust `dare` bench), median time and relative residual
       ‖AᵀPA − P − AᵀPB(R + BᵀPB)⁻¹BᵀPA + Q‖_F / ‖P‖_F, and the same residual of the Rust P;
   (d) the Rust CLI end to end (`target/release/mpolc run configs/paper.toml --format json`,
       median wall time) and, if the `mpolc` wheel imports, `mpolc.Controller.step` in a
@@ -428,16 +429,18 @@ def main() -> int:
     results["python_control"] = {"total_s": t_ctrl, "min_total_s": t_ctrl_min, "per_step_s": t_ctrl / steps, "rms_top_m": rms_ctrl, "rms_top_m_cli": ref}
 
     # ---------------------------------------------------------------- (c)
-    section("(c) scipy.linalg.solve_discrete_are on bench/data/dare_n*.json")
+    section("(c) scipy.linalg.solve_discrete_are on the dare_n*.json inputs")
     results["dare"] = {}
-    for size in (20, 80, 160):
+    for size in (20, 80, 160, 400):
         path = ROOT / f"bench/data/dare_n{size}.json"
+        if not path.exists():
+            path = OUT / f"dare_n{size}.json"
         if not path.exists():
             print(f"{path} missing: python3 bench/make_dare_inputs.py")
             continue
         doc = json.loads(path.read_text())
         A, B, Q, R = (np.array(doc[key], dtype=float) for key in ("A", "B", "Q", "R"))
-        runs = {20: 31, 80: 11, 160: 7}[size] if not args.quick else 3
+        runs = {20: 31, 80: 11, 160: 7, 400: 5}[size] if not args.quick else 3
         t_sp, t_sp_min, p = timed(lambda: sla.solve_discrete_are(A, B, Q, R), runs)
         with threadpoolctl.threadpool_limits(limits=1):
             t_sp1, _, _ = timed(lambda: sla.solve_discrete_are(A, B, Q, R), runs)

@@ -3,6 +3,7 @@
 use nalgebra::DMatrix;
 use thiserror::Error;
 
+use crate::linalg::{mul, solve};
 use crate::model::StateSpace;
 
 /// Why a discretisation was refused.
@@ -58,7 +59,7 @@ pub fn discretize(ss: &StateSpace, dt: f64) -> Result<Discrete, DiscretizeError>
     let phi = expm(&augmented)?;
     let a = phi.view((0, 0), (n, n)).into_owned();
     let b = phi.view((0, n), (n, nc)).into_owned();
-    let e = &a * &ss.e * dt;
+    let e = mul(&a, &ss.e) * dt;
     // An exponential that overflows (absurd Δt·‖A_c‖) is refused, not passed on.
     if a.iter().chain(b.iter()).chain(e.iter()).any(|x| !x.is_finite()) {
         return Err(DiscretizeError::Overflow { dt });
@@ -109,7 +110,7 @@ pub fn expm(m: &DMatrix<f64>) -> Result<DMatrix<f64>, DiscretizeError> {
     let n = m.nrows();
     let ident = DMatrix::<f64>::identity(n, n);
     let norm1 = m.column_iter().map(|c| c.abs().sum()).fold(0.0, f64::max);
-    let m2 = m * m;
+    let m2 = mul(m, m);
     // Low degrees need no scaling: U = M Σ b_{2i+1} M^{2i}, V = Σ b_{2i} M^{2i}.
     for (coeffs, theta) in
         [(&PADE3[..], THETA[0]), (&PADE5[..], THETA[1]), (&PADE7[..], THETA[2]), (&PADE9[..], THETA[3])]
@@ -121,29 +122,31 @@ pub fn expm(m: &DMatrix<f64>) -> Result<DMatrix<f64>, DiscretizeError> {
             for pair in coeffs.chunks(2) {
                 v += &power * pair[0];
                 u += &power * pair[1];
-                power = &power * &m2;
+                power = mul(&power, &m2);
             }
-            return Ok(pade_solve(&(m * u), &v));
+            return Ok(pade_solve(&mul(m, &u), &v));
         }
     }
     let s = (norm1 / THETA[4]).log2().ceil().max(0.0) as i32;
     let scale = 2f64.powi(-s);
     let a1 = m * scale;
     let a2 = &m2 * (scale * scale);
-    let a4 = &a2 * &a2;
-    let a6 = &a4 * &a2;
+    let a4 = mul(&a2, &a2);
+    let a6 = mul(&a4, &a2);
     let b = &PADE13;
-    let u_inner = &a6 * (&a6 * b[13] + &a4 * b[11] + &a2 * b[9]) + &a6 * b[7] + &a4 * b[5] + &a2 * b[3] + &ident * b[1];
-    let u = &a1 * u_inner;
-    let v = &a6 * (&a6 * b[12] + &a4 * b[10] + &a2 * b[8]) + &a6 * b[6] + &a4 * b[4] + &a2 * b[2] + &ident * b[0];
+    let u_inner =
+        mul(&a6, &(&a6 * b[13] + &a4 * b[11] + &a2 * b[9])) + &a6 * b[7] + &a4 * b[5] + &a2 * b[3] + &ident * b[1];
+    let u = mul(&a1, &u_inner);
+    let v = mul(&a6, &(&a6 * b[12] + &a4 * b[10] + &a2 * b[8])) + &a6 * b[6] + &a4 * b[4] + &a2 * b[2] + &ident * b[0];
     let mut r = pade_solve(&u, &v);
+    // s is finite (the 1-norm is), so the squaring ends.
     for _ in 0..s {
-        r = &r * &r;
+        r = mul(&r, &r);
     }
     Ok(r)
 }
 
 /// r = (V − U)⁻¹ (V + U); V − U is well conditioned for the norms the θ_m allow.
 fn pade_solve(u: &DMatrix<f64>, v: &DMatrix<f64>) -> DMatrix<f64> {
-    (v - u).lu().solve(&(v + u)).expect("Padé denominator is nonsingular within the θ_m bounds")
+    solve(&(v - u), &(v + u)).expect("Padé denominator is nonsingular within the θ_m bounds")
 }

@@ -3,7 +3,7 @@
 use nalgebra::DMatrix;
 use thiserror::Error;
 
-use crate::linalg::block2;
+use crate::linalg::{ConvergenceError, block2, mul, mul_tn, solve};
 use crate::riccati::{DareError, DareSolution, check_shapes, dare};
 
 /// Why a gain could not be computed.
@@ -18,17 +18,18 @@ pub enum GainError {
     /// The disturbance equation (I − A_clᵀ) S = A_clᵀ P D is singular.
     #[error("MOLC gains: the closed loop has an eigenvalue at 1, the disturbance gain is undefined")]
     SingularDisturbanceEquation,
-    /// The literal Riccati recursion of Eq. (25)–(26) did not settle.
-    #[error(
-        "Riccati recursion (Eq. 25-26) did not converge in {iterations} iterations (relative change {relative_change:.3e})"
-    )]
-    RecursionNoConvergence {
-        /// Iterations done.
-        iterations: usize,
-        /// Last relative change of the gain.
-        relative_change: f64,
-    },
+    /// The literal Riccati recursion of Eq. (25)–(26) did not settle (its residual is the
+    /// last relative change of the gain).
+    #[error("Riccati recursion (Eq. 25-26)")]
+    Recursion(#[source] ConvergenceError),
 }
+
+/// Iterations of the Eq. (25)–(26) recursion without a new smallest relative change after
+/// which it counts as stalled. It converges linearly, like ρ(closed loop)^k, so a new
+/// smallest change comes at least every oscillation period of the slowest closed-loop mode
+/// (a few hundred steps for a structure sampled at 100 Hz); a recursion that drifts instead
+/// (see `molc_gains_by_recursion`) never makes one.
+const RECURSION_STALL_WINDOW: usize = 10_000;
 
 /// OLC gain of Eq. (12) with its Riccati solution.
 #[derive(Debug, Clone, PartialEq)]
@@ -82,7 +83,8 @@ pub fn olc_gains(
 ///
 /// # Errors
 /// [`GainError::Molc`] when the (z, u) DARE fails, and
-/// [`GainError::SingularDisturbanceEquation`] if A_cl has an eigenvalue at 1.
+/// [`GainError::SingularDisturbanceEquation`] if A_cl has an eigenvalue at 1 (excluded for
+/// a stabilizing K; kept for rounding).
 pub fn molc_gains(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
@@ -100,24 +102,32 @@ pub fn molc_gains(
     q_xi.view_mut((0, 0), (n, n)).copy_from(q);
     let dare = dare(&a_xi, &b_xi, &q_xi, r).map_err(GainError::Molc)?;
     let p = &dare.p;
-    let a_cl_t = (&a_xi - &b_xi * &dare.k).transpose();
+    // A direct solve (LU, faer at large sizes): bounded, and singular exactly when A_cl has
+    // an eigenvalue at 1, which a stabilizing K excludes.
+    let a_cl = &a_xi - mul(&b_xi, &dare.k);
     let p_d = p.columns(0, n).into_owned();
-    let s = (DMatrix::identity(n + m, n + m) - &a_cl_t)
-        .lu()
-        .solve(&(&a_cl_t * &p_d))
+    let s = solve(&(DMatrix::identity(n + m, n + m) - a_cl.transpose()), &mul_tn(&a_cl, &p_d))
         .ok_or(GainError::SingularDisturbanceEquation)?;
-    let bt = b_xi.transpose();
-    let k2 = (r + &bt * p * &b_xi).lu().solve(&(&bt * (p_d + s))).ok_or(GainError::SingularDisturbanceEquation)?;
+    // B_ξ = [0; I] selects the last m rows: B_ξᵀX = X[n.., ..], B_ξᵀPB_ξ = P[n.., n..].
+    let p_d_s = p_d + s;
+    let k2 = solve(&(r + p.view((n, n), (m, m))), &p_d_s.rows(n, m).into_owned())
+        .ok_or(GainError::SingularDisturbanceEquation)?;
     let k1 = dare.k.columns(0, n).into_owned();
-    Ok(MolcGains { g1: &k1 - &k2 * a, g2: k2.clone(), k1, k2, dare })
+    Ok(MolcGains { g1: &k1 - mul(&k2, a), g2: k2.clone(), k1, k2, dare })
 }
 
 /// K₁, K₂ by iterating the paper's Riccati recursion of Eq. (25)–(26) on the augmented
 /// system of Eq. (20) from P = Q̃ until the gain K̃ changes by less than `tol` (relative).
 /// Slow and only linearly convergent; it exists to cross-check [`molc_gains`].
 ///
+/// Stops after `max_iterations`, or earlier when the relative change has not reached a new
+/// minimum for [`RECURSION_STALL_WINDOW`] iterations or stops being finite: on some systems
+/// the literal recursion gets to ~1e-12 and then drifts, its P growing along the 2n − n_c
+/// uncontrollable λ = 1 modes of Eq. (20).
+///
 /// # Errors
-/// [`GainError::RecursionNoConvergence`] after `max_iterations`.
+/// [`GainError::Molc`] for inconsistent shapes, [`GainError::Recursion`] with the
+/// iterations done and the last relative change.
 pub fn molc_gains_by_recursion(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
@@ -137,19 +147,27 @@ pub fn molc_gains_by_recursion(
     let mut p = q_t.clone();
     let mut k = DMatrix::zeros(b.ncols(), 2 * n);
     let mut relative_change = f64::INFINITY;
-    for _ in 0..max_iterations {
-        let pa = &p * &a_t;
-        let k_next = (r + b_t.transpose() * &p * &b_t)
-            .lu()
-            .solve(&(b_t.transpose() * &pa))
-            .ok_or(GainError::RecursionNoConvergence { iterations: 0, relative_change })?;
-        p = a_t.transpose() * &pa - a_t.transpose() * &p * &b_t * &k_next + &q_t;
+    let (mut best, mut best_at) = (f64::INFINITY, 0);
+    let stop = |iterations, residual| {
+        GainError::Recursion(ConvergenceError { what: "Riccati recursion (Eq. 25-26)", iterations, residual })
+    };
+    for iteration in 1..=max_iterations {
+        let pa = mul(&p, &a_t);
+        let pb = mul(&p, &b_t);
+        let k_next = solve(&(r + mul_tn(&b_t, &pb)), &mul_tn(&b_t, &pa)).ok_or(stop(iteration, relative_change))?;
+        p = mul_tn(&a_t, &pa) - mul(&mul_tn(&a_t, &pb), &k_next) + &q_t;
         p = (&p + p.transpose()) * 0.5;
         relative_change = (&k_next - &k).norm() / k_next.norm();
         k = k_next;
         if relative_change < tol {
             return Ok((k.columns(0, n).into_owned(), k.columns(n, n).into_owned()));
         }
+        if relative_change < best {
+            (best, best_at) = (relative_change, iteration);
+        }
+        if !relative_change.is_finite() || iteration - best_at >= RECURSION_STALL_WINDOW {
+            return Err(stop(iteration, relative_change));
+        }
     }
-    Err(GainError::RecursionNoConvergence { iterations: max_iterations, relative_change })
+    Err(stop(max_iterations, relative_change))
 }

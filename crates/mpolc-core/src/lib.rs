@@ -13,6 +13,7 @@
 pub mod config;
 pub mod controller;
 pub mod discretize;
+pub mod faer_adapter;
 pub mod frequency;
 pub mod gains;
 pub mod linalg;

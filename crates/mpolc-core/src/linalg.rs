@@ -1,7 +1,19 @@
-//! Small dense linear-algebra helpers shared by the offline computations (allocating).
+//! Small dense linear-algebra helpers shared by the offline computations (allocating), and
+//! the one place that decides, per operation and by size, whether nalgebra or faer does
+//! the work (the crossovers are measured by `benches/dare.rs`, group `crossover`).
+//!
+//! Every iterative decomposition here has an iteration cap and ends with an answer or a
+//! [`ConvergenceError`]; nalgebra's `complex_eigenvalues`, `symmetric_eigenvalues` and
+//! `singular_values` iterate without limit and are not used.
 
-use nalgebra::DMatrix;
+use faer::linalg::matmul::matmul;
+use faer::linalg::solvers::Solve;
+use faer::{Accum, Par, Side};
+use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
+use thiserror::Error;
+
+use crate::faer_adapter::{view, view_mut};
 
 /// A matrix from row-major nested rows, as written in configs and JSON; `None` if ragged.
 pub fn from_rows(rows: &[Vec<f64>]) -> Option<DMatrix<f64>> {
@@ -17,41 +29,195 @@ pub fn to_rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
     m.row_iter().map(|r| r.iter().copied().collect()).collect()
 }
 
-/// Eigenvalues of a real square matrix (real Schur form), as complex numbers; all NaN for a
-/// matrix with a non-finite entry or on which the Schur iteration does not converge.
-///
-/// nalgebra's `complex_eigenvalues` iterates without limit and was seen to cycle forever on
-/// some augmented MOLC matrices, so the Schur form is computed with an iteration cap, and
-/// with a looser deflation threshold if that fails.
-pub fn eigenvalues(a: &DMatrix<f64>) -> Vec<Complex64> {
-    let nan = || vec![Complex64::new(f64::NAN, f64::NAN); a.nrows()];
-    if a.iter().any(|x| !x.is_finite()) {
-        return nan();
-    }
-    let max_iterations = 1000 * a.nrows().max(1);
-    for eps in [f64::EPSILON, 16.0 * f64::EPSILON, 256.0 * f64::EPSILON] {
-        if let Some(schur) = nalgebra::Schur::try_new(a.clone(), eps, max_iterations) {
-            return schur.complex_eigenvalues().iter().copied().collect();
-        }
-    }
-    nan()
+/// An iteration that was stopped before it converged: which one, after how many
+/// iterations, and how far from converged it was when stopped.
+#[derive(Debug, Error, Clone, Copy, PartialEq)]
+#[error("{what} did not converge in {iterations} iterations (last residual {residual:.3e})")]
+pub struct ConvergenceError {
+    /// The iteration (names the paper equation where there is one).
+    pub what: &'static str,
+    /// Iterations done before stopping.
+    pub iterations: usize,
+    /// The iteration's own convergence measure when it stopped (relative; NaN where the
+    /// library that ran it does not report one).
+    pub residual: f64,
 }
 
-/// Largest eigenvalue modulus of a real square matrix; infinite (unstable) for a matrix with
-/// a non-finite entry.
-pub fn spectral_radius(a: &DMatrix<f64>) -> f64 {
-    if a.iter().any(|x| !x.is_finite()) {
-        return f64::INFINITY;
+/// Output size (rows × inner × columns, cubed root) from which faer's products beat
+/// nalgebra's.
+const FAER_PRODUCT_FROM: usize = 48;
+/// Order from which faer's LU solves beat nalgebra's.
+const FAER_SOLVE_FROM: usize = 24;
+/// Order from which faer's eigenvalues (Hessenberg + multishift QR) beat nalgebra's Schur.
+const FAER_EIGENVALUES_FROM: usize = 24;
+/// Relative mismatch of Σλ against tr A (and Σλ² against tr A²) above which an eigenvalue
+/// computation is taken as not converged. A backward-stable Schur form misses by
+/// ~n^{3/2}·ε, far below this; an unfinished one misses by the unconverged eigenvalues.
+const EIGENVALUE_TRACE_TOL: f64 = 1e-8;
+
+fn use_faer(rows: usize, inner: usize, cols: usize, from: usize) -> bool {
+    (rows as f64) * (inner as f64) * (cols as f64) >= (from as f64).powi(3)
+}
+
+fn faer_product(lhs: faer::MatRef<'_, f64>, rhs: faer::MatRef<'_, f64>) -> DMatrix<f64> {
+    let mut out = DMatrix::zeros(lhs.nrows(), rhs.ncols());
+    matmul(view_mut(&mut out), Accum::Replace, lhs, rhs, 1.0, Par::Seq);
+    out
+}
+
+/// The product a·b (nalgebra for small sizes, faer from [`FAER_PRODUCT_FROM`]).
+pub fn mul(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    if use_faer(a.nrows(), a.ncols(), b.ncols(), FAER_PRODUCT_FROM) { faer_product(view(a), view(b)) } else { a * b }
+}
+
+/// The product aᵀ·b without forming aᵀ.
+pub fn mul_tn(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    if use_faer(a.ncols(), a.nrows(), b.ncols(), FAER_PRODUCT_FROM) {
+        faer_product(view(a).transpose(), view(b))
+    } else {
+        a.tr_mul(b)
     }
-    eigenvalues(a).iter().map(|l| l.norm()).fold(0.0, f64::max)
+}
+
+/// The product a·bᵀ without forming bᵀ.
+pub fn mul_nt(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    if use_faer(a.nrows(), a.ncols(), b.nrows(), FAER_PRODUCT_FROM) {
+        faer_product(view(a), view(b).transpose())
+    } else {
+        a * b.transpose()
+    }
+}
+
+/// X solving a·X = b by LU with partial pivoting; `None` if a is (numerically) singular,
+/// i.e. the solution is not finite. nalgebra below [`FAER_SOLVE_FROM`], faer from there.
+pub fn solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let x = if a.nrows() >= FAER_SOLVE_FROM {
+        let mut x = b.clone();
+        view(a).partial_piv_lu().solve_in_place(view_mut(&mut x));
+        x
+    } else {
+        a.clone().lu().solve(b)?
+    };
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+/// Σλ and Σλ² against tr A and tr A² = Σ_ij a_ij a_ji, relative to ‖A‖_F and ‖A‖²_F: the
+/// convergence measure of an eigenvalue computation.
+fn trace_mismatch(a: &DMatrix<f64>, lambda: &[Complex64]) -> f64 {
+    let scale = a.norm().max(f64::MIN_POSITIVE);
+    let n = a.nrows();
+    let trace = a.trace();
+    let trace_sq: f64 = (0..n).flat_map(|i| (0..n).map(move |j| (i, j))).map(|(i, j)| a[(i, j)] * a[(j, i)]).sum();
+    let sum: Complex64 = lambda.iter().sum();
+    let sum_sq: Complex64 = lambda.iter().map(|l| l * l).sum();
+    let first = (sum - trace).norm() / scale;
+    let second = (sum_sq - trace_sq).norm() / (scale * scale);
+    if first.is_nan() || second.is_nan() { f64::INFINITY } else { first.max(second) }
+}
+
+/// Eigenvalues of a real square matrix, as complex numbers, or the reason they could not
+/// be computed.
+///
+/// Below [`FAER_EIGENVALUES_FROM`] nalgebra's real Schur form with LAPACK's cap of
+/// 30·max(10, n) QR sweeps; from there, or if that cap is hit, faer's Hessenberg reduction
+/// and multishift QR (capped the same way inside faer). faer does not report hitting its
+/// cap, so its result is accepted only if Σλ = tr A and Σλ² = tr A² to
+/// [`EIGENVALUE_TRACE_TOL`] relative. A matrix with a non-finite entry has NaN eigenvalues.
+///
+/// # Errors
+/// [`ConvergenceError`] (what = "eigenvalues (real Schur form)") with the relative trace
+/// mismatch as residual.
+pub fn try_eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>, ConvergenceError> {
+    let n = a.nrows();
+    if a.iter().any(|x| !x.is_finite()) {
+        return Ok(vec![Complex64::new(f64::NAN, f64::NAN); n]);
+    }
+    let max_sweeps = 30 * n.max(10);
+    if n < FAER_EIGENVALUES_FROM {
+        if let Some(schur) = nalgebra::Schur::try_new(a.clone(), f64::EPSILON, max_sweeps) {
+            return Ok(schur.complex_eigenvalues().iter().copied().collect());
+        }
+    }
+    let lambda = view(a).eigenvalues().unwrap_or_else(|_| vec![Complex64::new(f64::NAN, f64::NAN); n]);
+    let residual = trace_mismatch(a, &lambda);
+    if residual <= EIGENVALUE_TRACE_TOL {
+        Ok(lambda)
+    } else {
+        Err(ConvergenceError { what: "eigenvalues (real Schur form)", iterations: max_sweeps, residual })
+    }
+}
+
+/// Eigenvalues as [`try_eigenvalues`], all NaN where that fails (never hangs).
+pub fn eigenvalues(a: &DMatrix<f64>) -> Vec<Complex64> {
+    try_eigenvalues(a).unwrap_or_else(|_| vec![Complex64::new(f64::NAN, f64::NAN); a.nrows()])
+}
+
+/// Largest eigenvalue modulus of a real square matrix; infinite (unstable) for a matrix
+/// with a non-finite entry.
+///
+/// # Errors
+/// [`ConvergenceError`] from [`try_eigenvalues`].
+pub fn try_spectral_radius(a: &DMatrix<f64>) -> Result<f64, ConvergenceError> {
+    if a.iter().any(|x| !x.is_finite()) {
+        return Ok(f64::INFINITY);
+    }
+    Ok(try_eigenvalues(a)?.iter().map(|l| l.norm()).fold(0.0, f64::max))
+}
+
+/// Spectral radius as [`try_spectral_radius`]; NaN (neither stable nor unstable: unknown)
+/// where the eigenvalues do not converge. Never hangs.
+pub fn spectral_radius(a: &DMatrix<f64>) -> f64 {
+    try_spectral_radius(a).unwrap_or(f64::NAN)
+}
+
+/// Eigenvalues of the symmetric part (m + mᵀ)/2, ascending (faer's tridiagonal QR, which
+/// caps its sweeps and reports hitting the cap).
+///
+/// # Errors
+/// [`ConvergenceError`] (residual NaN: faer does not report one).
+pub fn try_symmetric_eigenvalues(m: &DMatrix<f64>) -> Result<DVector<f64>, ConvergenceError> {
+    let sym = (m + m.transpose()) * 0.5;
+    view(&sym).self_adjoint_eigenvalues(Side::Lower).map(DVector::from_vec).map_err(|_| ConvergenceError {
+        what: "symmetric eigenvalues (tridiagonal QR)",
+        iterations: 30 * m.nrows().max(10),
+        residual: f64::NAN,
+    })
 }
 
 /// The eigenvalues λ of `a` with |λ| ≥ `min_modulus` at which the PBH matrix
 /// `[a − λI, b]` loses rank, i.e. the modes that `b` cannot move (Hautus test).
+/// See [`unreachable_among`] for the rank test.
+///
+/// # Errors
+/// [`ConvergenceError`] from the eigenvalues or the singular values.
+pub fn unreachable_modes(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    min_modulus: f64,
+    rel_tol: f64,
+) -> Result<Vec<Complex64>, ConvergenceError> {
+    let candidates: Vec<Complex64> = try_eigenvalues(a)?.into_iter().filter(|l| l.norm() >= min_modulus).collect();
+    unreachable_among(a, b, &candidates, rel_tol)
+}
+
+/// The `candidates` (eigenvalues of `a`) at which `[a − λI, b]` loses rank.
 ///
 /// Rank is judged by the smallest singular value relative to ‖[a, b]‖_F, after scaling b to
-/// the norm of a, with the relative threshold `rel_tol`. Pass `b = cᵀ` and `a = aᵀ` for observability.
-pub fn unreachable_modes(a: &DMatrix<f64>, b: &DMatrix<f64>, min_modulus: f64, rel_tol: f64) -> Vec<Complex64> {
+/// the norm of a, with the relative threshold `rel_tol`. Pass `b = cᵀ` and `a = aᵀ` for
+/// observability. Since σ_min([X, b]) ≥ σ_min(b) for a wide b, a b of full row rank by
+/// that threshold settles every candidate at once (e.g. a positive definite Q); otherwise
+/// each candidate costs one SVD, and a candidate equal (within 1e-9) to one already
+/// tested or to its conjugate (same rank, a is real) reuses that result. The singular
+/// values are faer's (bidiagonal QR, capped).
+///
+/// # Errors
+/// [`ConvergenceError`] when the singular values do not converge (residual NaN).
+pub fn unreachable_among(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    candidates: &[Complex64],
+    rel_tol: f64,
+) -> Result<Vec<Complex64>, ConvergenceError> {
     let n = a.nrows();
     // Rank does not change when B is scaled, but a B (or Q) far larger or smaller than A
     // would swamp the threshold: bring it to A's norm first, so units do not matter.
@@ -59,25 +225,43 @@ pub fn unreachable_modes(a: &DMatrix<f64>, b: &DMatrix<f64>, min_modulus: f64, r
     let b = if b_norm > 0.0 && a_norm > 0.0 { b * (a_norm / b_norm) } else { b.clone() };
     let b = &b;
     let scale = (a.norm_squared() + b.norm_squared()).sqrt().max(f64::MIN_POSITIVE);
+    let svd_error = || ConvergenceError {
+        what: "singular values of the PBH matrix (bidiagonal QR)",
+        iterations: 30 * n.max(10),
+        residual: f64::NAN,
+    };
+    let smallest = |sigma: Vec<f64>| sigma.into_iter().fold(f64::INFINITY, f64::min);
+    if candidates.is_empty() {
+        return Ok(Vec::new());
+    }
+    if b.ncols() >= n && smallest(view(b).singular_values().map_err(|_| svd_error())?) > rel_tol * scale {
+        return Ok(Vec::new());
+    }
+    let same = |x: Complex64, y: Complex64| (x - y).norm() < 1e-9 || (x.conj() - y).norm() < 1e-9;
+    let mut tested: Vec<(Complex64, bool)> = Vec::new();
     let mut found: Vec<Complex64> = Vec::new();
-    for lambda in eigenvalues(a) {
-        if lambda.norm() < min_modulus || found.iter().any(|f| (f - lambda).norm() < 1e-9) {
-            continue;
-        }
-        let pbh = DMatrix::<Complex64>::from_fn(n, n + b.ncols(), |i, j| {
-            if j < n {
-                let diag = if i == j { lambda } else { Complex64::new(0.0, 0.0) };
-                Complex64::new(a[(i, j)], 0.0) - diag
-            } else {
-                Complex64::new(b[(i, j - n)], 0.0)
+    for &lambda in candidates {
+        let lost = match tested.iter().find(|(t, _)| same(*t, lambda)) {
+            Some(&(_, lost)) => lost,
+            None => {
+                let pbh = DMatrix::<Complex64>::from_fn(n, n + b.ncols(), |i, j| {
+                    if j < n {
+                        let diag = if i == j { lambda } else { Complex64::new(0.0, 0.0) };
+                        Complex64::new(a[(i, j)], 0.0) - diag
+                    } else {
+                        Complex64::new(b[(i, j - n)], 0.0)
+                    }
+                });
+                let lost = smallest(view(&pbh).singular_values().map_err(|_| svd_error())?) <= rel_tol * scale;
+                tested.push((lambda, lost));
+                lost
             }
-        });
-        let sigma_min = pbh.singular_values().iter().copied().fold(f64::INFINITY, f64::min);
-        if sigma_min <= rel_tol * scale {
+        };
+        if lost && !found.iter().any(|f| (f - lambda).norm() < 1e-9) {
             found.push(lambda);
         }
     }
-    found
+    Ok(found)
 }
 
 /// Block matrix `[[a, b], [c, d]]`.

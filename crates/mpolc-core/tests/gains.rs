@@ -5,7 +5,7 @@
 //! Eq. (25)–(26), and for the identities stated in `gains::molc_gains`.
 
 use mpolc_core::discretize::{Discrete, discretize};
-use mpolc_core::gains::{MolcGains, molc_gains, molc_gains_by_recursion, olc_gains};
+use mpolc_core::gains::{GainError, MolcGains, molc_gains, molc_gains_by_recursion, olc_gains};
 use mpolc_core::linalg::spectral_radius;
 use mpolc_core::model::Model;
 use nalgebra::DMatrix;
@@ -138,4 +138,75 @@ fn molc_recursion_random_4_state() {
     let q = &l * l.transpose() + DMatrix::identity(4, 4) * 1e-2;
     let r = DMatrix::from_element(1, 1, 0.7);
     check_recursion(&a, &b, &q, &r, "random 4-state");
+}
+
+// --- Termination (issue 9, part 2): the MOLC disturbance equation and the Eq. (25)–(26)
+// recursion end on degenerate inputs, with an answer or a typed error, under a watchdog.
+
+/// Seconds one degenerate computation may take.
+const WATCHDOG: u64 = 30;
+
+fn shift(n: usize) -> DMatrix<f64> {
+    DMatrix::from_fn(n, n, |i, j| if j == i + 1 { 1.0 } else { 0.0 })
+}
+
+/// Degenerate plants for `molc_gains` (the (z, u) DARE and the disturbance equation
+/// (I − A_clᵀ) S = A_clᵀPD): a nilpotent Jordan block, a Q with a zero block, an undamped
+/// rotation (|λ| = 1), a Jordan block at λ = 1. Each returns within the watchdog with gains
+/// that satisfy K_ξ[:, u] = K₂B, or with a typed refusal.
+#[test]
+fn molc_gains_return_on_degenerate_plants() {
+    let (c, s) = (0.2f64.cos(), 0.2f64.sin());
+    let mut zero_block_q = DMatrix::identity(4, 4);
+    zero_block_q.view_mut((0, 0), (2, 2)).fill(0.0);
+    let b2 = DMatrix::from_column_slice(2, 1, &[0.0, 1.0]);
+    let b4 = DMatrix::from_column_slice(4, 1, &[0.0, 0.0, 0.0, 1.0]);
+    let cases: Vec<(&str, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> = vec![
+        ("nilpotent 4", shift(4), b4.clone(), DMatrix::identity(4, 4)),
+        ("nilpotent 4, zero Q block", shift(4), b4, zero_block_q),
+        ("rotation", DMatrix::from_row_slice(2, 2, &[c, -s, s, c]), b2.clone(), DMatrix::identity(2, 2)),
+        ("Jordan at 1", DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 0.0, 1.0]), b2, DMatrix::identity(2, 2)),
+    ];
+    for (label, a, b, q) in cases {
+        let (a2, b2, q2) = (a.clone(), b.clone(), q.clone());
+        let out = within(WATCHDOG, move || molc_gains(&a2, &b2, &q2, &DMatrix::identity(1, 1)))
+            .unwrap_or_else(|| panic!("{label}: molc_gains did not return within {WATCHDOG} s"));
+        match out {
+            Ok(molc) => {
+                eprintln!("{label}: MOLC gains, (z, u) residual {:.3e}", molc.dare.residual);
+                check_identities(&molc, &a, &b, label);
+            }
+            Err(e) => panic!("{label}: {e}: {:?}", std::error::Error::source(&e).map(ToString::to_string)),
+        }
+    }
+}
+
+/// The recursion's progress test: with `tol = 0` it can never succeed, and it must stop
+/// with a `GainError::Recursion` long before a cap of 10⁷ iterations, once its relative
+/// change has stopped reaching new minima (Table 1, and a nilpotent plant).
+#[test]
+fn molc_recursion_stops_when_it_stalls() {
+    let (d, q, r) = table1_problem(0.01);
+    let cases = vec![
+        ("Table 1", d.a, d.b, q, r),
+        (
+            "nilpotent 3",
+            shift(3),
+            DMatrix::from_column_slice(3, 1, &[0.0, 0.0, 1.0]),
+            DMatrix::identity(3, 3),
+            DMatrix::identity(1, 1),
+        ),
+    ];
+    for (label, a, b, q, r) in cases {
+        let start = std::time::Instant::now();
+        let out = within(WATCHDOG, move || molc_gains_by_recursion(&a, &b, &q, &r, 0.0, 10_000_000))
+            .unwrap_or_else(|| panic!("{label}: the recursion did not stop within {WATCHDOG} s"));
+        match out {
+            Err(GainError::Recursion(c)) => {
+                eprintln!("{label}: recursion stopped in {:.2} s: {c}", start.elapsed().as_secs_f64());
+                assert!(c.iterations < 10_000_000, "{label}: ran to the cap");
+            }
+            other => panic!("{label}: expected GainError::Recursion, got {other:?}"),
+        }
+    }
 }

@@ -20,7 +20,7 @@
 //! * Its K₁, K₂ agree with `gains::molc_gains_by_recursion(.., 1e-13, 500_000)` to 1e-7
 //!   (normwise relative) when the recursion converges. Skipped when the (z, u) closed
 //!   loop of `molc_gains` has spectral radius > 0.995 (the recursion converges like ρ^k).
-//!   A `RecursionNoConvergence` is tolerated: on about 1 % of such systems the literal
+//!   A `GainError::Recursion` is tolerated: on about 1 % of such systems the literal
 //!   recursion reaches ~1e-12 and then drifts (its P grows along the 2n − m
 //!   uncontrollable λ = 1 modes of Eq. 20), so 1e-13 is never met.
 //!
@@ -153,7 +153,7 @@ fn screen_and_solve(d: Draw) -> Result<Result<(String, [DMatrix<f64>; 4], MolcGa
     let b = d.b;
     let q = &d.l * d.l.transpose() + DMatrix::identity(n, n) * 1e-3;
     let r = &d.f * d.f.transpose() + DMatrix::identity(m, m) * 0.1;
-    if !unreachable_modes(&a, &b, 1.0 - 1e-6, 1e-6).is_empty() {
+    if !unreachable_modes(&a, &b, 1.0 - 1e-6, 1e-6).expect("rank test converges").is_empty() {
         return Ok(Err(Outcome::Discarded("(A, B) not stabilizable")));
     }
     let label = format!("n={n} m={m} ρ(A)={:.3}", d.target_rho);
@@ -200,7 +200,7 @@ fn random_case(d: Draw) -> Result<Outcome, TestCaseError> {
             Ok(Outcome::Checked("recursion compared"))
         }
         // The literal recursion can stall above 1e-13 (finding, see the module docs).
-        Err(GainError::RecursionNoConvergence { .. }) => Ok(Outcome::Checked("recursion did not converge")),
+        Err(GainError::Recursion(_)) => Ok(Outcome::Checked("recursion did not converge")),
         Err(e) => Err(TestCaseError::fail(format!("{label}: recursion: {e}"))),
     }
 }

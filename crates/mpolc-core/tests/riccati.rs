@@ -290,3 +290,222 @@ fn molc_gains_name_the_mode_that_cannot_be_stabilized() {
         other => panic!("{other:?}"),
     }
 }
+
+// --- Termination (issue 9, part 2): every loop of `dare` ends, with an answer or a typed
+// error, on degenerate inputs. Each call runs under a watchdog (`common::within`), so a
+// loop that spins fails the test instead of hanging the suite.
+
+/// Seconds one degenerate solve may take (each takes milliseconds).
+const WATCHDOG: u64 = 20;
+
+fn dare_bounded(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    label: &str,
+) -> Result<DareSolution, DareError> {
+    let (a2, b2, q2, r2) = (a.clone(), b.clone(), q.clone(), r.clone());
+    let start = std::time::Instant::now();
+    let out = within(WATCHDOG, move || dare(&a2, &b2, &q2, &r2))
+        .unwrap_or_else(|| panic!("{label}: dare did not return within {WATCHDOG} s"));
+    match &out {
+        Ok(sol) => {
+            let res = independent_residual(a, b, q, r, &sol.p);
+            eprintln!(
+                "{label}: solved in {:.3} s, {} doubling steps, residual {res:.3e}, rho {:.9}",
+                start.elapsed().as_secs_f64(),
+                sol.iterations,
+                sol.closed_loop_spectral_radius
+            );
+            assert!(res <= 1e-9, "{label}: residual {res:.3e}");
+            assert!(sol.closed_loop_spectral_radius < 1.0, "{label}: rho");
+        }
+        Err(e) => eprintln!(
+            "{label}: refused in {:.3} s: {e}: {}",
+            start.elapsed().as_secs_f64(),
+            std::error::Error::source(e).map_or(String::new(), ToString::to_string)
+        ),
+    }
+    out
+}
+
+/// Upper shift (nilpotent Jordan block at 0) of order n.
+fn shift(n: usize) -> DMatrix<f64> {
+    DMatrix::from_fn(n, n, |i, j| if j == i + 1 { 1.0 } else { 0.0 })
+}
+
+/// DAREX example 10 (Benner, Laub & Mehrmann 1995), the input that used to spin forever:
+/// A = I₂ ⊗ (3×3 upper shift) nilpotent, B = I₂ ⊗ e₃, Q singular with zero rows and
+/// columns, R = diag(3, 1). Its solution is exact after two doubling steps (A_k = 0).
+#[test]
+fn dare_returns_on_darex_10_nilpotent_zero_blocks() {
+    let a = DMatrix::identity(2, 2).kronecker(&shift(3));
+    let e3 = DMatrix::from_column_slice(3, 1, &[0.0, 0.0, 1.0]);
+    let b = DMatrix::identity(2, 2).kronecker(&e3);
+    #[rustfmt::skip]
+    let q = DMatrix::from_row_slice(6, 6, &[
+        1.0, 1.0, 0.0, 0.0, 0.0, 0.0,
+        1.0, 1.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 1.0, -1.0, 0.0,
+        0.0, 0.0, 0.0, -1.0, 1.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    ]);
+    let r = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![3.0, 1.0]));
+    dare_bounded(&a, &b, &q, &r, "DAREX 10").expect("DAREX 10 is solvable");
+}
+
+/// Nilpotent Jordan blocks of order 2, 30 and 120 (the faer eigenvalue path), a zero Q
+/// block: solvable; with Q = 0 entirely (every mode stable, so P = 0 is the solution).
+#[test]
+fn dare_returns_on_nilpotent_jordan_blocks() {
+    for n in [2, 30, 120] {
+        let a = shift(n);
+        let mut b = DMatrix::zeros(n, 1);
+        b[(n - 1, 0)] = 1.0;
+        let mut q = DMatrix::identity(n, n);
+        q.view_mut((0, 0), (n / 2, n / 2)).fill(0.0);
+        dare_bounded(&a, &b, &q, &DMatrix::identity(1, 1), &format!("shift n={n}, zero Q block")).expect("solvable");
+        let zero_q =
+            dare_bounded(&a, &b, &DMatrix::zeros(n, n), &DMatrix::identity(1, 1), &format!("shift n={n}, Q = 0"))
+                .expect("P = 0 solves it");
+        assert_eq!(zero_q.p.amax(), 0.0, "Q = 0 with a stable A gives P = 0");
+    }
+}
+
+/// Eigenvalues on the unit circle: a rotation (|λ| = 1, complex pair) and a Jordan block at
+/// λ = 1 (the double integrator), each reachable and visible: solvable. Then the same
+/// modes invisible to Q or out of B's reach: refused, naming the mode.
+#[test]
+fn dare_returns_on_unit_circle_and_jordan_at_one() {
+    let (c, s) = (0.3f64.cos(), 0.3f64.sin());
+    let rotation = DMatrix::from_row_slice(2, 2, &[c, -s, s, c]);
+    let jordan = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 0.0, 1.0]);
+    let b = DMatrix::from_column_slice(2, 1, &[0.0, 1.0]);
+    let one = DMatrix::identity(1, 1);
+    for (name, a) in [("rotation", &rotation), ("Jordan at 1", &jordan)] {
+        dare_bounded(a, &b, &DMatrix::identity(2, 2), &one, name).expect("solvable");
+        let err = dare_bounded(a, &b, &DMatrix::zeros(2, 2), &one, &format!("{name}, Q = 0")).unwrap_err();
+        assert!(matches!(err, DareError::NotDetectable { .. }), "{name}, Q = 0: {err:?}");
+        let err = dare_bounded(a, &DMatrix::zeros(2, 1), &DMatrix::identity(2, 2), &one, &format!("{name}, B = 0"))
+            .unwrap_err();
+        assert!(matches!(err, DareError::NotStabilizable { .. }), "{name}, B = 0: {err:?}");
+    }
+    // A 3×3 Jordan block at λ = −1 driven at its last state, Q seeing only its first.
+    let a = DMatrix::from_row_slice(3, 3, &[-1.0, 1.0, 0.0, 0.0, -1.0, 1.0, 0.0, 0.0, -1.0]);
+    let b = DMatrix::from_column_slice(3, 1, &[0.0, 0.0, 1.0]);
+    let q = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![1.0, 0.0, 0.0]));
+    dare_bounded(&a, &b, &q, &one, "Jordan at -1, Q on the first state").expect("solvable");
+}
+
+/// The doubling's progress test: entries so large that its products overflow. The iterate
+/// stops being finite, and `dare` returns a `ConvergenceError` naming the doubling instead
+/// of accepting or spinning.
+#[test]
+fn dare_doubling_stops_on_overflow_with_convergence_error() {
+    let a = DMatrix::from_row_slice(2, 2, &[1e160, 1.0, 0.0, 0.5]);
+    let b = DMatrix::from_column_slice(2, 1, &[1.0, 1.0]);
+    let err = dare_bounded(&a, &b, &DMatrix::identity(2, 2), &DMatrix::identity(1, 1), "overflow").unwrap_err();
+    match err {
+        DareError::Convergence(c) => {
+            assert!(c.what.contains("doubling"), "{c}");
+            assert!(c.iterations >= 1 && c.iterations <= 100, "{c}");
+        }
+        DareError::NotStabilizing { .. } => {}
+        other => panic!("expected a convergence refusal, got {other:?}"),
+    }
+}
+
+/// The Newton refinement's Stein solve on a nilpotent closed loop (exact after a finite
+/// number of doubling steps: F^{2^k} = 0) and on a closed loop within 1e-8 of the unit
+/// circle (DAREX 14: A has the eigenvalue 1 − 1e-8, B = 1e-8 e₁), where both the doubling
+/// and the Stein doubling need ~30 steps.
+#[test]
+fn dare_refinement_returns_on_nilpotent_and_near_unit_closed_loops() {
+    let a = shift(4);
+    let b = DMatrix::from_column_slice(4, 1, &[0.0, 0.0, 0.0, 1.0]);
+    dare_bounded(&a, &b, &DMatrix::identity(4, 4), &DMatrix::identity(1, 1), "nilpotent closed loop")
+        .expect("solvable");
+    let mut a = DMatrix::zeros(4, 4);
+    a[(0, 0)] = 1.0 - 1e-8;
+    for i in 1..4 {
+        a[(i, i - 1)] = 1.0;
+    }
+    let b = DMatrix::from_column_slice(4, 1, &[1e-8, 0.0, 0.0, 0.0]);
+    let q = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![0.0, 0.0, 0.0, 1.0]));
+    let sol = dare_bounded(&a, &b, &q, &DMatrix::from_element(1, 1, 0.25), "DAREX 14").expect("solvable");
+    assert!(sol.iterations <= 60, "{} doubling steps", sol.iterations);
+}
+
+/// The eigenvalue and singular-value loops of `linalg` on inputs that make uncapped QR
+/// iterations spin (nalgebra issues 611, 1025 and 1528: a zero matrix, a companion matrix,
+/// a symmetric tridiagonal with zero diagonal, a matrix with zero rows), on Jordan blocks
+/// (orders 5 and 40, at 0 and at 1: eigenvalues only known to ε^{1/n}) and on the unit
+/// circle. Each answers within the watchdog with eigenvalues that pass their own checks.
+#[test]
+fn linalg_iterations_return_on_hard_inputs() {
+    use mpolc_core::linalg::{try_eigenvalues, try_symmetric_eigenvalues, unreachable_modes};
+    let mut companion = DMatrix::zeros(11, 11);
+    for i in 1..11 {
+        companion[(i, i - 1)] = 1.0;
+    }
+    companion[(0, 10)] = 1.7748092111017977;
+    let legendre = DMatrix::from_row_slice(
+        4,
+        4,
+        &[0.0, 0.58, 0.0, 0.0, 0.58, 0.0, 0.52, 0.0, 0.0, 0.52, 0.0, 0.51, 0.0, 0.0, 0.51, 0.0],
+    );
+    let mut rotations = DMatrix::zeros(6, 6);
+    for (k, theta) in [0.1f64, 1.0, 3.0].iter().enumerate() {
+        let (c, s) = (theta.cos(), theta.sin());
+        rotations.view_mut((2 * k, 2 * k), (2, 2)).copy_from(&DMatrix::from_row_slice(2, 2, &[c, -s, s, c]));
+    }
+    let mut general = vec![
+        ("zero 3×3", DMatrix::zeros(3, 3), 0.0),
+        ("companion 11 (nalgebra #611)", companion, 1.7748092111017977f64.powf(1.0 / 11.0)),
+        ("tridiagonal (nalgebra #1528)", legendre.clone(), f64::NAN),
+        ("rotations (|λ| = 1)", rotations, 1.0),
+    ];
+    for n in [5, 40] {
+        // Lower (transposed) blocks: Hessenberg with a full subdiagonal, so QR has to work.
+        general.push(("Jordan block at 0", shift(n).transpose(), 0.0));
+        general.push(("Jordan block at 1", shift(n).transpose() + DMatrix::identity(n, n), 1.0));
+    }
+    for (label, a, modulus) in general {
+        let n = a.nrows();
+        let a2 = a.clone();
+        let lambda = within(WATCHDOG, move || try_eigenvalues(&a2))
+            .unwrap_or_else(|| panic!("{label}: eigenvalues did not return"))
+            .unwrap_or_else(|e| panic!("{label}: {e}"));
+        assert_eq!(lambda.len(), n, "{label}");
+        // Eigenvalues of a Jordan block of order n move by ~ε^{1/n} under rounding.
+        let slack = 10.0 * f64::EPSILON.powf(1.0 / n as f64);
+        if modulus.is_finite() {
+            let centre = if label.contains("at 1") { 1.0 } else { 0.0 };
+            for l in &lambda {
+                let off = if label.contains("Jordan") { (l - centre).norm() } else { (l.norm() - modulus).abs() };
+                assert!(off <= slack.max(1e-12), "{label} n={n}: eigenvalue {l} (off by {off:.3e})");
+            }
+        }
+        eprintln!("{label} n={n}: {} eigenvalues", lambda.len());
+    }
+    // Symmetric eigenvalues: the tridiagonal above, and the DAREX 10 weight with zero rows.
+    for (label, m) in [
+        ("tridiagonal", legendre),
+        ("zero rows", DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![0.0, 1.0, 0.0, 0.0, 2.0, 0.0]))),
+    ] {
+        let m2 = m.clone();
+        let eig = within(WATCHDOG, move || try_symmetric_eigenvalues(&m2))
+            .unwrap_or_else(|| panic!("{label}: no answer"))
+            .expect(label);
+        assert!((eig.sum() - m.trace()).abs() <= 1e-12, "{label}: eigenvalues {eig:?}");
+    }
+    // The rank test (SVD of [A − λI, B]) on a Jordan block at 1 driven only at its top.
+    let a = shift(6) + DMatrix::identity(6, 6);
+    let mut b = DMatrix::zeros(6, 1);
+    b[(0, 0)] = 1.0;
+    let modes =
+        within(WATCHDOG, move || unreachable_modes(&a, &b, 0.5, 1e-10)).expect("rank test returns").expect("converges");
+    assert!(!modes.is_empty() && modes.iter().all(|l| (l - 1.0).norm() < 1e-2), "unreachable {modes:?}");
+}

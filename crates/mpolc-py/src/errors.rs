@@ -64,7 +64,7 @@ pub(crate) mod py {
         mpolc,
         ConvergenceError,
         MpolcError,
-        "An iteration (the DARE doubling or the Riccati recursion) did not converge."
+        "An iteration (the DARE doubling, an eigenvalue computation, the Riccati recursion) did not converge."
     );
 }
 
@@ -131,7 +131,7 @@ impl Classify for DareError {
             Self::NonFinite { .. } | Self::StateWeightNotPsd { .. } | Self::ControlWeightNotPd { .. } => Kind::Base,
             Self::NotStabilizable { .. } => Kind::NotStabilizable,
             Self::NotDetectable { .. } => Kind::NotDetectable,
-            Self::NoConvergence { .. } => Kind::Convergence,
+            Self::Convergence(_) | Self::NotStabilizing { .. } => Kind::Convergence,
         }
     }
 }
@@ -141,7 +141,7 @@ impl Classify for GainError {
         match self {
             Self::Olc(e) | Self::Molc(e) => e.kind(),
             Self::SingularDisturbanceEquation => Kind::Base,
-            Self::RecursionNoConvergence { .. } => Kind::Convergence,
+            Self::Recursion(_) => Kind::Convergence,
         }
     }
 }

@@ -43,3 +43,13 @@ pub fn independent_residual(
     let res = a.transpose() * p * a - p - a.transpose() * p * b * k + q;
     res.norm() / p.norm()
 }
+
+/// Runs `f` on a helper thread and gives up after `seconds` (`None`): a loop that does not
+/// end fails its test instead of hanging the suite (the stuck thread spins until exit).
+pub fn within<T: Send + 'static>(seconds: u64, f: impl FnOnce() -> T + Send + 'static) -> Option<T> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    rx.recv_timeout(std::time::Duration::from_secs(seconds)).ok()
+}
