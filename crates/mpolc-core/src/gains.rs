@@ -121,7 +121,7 @@ pub fn molc_gains(
 /// Slow and only linearly convergent; it exists to cross-check [`molc_gains`].
 ///
 /// Stops after `max_iterations`, or earlier when the relative change has not reached a new
-/// minimum for [`RECURSION_STALL_WINDOW`] iterations or stops being finite: on some systems
+/// minimum for [`RECURSION_STALL_WINDOW`] iterations or the gain stops being finite: on some systems
 /// the literal recursion gets to ~1e-12 and then drifts, its P growing along the 2n − n_c
 /// uncontrollable λ = 1 modes of Eq. (20).
 ///
@@ -157,7 +157,12 @@ pub fn molc_gains_by_recursion(
         let k_next = solve(&(r + mul_tn(&b_t, &pb)), &mul_tn(&b_t, &pa)).ok_or(stop(iteration, relative_change))?;
         p = mul_tn(&a_t, &pa) - mul(&mul_tn(&a_t, &pb), &k_next) + &q_t;
         p = (&p + p.transpose()) * 0.5;
-        relative_change = (&k_next - &k).norm() / k_next.norm();
+        let k_norm = k_next.norm();
+        if !k_norm.is_finite() {
+            return Err(stop(iteration, f64::INFINITY));
+        }
+        // The first gains are 0 (P = Q̃ does not reach B̃): no measure of change yet.
+        relative_change = if k_norm > 0.0 { (&k_next - &k).norm() / k_norm } else { f64::INFINITY };
         k = k_next;
         if relative_change < tol {
             return Ok((k.columns(0, n).into_owned(), k.columns(n, n).into_owned()));
@@ -165,7 +170,7 @@ pub fn molc_gains_by_recursion(
         if relative_change < best {
             (best, best_at) = (relative_change, iteration);
         }
-        if !relative_change.is_finite() || iteration - best_at >= RECURSION_STALL_WINDOW {
+        if iteration - best_at >= RECURSION_STALL_WINDOW {
             return Err(stop(iteration, relative_change));
         }
     }

@@ -75,17 +75,7 @@ fn darex_real_cases_solved_to_scipy_tolerance_or_refused() {
             continue;
         };
         let elapsed = start.elapsed().as_secs_f64();
-        if r_min <= 0.0 {
-            match outcome {
-                Err(DareError::ControlWeightNotPd { .. }) => {}
-                other => {
-                    failures.push(format!("{label}: R has eigenvalue {r_min:e}, expected a refusal, got {other:?}"))
-                }
-            }
-            eprintln!("{label:55} n={:3} refused: R not positive definite (λ_min(R) = {r_min:e})", a.nrows());
-            refused.push(index);
-            continue;
-        }
+        // `dare` checks Q before R (darex #4 fails both).
         if q_min < -1e-12 * q.amax() {
             match outcome {
                 Err(DareError::StateWeightNotPsd { min_eigenvalue }) => {
@@ -96,6 +86,17 @@ fn darex_real_cases_solved_to_scipy_tolerance_or_refused() {
                 }
             }
             eprintln!("{label:55} n={:3} refused: Q indefinite (λ_min(Q) = {q_min:.6e})", a.nrows());
+            refused.push(index);
+            continue;
+        }
+        if r_min <= 0.0 {
+            match outcome {
+                Err(DareError::ControlWeightNotPd { .. }) => {}
+                other => {
+                    failures.push(format!("{label}: R has eigenvalue {r_min:e}, expected a refusal, got {other:?}"))
+                }
+            }
+            eprintln!("{label:55} n={:3} refused: R not positive definite (λ_min(R) = {r_min:e})", a.nrows());
             refused.push(index);
             continue;
         }
@@ -116,6 +117,10 @@ fn darex_real_cases_solved_to_scipy_tolerance_or_refused() {
         );
         if !(max_abs <= tol) {
             failures.push(format!("{label}: max|res| {max_abs:.3e} > SciPy's tolerance {tol:.1e}"));
+        }
+        // Keep beating SciPy: no worse than its relative residual, up to roundoff (4ε).
+        if !(own_rel <= scipy_rel.max(4.0 * f64::EPSILON)) {
+            failures.push(format!("{label}: relative residual {own_rel:.3e} worse than SciPy's {scipy_rel:.3e}"));
         }
         if !(sol.closed_loop_spectral_radius < 1.0) {
             failures.push(format!("{label}: rho(A - BK) = {}", sol.closed_loop_spectral_radius));
