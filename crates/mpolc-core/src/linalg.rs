@@ -44,12 +44,14 @@ pub struct ConvergenceError {
 }
 
 /// Output size (rows × inner × columns, cubed root) from which faer's products beat
-/// nalgebra's.
-const FAER_PRODUCT_FROM: usize = 48;
-/// Order from which faer's LU solves beat nalgebra's.
+/// nalgebra's (measured, n×n: nalgebra/faer time 0.31 at 8, 0.96 at 16, 2.4–3.1 at 32–64).
+const FAER_PRODUCT_FROM: usize = 24;
+/// Order from which faer's LU solves beat nalgebra's (0.53 at 16, 1.5 at 24, 2.6 at 64).
 const FAER_SOLVE_FROM: usize = 24;
-/// Order from which faer's eigenvalues (Hessenberg + multishift QR) beat nalgebra's Schur.
-const FAER_EIGENVALUES_FROM: usize = 24;
+/// Order from which faer's eigenvalues are used: nalgebra's Schur was 2–4× faster at every
+/// size measured (8–64), so faer serves only beyond that and as the capped fallback.
+/// Larger sizes are not yet measured.
+const FAER_EIGENVALUES_FROM: usize = 64;
 /// Relative mismatch of Σλ against tr A (and Σλ² against tr A²) above which an eigenvalue
 /// computation is taken as not converged. A backward-stable Schur form misses by
 /// ~n^{3/2}·ε, far below this; an unfinished one misses by the unconverged eigenvalues.
