@@ -67,7 +67,7 @@ pub(crate) mod py {
         mpolc,
         ConvergenceError,
         MpolcError,
-        "An iteration (the DARE doubling or the Riccati recursion) did not converge."
+        "An iteration (the DARE doubling, an eigenvalue computation, the Riccati recursion) did not converge."
     );
 }
 
@@ -134,7 +134,7 @@ impl Classify for DareError {
             Self::NonFinite { .. } | Self::StateWeightNotPsd { .. } | Self::ControlWeightNotPd { .. } => Kind::Base,
             Self::NotStabilizable { .. } => Kind::NotStabilizable,
             Self::NotDetectable { .. } => Kind::NotDetectable,
-            Self::NoConvergence { .. } => Kind::Convergence,
+            Self::Convergence(_) | Self::NotStabilizing { .. } => Kind::Convergence,
         }
     }
 }
@@ -144,7 +144,7 @@ impl Classify for GainError {
         match self {
             Self::Olc(e) | Self::Molc(e) => e.kind(),
             Self::SingularDisturbanceEquation => Kind::Base,
-            Self::RecursionNoConvergence { .. } => Kind::Convergence,
+            Self::Recursion(_) => Kind::Convergence,
         }
     }
 }
