@@ -11,6 +11,7 @@ use serde::Deserialize;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use thiserror::Error;
 
+use crate::building::{Actuator, Damping, ShearBuilding};
 use crate::controller::{Algorithm, Compensation};
 use crate::linalg::{block2, from_rows};
 use crate::model::Model;
@@ -121,23 +122,154 @@ fn one_or_many<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Vec<Predict
     deserializer.deserialize_any(V)
 }
 
-/// `[model]`.
+/// `[model]`: either the five matrices of Eq. (1), or `[model.shear-building]` with
+/// `[[model.actuator]]` entries (see [`crate::building`]); never both.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
 pub struct ModelConfig {
-    /// Units of mass, stiffness and damping (default `"SI"`).
+    /// Units of mass, stiffness and damping (default `"SI"`); for a shear building, of
+    /// the storey stiffnesses and dashpots.
     #[serde(default)]
     pub units: Units,
     /// M (kg).
-    pub mass: Rows,
+    pub mass: Option<Rows>,
     /// K (N/m, or N/cm with `units = "N-cm"`).
-    pub stiffness: Rows,
+    pub stiffness: Option<Rows>,
     /// C (N·s/m, or N·s/cm).
-    pub damping: Rows,
+    pub damping: Option<Rows>,
     /// B₁ (n×n_c).
-    pub control_location: Rows,
+    pub control_location: Option<Rows>,
     /// E₁ (n×1).
-    pub load_location: Rows,
+    pub load_location: Option<Rows>,
+    /// `[model.shear-building]`.
+    pub shear_building: Option<ShearBuildingConfig>,
+    /// `[[model.actuator]]`: actuators across storeys of the shear building.
+    #[serde(default, rename = "actuator")]
+    pub actuators: Vec<ActuatorConfig>,
+}
+
+/// `[model.shear-building]`: lists hold one value for all floors/storeys or one per
+/// floor/storey, bottom first.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct ShearBuildingConfig {
+    /// Floor masses (kg).
+    pub mass: Vec<f64>,
+    /// Storey stiffnesses (N/m); storey i joins floor i − 1 (the ground for i = 1) and floor i.
+    pub storey_stiffness: Vec<f64>,
+    /// Rayleigh damping `{ ratio = 0.02, modes = [1, 2] }`.
+    pub damping: Option<RayleighConfig>,
+    /// Storey dashpots (N·s/m), instead of `damping`.
+    pub storey_damping: Option<Vec<f64>>,
+    /// Number of storeys, needed when every list has one value.
+    pub storeys: Option<usize>,
+}
+
+/// `damping = { ratio = 0.02, modes = [1, 2] }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct RayleighConfig {
+    /// Damping ratio in both modes (fraction, in [0, 1)).
+    pub ratio: f64,
+    /// The two modes (1-based, default `[1, 2]`).
+    #[serde(default = "first_two_modes")]
+    pub modes: [usize; 2],
+}
+
+fn first_two_modes() -> [usize; 2] {
+    [1, 2]
+}
+
+/// `[[model.actuator]]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct ActuatorConfig {
+    /// The storey it acts across (1-based; storey 1 is between the ground and floor 1).
+    pub storey: usize,
+    /// N per unit of control input (+ on floor `storey`, − on the floor below).
+    pub gain: f64,
+}
+
+impl ModelConfig {
+    /// The structure in SI units, from whichever form the file uses.
+    ///
+    /// # Errors
+    /// [`ConfigError::Invalid`] with the key path (`model.…`): both forms or neither, a
+    /// missing matrix, or a model that [`Model::new`] or
+    /// [`crate::building::ShearBuilding::model`] refuses.
+    pub fn model(&self, path: &Path) -> Result<Model, ConfigError> {
+        let invalid =
+            |key: &str, message: String| ConfigError::Invalid { path: path.to_owned(), key: key.to_owned(), message };
+        let factor = match self.units {
+            Units::Si => 1.0,
+            Units::NewtonCentimetre => 100.0,
+        };
+        let matrices = [
+            ("mass", &self.mass),
+            ("stiffness", &self.stiffness),
+            ("damping", &self.damping),
+            ("control-location", &self.control_location),
+            ("load-location", &self.load_location),
+        ];
+        let given = matrices.iter().find(|(_, m)| m.is_some()).map(|(name, _)| *name);
+        if let Some(sb) = &self.shear_building {
+            if let Some(name) = given {
+                return Err(invalid(
+                    "model.shear-building",
+                    format!("given together with model.{name}: use either [model.shear-building] or the matrices"),
+                ));
+            }
+            let damping = match (&sb.damping, &sb.storey_damping) {
+                (Some(r), None) => Damping::Rayleigh { ratio: r.ratio, modes: r.modes },
+                (None, Some(c)) => Damping::Storey(c.iter().map(|c| c * factor).collect()),
+                (Some(_), Some(_)) => {
+                    return Err(invalid(
+                        "model.shear-building.storey-damping",
+                        "given together with damping: give one of them".into(),
+                    ));
+                }
+                (None, None) => {
+                    return Err(invalid(
+                        "model.shear-building.damping",
+                        "missing: give damping = { ratio, modes } or storey-damping".into(),
+                    ));
+                }
+            };
+            let building = ShearBuilding {
+                mass: sb.mass.clone(),
+                storey_stiffness: sb.storey_stiffness.iter().map(|k| k * factor).collect(),
+                damping,
+                storeys: sb.storeys,
+                actuators: self.actuators.iter().map(|a| Actuator { storey: a.storey, gain: a.gain }).collect(),
+            };
+            return building.model().map_err(|e| invalid(&format!("model.{}", e.key().toml()), e.to_string()));
+        }
+        if !self.actuators.is_empty() {
+            return Err(invalid(
+                "model.actuator",
+                "only with [model.shear-building]; the matrix form gives control-location".into(),
+            ));
+        }
+        let matrix = |name: &str, rows: &Option<Rows>| {
+            let key = format!("model.{name}");
+            let rows = rows.as_ref().ok_or_else(|| {
+                invalid(&key, "missing: give the five matrices of [model], or [model.shear-building]".into())
+            })?;
+            from_rows(rows).ok_or_else(|| invalid(&key, "rows have different lengths".into()))
+        };
+        Model::new(
+            matrix("mass", &self.mass)?,
+            matrix("damping", &self.damping)? * factor,
+            matrix("stiffness", &self.stiffness)? * factor,
+            matrix("control-location", &self.control_location)?,
+            matrix("load-location", &self.load_location)?,
+        )
+        .map_err(|e| {
+            let full = e.to_string();
+            let message = full.split_once(": ").map_or(full.as_str(), |(_, msg)| msg).to_owned();
+            invalid(&format!("model.{}", e.matrix()), message)
+        })
+    }
 }
 
 /// `[control.olc]` / `[control.molc]`: weights for one algorithm only.
@@ -425,23 +557,7 @@ impl Study {
             |key: &str, message: String| ConfigError::Invalid { path: path.to_owned(), key: key.to_owned(), message };
         let matrix =
             |key: &str, rows: &Rows| from_rows(rows).ok_or_else(|| invalid(key, "rows have different lengths".into()));
-        let m = &file.model;
-        let factor = match m.units {
-            Units::Si => 1.0,
-            Units::NewtonCentimetre => 100.0,
-        };
-        let model = Model::new(
-            matrix("model.mass", &m.mass)?,
-            matrix("model.damping", &m.damping)? * factor,
-            matrix("model.stiffness", &m.stiffness)? * factor,
-            matrix("model.control-location", &m.control_location)?,
-            matrix("model.load-location", &m.load_location)?,
-        )
-        .map_err(|e| {
-            let full = e.to_string();
-            let message = full.split_once(": ").map_or(full.as_str(), |(_, msg)| msg).to_owned();
-            invalid(&format!("model.{}", e.matrix()), message)
-        })?;
+        let model = file.model.model(path)?;
 
         let c = &file.control;
         if !(c.dt.is_finite() && c.dt > 0.0) {

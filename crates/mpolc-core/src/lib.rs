@@ -10,6 +10,7 @@
 //! [`controller::Controller`] (Eq. 11, 31–35, 41–45) → [`simulate::simulate`] (Eq. 5) →
 //! [`metrics`] (Eq. 46–47). [`config`] and [`suite`] drive that pipeline from a TOML file.
 
+pub mod building;
 pub mod config;
 pub mod controller;
 pub mod discretize;
