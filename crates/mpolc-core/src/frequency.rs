@@ -11,6 +11,7 @@ use num_complex::Complex64;
 
 use crate::controller::{ClosedLoop, Compensation, Law};
 use crate::discretize::Discrete;
+use crate::hessenberg::{HessenbergSystem, Workspace};
 use crate::linalg::spectral_radius;
 use crate::suite::{Design, SuiteError};
 
@@ -19,16 +20,18 @@ use crate::suite::{Design, SuiteError};
 /// displacement per m/s² of ground acceleration, m/(m/s²) = s²).
 ///
 /// A frequency at an eigenvalue of Φ (resonance of an undamped loop) gives `f64::INFINITY`.
+/// Φ is reduced to Hessenberg form once, then each frequency costs O(N²) with no
+/// allocation ([`HessenbergSystem`]); the input is Γ's first column.
 pub fn magnitude(phi: &DMatrix<f64>, gamma: &DMatrix<f64>, output: usize, dt: f64, frequencies_hz: &[f64]) -> Vec<f64> {
     let dim = phi.nrows();
-    let phi_c = phi.map(|x| Complex64::new(x, 0.0));
-    let gamma_c = gamma.map(|x| Complex64::new(x, 0.0));
+    let c: Vec<f64> = (0..dim).map(|i| if i == output { 1.0 } else { 0.0 }).collect();
+    let system = HessenbergSystem::new(phi, gamma.column(0).as_slice(), &c);
+    let mut work = Workspace::new(dim);
     frequencies_hz
         .iter()
         .map(|f| {
             let z = Complex64::from_polar(1.0, std::f64::consts::TAU * f * dt);
-            let m = DMatrix::<Complex64>::identity(dim, dim) * z - &phi_c;
-            m.lu().solve(&gamma_c).map_or(f64::INFINITY, |x| x[(output, 0)].norm())
+            system.transfer(z, &mut work).map_or(f64::INFINITY, |h| h.norm())
         })
         .collect()
 }

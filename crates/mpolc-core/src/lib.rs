@@ -16,6 +16,7 @@ pub mod controller;
 pub mod discretize;
 pub mod frequency;
 pub mod gains;
+pub mod hessenberg;
 pub mod linalg;
 pub mod metrics;
 pub mod model;

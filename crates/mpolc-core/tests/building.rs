@@ -88,7 +88,11 @@ fn one_value_lists_equal_the_explicit_lists() {
 fn bad_storeys_are_refused_with_their_key() {
     let rayleigh = Damping::Rayleigh { ratio: 0.02, modes: [1, 2] };
     let cases: Vec<(ShearBuilding, Key, &str)> = vec![
-        (building(&[1e5; 3], &[2e8; 4], rayleigh.clone(), None), Key::StoreyStiffness, "has 4 values, but mass gives 3"),
+        (
+            building(&[1e5; 3], &[2e8; 4], rayleigh.clone(), None),
+            Key::StoreyStiffness,
+            "has 4 values, but mass gives 3",
+        ),
         (building(&[1e5; 3], &[2e8], rayleigh.clone(), Some(5)), Key::Mass, "has 3 values, but storeys gives 5"),
         (building(&[1e5], &[2e8], Damping::Storey(vec![1.0; 2]), Some(3)), Key::StoreyDamping, "has 2 values"),
         (building(&[1e5], &[2e8], rayleigh.clone(), None), Key::Storeys, "needed when every list has one value"),
@@ -134,7 +138,10 @@ fn bad_storeys_are_refused_with_their_key() {
     assert_eq!(b.model(), Err(BuildingError::NoActuator));
     b.actuators = vec![Actuator { storey: 2, gain: 1.0 }, Actuator { storey: 4, gain: 1.0 }];
     let e = b.model().unwrap_err();
-    assert_eq!((e.key(), e.key().toml(), e.key().python()), (Key::ActuatorStorey(1), "actuator[1].storey".into(), "actuators[1]".into()));
+    assert_eq!(
+        (e.key(), e.key().toml(), e.key().python()),
+        (Key::ActuatorStorey(1), "actuator[1].storey".into(), "actuators[1]".into())
+    );
     assert!(e.to_string().contains("storey 4 is outside 1…3"), "{e}");
     b.actuators = vec![Actuator { storey: 0, gain: 1.0 }];
     assert_eq!(b.model().unwrap_err().key(), Key::ActuatorStorey(0));

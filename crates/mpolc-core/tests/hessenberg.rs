@@ -1,0 +1,192 @@
+//! The O(N²)-per-frequency transfer function (`mpolc_core::hessenberg`, used by
+//! `frequency::magnitude`) against direct dense complex LU solves of (zI − Φ) x = Γ — the
+//! method it replaced — on the closed loops of the Table 1 structure and of a 25-storey
+//! building, and against transfer functions known in closed form.
+
+use std::f64::consts::TAU;
+use std::path::Path;
+
+use mpolc_core::building::{Actuator, Damping, ShearBuilding};
+use mpolc_core::config::{Study, Weights, energy_weight};
+use mpolc_core::controller::{Algorithm, Compensation, Law};
+use mpolc_core::discretize::discretize;
+use mpolc_core::frequency::{linear_grid, magnitude};
+use mpolc_core::hessenberg::{HessenbergSystem, Workspace};
+use mpolc_core::predictor::Predictor;
+use mpolc_core::suite::Design;
+use nalgebra::DMatrix;
+use num_complex::Complex64;
+
+/// c (zI − Φ)⁻¹ Γ by nalgebra's dense complex LU, O(N³) per frequency.
+fn dense(phi: &DMatrix<f64>, gamma: &DMatrix<f64>, output: usize, z: Complex64) -> Complex64 {
+    let n = phi.nrows();
+    let m = DMatrix::<Complex64>::identity(n, n) * z - phi.map(|x| Complex64::new(x, 0.0));
+    m.lu().solve(&gamma.map(|x| Complex64::new(x, 0.0))).expect("zI − Φ invertible")[(output, 0)]
+}
+
+fn unit(n: usize, i: usize) -> Vec<f64> {
+    (0..n).map(|j| if j == i { 1.0 } else { 0.0 }).collect()
+}
+
+/// Over `grid` (Hz) with step `dt`: the largest |H_hess − H_dense| relative to the peak
+/// |H_dense| of the curve, and the largest relative to |H_dense| at the same frequency.
+fn differences(phi: &DMatrix<f64>, gamma: &DMatrix<f64>, output: usize, dt: f64, grid: &[f64]) -> (f64, f64) {
+    let system = HessenbergSystem::new(phi, gamma.column(0).as_slice(), &unit(phi.nrows(), output));
+    let mut work = Workspace::new(system.dim());
+    let pairs: Vec<(Complex64, Complex64)> = grid
+        .iter()
+        .map(|f| {
+            let z = Complex64::from_polar(1.0, TAU * f * dt);
+            (system.transfer(z, &mut work).expect("not singular"), dense(phi, gamma, output, z))
+        })
+        .collect();
+    let peak = pairs.iter().map(|(_, r)| r.norm()).fold(0.0, f64::max);
+    let of_peak = pairs.iter().map(|(h, r)| (h - r).norm() / peak).fold(0.0, f64::max);
+    let pointwise = pairs.iter().map(|(h, r)| (h - r).norm() / r.norm()).fold(0.0, f64::max);
+    (of_peak, pointwise)
+}
+
+/// Checks one loop: 1e-10 of the local |H| at every frequency (so also of the peak).
+fn check(name: &str, phi: &DMatrix<f64>, gamma: &DMatrix<f64>, output: usize, grid: &[f64]) {
+    let (of_peak, pointwise) = differences(phi, gamma, output, 0.01, grid);
+    eprintln!(
+        "{name} ({} states): largest difference {of_peak:.2e} of the peak, {pointwise:.2e} pointwise",
+        phi.nrows()
+    );
+    assert!(of_peak <= 1e-10 && pointwise <= 1e-10, "{name}: {of_peak:e} of the peak, {pointwise:e} pointwise");
+}
+
+fn law(algorithm: Algorithm, delay_steps: usize, compensation: Compensation, predictor: Predictor) -> Law {
+    Law { algorithm, delay_steps, compensation, predictor }
+}
+
+#[test]
+fn table1_loops_match_dense_solves() {
+    let study = Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/elcentro.toml")).unwrap();
+    let d = Design::new(&study).unwrap();
+    let grid = linear_grid(0.0, 25.0, 2001);
+    let mut loops = vec![("plant".to_owned(), (d.discrete.a.clone(), d.discrete.e.clone()))];
+    for l in [
+        law(Algorithm::Molc, 0, Compensation::None, Predictor::Trapezoid),
+        law(Algorithm::Olc, 3, Compensation::None, Predictor::Trapezoid),
+        law(Algorithm::Molc, 10, Compensation::Predictive, Predictor::Trapezoid),
+        law(Algorithm::Olc, 30, Compensation::Predictive, Predictor::Zoh),
+        law(Algorithm::Molc, 30, Compensation::Predictive, Predictor::Zoh),
+    ] {
+        loops.push((format!("{l:?}"), d.controller(l).unwrap().closed_loop(&d.discrete)));
+    }
+    for (name, (phi, gamma)) in loops {
+        check(&format!("3 storeys, {name}"), &phi, &gamma, 2, &grid);
+    }
+}
+
+/// 25 storeys of 1e5 kg, storey stiffness 2e8 → 1e8 N/m, 2 % Rayleigh in modes 1–2, two
+/// actuators at the bottom (as `configs/tall50.toml`, half the height).
+fn tall25() -> ShearBuilding {
+    let gain = 4.0e7 * 36f64.to_radians().cos();
+    ShearBuilding {
+        mass: vec![1.0e5],
+        storey_stiffness: (0..25).map(|i| 2.0e8 - 1.0e8 * i as f64 / 24.0).collect(),
+        damping: Damping::Rayleigh { ratio: 0.02, modes: [1, 2] },
+        storeys: None,
+        actuators: vec![Actuator { storey: 1, gain }, Actuator { storey: 2, gain }],
+    }
+}
+
+#[test]
+fn twenty_five_storey_loops_match_dense_solves() {
+    let model = tall25().model().unwrap();
+    let continuous = model.state_space();
+    let discrete = discretize(&continuous, 0.01).unwrap();
+    let weights = Weights { q: energy_weight(&model), r: DMatrix::identity(2, 2) * 4.0e7 };
+    let d = Design::with_weights(continuous, discrete, &[(Algorithm::Molc, weights)]).unwrap();
+    // Resonances and a coarse grid: each dense solve is O(N³).
+    let mut grid: Vec<f64> = model.modes().iter().take(8).map(|m| m.frequency_hz).collect();
+    grid.extend(linear_grid(0.0, 25.0, 51));
+    let top = 24;
+    let (phi, gamma) = d
+        .controller(law(Algorithm::Molc, 30, Compensation::Predictive, Predictor::Zoh))
+        .unwrap()
+        .closed_loop(&d.discrete);
+    for (name, (phi, gamma)) in
+        [("plant", (d.discrete.a.clone(), d.discrete.e.clone())), ("MPOLC ZOH L = 30", (phi, gamma))]
+    {
+        check(&format!("25 storeys, {name}"), &phi, &gamma, top, &grid);
+    }
+}
+
+/// Deterministic xorshift numbers in [−0.5, 0.5).
+fn noise(seed: u64) -> impl FnMut() -> f64 {
+    let mut s = seed;
+    move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+}
+
+/// A random orthogonal matrix (Q of the QR of a random matrix).
+fn orthogonal(n: usize, seed: u64) -> DMatrix<f64> {
+    let mut r = noise(seed);
+    DMatrix::from_fn(n, n, |_, _| r()).qr().q()
+}
+
+#[test]
+fn a_rotated_delay_line_is_a_pure_delay() {
+    // x_{k+1} = S x_k + e₁ d_k with S the down-shift: x_i is d delayed by i steps, so
+    // H(z) = z^{−i} exactly. Rotated by a random orthogonal Q, so the reduction has work to
+    // do and every pivot of the elimination meets the nilpotent Jordan block.
+    let n = 40;
+    let shift = DMatrix::from_fn(n, n, |i, j| if i == j + 1 { 1.0 } else { 0.0 });
+    let q = orthogonal(n, 7);
+    let phi = &q * shift * q.transpose();
+    let gamma = q.column(0).into_owned();
+    for i in [0, 1, 17, n - 1] {
+        let c: Vec<f64> = q.column(i).iter().copied().collect();
+        let system = HessenbergSystem::new(&phi, gamma.as_slice(), &c);
+        let mut work = Workspace::new(n);
+        for f in [0.0, 0.37, 3.3, 12.5, 24.9] {
+            let z = Complex64::from_polar(1.0, TAU * f * 0.01);
+            let h = system.transfer(z, &mut work).unwrap();
+            let expected = z.powi(-(i as i32 + 1));
+            assert!((h - expected).norm() <= 1e-12, "output {i}, {f} Hz: {h} vs {expected}");
+        }
+    }
+}
+
+#[test]
+fn random_systems_match_dense_solves_inside_and_outside_the_unit_circle() {
+    let mut r = noise(42);
+    for (n, scale) in [(1, 0.7), (2, 3.0), (7, 0.2), (60, 1.0), (60, 40.0)] {
+        let phi = DMatrix::from_fn(n, n, |_, _| scale * r());
+        let gamma = DMatrix::from_fn(n, 1, |_, _| r());
+        let output = n / 2;
+        let system = HessenbergSystem::new(&phi, gamma.as_slice(), &unit(n, output));
+        let mut work = Workspace::new(n);
+        for z in
+            [Complex64::new(0.3, 0.8), Complex64::new(-2.0, 0.1), Complex64::new(50.0, -3.0), Complex64::new(0.0, 0.0)]
+        {
+            let reference = dense(&phi, &gamma, output, z);
+            let h = system.transfer(z, &mut work).unwrap();
+            assert!((h - reference).norm() <= 1e-10 * reference.norm(), "n = {n}, z = {z}: {h} vs {reference}");
+        }
+    }
+}
+
+#[test]
+fn an_eigenvalue_on_the_unit_circle_gives_an_infinite_magnitude() {
+    // Φ = diag(0.5, 1, −0.2) has the eigenvalue 1 = e^{i·0} exactly: zI − Φ is singular
+    // at 0 Hz. Rotated, Φ = Q diag Qᵀ, the response elsewhere is the modal sum.
+    let lambda = [0.5, 1.0, -0.2];
+    let diagonal = DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&lambda));
+    let gamma = DMatrix::from_column_slice(3, 1, &[1.0, 2.0, 3.0]);
+    assert_eq!(magnitude(&diagonal, &gamma, 1, 0.01, &[0.0, 5.0])[0], f64::INFINITY);
+    let q = orthogonal(3, 11);
+    let phi = &q * diagonal * q.transpose();
+    let h = magnitude(&phi, &gamma, 1, 0.01, &[5.0])[0];
+    let z = Complex64::from_polar(1.0, TAU * 5.0 * 0.01);
+    let (qg, qc) = (q.transpose() * &gamma, q.row(1).transpose());
+    let modal: Complex64 = (0..3).map(|k| qc[k] * qg[k] / (z - lambda[k])).sum();
+    assert!((h - modal.norm()).abs() <= 1e-12 * modal.norm(), "{h} vs {}", modal.norm());
+}
