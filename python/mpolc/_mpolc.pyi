@@ -87,6 +87,19 @@ class Model:
     @staticmethod
     def from_config(path: _Path) -> "Model":
         """The ``[model]`` of a study file (TOML), in SI units."""
+    @staticmethod
+    def shear_building(
+        mass: Union[float, _ArrayLike],
+        storey_stiffness: Union[float, _ArrayLike],
+        *,
+        damping_ratio: Optional[float] = None,
+        modes: Tuple[int, int] = (1, 2),
+        storey_damping: Union[None, float, _ArrayLike] = None,
+        actuators: List[Tuple[int, float]],
+        storeys: Optional[int] = None,
+    ) -> "Model":
+        """A shear building from floor masses (kg), storey stiffnesses (N/m), Rayleigh or
+        storey damping and (storey, gain) actuators; as ``[model.shear-building]``."""
     @property
     def frequencies_hz(self) -> _Array:
         """Natural frequencies, ascending (Hz)."""
@@ -139,6 +152,9 @@ class Controller:
         """u_m for the state z_m (m, m/s) and ground acceleration d_m (m/s²)."""
     def reset(self) -> None:
         """Back to the state before the first step."""
+    def closed_loop(self, model: Model) -> Tuple[_Array, _Array, _Array, _Array]:
+        """(Phi, Gamma, C, D) of the loop around ``model``: ground acceleration (m/s²) to
+        top-floor displacement (m), step ``dt``."""
     @property
     def algorithm(self) -> str: ...
     @property

@@ -346,6 +346,34 @@ impl PyController {
         to_numpy2(py, &self.r)
     }
 
+    /// The closed loop of this controller around `model` (discretised with the
+    /// controller's dt) as one discrete system x_{k+1} = Φ x_k + Γ d_k, y_k = C x_k + D d_k
+    /// with d the ground acceleration (m/s²) and y the top-floor displacement (m): the
+    /// matrices `mpolc frf` and `mpolc stability` evaluate, so other tools can be checked
+    /// on the very same system (e.g. `control.ss(Phi, Gamma, C, D, dt)`). The state starts
+    /// with z = [displacements; velocities]. Releases the GIL.
+    ///
+    /// Args:
+    ///     model: the true structure; the controller's own model for the nominal loop.
+    ///
+    /// Returns:
+    ///     (Phi N×N, Gamma N×1 (per m/s²), C 1×N, D 1×1 = 0), new arrays.
+    ///
+    /// Raises:
+    ///     ShapeError: a model of another size than the controller's.
+    ///     MpolcError: the model cannot be discretised with dt.
+    fn closed_loop<'py>(&self, py: Python<'py>, model: PyRef<'py, PyModel>) -> Result<Four<'py>> {
+        if self.model.dofs() != model.inner.dofs() || self.model.actuators() != model.inner.actuators() {
+            return Err(Error::shape("model: not the size of the controller's model".into()));
+        }
+        let ss = model.inner.state_space();
+        let (inner, dt) = (&self.inner, self.discrete.dt);
+        let (phi, gamma) = py.detach(|| -> Result<_> { Ok(inner.closed_loop(&discretize(&ss, dt)?)) })?;
+        let top = model.inner.dofs() - 1;
+        let c = DMatrix::from_fn(1, phi.nrows(), |_, j| if j == top { 1.0 } else { 0.0 });
+        Ok((to_numpy2(py, &phi), to_numpy2(py, &gamma), to_numpy2(py, &c), to_numpy2(py, &DMatrix::zeros(1, 1))))
+    }
+
     /// The discrete plant (A, B, E) the controller was designed on (Eq. 5–6).
     #[getter]
     fn plant<'py>(&self, py: Python<'py>) -> Triple<'py> {

@@ -7,6 +7,7 @@
 
 use std::error::Error as StdError;
 
+use mpolc_core::building::BuildingError;
 use mpolc_core::config::ConfigError;
 use mpolc_core::controller::ControllerError;
 use mpolc_core::discretize::DiscretizeError;
@@ -112,6 +113,25 @@ impl Classify for ModelError {
             | Self::NotSymmetric { .. }
             | Self::MassNotPositiveDefinite { .. }
             | Self::StiffnessNotPositiveSemidefinite { .. } => Kind::Model,
+        }
+    }
+}
+
+impl Classify for BuildingError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::Length { .. } | Self::EmptyList { .. } => Kind::Shape,
+            Self::StoreysUnknown
+            | Self::NoStoreys
+            | Self::NotPositive { .. }
+            | Self::NegativeDamping { .. }
+            | Self::DampingRatio { .. }
+            | Self::ModeOutOfRange { .. }
+            | Self::ModesEqual { .. }
+            | Self::NoActuator
+            | Self::ActuatorStorey { .. }
+            | Self::ActuatorGain { .. } => Kind::Model,
+            Self::Model(e) => e.kind(),
         }
     }
 }

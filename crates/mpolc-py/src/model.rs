@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use mpolc_core::building::{Actuator, Damping, ShearBuilding};
 use mpolc_core::config::Study;
 use mpolc_core::discretize::discretize;
 use mpolc_core::model::Model;
@@ -11,11 +12,20 @@ use pyo3::exceptions::PyImportError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{matrix, matrix_or_column, to_numpy1, to_numpy2};
-use crate::errors::Result;
+use crate::convert::{matrix, matrix_or_column, to_numpy1, to_numpy2, vector};
+use crate::errors::py::ModelError;
+use crate::errors::{Error, Result};
 
 /// (A, B, E) as new numpy arrays.
 pub(crate) type Triple<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+
+/// A number, or a 1-D array of numbers (one per floor or storey).
+fn values(obj: &Bound<'_, PyAny>, name: &str) -> Result<Vec<f64>> {
+    match obj.extract::<f64>() {
+        Ok(x) => Ok(vec![x]),
+        Err(_) => vector(obj, name),
+    }
+}
 
 /// Structure of Eq. (1), M Ẍ + C Ẋ + K X = E₁ ẍ_g + B₁ u, in SI units.
 ///
@@ -71,6 +81,74 @@ impl PyModel {
     fn from_config(py: Python<'_>, path: PathBuf) -> Result<Self> {
         let study = py.detach(|| Study::load(&path))?;
         Ok(Self { inner: study.model })
+    }
+
+    /// A shear building: floor i is a lumped mass, storey i a spring (and dashpot) joining
+    /// floor i − 1 (the ground for i = 1) to floor i; actuators act across storeys. As
+    /// `[model.shear-building]` with `[[model.actuator]]` in a study file.
+    ///
+    /// Args:
+    ///     mass: floor masses (kg), one value for every floor or one per floor, bottom first.
+    ///     storey_stiffness: storey stiffnesses (N/m), one value or one per storey.
+    ///     damping_ratio: Rayleigh damping C = a₀M + a₁K with this ratio (fraction, in
+    ///         [0, 1)) in the two modes `modes`; or give `storey_damping` instead.
+    ///     modes: the two modes (1-based, ascending frequency) of the Rayleigh damping.
+    ///     storey_damping: storey dashpots (N·s/m), one value or one per storey.
+    ///     actuators: (storey, gain) pairs: +gain N per unit of control input on floor
+    ///         `storey`, −gain on the floor below (nothing on the ground).
+    ///     storeys: the number of storeys, needed when every list has one value.
+    ///
+    /// The load location is E₁ = −M·1.
+    ///
+    /// Raises:
+    ///     ShapeError: a list of neither one value nor one per storey (the message names
+    ///         both lengths).
+    ///     ModelError: a non-positive mass or stiffness, a negative dashpot, a damping
+    ///         ratio outside [0, 1), modes out of range or equal, no actuator, an actuator
+    ///         storey outside 1…storeys or a zero gain, `storeys` missing or 0, a
+    ///         negative whole number.
+    ///     MpolcError: both or neither of damping_ratio and storey_damping.
+    #[staticmethod]
+    #[pyo3(signature = (
+        mass, storey_stiffness, *, damping_ratio = None, modes = (1, 2), storey_damping = None, actuators,
+        storeys = None
+    ))]
+    #[allow(clippy::too_many_arguments)]
+    fn shear_building(
+        mass: &Bound<'_, PyAny>,
+        storey_stiffness: &Bound<'_, PyAny>,
+        damping_ratio: Option<f64>,
+        modes: (i64, i64),
+        storey_damping: Option<&Bound<'_, PyAny>>,
+        actuators: Vec<(i64, f64)>,
+        storeys: Option<i64>,
+    ) -> Result<Self> {
+        // Whole numbers ≥ 0; the core checks their ranges.
+        let count = |x: i64, name: &str| {
+            usize::try_from(x).map_err(|_| Error::from(ModelError::new_err(format!("{name}: {x} is negative"))))
+        };
+        let damping = match (damping_ratio, storey_damping) {
+            (Some(ratio), None) => Damping::Rayleigh { ratio, modes: [count(modes.0, "modes")?, count(modes.1, "modes")?] },
+            (None, Some(c)) => Damping::Storey(values(c, "storey_damping")?),
+            (Some(_), Some(_)) => {
+                return Err(Error::value("damping_ratio: give damping_ratio or storey_damping, not both".into()));
+            }
+            (None, None) => return Err(Error::value("damping_ratio: give damping_ratio or storey_damping".into())),
+        };
+        let actuators = actuators
+            .iter()
+            .enumerate()
+            .map(|(i, &(storey, gain))| Ok(Actuator { storey: count(storey, &format!("actuators[{i}]"))?, gain }))
+            .collect::<Result<Vec<_>>>()?;
+        let building = ShearBuilding {
+            mass: values(mass, "mass")?,
+            storey_stiffness: values(storey_stiffness, "storey_stiffness")?,
+            damping,
+            storeys: storeys.map(|n| count(n, "storeys")).transpose()?,
+            actuators,
+        };
+        let inner = building.model().map_err(|e| Error::with_context(&e.key().python(), e))?;
+        Ok(Self { inner })
     }
 
     /// Natural frequencies of the uncontrolled structure, ascending (Hz).
