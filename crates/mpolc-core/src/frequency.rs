@@ -22,8 +22,12 @@ use crate::suite::{Design, SuiteError};
 /// A frequency at an eigenvalue of Φ (resonance of an undamped loop) gives `f64::INFINITY`.
 /// Φ is reduced to Hessenberg form once, then each frequency costs O(N²) with no
 /// allocation ([`HessenbergSystem`]); the input is Γ's first column.
+///
+/// # Panics
+/// If `output` is not a state of the loop.
 pub fn magnitude(phi: &DMatrix<f64>, gamma: &DMatrix<f64>, output: usize, dt: f64, frequencies_hz: &[f64]) -> Vec<f64> {
     let dim = phi.nrows();
+    assert!(output < dim, "output {output} is not a state of the {dim}-state loop");
     let c: Vec<f64> = (0..dim).map(|i| if i == output { 1.0 } else { 0.0 }).collect();
     let system = HessenbergSystem::new(phi, gamma.column(0).as_slice(), &c);
     let mut work = Workspace::new(dim);

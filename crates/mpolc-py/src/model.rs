@@ -128,7 +128,9 @@ impl PyModel {
             usize::try_from(x).map_err(|_| Error::from(ModelError::new_err(format!("{name}: {x} is negative"))))
         };
         let damping = match (damping_ratio, storey_damping) {
-            (Some(ratio), None) => Damping::Rayleigh { ratio, modes: [count(modes.0, "modes")?, count(modes.1, "modes")?] },
+            (Some(ratio), None) => {
+                Damping::Rayleigh { ratio, modes: [count(modes.0, "modes")?, count(modes.1, "modes")?] }
+            }
             (None, Some(c)) => Damping::Storey(values(c, "storey_damping")?),
             (Some(_), Some(_)) => {
                 return Err(Error::value("damping_ratio: give damping_ratio or storey_damping, not both".into()));
