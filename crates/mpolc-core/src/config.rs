@@ -12,6 +12,7 @@ use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use thiserror::Error;
 
 use crate::controller::{Algorithm, Compensation};
+use crate::excitation::{CloughPenzien, KanaiTajimi};
 use crate::linalg::{block2, from_rows};
 use crate::model::Model;
 use crate::predictor::Predictor;
@@ -319,6 +320,51 @@ pub struct RecordConfig {
     pub name: Option<String>,
 }
 
+/// `clough-penzien = { omega-f = 1.5, zeta-f = 0.6 }`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct CloughPenzienConfig {
+    /// ω_f (rad/s).
+    pub omega_f: f64,
+    /// ζ_f.
+    pub zeta_f: f64,
+}
+
+/// `[excitation.kanai-tajimi]`: the Kanai–Tajimi ground filter ([`crate::excitation`]).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct KanaiTajimiConfig {
+    /// ω_g (rad/s).
+    pub omega_g: f64,
+    /// ζ_g in (0, 1].
+    pub zeta_g: f64,
+    /// Stationary RMS ground acceleration (m/s²); or `s0`.
+    pub rms: Option<f64>,
+    /// Two-sided PSD of the driving white noise (m²/s³); or `rms`.
+    pub s0: Option<f64>,
+    /// Optional Clough–Penzien second filter.
+    pub clough_penzien: Option<CloughPenzienConfig>,
+}
+
+/// `[excitation]`: random ground motion, used by `mpolc rms`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct ExcitationConfig {
+    /// `[excitation.kanai-tajimi]`.
+    pub kanai_tajimi: KanaiTajimiConfig,
+}
+
+/// The validated `[excitation]`, with the key path of errors.
+fn excitation(path: &Path, config: &ExcitationConfig) -> Result<KanaiTajimi, ConfigError> {
+    let k = &config.kanai_tajimi;
+    let cp = k.clough_penzien.map(|c| CloughPenzien { omega_f: c.omega_f, zeta_f: c.zeta_f });
+    KanaiTajimi::new(k.omega_g, k.zeta_g, k.rms, k.s0, cp).map_err(|e| ConfigError::Invalid {
+        path: path.to_owned(),
+        key: format!("excitation.kanai-tajimi.{}", e.key()),
+        message: e.message(),
+    })
+}
+
 /// The file as written.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
@@ -335,6 +381,8 @@ pub struct ConfigFile {
     /// `[[record]]` entries.
     #[serde(default, rename = "record")]
     pub records: Vec<RecordConfig>,
+    /// `[excitation]`: random ground motion for `mpolc rms`.
+    pub excitation: Option<ExcitationConfig>,
 }
 
 /// Weights of one algorithm.
@@ -382,6 +430,8 @@ pub struct Study {
     pub sweep: Option<Sweep>,
     /// Records.
     pub records: Vec<StudyRecord>,
+    /// The `[excitation]` ground-motion model, if given.
+    pub excitation: Option<KanaiTajimi>,
 }
 
 /// Line (1-based) of a byte offset.
@@ -574,6 +624,8 @@ impl Study {
             }
         };
 
+        let excitation = file.excitation.as_ref().map(|e| excitation(path, e)).transpose()?;
+
         let base = path.parent().unwrap_or(Path::new("."));
         let records_dir = std::env::var_os(RECORDS_DIR_VAR).map(PathBuf::from);
         let mut records: Vec<StudyRecord> = Vec::new();
@@ -637,6 +689,7 @@ impl Study {
             plants,
             sweep,
             records,
+            excitation,
         })
     }
 }

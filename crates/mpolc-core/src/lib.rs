@@ -13,15 +13,18 @@
 pub mod config;
 pub mod controller;
 pub mod discretize;
+pub mod excitation;
 pub mod frequency;
 pub mod gains;
 pub mod linalg;
+pub mod lyapunov;
 pub mod metrics;
 pub mod model;
 pub mod predictor;
 pub mod record;
 pub mod riccati;
 pub mod simulate;
+pub mod stationary;
 pub mod suite;
 pub mod sweep;
 
