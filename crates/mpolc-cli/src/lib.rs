@@ -17,6 +17,7 @@ use mpolc_core::suite::{self, Design, Report};
 mod frequency;
 mod output;
 mod plot;
+mod stochastic;
 mod sweep;
 
 /// Success.
@@ -115,6 +116,18 @@ enum Command {
         #[arg(long, requires = "out")]
         force: bool,
     },
+    /// Exact stationary RMS response (covariance analysis) of the structure and every law of
+    /// a study under its [excitation.kanai-tajimi] random ground motion.
+    Rms {
+        /// Study file (TOML) with an [excitation.kanai-tajimi] table.
+        config: PathBuf,
+        /// Output format on stdout.
+        #[arg(long, value_enum, default_value_t = stochastic::RmsFormat::Table)]
+        format: stochastic::RmsFormat,
+    },
+    /// Synthesise a ground-acceleration record from a Kanai–Tajimi (Clough–Penzien) filter,
+    /// in the plain record format.
+    Synth(stochastic::SynthArgs),
     /// Print the discrete plant and the OLC and MOLC gains of a study.
     Gains {
         /// Study file (TOML).
@@ -267,6 +280,11 @@ pub fn run(cli: Cli, stdout: &mut impl Write) -> Result<()> {
             sweep::sweep(&study, format, out.as_deref().map(|f| (f, force)), stdout)
                 .with_context(|| format!("{}", config.display()))
         }
+        Command::Rms { config, format } => {
+            let study = Study::load(&config)?;
+            stochastic::rms(&study, format, stdout).with_context(|| format!("{}", config.display()))
+        }
+        Command::Synth(args) => stochastic::synth(args, stdout),
         Command::Gains { config, format: GainsFormat::Json } => {
             let study = Study::load(&config)?;
             let design = Design::new(&study).with_context(|| format!("{}", config.display()))?;
