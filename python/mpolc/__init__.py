@@ -30,6 +30,7 @@ from ._mpolc import (
     ConfigError,
     Controller,
     ConvergenceError,
+    KanaiTajimi,
     Model,
     ModelError,
     MpolcError,
@@ -45,6 +46,7 @@ from ._mpolc import (
     critical_delay,
     dare,
     frequency_response,
+    kanai_tajimi_record,
     load_config,
     molc_gains,
     olc_gain,
@@ -52,6 +54,7 @@ from ._mpolc import (
     resample,
     run_config,
     simulate,
+    stationary_rms,
 )
 
 __all__ = [
@@ -61,6 +64,7 @@ __all__ = [
     "ConfigError",
     "Controller",
     "ConvergenceError",
+    "KanaiTajimi",
     "Model",
     "ModelError",
     "MpolcError",
@@ -76,6 +80,7 @@ __all__ = [
     "critical_delay",
     "dare",
     "frequency_response",
+    "kanai_tajimi_record",
     "load_config",
     "molc_gains",
     "olc_gain",
@@ -83,4 +88,5 @@ __all__ = [
     "resample",
     "run_config",
     "simulate",
+    "stationary_rms",
 ]

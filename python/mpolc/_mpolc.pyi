@@ -32,6 +32,7 @@ __all__ = [
     "SimulationResult",
     "Study",
     "StudyRecord",
+    "KanaiTajimi",
     "chung_tendon_3",
     "dare",
     "olc_gain",
@@ -41,6 +42,8 @@ __all__ = [
     "simulate",
     "load_config",
     "run_config",
+    "stationary_rms",
+    "kanai_tajimi_record",
 ]
 
 __version__: str
@@ -329,3 +332,44 @@ def load_config(path: _Path) -> Study:
 
 def run_config(path: _Path) -> List[Dict[str, Any]]:
     """The ``results`` list of ``mpolc run PATH --format json``."""
+
+@final
+class KanaiTajimi:
+    """Kanai-Tajimi ground filter (optionally Clough-Penzien): give rms (m/s²) or s0 (m²/s³)."""
+
+    def __init__(
+        self,
+        omega_g: float,
+        zeta_g: float,
+        *,
+        rms: Optional[float] = None,
+        s0: Optional[float] = None,
+        clough_penzien: Optional[Tuple[float, float]] = None,
+    ) -> None: ...
+    @property
+    def omega_g(self) -> float: ...
+    @property
+    def zeta_g(self) -> float: ...
+    @property
+    def s0(self) -> float: ...
+    @property
+    def clough_penzien(self) -> Optional[Tuple[float, float]]: ...
+    @property
+    def rms(self) -> float: ...
+
+def stationary_rms(
+    model: Model, dt: float, excitation: KanaiTajimi, controller: Optional[Controller] = None
+) -> Dict[str, Any]:
+    """Exact stationary RMS response (the fields of one result of `mpolc rms --format json`)."""
+
+def kanai_tajimi_record(
+    excitation: KanaiTajimi,
+    duration: float,
+    dt: float,
+    seed: int,
+    *,
+    envelope: Optional[Tuple[float, float, float]] = None,
+    pga: Optional[float] = None,
+    target_rms: Optional[float] = None,
+) -> _Array:
+    """Synthetic ground acceleration (m/s²), exactly sampled; same seed, same record."""

@@ -10,11 +10,14 @@ use std::error::Error as StdError;
 use mpolc_core::config::ConfigError;
 use mpolc_core::controller::ControllerError;
 use mpolc_core::discretize::DiscretizeError;
+use mpolc_core::excitation::ExcitationError;
 use mpolc_core::gains::GainError;
+use mpolc_core::lyapunov::LyapunovError;
 use mpolc_core::model::ModelError;
 use mpolc_core::predictor::PredictorError;
 use mpolc_core::record::RecordError;
 use mpolc_core::riccati::DareError;
+use mpolc_core::stationary::StationaryError;
 use mpolc_core::suite::SuiteError;
 use pyo3::PyErr;
 
@@ -193,6 +196,43 @@ impl Classify for RecordError {
             | Self::NonFinite { .. }
             | Self::Empty { .. }
             | Self::CountMismatch { .. } => Kind::Record,
+        }
+    }
+}
+
+impl Classify for LyapunovError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::NotSquare { .. } | Self::Shape { .. } => Kind::Shape,
+            Self::NonFinite { .. } | Self::Unstable { .. } => Kind::Base,
+            Self::Schur { .. } => Kind::Convergence,
+            Self::Exponential(e) => e.kind(),
+        }
+    }
+}
+
+impl Classify for ExcitationError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::NotPositive { .. }
+            | Self::Negative { .. }
+            | Self::Damping { .. }
+            | Self::BothIntensities
+            | Self::NoIntensity
+            | Self::EnvelopeTooLong { .. }
+            | Self::Samples { .. } => Kind::Base,
+            Self::Lyapunov(e) => e.kind(),
+        }
+    }
+}
+
+impl Classify for StationaryError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::Discretize(e) => e.kind(),
+            Self::Lyapunov(e) => e.kind(),
+            Self::Suite(e) => e.kind(),
+            Self::Excitation(e) => e.kind(),
         }
     }
 }

@@ -11,6 +11,7 @@ mod convert;
 mod errors;
 mod model;
 mod sim;
+mod stochastic;
 mod study;
 
 use pyo3::prelude::*;
@@ -39,6 +40,7 @@ fn _mpolc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::PySimulationResult>()?;
     m.add_class::<study::PyStudy>()?;
     m.add_class::<study::PyStudyRecord>()?;
+    m.add_class::<stochastic::PyKanaiTajimi>()?;
 
     m.add_function(wrap_pyfunction!(model::chung_tendon_3, m)?)?;
     m.add_function(wrap_pyfunction!(control::dare, m)?)?;
@@ -51,5 +53,7 @@ fn _mpolc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(study::load_config, m)?)?;
     m.add_function(wrap_pyfunction!(study::run_config, m)?)?;
+    m.add_function(wrap_pyfunction!(stochastic::stationary_rms, m)?)?;
+    m.add_function(wrap_pyfunction!(stochastic::kanai_tajimi_record, m)?)?;
     Ok(())
 }
