@@ -30,6 +30,7 @@ from ._mpolc import (
     ConfigError,
     Controller,
     ConvergenceError,
+    KanaiTajimi,
     Model,
     ModelError,
     MpolcError,
@@ -45,6 +46,7 @@ from ._mpolc import (
     critical_delay,
     dare,
     frequency_response,
+    kanai_tajimi_record,
     load_config,
     molc_gains,
     olc_gain,
@@ -52,6 +54,7 @@ from ._mpolc import (
     resample,
     run_config,
     simulate,
+    stationary_rms,
 )
 from ._mpolc import MAX_STEPS
 from ._mpolc import simulate_many as _simulate_many
@@ -63,6 +66,7 @@ __all__ = [
     "ConfigError",
     "Controller",
     "ConvergenceError",
+    "KanaiTajimi",
     "Model",
     "ModelError",
     "MpolcError",
@@ -78,6 +82,7 @@ __all__ = [
     "critical_delay",
     "dare",
     "frequency_response",
+    "kanai_tajimi_record",
     "load_config",
     "molc_gains",
     "olc_gain",
@@ -88,6 +93,7 @@ __all__ = [
     "simulate_many",
     "Columns",
     "MAX_STEPS",
+    "stationary_rms",
 ]
 
 

@@ -12,6 +12,7 @@ mod convert;
 mod errors;
 mod model;
 mod sim;
+mod stochastic;
 mod study;
 
 use pyo3::prelude::*;
@@ -41,6 +42,7 @@ fn _mpolc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::PySimulationResult>()?;
     m.add_class::<study::PyStudy>()?;
     m.add_class::<study::PyStudyRecord>()?;
+    m.add_class::<stochastic::PyKanaiTajimi>()?;
 
     m.add_function(wrap_pyfunction!(model::chung_tendon_3, m)?)?;
     m.add_function(wrap_pyfunction!(control::dare, m)?)?;
@@ -56,5 +58,7 @@ fn _mpolc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(batch::count_records, m)?)?;
     m.add_function(wrap_pyfunction!(study::load_config, m)?)?;
     m.add_function(wrap_pyfunction!(study::run_config, m)?)?;
+    m.add_function(wrap_pyfunction!(stochastic::stationary_rms, m)?)?;
+    m.add_function(wrap_pyfunction!(stochastic::kanai_tajimi_record, m)?)?;
     Ok(())
 }
