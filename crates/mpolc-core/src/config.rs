@@ -13,8 +13,8 @@ use thiserror::Error;
 
 use crate::building::{Actuator, Damping, ShearBuilding};
 use crate::controller::{Algorithm, Compensation};
-use crate::limits;
 use crate::excitation::{CloughPenzien, KanaiTajimi};
+use crate::limits;
 use crate::linalg::{block2, from_rows};
 use crate::model::Model;
 use crate::predictor::Predictor;

@@ -130,7 +130,8 @@ pub fn expm(m: &DMatrix<f64>) -> Result<DMatrix<f64>, DiscretizeError> {
     let s = (norm1 / THETA[4]).log2().ceil().max(0.0) as i32;
     let scale = 2f64.powi(-s);
     let a1 = m * scale;
-    let a2 = &m2 * (scale * scale);
+    // From the scaled matrix: M² itself overflows for absurd steps, the scaled square does not.
+    let a2 = mul(&a1, &a1);
     let a4 = mul(&a2, &a2);
     let a6 = mul(&a4, &a2);
     let b = &PADE13;

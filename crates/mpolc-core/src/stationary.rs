@@ -6,7 +6,8 @@
 //! ṡ = [[A_c, E_c H], [0, F]] s + [B_c; 0] u + [0; G] w. It is sampled exactly: u is held
 //! over each step (ZOH, as in Eq. 4–6), the ground acceleration a_g = H x_g acts continuously
 //! between samples, and the noise x_{k+1} − Φ x_k has the covariance of Van Loan's integral.
-//! The law's controller ([`Realization`]) sees z_k and d_k = a_g(t_k). The closed loop
+//! The law's controller ([`crate::controller::Controller::realization`], the law's own minimal
+//! state) sees z_k and d_k = a_g(t_k). The closed loop
 //! [s; x_c] is then x_{k+1} = Φ_cl x_k + noise, and its stationary covariance X solves the
 //! discrete Lyapunov equation X = Φ_cl X Φ_clᵀ + Q ([`crate::lyapunov::discrete`]). Every RMS
 //! below is √(r X rᵀ) for the row r that reads the quantity from x, at the sample times.
@@ -15,8 +16,8 @@ use nalgebra::DMatrix;
 use thiserror::Error;
 
 use crate::config::Study;
-use crate::controller::{Controller, Law};
-use crate::discretize::{Discrete, DiscretizeError, discretize};
+use crate::controller::{Law, Realization};
+use crate::discretize::{DiscretizeError, discretize};
 use crate::excitation::{ExcitationError, Filter, KanaiTajimi};
 use crate::lyapunov::{self, LyapunovError};
 use crate::metrics::{actuator_force_factors, kd_percent};
@@ -38,43 +39,6 @@ pub enum StationaryError {
     /// The ground-motion model's covariance failed.
     #[error(transparent)]
     Excitation(#[from] ExcitationError),
-}
-
-/// The law's controller as a discrete LTI system in coordinates x_c: at step k it takes z_k
-/// (2n) and d_k, and returns u_k = c x_c + d_z z_k + d_d d_k; then x_c ← a x_c + b_z z_k + b_d d_k.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Realization {
-    /// a (m×m).
-    pub a: DMatrix<f64>,
-    /// b_z (m×2n).
-    pub b_z: DMatrix<f64>,
-    /// b_d (m×1).
-    pub b_d: DMatrix<f64>,
-    /// c (n_c×m).
-    pub c: DMatrix<f64>,
-    /// d_z (n_c×2n).
-    pub d_z: DMatrix<f64>,
-    /// d_d (n_c×1).
-    pub d_d: DMatrix<f64>,
-}
-
-/// The controller of `controller` read off its closed loop around `plant` (which holds its
-/// step's own arithmetic): the rows of the controller state give a, b_z, b_d, and the plant
-/// rows z_{k+1} = A z + B u + E d give u through B's left inverse.
-pub fn realization(controller: &Controller, plant: &Discrete) -> Realization {
-    let (phi, gamma) = controller.closed_loop(plant);
-    let s = plant.a.nrows();
-    let m = phi.nrows() - s;
-    let bt = plant.b.transpose();
-    let left_inverse = (&bt * &plant.b).lu().solve(&bt).expect("B has full column rank");
-    Realization {
-        a: phi.view((s, s), (m, m)).into_owned(),
-        b_z: phi.view((s, 0), (m, s)).into_owned(),
-        b_d: gamma.rows(s, m).into_owned(),
-        c: &left_inverse * phi.view((0, s), (s, m)),
-        d_z: &left_inverse * (phi.view((0, 0), (s, s)) - &plant.a),
-        d_d: &left_inverse * (gamma.rows(0, s) - &plant.e),
-    }
 }
 
 /// Structure and ground filter sampled together with step `dt`: s_{k+1} = Φ s_k + Γ u_k + η_k
@@ -286,7 +250,7 @@ pub fn analyse(study: &Study, excitation: &KanaiTajimi) -> Result<StationaryRepo
     let mut results = vec![uncontrolled];
     for law in laws(study) {
         let controller = design.controller(law)?;
-        let r = realization(&controller, &design.discrete);
+        let r = controller.realization();
         results.push(response(&study.model, &design.continuous, &plant, Some(law), Some(&r), rms_free)?);
     }
     Ok(StationaryReport {

@@ -8,11 +8,12 @@ use std::path::Path;
 
 use mpolc_core::config::Study;
 use mpolc_core::controller::Law;
+use mpolc_core::controller::Realization;
 use mpolc_core::excitation::{CloughPenzien, KanaiTajimi, SplitMix64};
 use mpolc_core::linalg::spectral_radius;
 use mpolc_core::lyapunov::discrete;
 use mpolc_core::metrics::actuator_force_factors;
-use mpolc_core::stationary::{Realization, Response, SampledPlant, analyse, realization, response};
+use mpolc_core::stationary::{Response, SampledPlant, analyse, response};
 use mpolc_core::suite::{Design, laws_with_delays};
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 use serde_json::Value;
@@ -113,7 +114,7 @@ fn every_table1_law_matches_a_long_simulation() {
     let mut stable = 0;
     for law in laws_with_delays(&study, &[0, 20]) {
         let controller = design.controller(law).unwrap();
-        let r = realization(&controller, &design.discrete);
+        let r = controller.realization();
         let exact = response(&study.model, &design.continuous, &plant, Some(law), Some(&r), rms_free).unwrap();
         let rho = spectral_radius(&controller.closed_loop(&design.discrete).0);
         let label = format!("{:?} L = {} {:?}", law.algorithm, law.delay_steps, law.compensation);
@@ -148,8 +149,8 @@ fn every_table1_law_matches_a_long_simulation() {
 
 #[test]
 fn hand_built_olc_realization_gives_the_same_response() {
-    // Ideal OLC is u = −K_ss z: no controller state. The realization read off the loop has
-    // states (zero-gain copies), which must not change any RMS.
+    // Ideal OLC is u = −K_ss z: no controller state. The controller's own realization,
+    // from its step, must give the same RMS.
     let study = study();
     let design = Design::new(&study).unwrap();
     let kt = KanaiTajimi::new(15.6, 0.6, Some(1.0), None, None).unwrap();
@@ -163,8 +164,9 @@ fn hand_built_olc_realization_gives_the_same_response() {
         c: DMatrix::zeros(1, 0),
         d_z: -kss,
         d_d: DMatrix::zeros(1, 1),
+        computed: None,
     };
-    let read = realization(&design.controller(law).unwrap(), &design.discrete);
+    let read = design.controller(law).unwrap().realization();
     let a = response(&study.model, &design.continuous, &plant, Some(law), Some(&hand), 1.0).unwrap();
     let b = response(&study.model, &design.continuous, &plant, Some(law), Some(&read), 1.0).unwrap();
     let close = |x: &Option<Vec<f64>>, y: &Option<Vec<f64>>| {

@@ -1,9 +1,8 @@
 //! Random ground motion from Python: `mpolc.KanaiTajimi`, `mpolc.stationary_rms` (the
 //! exact stationary response of `mpolc rms`) and `mpolc.kanai_tajimi_record` (`mpolc synth`).
 
-use mpolc_core::discretize::discretize;
 use mpolc_core::excitation::{Amplitude, CloughPenzien, Envelope, ExcitationError, KanaiTajimi, SynthSpec, synthesize};
-use mpolc_core::stationary::{Response, SampledPlant, realization, response};
+use mpolc_core::stationary::{Response, SampledPlant, response};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 
@@ -141,13 +140,12 @@ pub(crate) fn stationary_rms<'py>(
     let inner = controller.as_ref().map(|c| &c.inner);
     let json = py.detach(|| -> Result<String> {
         let continuous = structure.state_space();
-        let discrete = discretize(&continuous, dt)?;
         let plant = SampledPlant::new(&continuous, &kt.filter(), dt)?;
         let free = response(structure, &continuous, &plant, None, None, f64::NAN)?;
         let result: Response = match inner {
             None => free,
             Some(c) => {
-                let r = realization(c, &discrete);
+                let r = c.realization();
                 let rms_free = free.rms_top_displacement_m().unwrap_or(f64::NAN);
                 response(structure, &continuous, &plant, Some(c.law()), Some(&r), rms_free)?
             }
