@@ -15,7 +15,7 @@ use mpolc_core::suite::{self, Design};
 use crate::TableFormat;
 
 /// Label of a configuration, as in the tables of `mpolc run`.
-fn label(algorithm: &str, delay: usize, predictor: Option<&str>) -> String {
+pub(crate) fn label(algorithm: &str, delay: usize, predictor: Option<&str>) -> String {
     match (algorithm, predictor) {
         ("none", _) => "uncontrolled".into(),
         (a, _) if delay == 0 => a.to_uppercase(),

@@ -14,6 +14,7 @@ use mpolc_core::config::{ConfigError, LoadOptions, Study};
 use mpolc_core::linalg::to_rows;
 use mpolc_core::suite::{self, Design, Report};
 
+mod criteria;
 mod frequency;
 mod output;
 mod plot;
@@ -65,6 +66,10 @@ enum Command {
         /// Skip record files that cannot be read (with a warning; listed in the JSON output).
         #[arg(long)]
         keep_going: bool,
+        /// Also give the benchmark evaluation criteria of every law (ratios to the
+        /// uncontrolled structure, the largest over the records): a table, or `criteria` in JSON.
+        #[arg(long)]
+        criteria: bool,
     },
     /// Frequency response |H| from ground acceleration to top-floor displacement of the
     /// uncontrolled structure and of every law of a study (the paper's Fig. 9).
@@ -130,6 +135,10 @@ enum Command {
         /// Output format on stdout.
         #[arg(long, value_enum, default_value_t = stochastic::RmsFormat::Table)]
         format: stochastic::RmsFormat,
+        /// Also give the RMS evaluation criteria of every law (ratios to the uncontrolled
+        /// structure): a table, or `criteria` in JSON.
+        #[arg(long)]
+        criteria: bool,
     },
     /// Synthesise a ground-acceleration record from a Kanai–Tajimi (Clough–Penzien) filter,
     /// in the plain record format.
@@ -243,7 +252,10 @@ pub struct UsageError(String);
 /// Any failure, with its context chain; see [`exit_code`].
 pub fn run(cli: Cli, stdout: &mut impl Write) -> Result<()> {
     match cli.command {
-        Command::Run { config, format, out, force, keep_going } => {
+        Command::Run { config, format, out, force, keep_going, criteria } => {
+            if criteria && format == RunFormat::Csv {
+                bail!(UsageError("--criteria: needs --format table or json".into()));
+            }
             if let Some(dir) = &out {
                 check_out_dir(dir, force)?;
             }
@@ -252,7 +264,7 @@ pub fn run(cli: Cli, stdout: &mut impl Write) -> Result<()> {
             if let Some(dir) = &out {
                 output::atomic_dir(dir, force, |tmp| output::write_run_dir(tmp, &study, &report))?;
             }
-            print_report(&study, &report, format, stdout)
+            print_report(&study, &report, format, criteria, stdout)
         }
         Command::Frf { config, format, points, max_hz, out, force } => {
             if !(max_hz.is_finite() && max_hz > 0.0) {
@@ -288,9 +300,9 @@ pub fn run(cli: Cli, stdout: &mut impl Write) -> Result<()> {
             sweep::sweep(&study, format, out.as_deref().map(|f| (f, force)), stdout)
                 .with_context(|| format!("{}", config.display()))
         }
-        Command::Rms { config, format } => {
+        Command::Rms { config, format, criteria } => {
             let study = Study::load(&config)?;
-            stochastic::rms(&study, format, stdout).with_context(|| format!("{}", config.display()))
+            stochastic::rms(&study, format, criteria, stdout).with_context(|| format!("{}", config.display()))
         }
         Command::Synth(args) => stochastic::synth(args, stdout),
         Command::Gains { config, format: GainsFormat::Json } => {
@@ -321,14 +333,31 @@ fn check_out_dir(path: &Path, force: bool) -> Result<()> {
     Ok(())
 }
 
-fn print_report(study: &Study, report: &Report, format: RunFormat, stdout: &mut impl Write) -> Result<()> {
+fn print_report(
+    study: &Study,
+    report: &Report,
+    format: RunFormat,
+    with_criteria: bool,
+    stdout: &mut impl Write,
+) -> Result<()> {
+    let criteria = with_criteria.then(|| mpolc_core::criteria::of_runs(&study.model, &report.results));
     match format {
         RunFormat::Json => {
-            serde_json::to_writer_pretty(&mut *stdout, report)?;
+            let mut value = serde_json::to_value(report)?;
+            if let Some(c) = &criteria {
+                value["criteria"] = serde_json::to_value(c)?;
+            }
+            serde_json::to_writer_pretty(&mut *stdout, &value)?;
             writeln!(stdout)?;
         }
         RunFormat::Csv => output::write_csv(report, stdout)?,
-        RunFormat::Table => output::write_tables(study, report, stdout)?,
+        RunFormat::Table => {
+            output::write_tables(study, report, stdout)?;
+            if let Some(c) = &criteria {
+                let title = "Evaluation criteria (the largest over the records)";
+                criteria::write_table(title, c, stdout)?;
+            }
+        }
     }
     Ok(())
 }

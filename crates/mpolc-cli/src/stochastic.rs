@@ -160,7 +160,7 @@ fn atomic_file(path: &Path, force: bool, bytes: &[u8]) -> Result<()> {
 
 /// `mpolc rms`: the stationary response of every law of the study under its
 /// `[excitation.kanai-tajimi]`, with the time the analysis took on stderr.
-pub fn rms(study: &Study, format: RmsFormat, stdout: &mut impl Write) -> Result<()> {
+pub fn rms(study: &Study, format: RmsFormat, with_criteria: bool, stdout: &mut impl Write) -> Result<()> {
     let Some(excitation) = study.excitation else {
         bail!(UsageError(
             "excitation: `mpolc rms` needs an [excitation.kanai-tajimi] table (omega-g, zeta-g, rms or s0)".into()
@@ -169,12 +169,22 @@ pub fn rms(study: &Study, format: RmsFormat, stdout: &mut impl Write) -> Result<
     let start = Instant::now();
     let report = analyse(study, &excitation)?;
     let seconds = start.elapsed().as_secs_f64();
+    let criteria = with_criteria.then(|| mpolc_core::criteria::of_stationary(&study.model, &report.results));
     match format {
         RmsFormat::Json => {
-            serde_json::to_writer_pretty(&mut *stdout, &report)?;
+            let mut value = serde_json::to_value(&report)?;
+            if let Some(c) = &criteria {
+                value["criteria"] = serde_json::to_value(c)?;
+            }
+            serde_json::to_writer_pretty(&mut *stdout, &value)?;
             writeln!(stdout)?;
         }
-        RmsFormat::Table => write_table(&report, stdout)?,
+        RmsFormat::Table => {
+            write_table(&report, stdout)?;
+            if let Some(c) = &criteria {
+                crate::criteria::write_table("Stationary RMS evaluation criteria", c, stdout)?;
+            }
+        }
     }
     eprintln!("{} stationary analyses in {seconds:.3} s", report.results.len());
     Ok(())

@@ -289,3 +289,23 @@ fn interrupted_sweep_leaves_nothing() {
     assert!(stderr(&o).contains("interrupted; nothing was written"), "{}", stderr(&o));
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no output and no temporary file");
 }
+
+#[test]
+fn criteria_in_json_and_table_and_refused_with_csv() {
+    let o = mpolc(&["run", "configs/elcentro.toml", "--format", "json", "--criteria"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let criteria = v["criteria"].as_array().unwrap();
+    // One row per law: the results less the uncontrolled run.
+    assert_eq!(criteria.len(), v["results"].as_array().unwrap().len() - 1);
+    let ideal_molc = criteria.iter().find(|c| c["algorithm"] == "molc" && c["delay_steps"] == 0).unwrap();
+    assert!(ideal_molc["peak"]["drift"].as_f64().unwrap() < 1.0, "{ideal_molc}");
+    let delayed = criteria.iter().find(|c| c["compensation"] == "none" && c["delay_steps"] == 10).unwrap();
+    assert_eq!(delayed["stable"], false);
+    assert!(delayed["rms"].is_null());
+    let table = mpolc(&["run", "configs/elcentro.toml", "--criteria"]);
+    assert!(String::from_utf8_lossy(&table.stdout).contains("Evaluation criteria"));
+    let csv = mpolc(&["run", "configs/elcentro.toml", "--format", "csv", "--criteria"]);
+    assert_eq!(csv.status.code(), Some(2));
+    assert!(stderr(&csv).contains("--criteria"), "{}", stderr(&csv));
+}

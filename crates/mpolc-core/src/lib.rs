@@ -13,6 +13,7 @@
 pub mod building;
 pub mod config;
 pub mod controller;
+pub mod criteria;
 pub mod discretize;
 pub mod excitation;
 pub mod faer_adapter;

@@ -130,6 +130,8 @@ pub struct Response {
     pub rms_drift_m: Option<Vec<f64>>,
     /// RMS absolute acceleration of each floor (m/s²), at the sample times as in [`crate::metrics`].
     pub rms_absolute_acceleration_m_s2: Option<Vec<f64>>,
+    /// RMS base shear V = 1ᵀM ä_abs (N), as in [`crate::metrics::Metrics::rms_base_shear_n`].
+    pub rms_base_shear_n: Option<f64>,
     /// RMS actuator force b_j u_j (N), see [`actuator_force_factors`]; `None` uncontrolled.
     pub rms_control_force_n: Option<Vec<f64>>,
     /// RMS control input u_j (for the paper's tendon, the actuator displacement, m); `None`
@@ -173,6 +175,7 @@ pub fn response(
         rms_displacement_m: None,
         rms_drift_m: None,
         rms_absolute_acceleration_m_s2: None,
+        rms_base_shear_n: None,
         rms_control_force_n: None,
         rms_stroke: None,
         kd_percent: None,
@@ -199,7 +202,7 @@ pub fn response(
         g.columns_mut(s, plant.filter_states()).copy_from(&plant.ground);
         g
     };
-    let acceleration = (0..n)
+    let acceleration_rows: Vec<DMatrix<f64>> = (0..n)
         .map(|i| {
             let mut row = &ground_row * (continuous.e[(n + i, 0)] + 1.0);
             let mut z_part = row.columns_mut(0, s);
@@ -207,9 +210,16 @@ pub fn response(
             if u.nrows() > 0 {
                 row += continuous.b.row(n + i) * &u;
             }
-            rms(&row)
+            row
         })
         .collect();
+    let acceleration = acceleration_rows.iter().map(&rms).collect();
+    // V = 1ᵀM ä_abs: the floors' accelerations weighted by the column sums of M.
+    let base_shear_row = acceleration_rows
+        .iter()
+        .zip(model.mass().row_sum().iter())
+        .fold(DMatrix::zeros(1, dim), |v, (row, m)| v + row * *m);
+    out.rms_base_shear_n = Some(rms(&base_shear_row));
     if controller.is_some() {
         let stroke: Vec<f64> = (0..u.nrows()).map(|j| rms(&u.rows(j, 1).into_owned())).collect();
         out.rms_control_force_n =

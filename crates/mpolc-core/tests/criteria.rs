@@ -1,0 +1,103 @@
+//! Benchmark evaluation criteria: ratios to the uncontrolled structure, the largest over the
+//! records, checked against the runs' own metrics and K_u (Eq. 47), and for the stationary
+//! analysis against its RMS values.
+
+use std::path::Path;
+
+use mpolc_core::config::Study;
+use mpolc_core::criteria::{of_runs, of_stationary};
+use mpolc_core::excitation::KanaiTajimi;
+use mpolc_core::stationary::analyse;
+use mpolc_core::suite::run;
+
+fn study(name: &str) -> Study {
+    Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs").join(name)).unwrap()
+}
+
+fn largest(v: &[f64]) -> f64 {
+    v.iter().copied().fold(0.0, f64::max)
+}
+
+#[test]
+fn run_criteria_are_the_worst_record_ratios() {
+    let study = study("paper.toml");
+    let report = run(&study, false).unwrap();
+    let criteria = of_runs(&study.model, &report.results);
+    let laws = report.results.iter().filter(|r| r.algorithm != "none").count() / study.records.len();
+    assert_eq!(criteria.len(), laws);
+    let mut checked = 0;
+    for c in &criteria {
+        let runs: Vec<_> = report
+            .results
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| {
+                (r.algorithm, r.delay_steps, r.compensation, r.predictor)
+                    == (c.algorithm, c.delay_steps, c.compensation, c.predictor)
+            })
+            .collect();
+        assert_eq!(runs.len(), study.records.len());
+        assert_eq!(c.stable, runs.iter().all(|(_, r)| r.stable));
+        if !c.stable {
+            assert!(c.peak.is_none() && c.rms.is_none(), "an unstable law has no criteria");
+            continue;
+        }
+        let (peak, rms) = (c.peak.unwrap(), c.rms.unwrap());
+        // Each record's uncontrolled run is the last "none" run before it.
+        let mut worst_drift: f64 = 0.0;
+        let mut worst_ku: f64 = 0.0;
+        for (i, r) in &runs {
+            let free =
+                report.results[..*i].iter().rev().find(|f| f.algorithm == "none" && f.record == r.record).unwrap();
+            let (m, f) = (r.metrics.as_ref().unwrap(), free.metrics.as_ref().unwrap());
+            worst_drift = worst_drift.max(largest(&m.peak_drift_m) / largest(&f.peak_drift_m));
+            worst_ku = worst_ku.max(largest(r.ku_percent.as_ref().unwrap()));
+        }
+        assert!((peak.drift - worst_drift).abs() <= 1e-12 * worst_drift);
+        // The RMS force criterion is the largest K_u of Eq. (47) over the records.
+        assert!(
+            (rms.force_percent_weight - worst_ku).abs() <= 1e-12 * worst_ku,
+            "{} vs {worst_ku}",
+            rms.force_percent_weight
+        );
+        assert!(peak.force_percent_weight >= rms.force_percent_weight);
+        // MOLC (ideal) removes most of the response: every response ratio is well below 1.
+        if c.algorithm == "molc" && c.delay_steps == 0 {
+            for x in [rms.drift, rms.acceleration, rms.base_shear] {
+                assert!(x > 0.0 && x < 0.6, "{c:?}");
+            }
+        }
+        checked += 1;
+    }
+    assert!(checked >= 4, "stable laws checked: {checked}");
+}
+
+#[test]
+fn stationary_criteria_are_ratios_of_the_stationary_rms() {
+    let study = study("elcentro.toml");
+    let kt = KanaiTajimi::new(15.6, 0.6, Some(1.0), None, None).unwrap();
+    let report = analyse(&study, &kt).unwrap();
+    let criteria = of_stationary(&study.model, &report.results);
+    assert_eq!(criteria.len(), report.results.len() - 1);
+    let free = &report.results[0];
+    let weight = study.model.mass().trace() * mpolc_core::STANDARD_GRAVITY;
+    for (c, r) in criteria.iter().zip(&report.results[1..]) {
+        assert!(c.peak.is_none(), "a stationary analysis has no peaks");
+        assert_eq!(c.stable, r.stable);
+        let Some(rms) = c.rms else {
+            assert!(!r.stable);
+            continue;
+        };
+        let drift = largest(r.rms_drift_m.as_ref().unwrap()) / largest(free.rms_drift_m.as_ref().unwrap());
+        assert!((rms.drift - drift).abs() <= 1e-12 * drift);
+        let shear = r.rms_base_shear_n.unwrap() / free.rms_base_shear_n.unwrap();
+        assert!((rms.base_shear - shear).abs() <= 1e-12 * shear);
+        let force = largest(r.rms_control_force_n.as_ref().unwrap()) / weight * 100.0;
+        assert!((rms.force_percent_weight - force).abs() <= 1e-12 * force);
+    }
+    // Base shear of the uncontrolled structure: V = Σ mᵢ aᵢ with equal masses, so its RMS
+    // lies between the largest floor's RMS times m and the sum of the floors' RMS times m.
+    let acc = free.rms_absolute_acceleration_m_s2.as_ref().unwrap();
+    let v = free.rms_base_shear_n.unwrap();
+    assert!(v >= 981.0 * largest(acc) * 0.99 && v <= 981.0 * acc.iter().sum::<f64>() * 1.0001, "{v} vs {acc:?}");
+}
