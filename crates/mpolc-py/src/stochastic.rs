@@ -106,7 +106,8 @@ impl PyKanaiTajimi {
 ///
 /// Returns:
 ///     dict with `stable`, `spectral_radius`, `rms_displacement_m`, `rms_drift_m`,
-///     `rms_absolute_acceleration_m_s2` (per floor, m and m/s²), `rms_control_force_n`,
+///     `rms_absolute_acceleration_m_s2` (per floor, m and m/s²), `rms_base_shear_n` (N),
+///     `rms_control_force_n`,
 ///     `rms_stroke` (per actuator; None uncontrolled), `kd_percent` (RMS top displacement
 ///     reduction against the uncontrolled structure, %; None uncontrolled), plus
 ///     `algorithm`, `delay_steps`, `compensation`, `predictor`: the fields of one result of
