@@ -155,6 +155,20 @@ pub(crate) struct PyController {
 }
 
 impl PyController {
+    /// The controller must have been designed with step `dt` for a model of `model`'s size.
+    pub(crate) fn check_fits(&self, model: &Model, dt: f64) -> Result<()> {
+        if self.discrete.dt != dt {
+            return Err(Error::value(format!(
+                "dt: the controller was designed for dt = {} s, got {dt} s",
+                self.discrete.dt
+            )));
+        }
+        if self.model.dofs() != model.dofs() || self.model.actuators() != model.actuators() {
+            return Err(Error::shape("controller: designed for a model of another size".into()));
+        }
+        Ok(())
+    }
+
     /// Designs a controller exactly as `mpolc_core::suite::Design` does for a study:
     /// the model's continuous state space, its ZOH discretisation with `dt`, the gains of
     /// the law's algorithm from (A, B, Q, R), then `Controller::new`. Releases the GIL.
@@ -448,15 +462,7 @@ pub(crate) fn frequency_response<'py>(
     };
     limits::finite_entries(&grid).map_err(|e| e.at("frequencies_hz"))?;
     if let Some(c) = &controller {
-        if c.discrete.dt != dt {
-            return Err(Error::value(format!(
-                "dt: the controller was designed for dt = {} s, got {dt} s",
-                c.discrete.dt
-            )));
-        }
-        if c.model.dofs() != model.inner.dofs() || c.model.actuators() != model.inner.actuators() {
-            return Err(Error::shape("controller: designed for a model of another size".into()));
-        }
+        c.check_fits(&model.inner, dt)?;
     }
     let ss = model.inner.state_space();
     let inner = controller.as_ref().map(|c| &c.inner);

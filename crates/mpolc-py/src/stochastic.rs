@@ -126,15 +126,7 @@ pub(crate) fn stationary_rms<'py>(
     controller: Option<PyRef<'py, PyController>>,
 ) -> Result<Bound<'py, PyAny>> {
     if let Some(c) = &controller {
-        if c.discrete.dt != dt {
-            return Err(Error::value(format!(
-                "dt: the controller was designed for dt = {} s, got {dt} s",
-                c.discrete.dt
-            )));
-        }
-        if c.model.dofs() != model.inner.dofs() || c.model.actuators() != model.inner.actuators() {
-            return Err(Error::shape("controller: designed for a model of another size".into()));
-        }
+        c.check_fits(&model.inner, dt)?;
     }
     let structure = &model.inner;
     let kt = excitation.inner;
