@@ -23,6 +23,10 @@ python3 -m venv "$venv"
 
 # One release profile for everything: the tests, the CLI that pytest runs and the wheel.
 cargo test --release --all-targets
+# pytest compares against this very CLI binary (built above), rather than letting
+# `cargo run -p mpolc-cli` rebuild it with another feature set.
+MPOLC_CLI="$(pwd)/target/release/mpolc"
+export MPOLC_CLI
 
 # The Python wheel, tested as installed (not an editable install).
 wheels="$venv/wheels"
