@@ -130,8 +130,7 @@ pub fn expm(m: &DMatrix<f64>) -> Result<DMatrix<f64>, DiscretizeError> {
     let s = (norm1 / THETA[4]).log2().ceil().max(0.0) as i32;
     let scale = 2f64.powi(-s);
     let a1 = m * scale;
-    // From the scaled matrix: M² itself overflows for absurd steps, the scaled square does not.
-    let a2 = mul(&a1, &a1);
+    let a2 = &m2 * (scale * scale);
     let a4 = mul(&a2, &a2);
     let a6 = mul(&a4, &a2);
     let b = &PADE13;
@@ -148,6 +147,9 @@ pub fn expm(m: &DMatrix<f64>) -> Result<DMatrix<f64>, DiscretizeError> {
 }
 
 /// r = (V − U)⁻¹ (V + U); V − U is well conditioned for the norms the θ_m allow.
+/// Within the θ_m bounds the denominator is nonsingular; only an input whose powers
+/// overflowed (an absurd step) fails here, and its non-finite result is refused by the
+/// caller ([`discretize`] reports [`DiscretizeError::Overflow`]).
 fn pade_solve(u: &DMatrix<f64>, v: &DMatrix<f64>) -> DMatrix<f64> {
-    solve(&(v - u), &(v + u)).expect("Padé denominator is nonsingular within the θ_m bounds")
+    solve(&(v - u), &(v + u)).unwrap_or_else(|| DMatrix::from_element(u.nrows(), u.ncols(), f64::NAN))
 }
