@@ -84,6 +84,19 @@ pub struct SweepReport {
     pub skipped_records: Vec<SkippedRecord>,
 }
 
+impl SweepReport {
+    /// The report of `rows` after `simulated_steps` plant steps, timed from `start`.
+    fn finished(rows: Vec<SweepRow>, simulated_steps: u64, start: Instant) -> Self {
+        Self {
+            rows,
+            simulated_steps,
+            seconds: start.elapsed().as_secs_f64(),
+            threads: rayon::current_num_threads(),
+            skipped_records: Vec::new(),
+        }
+    }
+}
+
 /// Number of controlled runs `run_sweep` will make.
 pub fn planned_runs(study: &Study, sweep: &Sweep) -> u64 {
     let laws = laws_with_delays(study, &sweep.delays);
@@ -268,13 +281,7 @@ pub fn run_grid(
         let simulated = run.steps;
         Ok((row(&records[r].name, laws[l], grid.control_weight_factors[f], radii[f][l], run, free[r].0), simulated))
     })?;
-    Ok(SweepReport {
-        rows,
-        simulated_steps: free_steps + steps,
-        seconds: start.elapsed().as_secs_f64(),
-        threads: rayon::current_num_threads(),
-        skipped_records: Vec::new(),
-    })
+    Ok(SweepReport::finished(rows, free_steps + steps, start))
 }
 
 /// Runs each of `controllers` on `model` (the plant, discretised with `dt`, s; a controller
@@ -311,11 +318,5 @@ pub fn run_controllers(
         let simulated = run.steps;
         Ok((row(&records[r].name, controllers[c].law(), f64::NAN, radii[c], run, free[r].0), simulated))
     })?;
-    Ok(SweepReport {
-        rows,
-        simulated_steps: free_steps + steps,
-        seconds: start.elapsed().as_secs_f64(),
-        threads: rayon::current_num_threads(),
-        skipped_records: Vec::new(),
-    })
+    Ok(SweepReport::finished(rows, free_steps + steps, start))
 }
