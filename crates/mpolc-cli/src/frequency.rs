@@ -7,8 +7,8 @@ use std::path::Path;
 use anyhow::Result;
 use mpolc_core::config::{PlantVariant, Study};
 use mpolc_core::controller::{Compensation, Law};
-use mpolc_core::discretize::discretize;
 use mpolc_core::frequency::{Curve, linear_grid, responses, scan_delays};
+use mpolc_core::hardware::TruePlant;
 use mpolc_core::predictor::Predictor;
 use mpolc_core::suite::{self, Design};
 
@@ -41,7 +41,7 @@ pub fn frf(
     let laws = suite::laws(study);
     let mut groups = Vec::new();
     for (variant, model) in &study.plants {
-        let plant = discretize(&model.state_space(), study.dt)?;
+        let plant = TruePlant::new(model, &study.hardware, study.dt)?;
         groups.push((*variant, responses(&design, &laws, &plant, variant.delay_offset, &grid, &modes)?));
     }
     let curves: Vec<(PlantVariant, &Curve)> =
@@ -192,7 +192,7 @@ pub fn stability(
     }
     let mut scans = Vec::new();
     for (variant, model) in &study.plants {
-        let plant = discretize(&model.state_space(), study.dt)?;
+        let plant = TruePlant::new(model, &study.hardware, study.dt)?;
         for &f in &families {
             scans.push((*variant, scan_delays(&design, f, max_delay, &plant, variant.delay_offset)?));
         }

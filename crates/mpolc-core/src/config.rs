@@ -11,15 +11,20 @@ use serde::Deserialize;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use thiserror::Error;
 
+use crate::actuator::Actuators;
 use crate::building::{Actuator, Damping, ShearBuilding};
 use crate::controller::{Algorithm, Compensation};
+use crate::discretize::discretize;
+use crate::estimator::EstimatorError;
 use crate::excitation::{CloughPenzien, KanaiTajimi};
+use crate::hardware::{Hardware, SensorSet};
 use crate::limits;
 use crate::linalg::{block2, from_rows};
 use crate::model::Model;
 use crate::predictor::Predictor;
 use crate::record::{Record, glob, read_records};
 use crate::riccati::{DareError, check_weights};
+use crate::sensors::Output;
 
 /// Environment variable naming a directory where record paths are also looked up.
 pub const RECORDS_DIR_VAR: &str = "MPOLC_RECORDS_DIR";
@@ -541,6 +546,50 @@ pub struct ConfigFile {
     pub records: Vec<RecordConfig>,
     /// `[excitation]`: random ground motion for `mpolc rms`.
     pub excitation: Option<ExcitationConfig>,
+    /// `[sensors]`: what the controller measures (absent: the full state, exactly).
+    pub sensors: Option<SensorsConfig>,
+    /// `[estimator]`: the Kalman filter's noise model, needed with `[sensors]`.
+    pub estimator: Option<EstimatorConfig>,
+    /// `[actuators]`: force limits and lags (absent: the paper's ideal actuators).
+    pub actuators: Option<ActuatorsConfig>,
+}
+
+/// `[sensors]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct SensorsConfig {
+    /// `displacement:i`, `velocity:i`, `drift:i`, `absolute-acceleration:i`, `ground-acceleration`.
+    pub outputs: Vec<String>,
+    /// RMS of each sensor's Gaussian white noise, in its output's SI unit.
+    pub noise_rms: Vec<f64>,
+    /// Seed of the noise (default 1).
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+
+/// `[estimator]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct EstimatorConfig {
+    /// RMS of the ground acceleration as white noise (m/s²).
+    pub ground_noise_rms: f64,
+}
+
+/// `[actuators]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct ActuatorsConfig {
+    /// Largest |force| per actuator (N); omitted: unlimited.
+    pub force_limit: Option<Vec<f64>>,
+    /// First-order lag of each actuator (s); 0 or omitted: none.
+    pub time_constant: Option<Vec<f64>>,
+    /// Design the gains, predictor and filter on the plant with the lags (default false).
+    #[serde(default)]
+    pub design_for_dynamics: bool,
 }
 
 /// Weights of one algorithm.
@@ -595,6 +644,8 @@ pub struct Study {
     pub record_files: usize,
     /// The `[excitation]` ground-motion model, if given.
     pub excitation: Option<KanaiTajimi>,
+    /// Sensors and actuators of the loop (`[sensors]`, `[estimator]`, `[actuators]`).
+    pub hardware: Hardware,
 }
 
 /// Line (1-based) of a byte offset.
@@ -789,6 +840,7 @@ impl Study {
         };
 
         let excitation = file.excitation.as_ref().map(|e| excitation(path, e)).transpose()?;
+        let hardware = hardware(path, &file, &model, c.dt)?;
 
         let base = path.parent().unwrap_or(Path::new("."));
         let records_dir = std::env::var_os(RECORDS_DIR_VAR).map(PathBuf::from);
@@ -888,8 +940,60 @@ impl Study {
             skipped_records,
             record_files,
             excitation,
+            hardware,
         })
     }
+}
+
+/// The loop's sensors and actuators from `[sensors]`, `[estimator]` and `[actuators]`,
+/// validated (the filter is designed once here so that a sensor set that cannot estimate
+/// the structure is refused with its key).
+fn hardware(path: &Path, file: &ConfigFile, model: &Model, dt: f64) -> Result<Hardware, ConfigError> {
+    let invalid = |key: String, message: String| ConfigError::Invalid { path: path.to_owned(), key, message };
+    let actuators = match &file.actuators {
+        None => Actuators::ideal(model.actuators()),
+        Some(a) => {
+            Actuators::new(model.actuators(), a.force_limit.clone(), a.time_constant.clone(), a.design_for_dynamics)
+                .map_err(|e| invalid(format!("actuators.{}", e.key()), e.to_string()))?
+        }
+    };
+    let sensors = match (&file.sensors, &file.estimator) {
+        (None, None) => None,
+        (None, Some(_)) => return Err(invalid("estimator".into(), "there are no [sensors] to estimate from".into())),
+        (Some(_), None) => {
+            return Err(invalid("estimator".into(), "[sensors] need an [estimator] with ground-noise-rms".into()));
+        }
+        (Some(s), Some(e)) => {
+            let mut outputs = Vec::new();
+            for (i, name) in s.outputs.iter().enumerate() {
+                let o = Output::parse(name, model.dofs())
+                    .map_err(|err| invalid(format!("sensors.outputs[{i}]"), err.to_string()))?;
+                outputs.push(o);
+            }
+            Some(SensorSet {
+                outputs,
+                noise_rms: s.noise_rms.clone(),
+                seed: s.seed,
+                ground_noise_rms: e.ground_noise_rms,
+            })
+        }
+    };
+    let hardware = Hardware { sensors, actuators };
+    if !hardware.is_ideal() && file.plant.delay_offset.iter().any(|&o| o != 0) {
+        return Err(invalid(
+            "plant.delay-offset".into(),
+            "a true delay other than the design delay is not supported with [sensors] or [actuators]".into(),
+        ));
+    }
+    if let Some(s) = &hardware.sensors {
+        let continuous = hardware.design_space(&model.state_space());
+        let discrete = discretize(&continuous, dt).map_err(|e| invalid("control.dt".into(), e.to_string()))?;
+        s.estimator(&continuous, &discrete, model.dofs()).map_err(|e| {
+            let section = if matches!(e, EstimatorError::GroundNoise { .. }) { "estimator" } else { "sensors" };
+            invalid(format!("{section}.{}", e.key()), e.to_string())
+        })?;
+    }
+    Ok(hardware)
 }
 
 /// The state weight of Table 1, Q = diag(K, M): twice the strain plus kinetic energy.

@@ -312,6 +312,9 @@ where
     u_last: OVector<f64, C>,
     u_new: OVector<f64, C>,
     u_out: OVector<f64, C>,
+    /// |u_j| ≤ limit_j (units of u), applied to each force as it is computed; `None`:
+    /// unlimited.
+    limits: Option<OVector<f64, C>>,
 }
 
 impl Controller {
@@ -368,7 +371,11 @@ impl Controller {
             OwnedGains::Olc { kss } => Feedback::Olc { kss },
             OwnedGains::Molc { g1, g2 } => Feedback::Molc { g1, g2 },
         };
-        Some(Controller::build(self.law, &prediction, fb, Const::<S>, Const::<C>))
+        let fixed = Controller::build(self.law, &prediction, fb, Const::<S>, Const::<C>);
+        Some(match self.input_limits() {
+            Some(l) => fixed.with_input_limits(l),
+            None => fixed,
+        })
     }
 }
 
@@ -398,7 +405,35 @@ where
             u_last: zeros_c(),
             u_new: zeros_c(),
             u_out: zeros_c(),
+            limits: None,
         }
+    }
+
+    /// The same controller with each computed force clipped to |u_j| ≤ `limits[j]` (units of
+    /// u; the force limit of an actuator divided by its force factor). A memoryless clip
+    /// commutes with the delay line, so the pending forces, MOLC's u_{k−1} and the
+    /// predictor's sums all hold the forces that will really act. The realizations
+    /// ([`Controller::realization`]) describe the unclipped, linear law.
+    ///
+    /// # Panics
+    /// If `limits` does not have one positive value per actuator.
+    pub fn with_input_limits(mut self, limits: &[f64]) -> Self {
+        assert_eq!(limits.len(), self.u_out.len(), "one limit per actuator");
+        assert!(limits.iter().all(|&l| l > 0.0), "limits must be positive");
+        self.limits = Some(OVector::from_iterator_generic(self.u_out.shape_generic().0, U1, limits.iter().copied()));
+        self
+    }
+
+    /// The input limits of [`Controller::with_input_limits`], if any.
+    pub fn input_limits(&self) -> Option<&[f64]> {
+        self.limits.as_ref().map(|l| l.as_slice())
+    }
+
+    /// The force the next [`Controller::step`] applies when it was computed earlier: the
+    /// oldest pending force for L ≥ 1, `None` for L = 0 (computed in that step).
+    pub fn upcoming(&self) -> Option<&[f64]> {
+        let nc = self.u_out.len();
+        (self.law.delay_steps > 0).then(|| &self.pending.as_slice()[self.head * nc..(self.head + 1) * nc])
     }
 
     /// The law this controller runs.
@@ -538,6 +573,7 @@ where
             Coordinates::Implementation => None,
         };
         let mut c = self.clone();
+        c.limits = None;
         let (mut x, mut z, mut next) = (vec![0.0; dim], vec![0.0; states], vec![0.0; dim]);
         let mut r = Realization {
             a: DMatrix::zeros(dim, dim),
@@ -645,15 +681,21 @@ where
         }
     }
 
-    /// [`Controller::step`] without the refresh: a linear time-invariant map of the state,
-    /// which [`Controller::realize`] samples.
+    /// [`Controller::step`] without the refresh: a linear time-invariant map of the state
+    /// (without input limits), which [`Controller::realize`] samples.
     fn advance(&mut self, z: &[f64], ground_acc: f64) -> &[f64] {
+        self.compute(z, ground_acc);
+        self.commit()
+    }
+
+    /// The force the law computes from z_k and d_k now (u_{k+L}, clipped), into `u_new`, with
+    /// ẑ into `zhat`; the controller's state is not changed.
+    pub(crate) fn compute(&mut self, z: &[f64], ground_acc: f64) -> &[f64] {
         assert_eq!(z.len(), self.zhat.len(), "state length");
         let p = &self.prediction;
         let z = MatrixView::<f64, S, U1>::from_slice_generic(z, self.zhat.shape_generic().0, U1);
         self.zhat.gemv(1.0, &p.pz, &z, 0.0);
         self.zhat.axpy(ground_acc, &p.pd, 1.0);
-        let delay = self.law.delay_steps;
         if let Some(run) = &p.running {
             self.zhat.gemv(1.0, &run.readout, &self.running, 1.0);
         }
@@ -675,6 +717,19 @@ where
                 self.u_new.gemv(-1.0, g2, &self.zhat, 1.0);
             }
         }
+        if let Some(limits) = &self.limits {
+            for (u, &l) in self.u_new.iter_mut().zip(limits.iter()) {
+                *u = u.clamp(-l, l);
+            }
+        }
+        self.u_new.as_slice()
+    }
+
+    /// Moves the controller on by one step with the force of [`Controller::compute`] and
+    /// returns u_k, the force applied now.
+    fn commit(&mut self) -> &[f64] {
+        let p = &self.prediction;
+        let delay = self.law.delay_steps;
         if let Some(run) = &p.running {
             // r ← A (r − A^{L−1} X u_oldest) + X u_new.
             self.running_scratch.copy_from(&self.running);

@@ -11,7 +11,7 @@ use nalgebra::DMatrix;
 use num_complex::Complex64;
 
 use crate::controller::{ClosedLoop, Compensation, Law};
-use crate::discretize::Discrete;
+use crate::hardware::TruePlant;
 use crate::hessenberg::{HessenbergSystem, Workspace};
 use crate::linalg::spectral_radius;
 use crate::suite::{Design, SuiteError};
@@ -109,13 +109,19 @@ fn true_delay(law: Law, offset: i64) -> Option<Option<usize>> {
 }
 
 /// The true loop: the law's closed loop of the design's controller for `law` on `plant`,
-/// whose delay is L + `offset` steps; `None` if that delay is negative.
+/// whose delay is L + `offset` steps; `None` if that delay is negative. With sensors or
+/// actuator dynamics ([`Design::hardware`]) it is the loop as built, filter and lag states
+/// included (the unsaturated loop with a force limit; only the design delay).
 ///
 /// # Errors
 /// [`SuiteError`] if the controller cannot be built.
-pub fn true_loop(design: &Design, law: Law, plant: &Discrete, offset: i64) -> Result<Option<ClosedLoop>, SuiteError> {
+pub fn true_loop(design: &Design, law: Law, plant: &TruePlant, offset: i64) -> Result<Option<ClosedLoop>, SuiteError> {
     let Some(actual) = true_delay(law, offset) else { return Ok(None) };
-    Ok(Some(design.controller(law)?.closed_loop_with_delay(plant, actual)))
+    if design.hardware.is_ideal() {
+        return Ok(Some(design.controller(law)?.closed_loop_with_delay(&plant.discrete, actual)));
+    }
+    assert_eq!(offset, 0, "a delay offset is not supported with sensors or actuator dynamics");
+    Ok(Some(design.loop_controller(law)?.closed_loop(plant)))
 }
 
 /// Top-floor displacement responses of the uncontrolled `plant` and of each law on it (true
@@ -127,16 +133,16 @@ pub fn true_loop(design: &Design, law: Law, plant: &Discrete, offset: i64) -> Re
 pub fn responses(
     design: &Design,
     laws: &[Law],
-    plant: &Discrete,
+    plant: &TruePlant,
     offset: i64,
     grid: &[f64],
     modes_hz: &[f64],
 ) -> Result<Vec<Curve>, SuiteError> {
-    let top = plant.a.nrows() / 2 - 1;
-    let mut curves = vec![curve(None, (plant.a.clone(), plant.e.clone()), top, plant.dt, grid, modes_hz)];
+    let (top, d) = (plant.floors - 1, &plant.discrete);
+    let mut curves = vec![curve(None, (d.a.clone(), d.e.clone()), top, d.dt, grid, modes_hz)];
     for &law in laws {
         if let Some(lp) = true_loop(design, law, plant, offset)? {
-            curves.push(curve(Some(law), lp, top, plant.dt, grid, modes_hz));
+            curves.push(curve(Some(law), lp, top, d.dt, grid, modes_hz));
         }
     }
     Ok(curves)
@@ -174,7 +180,7 @@ pub fn scan_delays(
     design: &Design,
     template: Law,
     max_delay: usize,
-    plant: &Discrete,
+    plant: &TruePlant,
     offset: i64,
 ) -> Result<DelayScan, SuiteError> {
     let mut radii = Vec::with_capacity(max_delay + 1);
@@ -186,11 +192,14 @@ pub fn scan_delays(
             realized.push(None);
             continue;
         };
-        let c = design.controller(law)?;
-        radii.push(Some(spectral_radius(&c.closed_loop_with_delay(plant, actual).0)));
-        realized.push(
-            law.effective_predictor().map(|_| spectral_radius(&c.implementation_realization().close(plant, actual).0)),
-        );
+        let Some((phi, _)) = true_loop(design, law, plant, offset)? else { unreachable!("delay checked") };
+        radii.push(Some(spectral_radius(&phi)));
+        // The running sum's modes, for the paper's loop (the built loop reports the law's).
+        let realized_radius = (design.hardware.is_ideal() && law.effective_predictor().is_some())
+            .then(|| design.controller(law))
+            .transpose()?
+            .map(|c| spectral_radius(&c.implementation_realization().close(&plant.discrete, actual).0));
+        realized.push(realized_radius);
     }
     Ok(DelayScan {
         algorithm: template.algorithm.as_str(),

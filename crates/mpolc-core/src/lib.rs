@@ -10,15 +10,18 @@
 //! [`controller::Controller`] (Eq. 11, 31–35, 41–45) → [`simulate::simulate`] (Eq. 5) →
 //! [`metrics`] (Eq. 46–47). [`config`] and [`suite`] drive that pipeline from a TOML file.
 
+pub mod actuator;
 pub mod building;
 pub mod config;
 pub mod controller;
 pub mod criteria;
 pub mod discretize;
+pub mod estimator;
 pub mod excitation;
 pub mod faer_adapter;
 pub mod frequency;
 pub mod gains;
+pub mod hardware;
 pub mod hessenberg;
 pub mod limits;
 pub mod linalg;
@@ -28,6 +31,7 @@ pub mod model;
 pub mod predictor;
 pub mod record;
 pub mod riccati;
+pub mod sensors;
 pub mod simulate;
 pub mod stationary;
 pub mod suite;

@@ -3,12 +3,14 @@
 
 use thiserror::Error;
 
-use crate::config::{PlantVariant, SkippedRecord, Study};
+use crate::config::{PlantVariant, SkippedRecord, Study, Weights};
 use crate::controller::{Algorithm, Compensation, Controller, ControllerError, Gains, Law};
 use crate::discretize::{Discrete, DiscretizeError, discretize};
+use crate::estimator::{EstimatedController, Estimator, EstimatorError};
 use crate::gains::{GainError, MolcGains, OlcGains, molc_gains, olc_gains};
+use crate::hardware::{self, Hardware, LoopController, TruePlant as HardwarePlant};
 use crate::linalg::spectral_radius;
-use crate::metrics::{Metrics, ResponseModel, kd_percent};
+use crate::metrics::{Metrics, ResponseModel, actuator_force_factors, kd_percent};
 use crate::model::StateSpace;
 use crate::predictor::Predictor;
 use crate::record::resample;
@@ -36,6 +38,9 @@ pub enum SuiteError {
     /// A controller does not fit the plant it is run on.
     #[error(transparent)]
     Simulate(#[from] SimulateError),
+    /// The Kalman filter could not be designed.
+    #[error(transparent)]
+    Estimator(#[from] EstimatorError),
 }
 
 /// Discrete plant and gains of a study, computed once.
@@ -49,6 +54,12 @@ pub struct Design {
     pub olc: Option<OlcGains>,
     /// MOLC gains, if the study runs MOLC.
     pub molc: Option<MolcGains>,
+    /// Sensors and actuators of the loop (the paper's ideal ones by default).
+    pub hardware: Hardware,
+    /// The Kalman filter, when the loop has sensors.
+    pub estimator: Option<Estimator>,
+    /// The actuators' force limits in units of u, if any.
+    pub input_limits: Option<Vec<f64>>,
 }
 
 impl Design {
@@ -58,9 +69,29 @@ impl Design {
     /// # Errors
     /// [`SuiteError`] if discretisation or a Riccati equation fails.
     pub fn new(study: &Study) -> Result<Self, SuiteError> {
-        let continuous = study.model.state_space();
+        let hw = &study.hardware;
+        let continuous = hw.design_space(&study.model.state_space());
         let discrete = discretize(&continuous, study.dt)?;
-        Self::with_weights(continuous, discrete, &study.algorithms)
+        // Lag states the design includes carry no weight: Q penalises the structure only.
+        let states = continuous.a.nrows();
+        let algorithms: Vec<(Algorithm, Weights)> = study
+            .algorithms
+            .iter()
+            .map(|(a, w)| {
+                let mut q = nalgebra::DMatrix::zeros(states, states);
+                q.view_mut((0, 0), w.q.shape()).copy_from(&w.q);
+                (*a, Weights { q, r: w.r.clone() })
+            })
+            .collect();
+        let mut design = Self::with_weights(continuous, discrete, &algorithms)?;
+        design.estimator = hw
+            .sensors
+            .as_ref()
+            .map(|s| s.estimator(&design.continuous, &design.discrete, study.model.dofs()))
+            .transpose()?;
+        design.input_limits = hw.actuators.input_limits(&actuator_force_factors(&study.model));
+        design.hardware = hw.clone();
+        Ok(design)
     }
 
     /// The gains of each algorithm with its weights, for a plant already discretised.
@@ -79,7 +110,16 @@ impl Design {
                 Algorithm::Molc => molc = Some(molc_gains(&discrete.a, &discrete.b, &w.q, &w.r)?),
             }
         }
-        Ok(Self { continuous, discrete, olc, molc })
+        let actuators = discrete.b.ncols();
+        Ok(Self {
+            continuous,
+            discrete,
+            olc,
+            molc,
+            hardware: Hardware::ideal(actuators),
+            estimator: None,
+            input_limits: None,
+        })
     }
 
     /// A controller for `law`.
@@ -94,6 +134,22 @@ impl Design {
         };
         let gains = gains.ok_or(ControllerError::AlgorithmMismatch { law: law.algorithm.as_str(), gains: "no" })?;
         Ok(Controller::new(&self.continuous, &self.discrete, gains, law)?)
+    }
+
+    /// The controller for `law` as the loop runs it: with the actuators' force limits, and
+    /// fed by the Kalman filter when there are sensors.
+    ///
+    /// # Errors
+    /// As [`Design::controller`].
+    pub fn loop_controller(&self, law: Law) -> Result<LoopController, SuiteError> {
+        let mut c = self.controller(law)?;
+        if let Some(l) = &self.input_limits {
+            c = c.with_input_limits(l);
+        }
+        Ok(match &self.estimator {
+            Some(e) => LoopController::Estimated(EstimatedController::new(c, e.clone())),
+            None => LoopController::FullState(c),
+        })
     }
 }
 
@@ -146,6 +202,9 @@ pub struct RunResult {
     pub rms_control_force_n: Option<Vec<f64>>,
     /// Every floor's peaks and RMS.
     pub metrics: Option<Metrics>,
+    /// Per actuator, % of the steps spent at its force limit (runs with a force limit).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub saturation_percent: Option<Vec<f64>>,
     /// Steps simulated (all of the record when stable).
     #[serde(skip)]
     pub steps: usize,
@@ -256,6 +315,7 @@ impl RunContext<'_> {
             peak_top_displacement_m: metrics.as_ref().map(Metrics::peak_top_displacement_m),
             rms_control_force_n: metrics.as_ref().map(|m| m.rms_control_force_n.clone()),
             metrics,
+            saturation_percent: None,
             steps: run.steps,
             simulation: run.history,
         }
@@ -267,6 +327,8 @@ struct TruePlant {
     variant: PlantVariant,
     responses: ResponseModel,
     discrete: Discrete,
+    /// With the actuator lags and the sensors, unless the loop is the paper's.
+    hardware: Option<HardwarePlant>,
 }
 
 /// The design delay plus the plant's offset, `None` if negative.
@@ -283,12 +345,19 @@ pub fn run(study: &Study, keep_histories: bool) -> Result<Report, SuiteError> {
     let design = Design::new(study)?;
     let modes = study.model.modes();
     let laws = laws(study);
-    let controllers = laws.iter().map(|&l| design.controller(l)).collect::<Result<Vec<_>, _>>()?;
+    let controllers = laws.iter().map(|&l| design.loop_controller(l)).collect::<Result<Vec<_>, _>>()?;
+    let ideal = study.hardware.is_ideal();
     let mut plants = Vec::new();
     for (variant, model) in &study.plants {
         let continuous = model.state_space();
         let discrete = discretize(&continuous, study.dt)?;
-        plants.push(TruePlant { variant: *variant, responses: ResponseModel::new(model, &continuous), discrete });
+        let built = if ideal { None } else { Some(HardwarePlant::new(model, &study.hardware, study.dt)?) };
+        plants.push(TruePlant {
+            variant: *variant,
+            responses: ResponseModel::new(model, &continuous),
+            discrete,
+            hardware: built,
+        });
     }
     // ρ of every (plant, law) loop; `None` where the true delay would be negative.
     let radii: Vec<Vec<Option<f64>>> = plants
@@ -299,7 +368,11 @@ pub fn run(study: &Study, keep_histories: bool) -> Result<Report, SuiteError> {
                 .map(|(law, c)| {
                     let actual = actual_delay(law, &p.variant)?;
                     let flight = (p.variant.delay_offset != 0).then_some(actual);
-                    Some(spectral_radius(&c.closed_loop_with_delay(&p.discrete, flight).0))
+                    let phi = match &p.hardware {
+                        Some(hp) => c.closed_loop(hp).0,
+                        None => c.controller().closed_loop_with_delay(&p.discrete, flight).0,
+                    };
+                    Some(spectral_radius(&phi))
                 })
                 .collect()
         })
@@ -324,8 +397,20 @@ pub fn run(study: &Study, keep_histories: bool) -> Result<Report, SuiteError> {
                 let (Some(rho), Some(actual)) = (*rho, actual_delay(law, &plant.variant)) else { continue };
                 let actual_delay = (plant.variant.delay_offset != 0).then_some(actual);
                 let options = RunOptions { bound, actual_delay, ..options };
-                let run = simulate::run(&plant.discrete, &plant.responses, &ground, Some(controller), &options)?;
-                results.push(ctx.result(Some(*law), actual, rho, run, rms_free));
+                let result = match (&plant.hardware, controller) {
+                    (Some(hp), _) => {
+                        let hw = hardware::run(hp, &study.hardware, &plant.responses, &ground, controller, &options);
+                        let mut r = ctx.result(Some(*law), actual, rho, hw.run, rms_free);
+                        r.saturation_percent = hw.saturation_percent;
+                        r
+                    }
+                    (None, c) => {
+                        let run =
+                            simulate::run(&plant.discrete, &plant.responses, &ground, Some(c.controller()), &options)?;
+                        ctx.result(Some(*law), actual, rho, run, rms_free)
+                    }
+                };
+                results.push(result);
             }
         }
     }

@@ -9,6 +9,7 @@ use mpolc_core::config::Study;
 use mpolc_core::controller::{Algorithm, Compensation, Controller, Gains, Law};
 use mpolc_core::frequency::{magnitude, scan_delays};
 use mpolc_core::gains::OlcGains;
+use mpolc_core::hardware::TruePlant;
 use mpolc_core::predictor::Predictor;
 use mpolc_core::simulate::{Outcome, simulate};
 use mpolc_core::suite::Design;
@@ -129,8 +130,14 @@ fn critical_delays_match_time_domain_runs() {
     let free = simulate(&d.discrete, &ground, None, f64::INFINITY);
     let bound = 1e6 * free.z.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     for algorithm in [Algorithm::Olc, Algorithm::Molc] {
-        let scan =
-            scan_delays(&d, law(algorithm, 0, Compensation::None, Predictor::Trapezoid), 40, &d.discrete, 0).unwrap();
+        let scan = scan_delays(
+            &d,
+            law(algorithm, 0, Compensation::None, Predictor::Trapezoid),
+            40,
+            &TruePlant::ideal(d.discrete.clone()),
+            0,
+        )
+        .unwrap();
         let critical = scan.critical_delay.expect("uncompensated delay destabilises");
         assert!((1..=10).contains(&critical), "{algorithm:?}: {critical}");
         for (delay, should_diverge) in [(critical - 1, false), (critical, true)] {
@@ -141,7 +148,14 @@ fn critical_delays_match_time_domain_runs() {
         }
         // With prediction the nominal loop stays stable at every delay checked.
         for p in [Predictor::Trapezoid, Predictor::Zoh] {
-            let scan = scan_delays(&d, law(algorithm, 0, Compensation::Predictive, p), 40, &d.discrete, 0).unwrap();
+            let scan = scan_delays(
+                &d,
+                law(algorithm, 0, Compensation::Predictive, p),
+                40,
+                &TruePlant::ideal(d.discrete.clone()),
+                0,
+            )
+            .unwrap();
             assert_eq!(scan.critical_delay, None, "{algorithm:?} {p:?}");
         }
     }

@@ -7,10 +7,12 @@
 
 use std::error::Error as StdError;
 
+use mpolc_core::actuator::ActuatorError;
 use mpolc_core::building::BuildingError;
 use mpolc_core::config::ConfigError;
 use mpolc_core::controller::ControllerError;
 use mpolc_core::discretize::DiscretizeError;
+use mpolc_core::estimator::EstimatorError;
 use mpolc_core::excitation::ExcitationError;
 use mpolc_core::gains::GainError;
 use mpolc_core::limits::{InputError, Invalid};
@@ -19,6 +21,7 @@ use mpolc_core::model::ModelError;
 use mpolc_core::predictor::PredictorError;
 use mpolc_core::record::RecordError;
 use mpolc_core::riccati::DareError;
+use mpolc_core::sensors::SensorError;
 use mpolc_core::simulate::SimulateError;
 use mpolc_core::stationary::StationaryError;
 use mpolc_core::suite::SuiteError;
@@ -197,6 +200,35 @@ impl Classify for SuiteError {
             Self::Controller(e) => e.kind(),
             Self::Input(e) => e.kind(),
             Self::Simulate(e) => e.kind(),
+            Self::Estimator(e) => e.kind(),
+        }
+    }
+}
+
+impl Classify for EstimatorError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::NoSensors | Self::NoiseLength { .. } => Kind::Shape,
+            Self::Noise { .. } | Self::GroundNoise { .. } | Self::Unobservable { .. } => Kind::Base,
+            Self::Riccati(e) => e.kind(),
+            Self::Convergence(_) => Kind::Convergence,
+        }
+    }
+}
+
+impl Classify for ActuatorError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::Length { .. } => Kind::Shape,
+            Self::ForceLimit { .. } | Self::TimeConstant { .. } => Kind::Base,
+        }
+    }
+}
+
+impl Classify for SensorError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::Unknown { .. } | Self::Floor { .. } => Kind::Base,
         }
     }
 }

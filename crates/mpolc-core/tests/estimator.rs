@@ -1,0 +1,205 @@
+//! The Kalman estimator and the laws fed by it (issue 11): the full-state limit, the
+//! separation of the law's and the estimator's eigenvalues, the filter against SciPy's
+//! `solve_discrete_are` (vectors from `tests/reference/make_kalman_vectors.py`) and the
+//! predicted error covariance against a long noisy run.
+
+use std::path::{Path, PathBuf};
+
+use mpolc_core::config::Study;
+use mpolc_core::controller::{Algorithm, Compensation, Law};
+use mpolc_core::discretize::discretize;
+use mpolc_core::estimator::EstimatedController;
+use mpolc_core::excitation::SplitMix64;
+use mpolc_core::hardware::{LoopController, TruePlant};
+use mpolc_core::linalg::spectral_radius;
+use mpolc_core::model::Model;
+use mpolc_core::predictor::Predictor;
+use mpolc_core::sensors::{Noise, Output, output_matrices};
+use mpolc_core::suite::{Design, run};
+use nalgebra::{DMatrix, DVector};
+use num_complex::Complex64;
+
+fn config_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/elcentro.toml")
+}
+
+/// The bundled El Centro study with `delays`, both predictors, and `extra` sections.
+fn study(delays: &str, extra: &str) -> Study {
+    let text = std::fs::read_to_string(config_path()).unwrap();
+    let text = text
+        .replace("delays = [0, 10, 20, 30]", &format!("delays = {delays}"))
+        .replace("predictor = \"trapezoid\"", "predictor = [\"trapezoid\", \"zoh\"]");
+    Study::from_toml(&format!("{text}\n{extra}"), &config_path()).unwrap()
+}
+
+const ACCELEROMETERS: &str = r#"
+[sensors]
+outputs = ["absolute-acceleration:1", "absolute-acceleration:2", "absolute-acceleration:3", "ground-acceleration"]
+noise-rms = [0.05, 0.05, 0.05, 0.02]
+[estimator]
+ground-noise-rms = 1.0
+"#;
+
+fn relative(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(1e-300)
+}
+
+#[test]
+fn nearly_exact_full_state_sensors_give_the_full_state_law() {
+    let sensors = r#"
+[sensors]
+outputs = ["displacement:1", "displacement:2", "displacement:3", "velocity:1", "velocity:2", "velocity:3", "ground-acceleration"]
+noise-rms = [1e-9, 1e-9, 1e-9, 1e-9, 1e-9, 1e-9, 1e-9]
+[estimator]
+ground-noise-rms = 1.0
+"#;
+    let exact = run(&study("[0, 20]", ""), false).unwrap();
+    let measured = run(&study("[0, 20]", sensors), false).unwrap();
+    assert_eq!(exact.results.len(), measured.results.len());
+    let mut compared = 0;
+    for (e, m) in exact.results.iter().zip(&measured.results) {
+        assert_eq!(
+            (e.algorithm, e.delay_steps, e.compensation, e.predictor),
+            (m.algorithm, m.delay_steps, m.compensation, m.predictor)
+        );
+        assert_eq!(e.stable, m.stable, "{} L={} {}", e.algorithm, e.delay_steps, e.compensation);
+        if let (Some(a), Some(b)) = (e.kd_percent, m.kd_percent) {
+            assert!(relative(b, a) < 1e-6, "K_d {b} vs {a}: {} L={} {:?}", e.algorithm, e.delay_steps, e.predictor);
+            let (ku_a, ku_b) = (e.ku_percent.as_ref().unwrap()[0], m.ku_percent.as_ref().unwrap()[0]);
+            assert!(ku_a == 0.0 || relative(ku_b, ku_a) < 1e-6, "K_u {ku_b} vs {ku_a}");
+            println!(
+                "{} L={} {:?}: K_d {a} / {b} ({:.1e}), K_u {ku_a} / {ku_b}",
+                e.algorithm,
+                e.delay_steps,
+                e.predictor,
+                relative(b, a)
+            );
+            compared += 1;
+        }
+    }
+    // The uncontrolled run, both ideal laws and the four predictive laws at L = 20 are
+    // stable and compared; the uncompensated laws at L = 20 are unstable in both.
+    assert_eq!(compared, 7);
+}
+
+/// det(λI − m) by LU, complex.
+fn char_poly(m: &DMatrix<f64>, lambda: Complex64) -> Complex64 {
+    let n = m.nrows();
+    let a = DMatrix::<Complex64>::from_fn(n, n, |i, j| {
+        let diag = if i == j { lambda } else { Complex64::new(0.0, 0.0) };
+        diag - Complex64::new(m[(i, j)], 0.0)
+    });
+    a.lu().determinant()
+}
+
+#[test]
+fn the_loop_has_the_law_s_eigenvalues_and_the_estimator_s() {
+    let study = study("[0, 10]", ACCELEROMETERS);
+    let design = Design::new(&study).unwrap();
+    let plant = TruePlant::new(&study.model, &study.hardware, study.dt).unwrap();
+    let estimator = design.estimator.as_ref().unwrap();
+    let err = estimator.error_dynamics();
+    let laws = [
+        (Algorithm::Olc, 0, Compensation::None, Predictor::Trapezoid),
+        (Algorithm::Molc, 0, Compensation::None, Predictor::Trapezoid),
+        (Algorithm::Olc, 10, Compensation::Predictive, Predictor::Zoh),
+        (Algorithm::Molc, 10, Compensation::Predictive, Predictor::Zoh),
+        (Algorithm::Molc, 10, Compensation::Predictive, Predictor::Trapezoid),
+    ];
+    for (algorithm, delay_steps, compensation, predictor) in laws {
+        let law = Law { algorithm, delay_steps, compensation, predictor };
+        let built = design.loop_controller(law).unwrap().closed_loop(&plant).0;
+        let ideal = design.controller(law).unwrap().closed_loop(&design.discrete).0;
+        assert_eq!(built.nrows(), ideal.nrows() + err.nrows());
+        // Equal characteristic polynomials: equal eigenvalues with their multiplicities,
+        // also the delay line's defective zeros, which an eigenvalue routine cannot resolve.
+        for theta in [0.0, 0.7, 1.9, 2.8] {
+            let lambda = Complex64::from_polar(1.05, theta);
+            let whole = char_poly(&built, lambda);
+            let parts = char_poly(&ideal, lambda) * char_poly(&err, lambda);
+            assert!((whole / parts - 1.0).norm() < 1e-8, "{law:?} at θ = {theta}: {whole} vs {parts}");
+        }
+        let (rho, rho_law, rho_err) = (spectral_radius(&built), spectral_radius(&ideal), spectral_radius(&err));
+        assert!((rho - rho_law.max(rho_err)).abs() < 1e-8, "{law:?}: ρ {rho} vs {rho_law}, {rho_err}");
+    }
+}
+
+fn json_matrix(v: &serde_json::Value) -> DMatrix<f64> {
+    let rows: Vec<Vec<f64>> = serde_json::from_value(v.clone()).unwrap();
+    DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
+}
+
+#[test]
+fn the_filter_matches_scipy_solve_discrete_are() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/reference/kalman_vectors.json");
+    let reference: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let model = Model::chung_tendon_3();
+    let ss = model.state_space();
+    let discrete = discretize(&ss, reference["dt"].as_f64().unwrap()).unwrap();
+    let outputs: Vec<Output> = reference["outputs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| Output::parse(o.as_str().unwrap(), 3).unwrap())
+        .collect();
+    let noise: Vec<f64> = serde_json::from_value(reference["noise_rms"].clone()).unwrap();
+    let est = mpolc_core::estimator::Estimator::design(
+        &discrete,
+        &outputs,
+        output_matrices(&ss, 3, &outputs),
+        &noise,
+        reference["ground_noise_rms"].as_f64().unwrap(),
+    )
+    .unwrap();
+    let (p, m) = (json_matrix(&reference["covariance"]), json_matrix(&reference["gain"]));
+    let p_err = (&est.covariance - &p).norm() / p.norm();
+    let m_err = (&est.gain - &m).norm() / m.norm();
+    println!("P: {p_err:.2e} relative to SciPy, M: {m_err:.2e}");
+    assert!(p_err < 1e-8 && m_err < 1e-8, "P {p_err:.2e}, M {m_err:.2e}");
+    // M is the formula P Cᵀ Σ⁻¹ with Σ = C P Cᵀ + F σ² Fᵀ + R_v.
+    let c = &est.matrices.c;
+    let sigma = c * &est.covariance * c.transpose()
+        + &est.matrices.f * est.matrices.f.transpose()
+        + DMatrix::from_diagonal(&DVector::from_iterator(noise.len(), noise.iter().map(|v| v * v)));
+    let formula = &est.covariance * c.transpose() * sigma.try_inverse().unwrap();
+    assert!((&est.gain - &formula).norm() / formula.norm() < 1e-10);
+}
+
+#[test]
+fn the_estimation_error_has_the_predicted_covariance() {
+    let study = study("[20]", ACCELEROMETERS);
+    let design = Design::new(&study).unwrap();
+    let law = Law {
+        algorithm: Algorithm::Molc,
+        delay_steps: 20,
+        compensation: Compensation::Predictive,
+        predictor: Predictor::Zoh,
+    };
+    let LoopController::Estimated(mut controller) = design.loop_controller(law).unwrap() else { panic!("sensors") };
+    let est = controller.estimator().clone();
+    let (plant, o) = (&design.discrete, &est.matrices);
+    let sensors = study.hardware.sensors.as_ref().unwrap();
+    let mut noise = Noise::new(&sensors.noise_rms, 7);
+    let mut ground = SplitMix64::new(11);
+    let states = plant.a.nrows();
+    let (mut z, mut sum_sq) = (DVector::zeros(states), DVector::<f64>::zeros(states));
+    let steps = 1 << 18;
+    for _ in 0..steps {
+        let d = ground.normal_pair().0 * sensors.ground_noise_rms;
+        let mut y = &o.c * &z + &o.f * d;
+        noise.add_to(y.as_mut_slice());
+        let u = DVector::from_column_slice(EstimatedController::step_corrected(&mut controller, y.as_slice()));
+        let error = DVector::from_column_slice(controller.estimate()) - &z;
+        sum_sq += error.component_mul(&error);
+        z = &plant.a * &z + &plant.b * &u + &plant.e * d;
+    }
+    let predicted = est.filtered_covariance();
+    for i in 0..states {
+        let (measured, expected) = ((sum_sq[i] / steps as f64).sqrt(), predicted[(i, i)].sqrt());
+        println!(
+            "state {i}: RMS error {measured:.4e}, predicted {expected:.4e} ({:+.2} %)",
+            (measured / expected - 1.0) * 100.0
+        );
+        assert!(relative(measured, expected) < 0.03, "state {i}: {measured} vs {expected}");
+    }
+}
