@@ -1,7 +1,10 @@
-//! The Kalman estimator and the laws fed by it (issue 11): the full-state limit, the
-//! separation of the law's and the estimator's eigenvalues, the filter against SciPy's
-//! `solve_discrete_are` (vectors from `tests/reference/make_kalman_vectors.py`) and the
-//! predicted error covariance against a long noisy run.
+//! The loop as built (issue 11). The Kalman estimator and the laws fed by it: the
+//! full-state limit, the separation of the law's and the estimator's eigenvalues, the
+//! filter against SciPy's `solve_discrete_are` (vectors from
+//! `tests/reference/make_kalman_vectors.py`) and the predicted error covariance against a
+//! long noisy run. The actuators: force limits and lags.
+
+mod common;
 
 use std::path::{Path, PathBuf};
 
@@ -124,11 +127,6 @@ fn the_loop_has_the_law_s_eigenvalues_and_the_estimator_s() {
     }
 }
 
-fn json_matrix(v: &serde_json::Value) -> DMatrix<f64> {
-    let rows: Vec<Vec<f64>> = serde_json::from_value(v.clone()).unwrap();
-    DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
-}
-
 #[test]
 fn the_filter_matches_scipy_solve_discrete_are() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/reference/kalman_vectors.json");
@@ -151,7 +149,7 @@ fn the_filter_matches_scipy_solve_discrete_are() {
         reference["ground_noise_rms"].as_f64().unwrap(),
     )
     .unwrap();
-    let (p, m) = (json_matrix(&reference["covariance"]), json_matrix(&reference["gain"]));
+    let (p, m) = (common::mat(&reference["covariance"]), common::mat(&reference["gain"]));
     let p_err = (&est.covariance - &p).norm() / p.norm();
     let m_err = (&est.gain - &m).norm() / m.norm();
     println!("P: {p_err:.2e} relative to SciPy, M: {m_err:.2e}");
@@ -202,4 +200,103 @@ fn the_estimation_error_has_the_predicted_covariance() {
         );
         assert!(relative(measured, expected) < 0.03, "state {i}: {measured} vs {expected}");
     }
+}
+
+/// One law's study: MPOLC with the trapezoid predictor at L = 20 on El Centro.
+fn mpolc_study(extra: &str) -> Study {
+    let text = std::fs::read_to_string(config_path()).unwrap();
+    let text = text
+        .replace("algorithms = [\"olc\", \"molc\"]", "algorithms = [\"molc\"]")
+        .replace("delays = [0, 10, 20, 30]", "delays = [20]")
+        .replace("compensation = [\"none\", \"predictive\"]", "compensation = [\"predictive\"]");
+    Study::from_toml(&format!("{text}\n{extra}"), &config_path()).unwrap()
+}
+
+/// The controlled run of a one-law report.
+fn controlled(report: &mpolc_core::suite::Report) -> &mpolc_core::suite::RunResult {
+    let runs: Vec<_> = report.results.iter().filter(|r| r.algorithm != "none").collect();
+    assert_eq!(runs.len(), 1);
+    runs[0]
+}
+
+#[test]
+fn a_force_limit_above_the_peak_changes_nothing() {
+    let exact = run(&study("[0, 20]", ""), false).unwrap();
+    let peak =
+        exact.results.iter().filter_map(|r| r.metrics.as_ref().map(|m| m.peak_control_force_n[0])).fold(0.0, f64::max);
+    assert!(peak > 0.0);
+    let limited = run(&study("[0, 20]", &format!("[actuators]\nforce-limit = [{}]\n", 1.5 * peak)), false).unwrap();
+    for (e, l) in exact.results.iter().zip(&limited.results) {
+        assert_eq!(e.stable, l.stable);
+        let (Some(a), Some(b)) = (e.metrics.as_ref(), l.metrics.as_ref()) else { continue };
+        if e.algorithm == "none" {
+            continue;
+        }
+        assert_eq!(l.saturation_percent.as_deref(), Some(&[0.0][..]));
+        assert!(relative(b.rms_top_displacement_m(), a.rms_top_displacement_m()) < 1e-12);
+        assert!(relative(b.peak_control_force_n[0], a.peak_control_force_n[0]) < 1e-12);
+        assert!(relative(b.rms_control_force_n[0], a.rms_control_force_n[0]) < 1e-12);
+    }
+}
+
+#[test]
+fn a_force_limit_at_half_the_peak_is_kept_and_the_loop_stays_stable() {
+    let exact = run(&mpolc_study(""), false).unwrap();
+    let peak = controlled(&exact).metrics.as_ref().unwrap().peak_control_force_n[0];
+    let limit = 0.5 * peak;
+    let limited = run(&mpolc_study(&format!("[actuators]\nforce-limit = [{limit}]\n")), false).unwrap();
+    let r = controlled(&limited);
+    assert!(r.stable, "MPOLC L = 20 with a force limit at half its peak");
+    let m = r.metrics.as_ref().unwrap();
+    assert!(m.peak_control_force_n[0] <= limit * (1.0 + 1e-12), "{} > {limit}", m.peak_control_force_n[0]);
+    let saturation = r.saturation_percent.as_ref().unwrap()[0];
+    assert!(saturation > 0.0);
+    println!(
+        "limit {limit:.0} N: saturated {saturation:.2} % of steps, K_d {:.2} % (unlimited {:.2} %)",
+        r.kd_percent.unwrap(),
+        controlled(&exact).kd_percent.unwrap()
+    );
+}
+
+#[test]
+fn a_lag_of_zero_is_no_lag() {
+    let limit = "force-limit = [1e9]\n";
+    let without = run(&mpolc_study(&format!("[actuators]\n{limit}")), false).unwrap();
+    let zero = run(&mpolc_study(&format!("[actuators]\n{limit}time-constant = [0.0]\n")), false).unwrap();
+    let (a, b) = (controlled(&without), controlled(&zero));
+    assert_eq!(a.metrics, b.metrics);
+    assert_eq!(a.spectral_radius, b.spectral_radius);
+}
+
+#[test]
+fn a_lag_moves_the_critical_delay_where_the_spectral_radius_says() {
+    let family = Law {
+        algorithm: Algorithm::Olc,
+        delay_steps: 0,
+        compensation: Compensation::None,
+        predictor: Predictor::Trapezoid,
+    };
+    let critical = |extra: &str| {
+        let study = study("[0]", extra);
+        let design = Design::new(&study).unwrap();
+        let plant = TruePlant::new(&study.model, &study.hardware, study.dt).unwrap();
+        mpolc_core::frequency::scan_delays(&design, family, 10, &plant, 0).unwrap().critical_delay
+    };
+    let lag = "[actuators]\ntime-constant = [0.01]\n";
+    // Uncompensated OLC on Table 1: unstable from L = 2 with ideal actuators, from L = 1
+    // with a 10 ms lag the design does not know, and from L = 2 again when it does.
+    assert_eq!(critical(""), Some(2));
+    assert_eq!(critical(lag), Some(1));
+    assert_eq!(critical(&format!("{lag}design-for-dynamics = true\n")), Some(2));
+    // The simulated loop agrees: bounded at L = 0, diverging at L = 1.
+    let text = std::fs::read_to_string(config_path())
+        .unwrap()
+        .replace("algorithms = [\"olc\", \"molc\"]", "algorithms = [\"olc\"]");
+    let text = text
+        .replace("delays = [0, 10, 20, 30]", "delays = [0, 1]")
+        .replace("compensation = [\"none\", \"predictive\"]", "compensation = [\"none\"]");
+    let report = run(&Study::from_toml(&format!("{text}\n{lag}"), &config_path()).unwrap(), false).unwrap();
+    let by_delay = |l: usize| report.results.iter().find(|r| r.algorithm == "olc" && r.delay_steps == l).unwrap();
+    assert!(by_delay(0).stable && by_delay(0).unstable_step.is_none());
+    assert!(by_delay(1).spectral_radius >= 1.0 && by_delay(1).unstable_step.is_some());
 }
