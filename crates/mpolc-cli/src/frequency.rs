@@ -25,6 +25,18 @@ pub(crate) fn label(algorithm: &str, delay: usize, predictor: Option<&str>) -> S
     }
 }
 
+/// What a linear analysis of the study's loop describes, when it is not the paper's loop:
+/// the sensors, filter and actuators, and that a force limit is left out.
+fn loop_note(study: &Study) -> Option<String> {
+    let text = crate::output::describe_hardware(&study.hardware)?;
+    let unsaturated = if study.hardware.actuators.force_limit_n.is_some() {
+        " — the unsaturated loop: a force limit is not linear, and is left out here"
+    } else {
+        ""
+    };
+    Some(format!("Loop: {text}{unsaturated}"))
+}
+
 /// Frequency responses of every law of the study on a 0…`max_hz` grid.
 /// With `out_dir`, also writes `frf.json` and `figures/frf_L*.svg` there (atomically).
 pub fn frf(
@@ -57,7 +69,11 @@ pub fn frf(
                 j
             })
             .collect();
-        serde_json::json!({ "frequencies_hz": grid, "curves": curves })
+        let mut j = serde_json::json!({ "frequencies_hz": grid, "curves": curves });
+        if let Some(note) = loop_note(study) {
+            j["loop"] = note.into();
+        }
+        j
     };
     if let Some((dir, force)) = out_dir {
         let figure_groups: Vec<(String, Vec<&Curve>)> = groups
@@ -93,6 +109,9 @@ pub fn frf(
             out.write_all(s.as_bytes())?;
         }
         TableFormat::Table => {
+            if let Some(note) = loop_note(study) {
+                writeln!(out, "{note}")?;
+            }
             for (v, cs) in &groups {
                 if study.plants.len() > 1 {
                     writeln!(out, "{}", variant_title(v))?;
@@ -223,7 +242,11 @@ pub fn stability(
                         "delay_offset": v.delay_offset})
             })
             .collect();
-        serde_json::json!({"spectral_radius": rows, "critical_delays": critical})
+        let mut j = serde_json::json!({"spectral_radius": rows, "critical_delays": critical});
+        if let Some(note) = loop_note(study) {
+            j["loop"] = note.into();
+        }
+        j
     };
     if let Some((dir, force)) = out_dir {
         crate::output::atomic_dir(dir, force, |tmp| {
@@ -252,6 +275,9 @@ pub fn stability(
                 "Critical delay: smallest design delay L (steps of {} s) whose closed loop has spectral radius ρ ≥ 1\n",
                 study.dt
             );
+            if let Some(note) = loop_note(study) {
+                writeln!(s, "{note}")?;
+            }
             let mut last = None;
             for (v, scan) in &scans {
                 if last != Some(*v) {

@@ -6,6 +6,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use mpolc_core::config::{PlantVariant, Study};
+use mpolc_core::hardware::Hardware;
 use mpolc_core::metrics::actuator_force_factors;
 use mpolc_core::suite::{Report, RunResult};
 
@@ -85,6 +86,9 @@ pub fn write_tables(study: &Study, report: &Report, out: &mut impl Write) -> Res
         f.frequencies_hz.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(", "),
         f.damping_ratios.iter().map(|x| format!("{:.3}", x * 100.0)).collect::<Vec<_>>().join(", ")
     )?;
+    if let Some(loop_text) = describe_hardware(&study.hardware) {
+        writeln!(out, "Loop: {loop_text}")?;
+    }
     for (variant, _) in &study.plants {
         let results: Vec<RunResult> = report.results.iter().filter(|r| belongs(r, variant)).cloned().collect();
         if study.plants.len() > 1 {
@@ -110,7 +114,7 @@ fn write_variant_tables(study: &Study, report: &Report, out: &mut impl Write) ->
     let width = records.iter().map(|r| r.len()).max().unwrap_or(0).max(9);
     let label_width = rows.iter().map(|r| r.label.len()).max().unwrap_or(0).max(18);
     let mut s = String::new();
-    let tables: [(&str, CellText); 2] = [
+    let mut tables: Vec<(&str, CellText)> = vec![
         (
             "Table 2. K_d (%): reduction of the RMS top-floor displacement (Eq. 46)",
             Box::new(|r| r.kd_percent.map(|k| format!("{k:.2}"))),
@@ -122,6 +126,14 @@ fn write_variant_tables(study: &Study, report: &Report, out: &mut impl Write) ->
             }),
         ),
     ];
+    if study.hardware.actuators.force_limit_n.is_some() {
+        tables.push((
+            "Saturation (%): steps with the applied force at the actuator's limit",
+            Box::new(|r| {
+                r.saturation_percent.as_ref().map(|k| k.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join("/"))
+            }),
+        ));
+    }
     for (title, value) in &tables {
         writeln!(s, "\n{title}")?;
         let mut header = format!("{:label_width$}", "");
@@ -161,18 +173,46 @@ fn opt_list(x: Option<&Vec<f64>>) -> String {
     x.map_or_else(String::new, |v| v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(";"))
 }
 
+/// The loop's sensors and actuators in words, `None` for the paper's loop.
+pub fn describe_hardware(hw: &Hardware) -> Option<String> {
+    if hw.is_ideal() {
+        return None;
+    }
+    let list = |v: &[f64]| v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(", ");
+    let mut parts = Vec::new();
+    match &hw.sensors {
+        None => parts.push("full state measured exactly".to_owned()),
+        Some(s) => parts.push(format!(
+            "Kalman filter on {} (noise RMS {}; ground modelled as white noise of RMS {} m/s², noise seed {})",
+            s.outputs.iter().map(ToString::to_string).collect::<Vec<_>>().join(", "),
+            list(&s.noise_rms),
+            s.ground_noise_rms,
+            s.seed
+        )),
+    }
+    let a = &hw.actuators;
+    if let Some(l) = &a.force_limit_n {
+        parts.push(format!("force limit {} N", list(l)));
+    }
+    if !a.lagged().is_empty() {
+        let design = if a.design_for_dynamics { "designed for" } else { "not designed for" };
+        parts.push(format!("actuator lag {} s ({design})", list(&a.time_constant_s)));
+    }
+    Some(parts.join("; "))
+}
+
 /// One CSV row per run (lists joined with `;`, absent values empty).
 pub fn write_csv(report: &Report, out: &mut impl Write) -> Result<()> {
     writeln!(
         out,
         "record,algorithm,delay_steps,actual_delay_steps,stiffness_scale,damping_scale,compensation,predictor,stable,\
          unstable_step,spectral_radius,kd_percent,ku_percent,rms_top_displacement_m,peak_top_displacement_m,\
-         rms_control_force_n"
+         rms_control_force_n,saturation_percent"
     )?;
     for r in &report.results {
         writeln!(
             out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.record,
             r.algorithm,
             r.delay_steps,
@@ -189,6 +229,7 @@ pub fn write_csv(report: &Report, out: &mut impl Write) -> Result<()> {
             opt(r.rms_top_displacement_m),
             opt(r.peak_top_displacement_m),
             opt_list(r.rms_control_force_n.as_ref()),
+            opt_list(r.saturation_percent.as_ref()),
         )?;
     }
     Ok(())
