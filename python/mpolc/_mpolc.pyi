@@ -152,9 +152,17 @@ class Controller:
         predictor: str = "trapezoid",
         state_weight: Union[None, str, _ArrayLike] = None,
         control_weight: _ArrayLike,
+        estimator: Optional["Estimator"] = None,
+        force_limit: Optional[_ArrayLike] = None,
     ) -> "Controller": ...
-    def step(self, z: _ArrayLike, ground_acc: float) -> _Array:
-        """u_m for the state z_m (m, m/s) and ground acceleration d_m (m/s²)."""
+    def step(self, z: _ArrayLike, ground_acc: Optional[float] = None) -> _Array:
+        """u_m for the state z_m (m, m/s) and ground acceleration d_m (m/s²); with an
+        estimator, for the sensors' reading y_m alone."""
+    @property
+    def estimate(self) -> Optional[_Array]:
+        """x̂_{m|m} of the last step (with an estimator), else None."""
+    @property
+    def force_limit(self) -> Optional[List[float]]: ...
     def reset(self) -> None:
         """Back to the state before the first step."""
     def closed_loop(self, model: Model) -> Tuple[_Array, _Array, _Array, _Array]:
@@ -186,6 +194,42 @@ class Controller:
     def continuous(self) -> Tuple[_Array, _Array, _Array]: ...
     @property
     def gains(self) -> Dict[str, Any]: ...
+
+@final
+class Estimator:
+    """Steady-state Kalman filter (current-estimator form) of a sensor set."""
+
+    def __new__(
+        cls,
+        model: Model,
+        dt: float,
+        outputs: List[str],
+        noise_rms: _ArrayLike,
+        ground_noise_rms: float,
+        *,
+        seed: int = 1,
+    ) -> "Estimator": ...
+    @property
+    def gain(self) -> _Array:
+        """M = P Cᵀ Σ⁻¹ (2n × p)."""
+    @property
+    def covariance(self) -> _Array:
+        """P, the a priori error covariance (2n × 2n)."""
+    @property
+    def filtered_covariance(self) -> _Array:
+        """P − M Σ Mᵀ, the covariance of the error of x̂_{k|k}."""
+    @property
+    def innovation_covariance(self) -> _Array: ...
+    def output_matrices(self) -> Tuple[_Array, _Array, _Array]:
+        """(C, D, F) of y = C z + D u + F d."""
+    @property
+    def outputs(self) -> List[str]: ...
+    @property
+    def noise_rms(self) -> List[float]: ...
+    @property
+    def ground_noise_rms(self) -> float: ...
+    @property
+    def dt(self) -> float: ...
 
 @final
 class SimulationResult:
@@ -246,6 +290,9 @@ class SimulationResult:
     def peak_top_displacement_m(self) -> Optional[float]: ...
     @property
     def rms_control_force_n(self) -> Optional[_Array]: ...
+    @property
+    def saturation_percent(self) -> Optional[_Array]:
+        """% of steps at each actuator's force limit (a controller with force_limit)."""
     @property
     def metrics(self) -> Optional[Dict[str, _Array]]: ...
     def to_dict(self, record: Optional[str] = None) -> Dict[str, Any]:
@@ -343,6 +390,9 @@ def simulate(
     *,
     actual_delay_steps: Optional[int] = None,
     keep_history: bool = False,
+    noise_seed: Optional[int] = None,
+    measurement_noise: bool = True,
+    actuator_time_constant: Optional[_ArrayLike] = None,
 ) -> SimulationResult:
     """Uncontrolled and controlled runs with the CLI's metrics."""
 

@@ -119,6 +119,13 @@ fn bad_inputs_exit_2_with_one_line() {
             "control.delays[0]: must be a whole number of steps from 0 to 1000, got -1",
         ),
         (base.replace(absolute.to_str().unwrap(), "missing.txt"), "record[0].path: record not found"),
+        (
+            format!(
+                "{base}\n[sensors]\noutputs = [\"ground-acceleration\"]\nnoise-rms = [0.1]\n[estimator]\nground-noise-rms = 1.0\n"
+            ),
+            "sensors.outputs: the sensors do not observe the mode at 2.2367 Hz",
+        ),
+        (format!("{base}\n[actuators]\nforce-limit = [-5.0]\n"), "actuators.force-limit[0]: must be a positive number"),
     ];
     for (text, expected) in cases {
         std::fs::write(&bad, text).unwrap();
@@ -308,4 +315,38 @@ fn criteria_in_json_and_table_and_refused_with_csv() {
     let csv = mpolc(&["run", "configs/elcentro.toml", "--format", "csv", "--criteria"]);
     assert_eq!(csv.status.code(), Some(2));
     assert!(stderr(&csv).contains("--criteria"), "{}", stderr(&csv));
+}
+
+#[test]
+fn the_loop_as_built_is_described_and_reports_saturation() {
+    let o = mpolc(&["run", "configs/kobe-sensors.toml", "--format", "json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let results = v["results"].as_array().unwrap();
+    assert!(results[0].get("saturation_percent").is_none(), "the uncontrolled run has no actuator");
+    for r in &results[1..] {
+        let saturation = r["saturation_percent"][0].as_f64().unwrap();
+        assert!((0.0..=100.0).contains(&saturation), "{r}");
+        if let Some(peak) = r["metrics"]["peak_control_force_n"][0].as_f64() {
+            assert!(peak <= 10800.0 * (1.0 + 1e-12), "{peak} N above the limit");
+        }
+    }
+    // POLC keeps a 15 ms unmodelled lag; the MOLC laws do not.
+    assert!(
+        results.iter().any(|r| r["algorithm"] == "olc" && r["compensation"] == "predictive" && r["stable"] == true)
+    );
+    assert!(results.iter().filter(|r| r["algorithm"] == "molc").all(|r| r["stable"] == false));
+    let o = mpolc(&["run", "configs/kobe-sensors.toml"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("Loop: Kalman filter on absolute-acceleration:1") && text.contains("Saturation (%)"),
+        "{text}"
+    );
+    let o = mpolc(&["stability", "configs/kobe-sensors.toml", "--max-delay", "3"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("the unsaturated loop"));
+    let o = mpolc(&["frf", "configs/kobe-sensors.toml", "--format", "json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["loop"].as_str().unwrap().contains("force limit 10800 N"));
 }

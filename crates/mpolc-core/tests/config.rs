@@ -29,7 +29,7 @@ fn replaced(from: &str, to: &str) -> String {
 
 #[test]
 fn shipped_configs_load() {
-    for name in ["elcentro.toml", "kobe.toml", "northridge.toml", "paper.toml"] {
+    for name in ["elcentro.toml", "kobe.toml", "kobe-sensors.toml", "northridge.toml", "paper.toml"] {
         let study = Study::load(&configs().join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(study.delays, vec![0, 10, 20, 30]);
     }
@@ -47,6 +47,23 @@ fn units_n_cm_is_table_1_as_printed() {
     let b = Study::from_toml(&base(), &configs().join("t.toml")).unwrap();
     assert!((a.model.stiffness() - b.model.stiffness()).amax() < 1e-6);
     assert!((a.model.damping() - b.model.damping()).amax() < 1e-9);
+}
+
+/// The base study with `[sensors]` of `outputs` and `noise` and an `[estimator]`.
+fn sensors(outputs: &[&str], noise: &[f64]) -> String {
+    let quoted: Vec<String> = outputs.iter().map(|o| format!("\"{o}\"")).collect();
+    let noise: Vec<String> = noise.iter().map(|v| format!("{v:?}")).collect();
+    format!(
+        "{}\n[sensors]\noutputs = [{}]\nnoise-rms = [{}]\n[estimator]\nground-noise-rms = 1.0\n",
+        base(),
+        quoted.join(", "),
+        noise.join(", ")
+    )
+}
+
+/// The base study with `[actuators]` holding `line`.
+fn actuators(line: &str) -> String {
+    format!("{}\n[actuators]\n{line}\n", base())
 }
 
 #[test]
@@ -162,6 +179,47 @@ fn bad_inputs_name_the_key() {
         (format!("{}\n[plant]\nstiffness-scale = [0.0]\n", base()), "plant.stiffness-scale", "must be positive"),
         (format!("{}\n[plant]\ndamping-scale = []\n", base()), "plant.damping-scale", "lists no value"),
         (format!("{}\n[plant]\nmass-scale = [1.0]\n", base()), "plant.mass-scale", "unknown field `mass-scale`"),
+        // The loop as built: [sensors], [estimator], [actuators].
+        (sensors(&["speed:1"], &[0.1]), "sensors.outputs[0]", "`speed:1` is not an output"),
+        (sensors(&["velocity:0"], &[0.1]), "sensors.outputs[0]", "floor 0 is outside 1…3"),
+        (sensors(&["drift:4"], &[0.1]), "sensors.outputs[0]", "floor 4 is outside 1…3"),
+        (
+            sensors(&["displacement:3", "velocity:3"], &[0.1]),
+            "sensors.noise-rms",
+            "needs one value per output (2), got 1",
+        ),
+        (sensors(&["displacement:3"], &[-0.1]), "sensors.noise-rms[0]", "must be a positive finite number"),
+        (
+            sensors(&["ground-acceleration"], &[0.1]),
+            "sensors.outputs",
+            "the sensors do not observe the mode at 2.2367 Hz",
+        ),
+        (sensors(&[], &[]), "sensors.outputs", "lists no sensor"),
+        (
+            format!("{}\n[sensors]\noutputs = [\"displacement:3\"]\nnoise-rms = [0.1]\n", base()),
+            "estimator",
+            "[sensors] need an [estimator]",
+        ),
+        (format!("{}\n[estimator]\nground-noise-rms = 1.0\n", base()), "estimator", "no [sensors]"),
+        (
+            sensors(&["displacement:3"], &[0.1]).replace("ground-noise-rms = 1.0", "ground-noise-rms = -1.0"),
+            "estimator.ground-noise-rms",
+            "must be a positive finite number",
+        ),
+        (
+            sensors(&["displacement:3"], &[0.1]).replace("ground-noise-rms = 1.0", "ground-noise-rms = 1.0\ngain = 2"),
+            "estimator.gain",
+            "unknown field `gain`",
+        ),
+        (actuators("force-limit = [0.0]"), "actuators.force-limit[0]", "must be a positive number of newtons"),
+        (actuators("force-limit = [1.0, 2.0]"), "actuators.force-limit", "needs one value per actuator (1), got 2"),
+        (actuators("time-constant = [-0.01]"), "actuators.time-constant[0]", "must be a finite number of seconds ≥ 0"),
+        (actuators("time-constant = []"), "actuators.time-constant", "needs one value per actuator (1), got 0"),
+        (
+            format!("{}\n[plant]\ndelay-offset = [1]\n", actuators("force-limit = [1000.0]")),
+            "plant.delay-offset",
+            "not supported with [sensors] or [actuators]",
+        ),
     ];
     let mut failures = Vec::new();
     for (text, key, message) in &cases {

@@ -1,8 +1,8 @@
 //! The real-time step never touches the heap: a counting global allocator watches
 //! `Controller::step` for every law over 2·10⁴ steps, and `simulate::run` (controller,
 //! plant and metrics, fixed-size and dynamic loops, with and without histories) allocates
-//! as often for 10³ steps as for 5·10⁴. (Its own test binary, so no other test's
-//! allocations are counted.)
+//! as often for 10³ steps as for 5·10⁴; so does the loop as built (Kalman estimator, force
+//! limit, actuator lag). (Its own test binary, so no other test's allocations are counted.)
 
 // A global allocator can only be written with `unsafe`.
 #![allow(unsafe_code)]
@@ -194,5 +194,58 @@ fn simulate_run_does_not_allocate_per_step() {
                 model.dofs()
             );
         }
+    }
+}
+
+#[test]
+fn the_loop_as_built_does_not_allocate_per_step() {
+    use mpolc_core::actuator::Actuators;
+    use mpolc_core::estimator::EstimatedController;
+    use mpolc_core::hardware::{Hardware, LoopController, SensorSet, TruePlant, run};
+    use mpolc_core::metrics::{ResponseModel, actuator_force_factors};
+    use mpolc_core::sensors::Output;
+    use mpolc_core::simulate::RunOptions;
+    let model = Model::chung_tendon_3();
+    let ss = model.state_space();
+    let plant = discretize(&ss, 0.01).unwrap();
+    let molc = molc_gains(&plant.a, &plant.b, &energy_weight(&model), &DMatrix::from_element(1, 1, 1488400.0)).unwrap();
+    let outputs: Vec<Output> =
+        ["absolute-acceleration:1", "absolute-acceleration:2", "absolute-acceleration:3", "ground-acceleration"]
+            .iter()
+            .map(|o| Output::parse(o, 3).unwrap())
+            .collect();
+    let sensors = SensorSet { outputs, noise_rms: vec![0.05; 4], seed: 3, ground_noise_rms: 1.0 };
+    let estimator = sensors.estimator(&ss, &plant, 3).unwrap();
+    let actuators = Actuators::new(1, Some(vec![5000.0]), Some(vec![0.015]), false).unwrap();
+    let limits = actuators.input_limits(&actuator_force_factors(&model)).unwrap();
+    let hardware = Hardware { sensors: Some(sensors), actuators };
+    let true_plant = TruePlant::new(&model, &hardware, 0.01).unwrap();
+    let responses = ResponseModel::new(&model, &ss);
+    for (delay_steps, compensation) in [(0, Compensation::None), (20, Compensation::Predictive)] {
+        let law = Law { algorithm: Algorithm::Molc, delay_steps, compensation, predictor: Predictor::Trapezoid };
+        let law_controller = Controller::new(&ss, &plant, Gains::Molc(&molc), law).unwrap().with_input_limits(&limits);
+        let mut estimated = EstimatedController::new(law_controller, estimator.clone());
+        // The controller's own steps, from the sensors' reading (L = 0 solves for the force).
+        let before = allocations();
+        let mut sum = 0.0;
+        for step in 0..20_000 {
+            let y = [1e-3 * (step as f64 * 0.3).sin(), 0.0, 1e-3, ((step as f64) * 0.37).sin()];
+            sum += estimated.step(&y)[0] + estimated.step_corrected(&y)[0];
+        }
+        assert!(sum.is_finite());
+        assert_eq!(allocations() - before, 0, "{law:?}: the estimated controller's step allocated");
+        // The whole loop: its allocations do not grow with the number of steps.
+        let controller = LoopController::Estimated(estimated);
+        let count = |steps: usize| {
+            let ground: Vec<f64> = (0..steps).map(|k| (k as f64 * 0.1).sin()).collect();
+            let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history: false };
+            let before = allocations();
+            let built = run(&true_plant, &hardware, &responses, &ground, &controller, &options);
+            let n = allocations() - before;
+            assert_eq!(built.run.steps, steps);
+            n
+        };
+        let (short, long) = (count(1_000), count(50_000));
+        assert_eq!(short, long, "{law:?}: {short} allocations for 1000 steps, {long} for 50000");
     }
 }

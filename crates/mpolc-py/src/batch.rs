@@ -248,6 +248,9 @@ pub(crate) fn simulate_many<'py>(
             limits::number(dt)
         )));
     }
+    for (i, c) in list.iter().enumerate() {
+        c.require_full_state(&format!("simulate_many: controllers[{i}]"))?;
+    }
     let refs: Vec<&Controller> = list.iter().map(|c| &c.inner).collect();
     let report = py.detach(|| -> Result<SweepReport> {
         let grounds = ground_motions(sources, dt, scale)?;

@@ -1,9 +1,12 @@
 //! Riccati solutions, gains and the real-time `mpolc.Controller`.
 
 use mpolc_core::config::energy_weight;
-use mpolc_core::controller::{Algorithm, Compensation, Controller, Gains, Law};
+use mpolc_core::controller::{Algorithm, ClosedLoop, Compensation, Controller, Gains, Law};
 use mpolc_core::discretize::Discrete;
+use mpolc_core::estimator::EstimatedController;
 use mpolc_core::gains::{MolcGains, OlcGains, molc_gains as core_molc_gains, olc_gains};
+use mpolc_core::hardware::{Hardware, LoopController, SensorSet, TruePlant};
+use mpolc_core::metrics::actuator_force_factors;
 use mpolc_core::model::{Model, StateSpace};
 use mpolc_core::predictor::Predictor;
 use mpolc_core::riccati;
@@ -18,6 +21,7 @@ use mpolc_core::limits;
 
 use crate::convert::{matrix, matrix_or_scalar, to_numpy1, to_numpy2, vector};
 use crate::errors::{Error, Result};
+use crate::estimator::{PyEstimator, actuators};
 use crate::model::{PyModel, Triple};
 use mpolc_core::discretize::discretize;
 
@@ -138,14 +142,27 @@ pub(crate) enum DesignGains {
 ///     state_weight: Q, 2n×2n; None or "energy" for Q = diag(K, M) (Table 1).
 ///     control_weight: R, n_c×n_c, or a scalar for one actuator (for MOLC, the weight on
 ///         the force increment Δu).
+///     estimator: an `Estimator` of the same model and dt: the law then reads its
+///         estimate x̂_{k|k} instead of the state, and `step` takes the sensors' reading.
+///     force_limit: largest |force| of each actuator (N, the force b_j·u_j of K_u); each
+///         computed force is clipped to it, so the delay line and the predictor hold the
+///         forces that really act. None: unlimited.
 ///
 /// Raises:
-///     MpolcError: an unknown name, a bad dt or delay, Q not PSD, R not PD.
-///     ShapeError: Q or R of the wrong shape.
+///     MpolcError: an unknown name, a bad dt or delay, Q not PSD, R not PD, a force
+///         limit not positive, an estimator of another model or dt.
+///     ShapeError: Q or R of the wrong shape, force_limit of the wrong length.
 ///     NotStabilizableError, NotDetectableError, ConvergenceError: no stabilizing gain.
 #[pyclass(module = "mpolc", name = "Controller")]
 pub(crate) struct PyController {
+    /// The law (with the force limits, if any).
     pub(crate) inner: Controller,
+    /// The law fed by a Kalman filter, when built with one.
+    pub(crate) estimated: Option<EstimatedController>,
+    /// The filter's sensors, when built with one.
+    pub(crate) sensors: Option<SensorSet>,
+    /// Force limits (N per actuator), if any.
+    pub(crate) force_limit: Option<Vec<f64>>,
     pub(crate) model: Model,
     continuous: StateSpace,
     pub(crate) discrete: Discrete,
@@ -167,6 +184,45 @@ impl PyController {
             return Err(Error::shape("controller: designed for a model of another size".into()));
         }
         Ok(())
+    }
+
+    /// For the analyses that take the law as the paper states it (full state, no force
+    /// limit): refuses a controller with an estimator or force limits, naming `what`.
+    pub(crate) fn require_full_state(&self, what: &str) -> Result<()> {
+        if self.estimated.is_some() || self.force_limit.is_some() {
+            return Err(Error::value(format!(
+                "{what}: takes controllers on the measured state without force limits; this one has {}",
+                if self.estimated.is_some() { "an estimator" } else { "force limits" }
+            )));
+        }
+        Ok(())
+    }
+
+    /// The sensors and actuators of this controller's loop, with actuator lags
+    /// `time_constant` (s per actuator, not designed for) if given.
+    pub(crate) fn hardware(&self, time_constant: Option<Vec<f64>>) -> Result<Hardware> {
+        let nc = self.model.actuators();
+        Ok(Hardware {
+            sensors: self.sensors.clone(),
+            actuators: actuators(nc, self.force_limit.clone(), time_constant)?,
+        })
+    }
+
+    /// The loop of this controller on `model` sampled with `dt` (Φ, Γ): the law's loop, with
+    /// the filter's states when there is an estimator (force limits left out). Releases
+    /// the GIL.
+    pub(crate) fn loop_on(&self, py: Python<'_>, model: &Model, dt: f64) -> Result<ClosedLoop> {
+        let hardware = self.hardware(None)?;
+        let controller = self.loop_controller();
+        py.detach(|| Ok(controller.closed_loop(&TruePlant::new(model, &hardware, dt)?)))
+    }
+
+    /// The controller as the loop runs it.
+    pub(crate) fn loop_controller(&self) -> LoopController {
+        match &self.estimated {
+            Some(e) => LoopController::Estimated(e.clone()),
+            None => LoopController::FullState(self.inner.clone()),
+        }
     }
 
     /// Designs a controller exactly as `mpolc_core::suite::Design` does for a study:
@@ -199,7 +255,18 @@ impl PyController {
                 DesignGains::Molc(g) => Gains::Molc(g),
             };
             let inner = Controller::new(&continuous, &discrete, gains_ref, law)?;
-            Ok(Self { inner, model, continuous, discrete, gains, q, r })
+            Ok(Self {
+                inner,
+                estimated: None,
+                sensors: None,
+                force_limit: None,
+                model,
+                continuous,
+                discrete,
+                gains,
+                q,
+                r,
+            })
         })
     }
 }
@@ -229,7 +296,7 @@ impl PyController {
     #[new]
     #[pyo3(signature = (
         model, dt, *, algorithm = "olc", delay_steps = 0, compensation = "none", predictor = "trapezoid",
-        state_weight = None, control_weight
+        state_weight = None, control_weight, estimator = None, force_limit = None
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -242,36 +309,78 @@ impl PyController {
         predictor: &str,
         state_weight: Option<&Bound<'_, PyAny>>,
         control_weight: &Bound<'_, PyAny>,
+        estimator: Option<PyRef<'_, PyEstimator>>,
+        force_limit: Option<&Bound<'_, PyAny>>,
     ) -> Result<Self> {
         let law = law(algorithm, delay_steps, compensation, predictor)?;
         let q = self::state_weight(&model.inner, state_weight)?;
         let r = matrix_or_scalar(control_weight, "control_weight")?;
-        Self::design(py, model.inner.clone(), dt, law, q, r)
+        let force_limit = force_limit.map(|f| vector(f, "force_limit")).transpose()?;
+        let nc = model.inner.actuators();
+        let limits = actuators(nc, force_limit.clone(), None)?.input_limits(&actuator_force_factors(&model.inner));
+        if let Some(e) = &estimator {
+            if e.model != model.inner {
+                return Err(Error::value("estimator: designed for another model".into()));
+            }
+            if e.inner.plant.dt != dt {
+                return Err(Error::value(format!("estimator: designed for dt = {} s, not {dt} s", e.inner.plant.dt)));
+            }
+        }
+        let mut c = Self::design(py, model.inner.clone(), dt, law, q, r)?;
+        if let Some(l) = &limits {
+            c.inner = c.inner.with_input_limits(l);
+        }
+        c.force_limit = force_limit;
+        if let Some(e) = estimator {
+            c.estimated = Some(EstimatedController::new(c.inner.clone(), e.inner.clone()));
+            c.sensors = Some(e.sensors.clone());
+        }
+        Ok(c)
     }
 
-    /// One control step at step m: takes the measured state z_m and ground acceleration
-    /// d_m, computes u_{m+L} (stored in the delay line) and returns u_m, the control
-    /// input to apply during step m.
+    /// One control step at step m. Without an estimator it takes the measured state z_m
+    /// and the ground acceleration d_m; with one, the sensors' reading y_m (the ground
+    /// acceleration, if measured, is one of them). It computes u_{m+L} (stored in the
+    /// delay line) and returns u_m, the control input to apply during step m.
     ///
     /// Args:
-    ///     z: the state z_m, 2n values: floor displacements relative to the ground (m),
-    ///         then floor velocities (m/s).
-    ///     ground_acc: the measured ground acceleration d_m (m/s²).
+    ///     z: without an estimator, the state z_m, 2n values: floor displacements relative
+    ///         to the ground (m), then floor velocities (m/s); with an estimator, the
+    ///         measurement y_m = C z_m + D u_m + F d_m + v_m, one value per sensor.
+    ///     ground_acc: the measured ground acceleration d_m (m/s²); only without an
+    ///         estimator.
     ///
     /// Returns:
     ///     u_m, a new array of n_c control inputs (units of B₁'s columns; for the tendon,
-    ///     m of actuator displacement; `force = u · max|B₁[:, j]|` in N).
+    ///     m of actuator displacement; `force = u · max|B₁[:, j]|` in N), clipped to the
+    ///     force limits.
     ///
     /// Raises:
-    ///     ShapeError: z does not hold 2n values.
-    ///     MpolcError: z or ground_acc is not finite.
+    ///     ShapeError: z does not hold 2n values (p with an estimator).
+    ///     MpolcError: a non-finite value; ground_acc missing, or given with an estimator.
+    #[pyo3(signature = (z, ground_acc = None))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         z: &Bound<'py, PyAny>,
-        ground_acc: f64,
+        ground_acc: Option<f64>,
     ) -> Result<Bound<'py, PyArray1<f64>>> {
         let z = vector(z, "z")?;
+        limits::finite_entries(&z).map_err(|e| e.at("z"))?;
+        if let Some(e) = self.estimated.as_mut() {
+            if ground_acc.is_some() {
+                return Err(Error::value(
+                    "ground_acc: a controller with an estimator reads the ground acceleration from its sensors".into(),
+                ));
+            }
+            let p = e.estimator().sensors();
+            if z.len() != p {
+                return Err(Error::shape(format!("z: expected {p} measurements (one per sensor), got {}", z.len())));
+            }
+            return Ok(to_numpy1(py, e.step(&z)));
+        }
+        let ground_acc =
+            ground_acc.ok_or_else(|| Error::value("ground_acc: required without an estimator (m/s²)".into()))?;
         let states = self.inner.states();
         if z.len() != states {
             return Err(Error::shape(format!(
@@ -279,15 +388,29 @@ impl PyController {
                 z.len()
             )));
         }
-        limits::finite_entries(&z).map_err(|e| e.at("z"))?;
         limits::finite(ground_acc).map_err(|e| e.at("ground_acc"))?;
         Ok(to_numpy1(py, self.inner.step(&z, ground_acc)))
     }
 
+    /// The state estimate x̂_{m|m} of the last step (2n values), None without an estimator.
+    #[getter]
+    fn estimate<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.estimated.as_ref().map(|e| to_numpy1(py, e.estimate()))
+    }
+
+    /// Force limits (N per actuator), or None.
+    #[getter]
+    fn force_limit(&self) -> Option<Vec<f64>> {
+        self.force_limit.clone()
+    }
+
     /// Back to the state before the first step: empties the delay line and forgets the
-    /// previous prediction and force.
+    /// previous prediction and force (and the estimate, x̂ = 0).
     fn reset(&mut self) {
         self.inner.reset();
+        if let Some(e) = self.estimated.as_mut() {
+            e.reset();
+        }
     }
 
     /// "olc" or "molc".
@@ -371,9 +494,7 @@ impl PyController {
         if self.model.dofs() != model.inner.dofs() || self.model.actuators() != model.inner.actuators() {
             return Err(Error::shape("model: not the size of the controller's model".into()));
         }
-        let ss = model.inner.state_space();
-        let (inner, dt) = (&self.inner, self.discrete.dt);
-        let (phi, gamma) = py.detach(|| -> Result<_> { Ok(inner.closed_loop(&discretize(&ss, dt)?)) })?;
+        let (phi, gamma) = self.loop_on(py, &model.inner, self.discrete.dt)?;
         let top = model.inner.dofs() - 1;
         let c = DMatrix::from_fn(1, phi.nrows(), |_, j| if j == top { 1.0 } else { 0.0 });
         Ok((to_numpy2(py, &phi), to_numpy2(py, &gamma), to_numpy2(py, &c), to_numpy2(py, &DMatrix::zeros(1, 1))))
@@ -464,18 +585,18 @@ pub(crate) fn frequency_response<'py>(
     if let Some(c) = &controller {
         c.check_fits(&model.inner, dt)?;
     }
-    let ss = model.inner.state_space();
-    let inner = controller.as_ref().map(|c| &c.inner);
-    let (magnitude, rho) = py.detach(|| -> Result<(Vec<f64>, f64)> {
-        let plant = discretize(&ss, dt)?;
-        let (phi, gamma) = match inner {
-            Some(c) => c.closed_loop(&plant),
-            None => (plant.a.clone(), plant.e.clone()),
-        };
-        let top = plant.a.nrows() / 2 - 1;
+    let (phi, gamma) = match &controller {
+        Some(c) => c.loop_on(py, &model.inner, dt)?,
+        None => {
+            let plant = discretize(&model.inner.state_space(), dt)?;
+            (plant.a, plant.e)
+        }
+    };
+    let top = model.inner.dofs() - 1;
+    let (magnitude, rho) = py.detach(|| {
         let rho = mpolc_core::linalg::spectral_radius(&phi);
-        Ok((mpolc_core::frequency::magnitude(&phi, &gamma, top, dt, &grid), rho))
-    })?;
+        (mpolc_core::frequency::magnitude(&phi, &gamma, top, dt, &grid), rho)
+    });
     Ok((to_numpy1(py, &grid), to_numpy1(py, &magnitude), rho))
 }
 

@@ -10,6 +10,7 @@ mod batch;
 mod control;
 mod convert;
 mod errors;
+mod estimator;
 mod model;
 mod sim;
 mod stochastic;
@@ -39,6 +40,7 @@ fn _mpolc(m: &Bound<'_, PyModule>) -> PyResult<()> {
 
     m.add_class::<model::PyModel>()?;
     m.add_class::<control::PyController>()?;
+    m.add_class::<estimator::PyEstimator>()?;
     m.add_class::<sim::PySimulationResult>()?;
     m.add_class::<study::PyStudy>()?;
     m.add_class::<study::PyStudyRecord>()?;

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use mpolc_core::controller::Controller;
+use mpolc_core::hardware::{Hardware, LoopController, TruePlant, run as hardware_run};
 use mpolc_core::linalg::spectral_radius;
 use mpolc_core::metrics::{Metrics, ResponseModel, actuator_force_factors};
 use mpolc_core::model::Model;
@@ -97,7 +97,8 @@ fn scales(plant: &Model, design: Option<&Model>) -> (f64, f64) {
 /// The uncontrolled run and, with a controller, the controlled run of one record on one
 /// true plant, as `mpolc_core::suite::run` does them. `actual_delay` is the true loop's
 /// delay when it differs from the controller's design delay (forces in flight that the
-/// predictor does not know of).
+/// predictor does not know of). A loop with sensors, force limits or actuator lags
+/// (`hardware` not ideal) runs through `mpolc_core::hardware::run`.
 #[allow(clippy::too_many_arguments)]
 fn runs(
     model: &Model,
@@ -105,14 +106,14 @@ fn runs(
     record: &str,
     ground: &[f64],
     dt: f64,
-    controller: Option<&Controller>,
+    controller: Option<(&LoopController, &Hardware)>,
     actual_delay: Option<usize>,
     keep_history: bool,
 ) -> Result<(RunResult, Option<RunResult>)> {
     let continuous = model.state_space();
     let plant = discretize(&continuous, dt)?;
-    if let Some(c) = controller {
-        check_fits(&plant, c)?;
+    if let Some((c, _)) = controller {
+        check_fits(&plant, c.controller())?;
     }
     let responses = ResponseModel::new(model, &continuous);
     let (stiffness_scale, damping_scale) = scales(model, design);
@@ -124,8 +125,18 @@ fn runs(
     let free_result = ctx.result(None, 0, spectral_radius(&plant.a), free, rms_free);
     let controlled = match controller {
         None => None,
-        Some(c) => {
+        Some((c, hardware)) if !hardware.is_ideal() => {
             let law = c.law();
+            let true_plant = TruePlant::new(model, hardware, dt)?;
+            let rho = spectral_radius(&c.closed_loop(&true_plant).0);
+            let options = RunOptions { bound, actual_delay: None, keep_history };
+            let built = hardware_run(&true_plant, hardware, &responses, ground, c, &options);
+            let mut result = ctx.result(Some(law), law.delay_steps, rho, built.run, rms_free);
+            result.saturation_percent = built.saturation_percent;
+            Some(result)
+        }
+        Some((c, _)) => {
+            let (c, law) = (c.controller(), c.law());
             let flight = actual_delay.filter(|&a| a != law.delay_steps);
             let rho = spectral_radius(&c.closed_loop_with_delay(&plant, flight).0);
             let options = RunOptions { bound, actual_delay: flight, keep_history };
@@ -163,6 +174,13 @@ fn runs(
 ///         `[plant] delay-offset`); default L. Needs a controller.
 ///     keep_history: keep the time histories (8·(2n + n_c + 2) bytes per step); else
 ///         those attributes are None.
+///     noise_seed: seed of the sensors' noise for a controller with an estimator
+///         (default the estimator's `seed`).
+///     measurement_noise: False runs the estimator's sensors without noise (a check of
+///         the filter itself).
+///     actuator_time_constant: first-order lag of each actuator's delivered force (s),
+///         which the controller does not know; None or 0: none. `u` and `force` are then
+///         the delivered input and force.
 ///
 /// Returns:
 ///     A `SimulationResult` (its `uncontrolled` holds the uncontrolled run).
@@ -173,7 +191,10 @@ fn runs(
 ///         MAX_STEPS (10⁸) control steps, a dt so large that the discrete plant overflows.
 ///     RecordError: the record file is unreadable or malformed.
 #[pyfunction]
-#[pyo3(signature = (model, ground_acc, dt_record = None, controller = None, dt = None, scale = 1.0, *, actual_delay_steps = None, keep_history = false))]
+#[pyo3(signature = (
+    model, ground_acc, dt_record = None, controller = None, dt = None, scale = 1.0, *, actual_delay_steps = None,
+    keep_history = false, noise_seed = None, measurement_noise = true, actuator_time_constant = None
+))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate<'py>(
     py: Python<'py>,
@@ -185,6 +206,9 @@ pub(crate) fn simulate<'py>(
     scale: f64,
     actual_delay_steps: Option<i64>,
     keep_history: bool,
+    noise_seed: Option<u64>,
+    measurement_noise: bool,
+    actuator_time_constant: Option<&Bound<'py, PyAny>>,
 ) -> Result<PySimulationResult> {
     let is_path = ground_acc.is_instance_of::<PyString>() || ground_acc.hasattr("__fspath__")?;
     let (name, acc, dt_record) = if is_path {
@@ -228,13 +252,37 @@ pub(crate) fn simulate<'py>(
         }
         (Some(a), Some(_)) => Some(limits::delay(a).map_err(|e| e.at("actual_delay_steps"))?),
     };
-    let (inner, design) = match controller.as_deref() {
-        Some(c) => (Some(&c.inner), Some(&c.model)),
-        None => (None, None),
+    let time_constant = actuator_time_constant.map(|t| vector(t, "actuator_time_constant")).transpose()?;
+    let loop_parts = match controller.as_deref() {
+        None => {
+            if time_constant.is_some() || noise_seed.is_some() {
+                return Err(Error::value("actuator_time_constant, noise_seed: need a controller".to_owned()));
+            }
+            None
+        }
+        Some(c) => {
+            let mut hardware = c.hardware(time_constant)?;
+            if let Some(s) = hardware.sensors.as_mut() {
+                s.seed = noise_seed.unwrap_or(s.seed);
+                if !measurement_noise {
+                    s.noise_rms.iter_mut().for_each(|v| *v = 0.0);
+                }
+            }
+            if !hardware.is_ideal() && actual_delay.is_some_and(|a| a != c.inner.law().delay_steps) {
+                return Err(Error::value(
+                    "actual_delay_steps: not supported with an estimator, force limits or actuator lags".to_owned(),
+                ));
+            }
+            Some((c.loop_controller(), hardware, c.model.clone()))
+        }
     };
     let (free, controlled) = py.detach(|| {
         let ground = core_resample(&acc, dt_record, dt, scale).map_err(|e| e.at("dt"))?;
-        runs(model, design, &name, &ground, dt, inner, actual_delay, keep_history)
+        let (controller, design) = match &loop_parts {
+            Some((c, h, m)) => (Some((c, h)), Some(m)),
+            None => (None, None),
+        };
+        runs(model, design, &name, &ground, dt, controller, actual_delay, keep_history)
     })?;
     let factors = actuator_force_factors(model);
     let free = PySimulationResult::new(py, free, dt, &factors, None)?;
@@ -414,6 +462,13 @@ impl PySimulationResult {
     #[getter]
     fn peak_top_displacement_m(&self) -> Option<f64> {
         self.run.peak_top_displacement_m
+    }
+
+    /// Per actuator, % of the steps whose applied force was at its limit (a controller
+    /// with `force_limit`), else None.
+    #[getter]
+    fn saturation_percent<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        opt_numpy1(py, self.run.saturation_percent.as_ref())
     }
 
     /// RMS force of each actuator (N), or None.

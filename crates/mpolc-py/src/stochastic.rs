@@ -127,6 +127,7 @@ pub(crate) fn stationary_rms<'py>(
 ) -> Result<Bound<'py, PyAny>> {
     if let Some(c) = &controller {
         c.check_fits(&model.inner, dt)?;
+        c.require_full_state("stationary_rms")?;
     }
     let structure = &model.inner;
     let kt = excitation.inner;

@@ -1,0 +1,146 @@
+//! The Kalman estimator `mpolc.Estimator` and the loop's hardware settings.
+
+use mpolc_core::actuator::Actuators;
+use mpolc_core::discretize::discretize;
+use mpolc_core::estimator::{Estimator, EstimatorError};
+use mpolc_core::hardware::SensorSet;
+use mpolc_core::model::Model;
+use mpolc_core::sensors::Output;
+use numpy::PyArray2;
+use pyo3::prelude::*;
+
+use crate::convert::{to_numpy2, vector};
+use crate::errors::{Error, Result};
+use crate::model::{PyModel, Triple};
+
+/// A core setting name (`noise-rms[2]`) as the Python argument is spelled (`noise_rms[2]`).
+pub(crate) fn argument(key: &str) -> String {
+    key.replace('-', "_")
+}
+
+/// Validated actuator settings from Python arguments (N and s per actuator).
+pub(crate) fn actuators(
+    nc: usize,
+    force_limit: Option<Vec<f64>>,
+    time_constant: Option<Vec<f64>>,
+) -> Result<Actuators> {
+    Actuators::new(nc, force_limit, time_constant, false).map_err(|e| Error::with_context(&argument(&e.key()), e))
+}
+
+/// A steady-state Kalman filter in current-estimator form for `model` sampled with `dt`,
+/// measured by `outputs` with Gaussian white noise: the estimate x̂_{k|k} that a
+/// `Controller(..., estimator=...)` feeds its law instead of the measured state. The ground
+/// acceleration, modelled as white noise of RMS `ground_noise_rms`, drives both the
+/// structure and the sensors; the filter accounts for that correlation (cross term
+/// S = E σ² Fᵀ) and is designed with the crate's own Riccati solver. Releases the GIL.
+///
+/// Args:
+///     model: the structure (`Model`).
+///     dt: control step Δt (s).
+///     outputs: the sensors, e.g. ["absolute-acceleration:1", ..., "ground-acceleration"];
+///         also "displacement:i", "velocity:i", "drift:i" (floors 1..n).
+///     noise_rms: RMS of each sensor's noise, in its output's SI unit (m, m/s, m/s²); > 0.
+///     ground_noise_rms: σ, the RMS of the ground acceleration as white noise (m/s²).
+///     seed: seed of the measurement noise `simulate` draws (reproducible runs).
+///
+/// Raises:
+///     MpolcError: an unknown output, a floor out of range, noise not positive, a mode the
+///         sensors do not observe (named in the message), a bad dt.
+///     ShapeError: noise_rms of another length than outputs, or no output.
+#[pyclass(module = "mpolc", name = "Estimator")]
+pub(crate) struct PyEstimator {
+    pub(crate) inner: Estimator,
+    pub(crate) model: Model,
+    pub(crate) sensors: SensorSet,
+}
+
+#[pymethods]
+impl PyEstimator {
+    #[new]
+    #[pyo3(signature = (model, dt, outputs, noise_rms, ground_noise_rms, *, seed = 1))]
+    fn new(
+        py: Python<'_>,
+        model: PyRef<'_, PyModel>,
+        dt: f64,
+        outputs: Vec<String>,
+        noise_rms: &Bound<'_, PyAny>,
+        ground_noise_rms: f64,
+        seed: u64,
+    ) -> Result<Self> {
+        let model = model.inner.clone();
+        let outputs = outputs
+            .iter()
+            .enumerate()
+            .map(|(i, name)| {
+                Output::parse(name, model.dofs()).map_err(|e| Error::with_context(&format!("outputs[{i}]"), e))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let sensors = SensorSet { outputs, noise_rms: vector(noise_rms, "noise_rms")?, seed, ground_noise_rms };
+        let inner = py.detach(|| -> Result<Estimator> {
+            let continuous = model.state_space();
+            let discrete = discretize(&continuous, dt)?;
+            sensors
+                .estimator(&continuous, &discrete, model.dofs())
+                .map_err(|e: EstimatorError| Error::with_context(&argument(&e.key()), e))
+        })?;
+        Ok(Self { inner, model, sensors })
+    }
+
+    /// M = P Cᵀ Σ⁻¹ (2n × p): x̂_{k|k} = x̂_{k|k−1} + M (y_k − D u_k − C x̂_{k|k−1}).
+    #[getter]
+    fn gain<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        to_numpy2(py, &self.inner.gain)
+    }
+
+    /// P (2n × 2n): the steady-state a priori error covariance (m², m²/s, m²/s²).
+    #[getter]
+    fn covariance<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        to_numpy2(py, &self.inner.covariance)
+    }
+
+    /// P − M Σ Mᵀ: the covariance of the error of x̂_{k|k}.
+    #[getter]
+    fn filtered_covariance<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        to_numpy2(py, &self.inner.filtered_covariance())
+    }
+
+    /// Σ = C P Cᵀ + F σ² Fᵀ + diag(noise_rms²) (p × p), the innovation covariance.
+    #[getter]
+    fn innovation_covariance<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        to_numpy2(py, &self.inner.innovation_covariance)
+    }
+
+    /// (C, D, F) of y = C z + D u + F d (p × 2n, p × n_c, p × 1) on the discrete step.
+    fn output_matrices<'py>(&self, py: Python<'py>) -> Triple<'py> {
+        let m = &self.inner.matrices;
+        (to_numpy2(py, &m.c), to_numpy2(py, &m.d), to_numpy2(py, &m.f))
+    }
+
+    /// The sensors, as named.
+    #[getter]
+    fn outputs(&self) -> Vec<String> {
+        self.inner.outputs.iter().map(ToString::to_string).collect()
+    }
+
+    /// RMS of each sensor's noise.
+    #[getter]
+    fn noise_rms(&self) -> Vec<f64> {
+        self.inner.noise_rms.clone()
+    }
+
+    /// σ of the ground acceleration (m/s²).
+    #[getter]
+    fn ground_noise_rms(&self) -> f64 {
+        self.inner.ground_noise_rms
+    }
+
+    /// Control step Δt (s).
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.plant.dt
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Estimator(outputs={:?}, dt={})", self.outputs(), self.inner.plant.dt)
+    }
+}
