@@ -4,6 +4,8 @@ actuator lags, and the errors of bad sensor and actuator settings."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from scipy.linalg import solve_discrete_are
@@ -121,7 +123,7 @@ def test_the_loop_with_an_estimator_is_bigger_and_stable(model, estimator) -> No
     ],
 )
 def test_bad_sensors_are_refused(model, outputs, noise, ground, message) -> None:
-    with pytest.raises(mpolc.MpolcError, match=message.replace("(", r"\(").replace(")", r"\)")):
+    with pytest.raises(mpolc.MpolcError, match=re.escape(message)):
         mpolc.Estimator(model, DT, outputs, noise, ground)
 
 

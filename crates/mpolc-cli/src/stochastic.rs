@@ -166,6 +166,7 @@ pub fn rms(study: &Study, format: RmsFormat, with_criteria: bool, stdout: &mut i
             "excitation: `mpolc rms` needs an [excitation.kanai-tajimi] table (omega-g, zeta-g, rms or s0)".into()
         ));
     };
+    study.require_paper_loop("mpolc rms")?;
     let start = Instant::now();
     let report = analyse(study, &excitation)?;
     let seconds = start.elapsed().as_secs_f64();

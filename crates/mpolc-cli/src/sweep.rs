@@ -42,6 +42,7 @@ fn csv(report: &SweepReport) -> String {
 /// Runs the sweep, prints it in `format`, and with `out` also writes it to a new file
 /// (through a temporary file renamed into place).
 pub fn sweep(study: &Study, format: SweepFormat, out: Option<(&Path, bool)>, stdout: &mut impl Write) -> Result<()> {
+    study.require_paper_loop("mpolc sweep")?;
     let sweep = study.sweep.as_ref().ok_or(SweepError::NoSweep)?;
     let total = planned_runs(study, sweep);
     let bar = ProgressBar::new(total);

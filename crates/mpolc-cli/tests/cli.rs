@@ -80,7 +80,7 @@ fn run_csv_has_one_row_per_run() {
     let lines: Vec<&str> = text.lines().collect();
     assert!(lines[0].starts_with("record,algorithm,delay_steps,actual_delay_steps,stiffness_scale,damping_scale,"));
     assert_eq!(lines.len(), 1 + 1 + 2 * (1 + 3 * 2));
-    assert!(lines.iter().all(|l| l.split(',').count() == 16), "{text}");
+    assert!(lines.iter().all(|l| l.split(',').count() == 17), "{text}");
 }
 
 #[test]
@@ -349,4 +349,8 @@ fn the_loop_as_built_is_described_and_reports_saturation() {
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(v["loop"].as_str().unwrap().contains("force limit 10800 N"));
+    // The commands that analyse the paper's loop refuse the section rather than ignore it.
+    let o = mpolc(&["sweep", "configs/kobe-sensors.toml"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("kobe-sensors.toml: sensors: `mpolc sweep` runs the paper's loop"), "{}", stderr(&o));
 }

@@ -945,6 +945,28 @@ impl Study {
     }
 }
 
+impl Study {
+    /// For the commands that analyse the paper's loop only (`sweep`, `rms`): refuses a study
+    /// with `[sensors]` or `[actuators]`, naming the section, rather than ignoring it.
+    ///
+    /// # Errors
+    /// [`ConfigError::Invalid`] when the study's loop is not the paper's.
+    pub fn require_paper_loop(&self, command: &str) -> Result<(), ConfigError> {
+        if self.hardware.is_ideal() {
+            return Ok(());
+        }
+        let key = if self.hardware.sensors.is_some() { "sensors" } else { "actuators" };
+        Err(ConfigError::Invalid {
+            path: self.source.clone(),
+            key: key.into(),
+            message: format!(
+                "`{command}` runs the paper's loop (full state, ideal actuators); [sensors], [estimator] and \
+                 [actuators] are used by `mpolc run`, `frf` and `stability`"
+            ),
+        })
+    }
+}
+
 /// The loop's sensors and actuators from `[sensors]`, `[estimator]` and `[actuators]`,
 /// validated (the filter is designed once here so that a sensor set that cannot estimate
 /// the structure is refused with its key).

@@ -60,7 +60,7 @@ pub enum EstimatorError {
         /// The value given.
         value: f64,
     },
-    /// A mode of the plant the sensors do not see.
+    /// A mode of the plant the sensors do not see (the lowest in frequency, if several).
     #[error(
         "the sensors do not observe the mode at {frequency_hz:.4} Hz (damping {:.3} %); \
          the filter would run it open loop: add a sensor that sees it",
@@ -153,14 +153,16 @@ impl Estimator {
         }
         let (a, e, c, f) = (&plant.a, &plant.e, &matrices.c, &matrices.f);
         let eigenvalues = try_eigenvalues(a)?;
-        if let Some(&lambda) =
-            unreachable_among(&a.transpose(), &c.transpose(), &eigenvalues, OBSERVABILITY_TOL)?.first()
-        {
-            let s = lambda.ln() / plant.dt;
-            return Err(EstimatorError::Unobservable {
-                frequency_hz: s.norm() / std::f64::consts::TAU,
-                damping_ratio: -s.re / s.norm(),
-            });
+        // The lowest-frequency mode the sensors miss, if any, is named.
+        let unobserved = unreachable_among(&a.transpose(), &c.transpose(), &eigenvalues, OBSERVABILITY_TOL)?
+            .into_iter()
+            .map(|lambda| {
+                let s = lambda.ln() / plant.dt;
+                (s.norm() / std::f64::consts::TAU, -s.re / s.norm())
+            })
+            .min_by(|x, y| x.0.total_cmp(&y.0));
+        if let Some((frequency_hz, damping_ratio)) = unobserved {
+            return Err(EstimatorError::Unobservable { frequency_hz, damping_ratio });
         }
 
         let variance = ground_noise_rms * ground_noise_rms;

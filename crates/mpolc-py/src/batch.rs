@@ -305,6 +305,7 @@ pub(crate) fn sweep_config<'py>(
         (s, e) => Some(s.unwrap_or(0)..e.unwrap_or(usize::MAX)),
     };
     let study = load_part(py, &path, range, keep_going)?;
+    study.require_paper_loop("sweep_config")?;
     let context = study.source.display().to_string();
     let never = AtomicBool::new(false);
     let report = py.detach(|| run_sweep(&study, &|_| {}, &never)).map_err(|e| Error::with_context(&context, e))?;
