@@ -479,7 +479,9 @@ impl PyController {
     /// with d the ground acceleration (m/s²) and y the top-floor displacement (m): the
     /// matrices `mpolc frf` and `mpolc stability` evaluate, so other tools can be checked
     /// on the very same system (e.g. `control.ss(Phi, Gamma, C, D, dt)`). The state starts
-    /// with z = [displacements; velocities]. Releases the GIL.
+    /// with z = [displacements; velocities]; with an estimator the filter's state x̂_{k|k−1}
+    /// follows, then the law's (force limits are left out: the unsaturated loop). Releases
+    /// the GIL.
     ///
     /// Args:
     ///     model: the true structure; the controller's own model for the nominal loop.
