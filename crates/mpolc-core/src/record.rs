@@ -236,6 +236,13 @@ pub fn resample(acc: &[f64], dt_record: f64, dt: f64, scale: f64) -> Result<Vec<
     }
     let steps = crate::limits::resampled_steps(acc.len(), dt_record, dt)?;
     let ratio = dt / dt_record;
+    // A control step that is a whole number of sample intervals (the record's own step, as
+    // usual) lands on samples: take them, as the interpolation below would, without its
+    // rounding per step (a tenth of the cost of a simulated step otherwise).
+    if ratio.fract() == 0.0 && ratio <= (1u64 << 52) as f64 {
+        let stride = ratio as usize;
+        return Ok(acc.iter().step_by(stride).take(steps).map(|a| scale * a).collect());
+    }
     Ok((0..steps)
         .map(|k| {
             let mut x = (k as f64 * ratio).min((acc.len() - 1) as f64);

@@ -98,6 +98,18 @@ fn resampling_interpolates_linearly_up_to_the_last_sample() {
     assert_eq!(resample(&acc, 0.01, 0.02, 1.0).unwrap(), vec![0.0, -1.0]);
     // A step absurdly short for the record is refused, not allocated.
     assert!(resample(&acc, 0.01, 1e-300, 1.0).is_err());
+    // A whole-number ratio takes samples (fast path); a ratio a rounding away from one
+    // interpolates onto the same samples.
+    let long: Vec<f64> = (0..1001).map(|k| (k as f64 * 0.37).sin()).collect();
+    for (dt, stride) in [(0.01, 1), (0.02, 2), (0.05, 5)] {
+        let r = resample(&long, 0.01, dt, -1.5).unwrap();
+        let expected: Vec<f64> = long.iter().step_by(stride).map(|a| -1.5 * a).collect();
+        assert_eq!(r, expected, "dt = {dt}");
+    }
+    let near = resample(&long, 0.01, 0.03, 1.0).unwrap(); // 0.03 / 0.01 = 2.9999999999999996
+    let taken: Vec<f64> = long.iter().step_by(3).copied().collect();
+    assert_eq!(near.len(), taken.len());
+    assert!(near.iter().zip(&taken).all(|(x, y)| (x - y).abs() < 1e-12));
 }
 
 #[test]
