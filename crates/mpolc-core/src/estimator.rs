@@ -315,7 +315,8 @@ impl EstimatedController {
         self.innovation.gemv(-1.0, &est.matrices.c, &self.prior, 1.0);
         self.estimate.copy_from(&self.prior);
         self.estimate.gemv(1.0, &est.gain, &self.innovation, 1.0);
-        let w_hat = est.ground_gain.row(0).dot(&self.innovation.transpose());
+        // ŵ_k = W e_k (W is one row).
+        let w_hat: f64 = est.ground_gain.iter().zip(self.innovation.iter()).map(|(w, e)| w * e).sum();
         let ground = est.ground_channel.map_or(w_hat, |g| self.corrected[g]);
         self.applied.copy_from_slice(self.controller.step(self.estimate.as_slice(), ground));
         // x̂_{k+1|k} = A x̂_{k|k} + B u_k + E ŵ_k.
