@@ -113,9 +113,11 @@ enum Coordinates {
     Implementation,
 }
 
-/// A controller as a discrete LTI system with state x_c. At step k it takes the measured
-/// state z_k (2n, m and m/s) and ground acceleration d_k (m/s²) and returns the control input
-/// applied during step k:
+/// A controller as a discrete LTI system with state x_c. At step k it takes the plant's
+/// state z_k (2n, m and m/s, for a law of the paper; the state of the plant as built, lags
+/// included, for [`crate::estimator::EstimatedController::realization`] and
+/// [`crate::hardware::LoopController::realization`]) and the ground acceleration d_k (m/s²),
+/// and returns the control input applied during step k:
 ///
 /// u_k = c x_c + d_z z_k + d_d d_k,   x_c ← a x_c + b_z z_k + b_d d_k.
 #[derive(Debug, Clone, PartialEq)]
