@@ -1,6 +1,6 @@
 //! The checks behind the fuzz targets, shared by the libFuzzer binaries in
 //! `fuzz_targets/` and by the stable-toolchain replays: `tests/replay.rs` here, and
-//! `crates/mpolc-core/tests/fuzz_replay.rs`, which includes this file so that the root
+//! `crates/mpolc-core/tests/all/fuzz_replay.rs`, which includes this file so that the root
 //! workspace's `cargo test` replays the seeds without building this separate workspace.
 //!
 //! Each function must return normally for every input: a panic (including a failed

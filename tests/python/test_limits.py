@@ -1,6 +1,6 @@
 """One validation, in one place (issue 9, part 4): Python and study files (so the CLI)
 refuse the same values with the same message, from `mpolc_core::limits`. The Rust side of
-each pair is asserted in crates/mpolc-core/tests/config.rs (`limits_are_the_shared_ones`)."""
+each pair is asserted in crates/mpolc-core/tests/all/config.rs (`limits_are_the_shared_ones`)."""
 
 from __future__ import annotations
 

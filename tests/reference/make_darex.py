@@ -11,7 +11,7 @@ Purpose
     knownfailure)) and `max_tol` (the absolute tolerance per case).  This script
     imports that class from the installed SciPy (no copy of the data lives
     here), keeps the 16 cases whose a, b, q, r are all real, and writes
-    tests/reference/darex_vectors.json for crates/mpolc-core/tests/darex.rs.
+    tests/reference/darex_vectors.json for crates/mpolc-core/tests/all/darex.rs.
 
     For every case it stores SciPy's solution X and both residual measures:
       * `scipy_max_abs_residual`: max |res_ij| of

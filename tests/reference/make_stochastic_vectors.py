@@ -3,7 +3,7 @@
 
 Purpose
     Writes tests/reference/stochastic_vectors.json, read by
-    crates/mpolc-core/tests/lyapunov.rs and crates/mpolc-core/tests/stationary.rs:
+    crates/mpolc-core/tests/all/lyapunov.rs and crates/mpolc-core/tests/all/stationary.rs:
       * "discrete_lyapunov": X = A X A' + Q by scipy.linalg.solve_discrete_lyapunov on
         random stable A (n = 2 ... 200, and one loop with spectral radius 0.9999);
       * "continuous_covariance": the stationary covariance P of the Table 1 structure

@@ -2,7 +2,7 @@
 //! (`tests/reference/scipy_vectors.json`, made by `tests/reference/make_vectors.py`) and
 //! error measures computed here, independently of the library.
 
-// Each test binary uses a different subset.
+// Each test module uses a different subset.
 #![allow(dead_code)]
 
 use mpolc_core::linalg::from_rows;

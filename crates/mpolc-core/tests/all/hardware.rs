@@ -4,8 +4,6 @@
 //! `tests/reference/make_kalman_vectors.py`) and the predicted error covariance against a
 //! long noisy run. The actuators: force limits and lags.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 
 use mpolc_core::config::Study;
@@ -21,6 +19,8 @@ use mpolc_core::sensors::{Noise, Output, output_matrices};
 use mpolc_core::suite::{Design, run};
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
+
+use crate::common;
 
 fn config_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/elcentro.toml")

@@ -2,7 +2,7 @@
 //! seeds, corpus and artifacts by the workspace's own `cargo test`, so that
 //! `scripts/test.sh` need not build the separate fuzz workspace (issue 13, part 5).
 
-#[path = "../../../fuzz/src/lib.rs"]
+#[path = "../../../../fuzz/src/lib.rs"]
 mod mpolc_fuzz;
 
 use std::path::{Path, PathBuf};

@@ -10,8 +10,7 @@ use mpolc_core::model::Model;
 use mpolc_core::riccati::{DareError, DareSolution, dare};
 use nalgebra::{DMatrix, SymmetricEigen};
 
-mod common;
-use common::*;
+use crate::common::*;
 
 fn min_eigenvalue(p: &DMatrix<f64>) -> f64 {
     SymmetricEigen::new((p + p.transpose()) * 0.5).eigenvalues.min()

@@ -9,8 +9,7 @@ use mpolc_core::model::{Model, StateSpace};
 use nalgebra::DMatrix;
 use serde_json::Value;
 
-mod common;
-use common::*;
+use crate::common::*;
 
 /// The cases of one kind (`expm`, `cont2discrete`, `dare`).
 fn cases<'a>(doc: &'a Value, kind: &str) -> &'a [Value] {

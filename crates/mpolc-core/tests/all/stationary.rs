@@ -18,8 +18,7 @@ use mpolc_core::suite::{Design, laws_with_delays};
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 use serde_json::Value;
 
-mod common;
-use common::{mat, rel};
+use crate::common::{mat, rel};
 
 const VECTORS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/reference/stochastic_vectors.json");
 

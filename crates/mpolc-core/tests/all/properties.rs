@@ -38,8 +38,7 @@ use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, RngSeed};
 
-mod common;
-use common::*;
+use crate::common::*;
 
 /// The (z, u) closed-loop spectral radius above which the recursion cross-check is skipped.
 const RECURSION_MAX_RHO: f64 = 0.995;

@@ -16,8 +16,7 @@ use mpolc_core::riccati::{DareError, DareSolution, dare};
 use nalgebra::DMatrix;
 use serde_json::Value;
 
-mod common;
-use common::*;
+use crate::common::*;
 
 const DAREX: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/reference/darex_vectors.json");
 

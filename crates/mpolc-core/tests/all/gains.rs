@@ -11,8 +11,7 @@ use mpolc_core::model::Model;
 use nalgebra::DMatrix;
 use serde_json::Value;
 
-mod common;
-use common::*;
+use crate::common::*;
 
 fn dare_case(name: &str) -> Value {
     let text = std::fs::read_to_string(VECTORS).unwrap_or_else(|e| panic!("{VECTORS}: {e}"));

@@ -10,8 +10,7 @@ use mpolc_core::lyapunov::{LyapunovError, continuous, discrete, sampled_noise};
 use nalgebra::DMatrix;
 use serde_json::Value;
 
-mod common;
-use common::mat;
+use crate::common::mat;
 
 const VECTORS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/reference/stochastic_vectors.json");
 

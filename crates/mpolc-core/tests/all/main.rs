@@ -1,0 +1,30 @@
+//! mpolc-core's integration tests, as modules of one test binary: one link in place of one
+//! per file (release links with LTO dominated `scripts/test.sh`, issue 13). Filter by
+//! module, e.g. `cargo test -p mpolc-core --test all riccati::`.
+//! `no_alloc.rs` stays a binary of its own: its counting `#[global_allocator]` would
+//! otherwise be installed for every test here.
+
+mod common;
+
+mod building;
+mod config;
+mod criteria;
+mod darex;
+mod drift;
+mod excitation;
+mod frequency;
+mod fuzz_replay;
+mod gains;
+mod hardware;
+mod hessenberg;
+mod law_stability;
+mod lyapunov;
+mod metrics;
+mod paper;
+mod predictor;
+mod properties;
+mod record;
+mod reference;
+mod riccati;
+mod running_sum;
+mod stationary;
