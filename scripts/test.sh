@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Every test of the project, on a fresh machine: the Rust workspace (cargo test, which also
 # replays the fuzz seeds), then the Python wheel built once by maturin into the workspace's
-# target directory (so it reuses the release build of mpolc-core the tests just made),
+# target directory (so it reuses the `ci`-profile build of mpolc-core the tests just made),
 # installed into a private virtual environment, then its pytest suite.
 # Usage: bash scripts/test.sh
 set -euo pipefail
@@ -21,17 +21,20 @@ python3 -m venv "$venv"
 "$venv/bin/python" -m pip install --quiet --upgrade pip
 "$venv/bin/python" -m pip install --quiet "maturin>=1.9.4,<2"
 
-# One release profile for everything: the tests, the CLI that pytest runs and the wheel.
-cargo test --release --all-targets
+# One profile for everything: the tests, the CLI that pytest runs and the wheel. `ci`
+# (Cargo.toml) is release without its link-time optimisation, which made most of the run.
+# --all-targets also builds the criterion benches and runs each once, so they cannot rot.
+profile=ci
+cargo test --profile "$profile" --all-targets
 # pytest compares against this very CLI binary (built above), rather than letting
 # `cargo run -p mpolc-cli` rebuild it with another feature set.
-MPOLC_CLI="$(pwd)/target/release/mpolc"
+MPOLC_CLI="$(cd "${CARGO_TARGET_DIR:-target}" && pwd)/$profile/mpolc"
 export MPOLC_CLI
 
 # The Python wheel, tested as installed (not an editable install).
 wheels="$venv/wheels"
 rm -rf "$wheels"
-"$venv/bin/maturin" build --release --quiet --out "$wheels"
+"$venv/bin/maturin" build --profile "$profile" --quiet --out "$wheels"
 wheel=$(ls "$wheels"/mpolc-*.whl)
 "$venv/bin/python" -m pip install --quiet "${wheel}[test]"
 # The same version number as an earlier build: make sure this build is the one installed.
