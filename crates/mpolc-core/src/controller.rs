@@ -11,6 +11,7 @@ use thiserror::Error;
 
 use crate::discretize::Discrete;
 use crate::gains::{MolcGains, OlcGains};
+use crate::linalg::{gemv, gemv_pair};
 use crate::model::StateSpace;
 use crate::predictor::{self, Feedback, PredictionMatrices, Predictor, PredictorError};
 
@@ -225,6 +226,16 @@ where
     OMatrix::from_iterator_generic(rows, cols, m.iter().copied())
 }
 
+/// Column `slot` of the delay line as a contiguous view (what [`gemv`] reads).
+fn slot<C: Dim>(pending: &OMatrix<f64, C, Dyn>, slot: usize) -> MatrixView<'_, f64, C, U1>
+where
+    DefaultAllocator: Allocator<C, Dyn>,
+{
+    let c = pending.shape_generic().0;
+    let nc = c.value();
+    MatrixView::from_slice_generic(&pending.as_slice()[slot * nc..(slot + 1) * nc], c, U1)
+}
+
 #[derive(Clone)]
 struct Running<S: Dim, C: Dim>
 where
@@ -307,6 +318,7 @@ where
     /// The same sum over the forces computed since the last refresh, built by additions only
     /// (see [`Controller::step`]); `fresh_count` forces so far.
     fresh: OVector<f64, S>,
+    fresh_scratch: OVector<f64, S>,
     fresh_count: usize,
     /// The force computed last (u_{k−1} in Eq. 31/43).
     u_last: OVector<f64, C>,
@@ -401,6 +413,7 @@ where
             running: zeros_s(),
             running_scratch: zeros_s(),
             fresh: zeros_s(),
+            fresh_scratch: zeros_s(),
             fresh_count: 0,
             u_last: zeros_c(),
             u_new: zeros_c(),
@@ -656,36 +669,15 @@ where
     /// # Panics
     /// If `z.len()` is not 2n.
     pub fn step(&mut self, z: &[f64], ground_acc: f64) -> &[f64] {
-        self.advance(z, ground_acc);
-        self.refresh();
-        self.u_out.as_slice()
-    }
-
-    /// Keeps the running sum true to the direct sum. Its recurrence subtracts at every step
-    /// the term it added L steps earlier; for modes of A on the unit circle (no damping, a
-    /// rigid-body mode) the rounding of those subtractions never decays, and r would drift
-    /// away from the sum it stands for. So a second sum over the forces computed since the
-    /// last refresh is built by additions only (f ← A f + X u_new) and, once it holds L
-    /// forces, it is the whole window and replaces r: no rounding outlives L steps. One
-    /// more product per step, flat in L.
-    fn refresh(&mut self) {
-        let Some(run) = &self.prediction.running else { return };
-        self.running_scratch.copy_from(&self.fresh);
-        self.fresh.gemv(1.0, &run.a, &self.running_scratch, 0.0);
-        self.fresh.gemv(1.0, &run.input, &self.u_last, 1.0);
-        self.fresh_count += 1;
-        if self.fresh_count == self.law.delay_steps {
-            std::mem::swap(&mut self.running, &mut self.fresh);
-            self.fresh.fill(0.0);
-            self.fresh_count = 0;
-        }
+        self.compute(z, ground_acc);
+        self.commit(true)
     }
 
     /// [`Controller::step`] without the refresh: a linear time-invariant map of the state
     /// (without input limits), which [`Controller::realize`] samples.
     fn advance(&mut self, z: &[f64], ground_acc: f64) -> &[f64] {
         self.compute(z, ground_acc);
-        self.commit()
+        self.commit(false)
     }
 
     /// The force the law computes from z_k and d_k now (u_{k+L}, clipped), into `u_new`, with
@@ -694,27 +686,27 @@ where
         assert_eq!(z.len(), self.zhat.len(), "state length");
         let p = &self.prediction;
         let z = MatrixView::<f64, S, U1>::from_slice_generic(z, self.zhat.shape_generic().0, U1);
-        self.zhat.gemv(1.0, &p.pz, &z, 0.0);
+        gemv(&mut self.zhat, 1.0, &p.pz, &z, 0.0);
         self.zhat.axpy(ground_acc, &p.pd, 1.0);
         if let Some(run) = &p.running {
-            self.zhat.gemv(1.0, &run.readout, &self.running, 1.0);
+            gemv(&mut self.zhat, 1.0, &run.readout, &self.running, 1.0);
         }
         if let Some(w) = &p.w_oldest {
-            self.zhat.gemv(1.0, w, &self.pending.column(self.head), 1.0);
+            gemv(&mut self.zhat, 1.0, w, &slot(&self.pending, self.head), 1.0);
         }
         if let Some(w) = &p.w_newest {
             // The newest pending force u_{k−1} is the last one computed.
-            self.zhat.gemv(1.0, w, &self.u_last, 1.0);
+            gemv(&mut self.zhat, 1.0, w, &self.u_last, 1.0);
         }
         if let Some(ph) = &p.ph {
-            self.zhat.gemv(1.0, ph, &self.zhat_prev, 1.0);
+            gemv(&mut self.zhat, 1.0, ph, &self.zhat_prev, 1.0);
         }
         match &self.feedback {
-            OwnedGains::Olc { kss } => self.u_new.gemv(-1.0, kss, &self.zhat, 0.0),
+            OwnedGains::Olc { kss } => gemv(&mut self.u_new, -1.0, kss, &self.zhat, 0.0),
             OwnedGains::Molc { g1, g2 } => {
                 self.u_new.copy_from(&self.u_last);
-                self.u_new.gemv(-1.0, g1, &self.zhat_prev, 1.0);
-                self.u_new.gemv(-1.0, g2, &self.zhat, 1.0);
+                gemv(&mut self.u_new, -1.0, g1, &self.zhat_prev, 1.0);
+                gemv(&mut self.u_new, -1.0, g2, &self.zhat, 1.0);
             }
         }
         if let Some(limits) = &self.limits {
@@ -726,16 +718,37 @@ where
     }
 
     /// Moves the controller on by one step with the force of [`Controller::compute`] and
-    /// returns u_k, the force applied now.
-    fn commit(&mut self) -> &[f64] {
+    /// returns u_k, the force applied now; with `refresh` (every real step) it also keeps the
+    /// running sum true to the direct sum.
+    ///
+    /// The refresh: the running sum's recurrence subtracts at every step the term it added L
+    /// steps earlier; for modes of A on the unit circle (no damping, a rigid-body mode) the
+    /// rounding of those subtractions never decays, and r would drift away from the sum it
+    /// stands for. So a second sum over the forces computed since the last refresh is built
+    /// by additions only (f ← A f + X u_new) and, once it holds L forces, it is the whole
+    /// window and replaces r: no rounding outlives L steps. Its product with A is made in the
+    /// same pass over A as r's ([`gemv_pair`]), so it costs little more than reading f.
+    fn commit(&mut self, refresh: bool) -> &[f64] {
         let p = &self.prediction;
         let delay = self.law.delay_steps;
         if let Some(run) = &p.running {
             // r ← A (r − A^{L−1} X u_oldest) + X u_new.
             self.running_scratch.copy_from(&self.running);
-            self.running_scratch.gemv(-1.0, &run.oldest, &self.pending.column(self.head), 1.0);
-            self.running.gemv(1.0, &run.a, &self.running_scratch, 0.0);
-            self.running.gemv(1.0, &run.input, &self.u_new, 1.0);
+            gemv(&mut self.running_scratch, -1.0, &run.oldest, &slot(&self.pending, self.head), 1.0);
+            if refresh {
+                self.fresh_scratch.copy_from(&self.fresh);
+                gemv_pair([&mut self.running, &mut self.fresh], &run.a, [&self.running_scratch, &self.fresh_scratch]);
+                gemv(&mut self.fresh, 1.0, &run.input, &self.u_new, 1.0);
+                self.fresh_count += 1;
+            } else {
+                gemv(&mut self.running, 1.0, &run.a, &self.running_scratch, 0.0);
+            }
+            gemv(&mut self.running, 1.0, &run.input, &self.u_new, 1.0);
+            if refresh && self.fresh_count == delay {
+                std::mem::swap(&mut self.running, &mut self.fresh);
+                self.fresh.fill(0.0);
+                self.fresh_count = 0;
+            }
         }
         if delay == 0 {
             self.u_out.copy_from(&self.u_new);

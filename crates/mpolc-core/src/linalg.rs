@@ -7,9 +7,10 @@
 //! `singular_values` iterate without limit and are not used.
 
 use faer::linalg::matmul::matmul;
+use faer::traits::pulp::{Arch, Simd, WithSimd};
 use faer::linalg::solvers::Solve;
 use faer::{Accum, Par, Side};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Dim, IsContiguous, Matrix, Storage, StorageMut, U1};
 use num_complex::Complex64;
 use thiserror::Error;
 
@@ -264,6 +265,154 @@ pub fn unreachable_among(
         }
     }
     Ok(found)
+}
+
+/// y ← α·a·x + β·y, the matrix-vector product of the real-time loops (no allocation).
+///
+/// The arithmetic is nalgebra's `gemv` exactly: column by column, y_i ← (α a_ij) x_j + y_i,
+/// with β y_i added to the first column's term (β = 0: y not read). So the result is bit for
+/// bit the same whichever path runs, and the choice is by speed only. Fixed (stack) sizes
+/// keep nalgebra's loop, which the compiler unrolls; any dynamic dimension takes
+/// [`gemv_columns`], because nalgebra's dynamic loop loads and stores all of y once per
+/// column, and that was most of the time of a 100-state step.
+#[inline]
+pub(crate) fn gemv<R: Dim, K: Dim, SY, SA, SX>(
+    y: &mut Matrix<f64, R, U1, SY>,
+    alpha: f64,
+    a: &Matrix<f64, R, K, SA>,
+    x: &Matrix<f64, K, U1, SX>,
+    beta: f64,
+) where
+    SY: StorageMut<f64, R> + IsContiguous,
+    SA: Storage<f64, R, K> + IsContiguous,
+    SX: Storage<f64, K> + IsContiguous,
+{
+    if fixed_size::<R, K>() {
+        y.gemv(alpha, a, x, beta);
+    } else {
+        assert_eq!((a.nrows(), a.ncols()), (y.nrows(), x.nrows()), "gemv: dimensions mismatch");
+        gemv_columns([y.as_mut_slice()], alpha, a.as_slice(), [x.as_slice()], beta);
+    }
+}
+
+/// The two products y₀ ← a·x₀ and y₁ ← a·x₁ with one pass over a from memory, each exactly
+/// as [`gemv`] computes it (β = 0).
+#[inline]
+pub(crate) fn gemv_pair<R: Dim, SY, SA, SX>(
+    y: [&mut Matrix<f64, R, U1, SY>; 2],
+    a: &Matrix<f64, R, R, SA>,
+    x: [&Matrix<f64, R, U1, SX>; 2],
+) where
+    SY: StorageMut<f64, R> + IsContiguous,
+    SA: Storage<f64, R, R> + IsContiguous,
+    SX: Storage<f64, R> + IsContiguous,
+{
+    let [y0, y1] = y;
+    if fixed_size::<R, R>() {
+        y0.gemv(1.0, a, x[0], 0.0);
+        y1.gemv(1.0, a, x[1], 0.0);
+    } else {
+        for (yi, xi) in [(&*y0, x[0]), (&*y1, x[1])] {
+            assert_eq!((a.nrows(), a.ncols()), (yi.nrows(), xi.nrows()), "gemv: dimensions mismatch");
+        }
+        gemv_columns([y0.as_mut_slice(), y1.as_mut_slice()], 1.0, a.as_slice(), [x[0].as_slice(), x[1].as_slice()], 0.0);
+    }
+}
+
+/// Whether both dimensions are known at compile time (nalgebra's `Const`).
+fn fixed_size<R: Dim, K: Dim>() -> bool {
+    R::try_to_usize().is_some() && K::try_to_usize().is_some()
+}
+
+/// Columns of a per pass over y in [`gemv_columns`].
+const GEMV_BLOCK: usize = 4;
+
+/// y_r ← α·a·x_r + β·y_r for each right-hand side r, a column-major with y_r.len() rows and
+/// x_r.len() columns. Each entry gets nalgebra's sequence of operations (see [`gemv`]); only
+/// the loop order differs: [`GEMV_BLOCK`] columns per pass over y, and every right-hand side
+/// reads a block of a while it is in cache.
+fn gemv_columns<const N: usize>(y: [&mut [f64]; N], alpha: f64, a: &[f64], x: [&[f64]; N], beta: f64) {
+    Arch::new().dispatch(Gemv { y, alpha, a, x, beta });
+}
+
+/// [`gemv_columns`] compiled for each instruction set and chosen at run time (pulp, through
+/// faer), so its loops vectorise to the widest registers the CPU has. Rust never fuses
+/// a·b + c into an FMA, so the arithmetic stays nalgebra's on every instruction set.
+struct Gemv<'a, const N: usize> {
+    y: [&'a mut [f64]; N],
+    alpha: f64,
+    a: &'a [f64],
+    x: [&'a [f64]; N],
+    beta: f64,
+}
+
+impl<const N: usize> WithSimd for Gemv<'_, N> {
+    type Output = ();
+
+    // Inlined into pulp's per-instruction-set function, which is what vectorises it.
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _: S) {
+        let Self { y, alpha, a, x, beta } = self;
+        // α = 1 is the common case: 1·a_ij = a_ij exactly, so the multiplication can go.
+        if alpha == 1.0 {
+            gemv_scaled(y, |v| v, a, x, beta);
+        } else {
+            gemv_scaled(y, |v| alpha * v, a, x, beta);
+        }
+    }
+}
+
+#[inline(always)]
+fn gemv_scaled<const N: usize>(
+    mut y: [&mut [f64]; N],
+    scale: impl Fn(f64) -> f64 + Copy,
+    a: &[f64],
+    x: [&[f64]; N],
+    beta: f64,
+) {
+    let rows = y.first().map_or(0, |y| y.len());
+    let cols = x.first().map_or(0, |x| x.len());
+    if rows == 0 {
+        return;
+    }
+    if cols == 0 {
+        for y in y {
+            // nalgebra: y ← β y, or 0 when β = 0 (y not read).
+            y.iter_mut().for_each(|v| *v = if beta == 0.0 { 0.0 } else { beta * *v });
+        }
+        return;
+    }
+    let (first, rest) = a.split_at(rows);
+    let blocks = rest.chunks_exact(GEMV_BLOCK * rows);
+    let tail = blocks.remainder();
+    for (y, x) in y.iter_mut().zip(&x) {
+        let x0 = x[0];
+        if beta == 0.0 {
+            y.iter_mut().zip(first).for_each(|(v, &a)| *v = scale(a) * x0);
+        } else {
+            y.iter_mut().zip(first).for_each(|(v, &a)| *v = scale(a) * x0 + beta * *v);
+        }
+    }
+    for (b, block) in blocks.enumerate() {
+        let (c0, block) = block.split_at(rows);
+        let (c1, block) = block.split_at(rows);
+        let (c2, c3) = block.split_at(rows);
+        let at = 1 + b * GEMV_BLOCK;
+        for (y, x) in y.iter_mut().zip(&x) {
+            let (x0, x1, x2, x3) = (x[at], x[at + 1], x[at + 2], x[at + 3]);
+            for ((((v, &a0), &a1), &a2), &a3) in y.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
+                // (α a_ij) x_j + y_i, column after column, as nalgebra adds them.
+                *v = scale(a3) * x3 + (scale(a2) * x2 + (scale(a1) * x1 + (scale(a0) * x0 + *v)));
+            }
+        }
+    }
+    let done = cols - tail.len() / rows;
+    for (t, column) in tail.chunks_exact(rows).enumerate() {
+        for (y, x) in y.iter_mut().zip(&x) {
+            let xj = x[done + t];
+            y.iter_mut().zip(column).for_each(|(v, &a)| *v = scale(a) * xj + *v);
+        }
+    }
 }
 
 /// Block matrix `[[a, b], [c, d]]`.

@@ -5,6 +5,7 @@ use nalgebra::allocator::Allocator;
 use nalgebra::{DMatrix, DVector, DefaultAllocator, Dim, Dyn, OMatrix, OVector, U1};
 
 use crate::STANDARD_GRAVITY;
+use crate::linalg::gemv;
 use crate::model::{Model, StateSpace};
 use crate::simulate::{Outcome, Simulation};
 
@@ -242,8 +243,8 @@ where
             self.drift.add(i, x - below);
             below = x;
         }
-        self.acceleration.gemv(1.0, &self.acceleration_state, z, 0.0);
-        self.acceleration.gemv(1.0, &self.acceleration_input, u, 1.0);
+        gemv(&mut self.acceleration, 1.0, &self.acceleration_state, z, 0.0);
+        gemv(&mut self.acceleration, 1.0, &self.acceleration_input, u, 1.0);
         self.acceleration.axpy(d, &self.acceleration_ground, 1.0);
         let mut shear = 0.0;
         for i in 0..n {

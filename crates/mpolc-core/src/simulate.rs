@@ -12,6 +12,7 @@ use thiserror::Error;
 
 use crate::controller::{Controller, ControllerStorage};
 use crate::discretize::Discrete;
+use crate::linalg::gemv;
 use crate::metrics::{Accumulator, AccumulatorStorage, Metrics, ResponseModel};
 
 /// How a simulation ended.
@@ -323,8 +324,8 @@ where
             h.z.extend_from_slice(z.as_slice());
             h.u.extend_from_slice(u.as_slice());
         }
-        next.gemv(1.0, &plant.a, &z, 0.0);
-        next.gemv(1.0, &plant.b, &u, 1.0);
+        gemv(&mut next, 1.0, &plant.a, &z, 0.0);
+        gemv(&mut next, 1.0, &plant.b, &u, 1.0);
         next.axpy(d, &plant.e, 1.0);
         std::mem::swap(&mut z, &mut next);
         let mut inside = true;
