@@ -226,6 +226,17 @@ where
     OMatrix::from_iterator_generic(rows, cols, m.iter().copied())
 }
 
+/// `m` in the controller's storage, `None` if it is exactly the identity. I·x is x, and
+/// nalgebra's product by I gives x bit for bit (it adds only zeros), so the step copies or
+/// adds instead: one 2n×2n product less per step for the uncompensated laws and the ZOH
+/// predictor.
+fn unless_identity<S: Dim>(m: &DMatrix<f64>, s: S) -> Option<OMatrix<f64, S, S>>
+where
+    DefaultAllocator: Allocator<S, S>,
+{
+    (!m.is_identity(0.0)).then(|| cast(m, s, s))
+}
+
 /// Column `slot` of the delay line as a contiguous view (what [`gemv`] reads).
 fn slot<C: Dim>(pending: &OMatrix<f64, C, Dyn>, slot: usize) -> MatrixView<'_, f64, C, U1>
 where
@@ -244,7 +255,8 @@ where
     a: OMatrix<f64, S, S>,
     input: OMatrix<f64, S, C>,
     oldest: OMatrix<f64, S, C>,
-    readout: OMatrix<f64, S, S>,
+    /// P_r, `None` for the identity (the ZOH predictor): ẑ gets r added.
+    readout: Option<OMatrix<f64, S, S>>,
 }
 
 /// [`PredictionMatrices`] in the controller's storage.
@@ -253,7 +265,8 @@ struct Prediction<S: Dim, C: Dim>
 where
     DefaultAllocator: ControllerStorage<S, C>,
 {
-    pz: OMatrix<f64, S, S>,
+    /// P_z, `None` for the identity (no compensation): ẑ starts as a copy of z.
+    pz: Option<OMatrix<f64, S, S>>,
     pd: OVector<f64, S>,
     running: Option<Running<S, C>>,
     w_oldest: Option<OMatrix<f64, S, C>>,
@@ -267,13 +280,13 @@ where
 {
     fn new(p: &PredictionMatrices, s: S, c: C) -> Self {
         Self {
-            pz: cast(&p.pz, s, s),
+            pz: unless_identity(&p.pz, s),
             pd: OVector::from_iterator_generic(s, U1, p.pd.iter().copied()),
             running: p.running.as_ref().map(|r| Running {
                 a: cast(&r.a, s, s),
                 input: cast(&r.input, s, c),
                 oldest: cast(&r.oldest, s, c),
-                readout: cast(&r.readout, s, s),
+                readout: unless_identity(&r.readout, s),
             }),
             w_oldest: p.w_oldest.as_ref().map(|w| cast(w, s, c)),
             w_newest: p.w_newest.as_ref().map(|w| cast(w, s, c)),
@@ -366,14 +379,15 @@ impl Controller {
         if self.states() != S || self.actuators() != C {
             return None;
         }
+        let identity = || DMatrix::identity(S, S);
         let prediction = PredictionMatrices {
-            pz: self.prediction.pz.clone(),
+            pz: self.prediction.pz.clone().unwrap_or_else(identity),
             pd: self.prediction.pd.clone(),
             running: self.prediction.running.as_ref().map(|r| predictor::RunningSum {
                 a: r.a.clone(),
                 input: r.input.clone(),
                 oldest: r.oldest.clone(),
-                readout: r.readout.clone(),
+                readout: r.readout.clone().unwrap_or_else(identity),
             }),
             w_oldest: self.prediction.w_oldest.clone(),
             w_newest: self.prediction.w_newest.clone(),
@@ -686,10 +700,16 @@ where
         assert_eq!(z.len(), self.zhat.len(), "state length");
         let p = &self.prediction;
         let z = MatrixView::<f64, S, U1>::from_slice_generic(z, self.zhat.shape_generic().0, U1);
-        gemv(&mut self.zhat, 1.0, &p.pz, &z, 0.0);
+        match &p.pz {
+            Some(pz) => gemv(&mut self.zhat, 1.0, pz, &z, 0.0),
+            None => self.zhat.copy_from(&z),
+        }
         self.zhat.axpy(ground_acc, &p.pd, 1.0);
         if let Some(run) = &p.running {
-            gemv(&mut self.zhat, 1.0, &run.readout, &self.running, 1.0);
+            match &run.readout {
+                Some(readout) => gemv(&mut self.zhat, 1.0, readout, &self.running, 1.0),
+                None => self.zhat += &self.running,
+            }
         }
         if let Some(w) = &p.w_oldest {
             gemv(&mut self.zhat, 1.0, w, &slot(&self.pending, self.head), 1.0);
