@@ -1,6 +1,7 @@
 //! Runs a [`Study`]: every record × algorithm × delay × compensation × predictor, plus the
 //! uncontrolled run of each record, and reports the metrics of Eq. (46)–(47).
 
+use rayon::prelude::*;
 use thiserror::Error;
 
 use crate::config::{PlantVariant, SkippedRecord, Study, Weights};
@@ -103,11 +104,20 @@ impl Design {
         discrete: Discrete,
         algorithms: &[(Algorithm, crate::config::Weights)],
     ) -> Result<Self, SuiteError> {
+        // The algorithms' Riccati equations are independent: solved in parallel, then taken
+        // in order as a loop would (the first error; a repeated algorithm's last gains).
+        let solved: Vec<Result<(Option<OlcGains>, Option<MolcGains>), GainError>> = algorithms
+            .par_iter()
+            .map(|(alg, w)| match alg {
+                Algorithm::Olc => olc_gains(&discrete.a, &discrete.b, &w.q, &w.r).map(|g| (Some(g), None)),
+                Algorithm::Molc => molc_gains(&discrete.a, &discrete.b, &w.q, &w.r).map(|g| (None, Some(g))),
+            })
+            .collect();
         let (mut olc, mut molc) = (None, None);
-        for (alg, w) in algorithms {
-            match alg {
-                Algorithm::Olc => olc = Some(olc_gains(&discrete.a, &discrete.b, &w.q, &w.r)?),
-                Algorithm::Molc => molc = Some(molc_gains(&discrete.a, &discrete.b, &w.q, &w.r)?),
+        for gains in solved {
+            match gains? {
+                (Some(g), _) => olc = Some(g),
+                (None, g) => molc = g,
             }
         }
         let actuators = discrete.b.ncols();
@@ -345,7 +355,10 @@ pub fn run(study: &Study, keep_histories: bool) -> Result<Report, SuiteError> {
     let design = Design::new(study)?;
     let modes = study.model.modes();
     let laws = laws(study);
-    let controllers = laws.iter().map(|&l| design.loop_controller(l)).collect::<Result<Vec<_>, _>>()?;
+    // Built in parallel (each predictor is a chain of products), kept in law order.
+    let controllers: Vec<Result<LoopController, SuiteError>> =
+        laws.par_iter().map(|&l| design.loop_controller(l)).collect();
+    let controllers = controllers.into_iter().collect::<Result<Vec<_>, _>>()?;
     let ideal = study.hardware.is_ideal();
     let mut plants = Vec::new();
     for (variant, model) in &study.plants {
@@ -359,11 +372,12 @@ pub fn run(study: &Study, keep_histories: bool) -> Result<Report, SuiteError> {
             hardware: built,
         });
     }
-    // ρ of every (plant, law) loop; `None` where the true delay would be negative.
+    // ρ of every (plant, law) loop; `None` where the true delay would be negative. The
+    // loops are independent, so they are solved in parallel (collected in law order).
     let radii: Vec<Vec<Option<f64>>> = plants
         .iter()
         .map(|p| {
-            laws.iter()
+            laws.par_iter()
                 .zip(&controllers)
                 .map(|(law, c)| {
                     let actual = actual_delay(law, &p.variant)?;
@@ -393,24 +407,34 @@ pub fn run(study: &Study, keep_histories: bool) -> Result<Report, SuiteError> {
             let bound = DIVERGENCE_FACTOR * free.peak_state;
             let plant_radius = spectral_radius(&plant.discrete.a);
             results.push(ctx.result(None, 0, plant_radius, free, rms_free));
-            for ((law, controller), rho) in laws.iter().zip(&controllers).zip(radii) {
-                let (Some(rho), Some(actual)) = (*rho, actual_delay(law, &plant.variant)) else { continue };
-                let actual_delay = (plant.variant.delay_offset != 0).then_some(actual);
-                let options = RunOptions { bound, actual_delay, ..options };
-                let result = match (&plant.hardware, controller) {
-                    (Some(hp), _) => {
-                        let hw = hardware::run(hp, &study.hardware, &plant.responses, &ground, controller, &options);
-                        let mut r = ctx.result(Some(*law), actual, rho, hw.run, rms_free);
-                        r.saturation_percent = hw.saturation_percent;
-                        r
-                    }
-                    (None, c) => {
-                        let run =
-                            simulate::run(&plant.discrete, &plant.responses, &ground, Some(c.controller()), &options)?;
-                        ctx.result(Some(*law), actual, rho, run, rms_free)
-                    }
-                };
-                results.push(result);
+            // The controlled runs are independent: run them in parallel, keep them in law
+            // order (and the first error in that order).
+            let runs: Vec<Option<Result<RunResult, SuiteError>>> = laws
+                .par_iter()
+                .zip(&controllers)
+                .zip(radii)
+                .map(|((law, controller), rho)| {
+                    let (Some(rho), Some(actual)) = (*rho, actual_delay(law, &plant.variant)) else { return None };
+                    let actual_delay = (plant.variant.delay_offset != 0).then_some(actual);
+                    let options = RunOptions { bound, actual_delay, ..options };
+                    Some(match (&plant.hardware, controller) {
+                        (Some(hp), _) => {
+                            let hw =
+                                hardware::run(hp, &study.hardware, &plant.responses, &ground, controller, &options);
+                            let mut r = ctx.result(Some(*law), actual, rho, hw.run, rms_free);
+                            r.saturation_percent = hw.saturation_percent;
+                            Ok(r)
+                        }
+                        (None, c) => {
+                            simulate::run(&plant.discrete, &plant.responses, &ground, Some(c.controller()), &options)
+                                .map(|run| ctx.result(Some(*law), actual, rho, run, rms_free))
+                                .map_err(SuiteError::from)
+                        }
+                    })
+                })
+                .collect();
+            for run in runs.into_iter().flatten() {
+                results.push(run?);
             }
         }
     }
