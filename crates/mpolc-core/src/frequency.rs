@@ -9,8 +9,9 @@
 
 use nalgebra::DMatrix;
 use num_complex::Complex64;
+use rayon::prelude::*;
 
-use crate::controller::{ClosedLoop, Compensation, Law};
+use crate::controller::{ClosedLoop, Compensation, Law, Realization};
 use crate::hardware::TruePlant;
 use crate::hessenberg::{HessenbergSystem, Workspace};
 use crate::linalg::spectral_radius;
@@ -183,24 +184,40 @@ pub fn scan_delays(
     plant: &TruePlant,
     offset: i64,
 ) -> Result<DelayScan, SuiteError> {
-    let mut radii = Vec::with_capacity(max_delay + 1);
-    let mut realized = Vec::with_capacity(max_delay + 1);
-    for delay_steps in 0..=max_delay {
-        let law = Law { delay_steps, ..template };
-        let Some(actual) = true_delay(law, offset) else {
-            radii.push(None);
-            realized.push(None);
-            continue;
-        };
-        let Some((phi, _)) = true_loop(design, law, plant, offset)? else { unreachable!("delay checked") };
-        radii.push(Some(spectral_radius(&phi)));
-        // The running sum's modes, for the paper's loop (the built loop reports the law's).
-        let realized_radius = (design.hardware.is_ideal() && law.effective_predictor().is_some())
-            .then(|| design.controller(law))
-            .transpose()?
-            .map(|c| spectral_radius(&c.implementation_realization().close(&plant.discrete, actual).0));
-        realized.push(realized_radius);
-    }
+    scan(design, template, max_delay, plant, offset, true)
+}
+
+/// [`scan_delays`] without the radii of the loops as implemented
+/// ([`DelayScan::realized_spectral_radius`] all `None`): for when only the law's stability
+/// is wanted, since those larger loops cost about twice as much as the law's own.
+///
+/// # Errors
+/// As [`scan_delays`].
+pub fn scan_law_delays(
+    design: &Design,
+    template: Law,
+    max_delay: usize,
+    plant: &TruePlant,
+    offset: i64,
+) -> Result<DelayScan, SuiteError> {
+    scan(design, template, max_delay, plant, offset, false)
+}
+
+fn scan(
+    design: &Design,
+    template: Law,
+    max_delay: usize,
+    plant: &TruePlant,
+    offset: i64,
+    realized: bool,
+) -> Result<DelayScan, SuiteError> {
+    // Each delay is its own controller and eigenvalue problems: solved in parallel, the
+    // results (and the first error) kept in delay order.
+    let per_delay: Vec<Result<(Option<f64>, Option<f64>), SuiteError>> = (0..=max_delay)
+        .into_par_iter()
+        .map(|delay_steps| radii_at(design, Law { delay_steps, ..template }, plant, offset, realized))
+        .collect();
+    let (radii, realized): (Vec<_>, Vec<_>) = per_delay.into_iter().collect::<Result<Vec<_>, _>>()?.into_iter().unzip();
     Ok(DelayScan {
         algorithm: template.algorithm.as_str(),
         compensation: template.compensation.as_str(),
@@ -210,4 +227,26 @@ pub fn scan_delays(
         realized_spectral_radius: realized,
         max_delay_checked: max_delay,
     })
+}
+
+/// ρ of `law`'s true loop (`None` where its true delay would be negative) and, with
+/// `realized`, of that loop as implemented where the running sum adds modes.
+fn radii_at(
+    design: &Design,
+    law: Law,
+    plant: &TruePlant,
+    offset: i64,
+    realized: bool,
+) -> Result<(Option<f64>, Option<f64>), SuiteError> {
+    let Some(actual) = true_delay(law, offset) else { return Ok((None, None)) };
+    if !design.hardware.is_ideal() {
+        // The built loop reports the law's radius only.
+        let Some((phi, _)) = true_loop(design, law, plant, offset)? else { unreachable!("delay checked") };
+        return Ok((Some(spectral_radius(&phi)), None));
+    }
+    // The paper's loop ([`true_loop`]), with one controller for both realizations.
+    let c = design.controller(law)?;
+    let radius = |r: Realization| spectral_radius(&r.close(&plant.discrete, actual).0);
+    let implemented = (realized && law.effective_predictor().is_some()).then(|| radius(c.implementation_realization()));
+    Ok((Some(radius(c.realization())), implemented))
 }
