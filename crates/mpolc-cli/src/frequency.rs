@@ -211,7 +211,8 @@ pub fn stability(
     }
     // Only the JSON (printed or in --out) shows the implementation's radii; the table needs
     // the law's alone, which cost a third as much.
-    let scan_family = if matches!(format, TableFormat::Json) || out_dir.is_some() { scan_delays } else { scan_law_delays };
+    let scan_family =
+        if matches!(format, TableFormat::Json) || out_dir.is_some() { scan_delays } else { scan_law_delays };
     let mut scans = Vec::new();
     for (variant, model) in &study.plants {
         let plant = TruePlant::new(model, &study.hardware, study.dt)?;

@@ -7,8 +7,8 @@
 //! `singular_values` iterate without limit and are not used.
 
 use faer::linalg::matmul::matmul;
-use faer::traits::pulp::{Arch, Simd, WithSimd};
 use faer::linalg::solvers::Solve;
+use faer::traits::pulp::{Arch, Simd, WithSimd};
 use faer::{Accum, Par, Side};
 use nalgebra::{DMatrix, DVector, Dim, IsContiguous, Matrix, Storage, StorageMut, U1};
 use num_complex::Complex64;
@@ -315,7 +315,13 @@ pub(crate) fn gemv_pair<R: Dim, SY, SA, SX>(
         for (yi, xi) in [(&*y0, x[0]), (&*y1, x[1])] {
             assert_eq!((a.nrows(), a.ncols()), (yi.nrows(), xi.nrows()), "gemv: dimensions mismatch");
         }
-        gemv_columns([y0.as_mut_slice(), y1.as_mut_slice()], 1.0, a.as_slice(), [x[0].as_slice(), x[1].as_slice()], 0.0);
+        gemv_columns(
+            [y0.as_mut_slice(), y1.as_mut_slice()],
+            1.0,
+            a.as_slice(),
+            [x[0].as_slice(), x[1].as_slice()],
+            0.0,
+        );
     }
 }
 

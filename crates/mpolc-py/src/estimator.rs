@@ -18,13 +18,21 @@ pub(crate) fn argument(key: &str) -> String {
     key.replace('-', "_")
 }
 
-/// Validated actuator settings from Python arguments (N and s per actuator).
+/// Validated actuator settings from Python arguments: `force_limit` (N, of `Controller`) and
+/// `actuator_time_constant` (s, of `simulate`), one value per actuator.
 pub(crate) fn actuators(
     nc: usize,
     force_limit: Option<Vec<f64>>,
     time_constant: Option<Vec<f64>>,
 ) -> Result<Actuators> {
-    Actuators::new(nc, force_limit, time_constant, false).map_err(|e| Error::with_context(&argument(&e.key()), e))
+    Actuators::new(nc, force_limit, time_constant, false).map_err(|e| {
+        let key = e.key();
+        let name = match key.strip_prefix("time-constant") {
+            Some(index) => format!("actuator_time_constant{index}"),
+            None => argument(&key),
+        };
+        Error::with_context(&name, e)
+    })
 }
 
 /// A steady-state Kalman filter in current-estimator form for `model` sampled with `dt`,
