@@ -7,7 +7,7 @@ use std::path::Path;
 use anyhow::Result;
 use mpolc_core::config::{PlantVariant, Study};
 use mpolc_core::controller::{Compensation, Law};
-use mpolc_core::frequency::{Curve, linear_grid, responses, scan_delays, scan_law_delays};
+use mpolc_core::frequency::{Curve, linear_grid, responses, scan_delays};
 use mpolc_core::hardware::TruePlant;
 use mpolc_core::predictor::Predictor;
 use mpolc_core::suite::{self, Design};
@@ -211,13 +211,12 @@ pub fn stability(
     }
     // Only the JSON (printed or in --out) shows the implementation's radii; the table needs
     // the law's alone, which cost a third as much.
-    let scan_family =
-        if matches!(format, TableFormat::Json) || out_dir.is_some() { scan_delays } else { scan_law_delays };
+    let realized = matches!(format, TableFormat::Json) || out_dir.is_some();
     let mut scans = Vec::new();
     for (variant, model) in &study.plants {
         let plant = TruePlant::new(model, &study.hardware, study.dt)?;
         for &f in &families {
-            scans.push((*variant, scan_family(&design, f, max_delay, &plant, variant.delay_offset)?));
+            scans.push((*variant, scan_delays(&design, f, max_delay, &plant, variant.delay_offset, realized)?));
         }
     }
     let json = || {

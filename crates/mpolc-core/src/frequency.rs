@@ -173,37 +173,14 @@ pub struct DelayScan {
 
 /// ρ for design delays L = 0…`max_delay` of the family of `template` (its algorithm,
 /// compensation and predictor; L = 0 is the ideal law) on `plant` with true delay
-/// L + `offset`, and the critical delay.
+/// L + `offset`, and the critical delay. With `realized`, also the radii of the loops as
+/// implemented ([`DelayScan::realized_spectral_radius`]; else all `None`): those larger
+/// loops cost about twice as much as the law's own, so leave them out when only the law's
+/// stability is wanted.
 ///
 /// # Errors
 /// [`SuiteError`] if a controller cannot be built.
 pub fn scan_delays(
-    design: &Design,
-    template: Law,
-    max_delay: usize,
-    plant: &TruePlant,
-    offset: i64,
-) -> Result<DelayScan, SuiteError> {
-    scan(design, template, max_delay, plant, offset, true)
-}
-
-/// [`scan_delays`] without the radii of the loops as implemented
-/// ([`DelayScan::realized_spectral_radius`] all `None`): for when only the law's stability
-/// is wanted, since those larger loops cost about twice as much as the law's own.
-///
-/// # Errors
-/// As [`scan_delays`].
-pub fn scan_law_delays(
-    design: &Design,
-    template: Law,
-    max_delay: usize,
-    plant: &TruePlant,
-    offset: i64,
-) -> Result<DelayScan, SuiteError> {
-    scan(design, template, max_delay, plant, offset, false)
-}
-
-fn scan(
     design: &Design,
     template: Law,
     max_delay: usize,

@@ -136,6 +136,7 @@ fn critical_delays_match_time_domain_runs() {
             40,
             &TruePlant::ideal(d.discrete.clone()),
             0,
+            true,
         )
         .unwrap();
         let critical = scan.critical_delay.expect("uncompensated delay destabilises");
@@ -154,6 +155,7 @@ fn critical_delays_match_time_domain_runs() {
                 40,
                 &TruePlant::ideal(d.discrete.clone()),
                 0,
+                true,
             )
             .unwrap();
             assert_eq!(scan.critical_delay, None, "{algorithm:?} {p:?}");
