@@ -24,8 +24,11 @@ python3 -m venv "$venv"
 # One profile for everything: the tests, the CLI that pytest runs and the wheel. `ci`
 # (Cargo.toml) is release without its link-time optimisation, which made most of the run.
 # --all-targets also builds the criterion benches and runs each once, so they cannot rot.
+# --workspace adds mpolc-py (no Rust tests of its own) so that its dependencies' features
+# are resolved here too: with crates/mpolc-py/Cargo.toml's pins, the wheel's build below
+# then finds faer, nalgebra and mpolc-core already compiled with the same features.
 profile=ci
-cargo test --profile "$profile" --all-targets
+cargo test --profile "$profile" --workspace --all-targets
 # pytest compares against this very CLI binary (built above), rather than letting
 # `cargo run -p mpolc-cli` rebuild it with another feature set.
 MPOLC_CLI="$(cd "${CARGO_TARGET_DIR:-target}" && pwd)/$profile/mpolc"
