@@ -21,6 +21,17 @@ python3 -m venv "$venv"
 "$venv/bin/python" -m pip install --quiet --upgrade pip
 "$venv/bin/python" -m pip install --quiet "maturin>=1.9.4,<2"
 
+# A head start only (the install of "${wheel}[test]" below is the one that counts): the
+# project's test requirements download and install while cargo compiles.
+# (tomllib: Python >= 3.11; an older one just goes without.)
+head_start=
+if requirements=$("$venv/bin/python" -c 'import tomllib
+p = tomllib.load(open("pyproject.toml", "rb"))["project"]
+print(" ".join(p["dependencies"] + p["optional-dependencies"]["test"]))' 2>/dev/null); then
+  "$venv/bin/python" -m pip install --quiet $requirements > "$venv/head-start.log" 2>&1 &
+  head_start=$!
+fi
+
 # One profile for everything: the tests, the CLI that pytest runs and the wheel. `ci`
 # (Cargo.toml) is release without its link-time optimisation, which made most of the run.
 # --all-targets also builds the criterion benches and runs each once, so they cannot rot.
@@ -39,6 +50,7 @@ wheels="$venv/wheels"
 rm -rf "$wheels"
 "$venv/bin/maturin" build --profile "$profile" --quiet --out "$wheels"
 wheel=$(ls "$wheels"/mpolc-*.whl)
+[ -z "$head_start" ] || wait "$head_start" || true
 "$venv/bin/python" -m pip install --quiet "${wheel}[test]"
 # The same version number as an earlier build: make sure this build is the one installed.
 "$venv/bin/python" -m pip install --quiet --force-reinstall --no-deps "$wheel"
