@@ -11,7 +11,7 @@ use thiserror::Error;
 
 use crate::discretize::Discrete;
 use crate::gains::{MolcGains, OlcGains};
-use crate::linalg::{gemv, gemv_pair};
+use crate::linalg::gemv;
 use crate::model::StateSpace;
 use crate::predictor::{self, Feedback, PredictionMatrices, Predictor, PredictorError};
 
@@ -239,6 +239,21 @@ where
     (!m.is_identity(0.0)).then(|| cast(m, s, s))
 }
 
+/// [A⁰X, A¹X, …, A^{L−1}X] for `delay` = L, in the controller's sizes.
+fn powers<S: Dim, C: Dim>(a: &DMatrix<f64>, x: &DMatrix<f64>, delay: usize, s: S, c: C) -> Vec<OMatrix<f64, S, C>>
+where
+    DefaultAllocator: Allocator<S, C>,
+{
+    let mut term = x.clone();
+    (0..delay)
+        .map(|_| {
+            let block = cast(&term, s, c);
+            term = a * &term;
+            block
+        })
+        .collect()
+}
+
 /// Column `slot` of the delay line as a contiguous view (what [`gemv`] reads).
 fn slot<C: Dim>(pending: &OMatrix<f64, C, Dyn>, slot: usize) -> MatrixView<'_, f64, C, U1>
 where
@@ -255,8 +270,9 @@ where
     DefaultAllocator: ControllerStorage<S, C>,
 {
     a: OMatrix<f64, S, S>,
-    input: OMatrix<f64, S, C>,
-    oldest: OMatrix<f64, S, C>,
+    /// A^i X for i = 0…L−1, the weights of the terms of the sum: the first, X, is the newest
+    /// force's, the last, A^{L−1} X, the oldest force's.
+    powers: Vec<OMatrix<f64, S, C>>,
     /// P_r, `None` for the identity (the ZOH predictor): ẑ gets r added.
     readout: Option<OMatrix<f64, S, S>>,
 }
@@ -280,14 +296,13 @@ impl<S: Dim, C: Dim> Prediction<S, C>
 where
     DefaultAllocator: ControllerStorage<S, C>,
 {
-    fn new(p: &PredictionMatrices, s: S, c: C) -> Self {
+    fn new(p: &PredictionMatrices, delay: usize, s: S, c: C) -> Self {
         Self {
             pz: unless_identity(&p.pz, s),
             pd: OVector::from_iterator_generic(s, U1, p.pd.iter().copied()),
             running: p.running.as_ref().map(|r| Running {
                 a: cast(&r.a, s, s),
-                input: cast(&r.input, s, c),
-                oldest: cast(&r.oldest, s, c),
+                powers: powers(&r.a, &r.input, delay, s, c),
                 readout: unless_identity(&r.readout, s),
             }),
             w_oldest: p.w_oldest.as_ref().map(|w| cast(w, s, c)),
@@ -330,10 +345,9 @@ where
     /// The running sum r over the pending forces (used only with a predictor).
     running: OVector<f64, S>,
     running_scratch: OVector<f64, S>,
-    /// The same sum over the forces computed since the last refresh, built by additions only
-    /// (see [`Controller::step`]); `fresh_count` forces so far.
+    /// The same sum over the forces computed since the last refresh, each added once with
+    /// its final weight (see [`Controller::commit`]); `fresh_count` forces so far.
     fresh: OVector<f64, S>,
-    fresh_scratch: OVector<f64, S>,
     fresh_count: usize,
     /// The force computed last (u_{k−1} in Eq. 31/43).
     u_last: OVector<f64, C>,
@@ -387,8 +401,7 @@ impl Controller {
             pd: self.prediction.pd.clone(),
             running: self.prediction.running.as_ref().map(|r| predictor::RunningSum {
                 a: r.a.clone(),
-                input: r.input.clone(),
-                oldest: r.oldest.clone(),
+                input: r.powers[0].clone(),
                 readout: r.readout.clone().unwrap_or_else(identity),
             }),
             w_oldest: self.prediction.w_oldest.clone(),
@@ -420,7 +433,7 @@ where
         let zeros_c = || OVector::<f64, C>::zeros_generic(c, U1);
         Self {
             law,
-            prediction: Prediction::new(prediction, s, c),
+            prediction: Prediction::new(prediction, law.delay_steps, s, c),
             feedback,
             zhat_prev: zeros_s(),
             zhat: zeros_s(),
@@ -429,7 +442,6 @@ where
             running: zeros_s(),
             running_scratch: zeros_s(),
             fresh: zeros_s(),
-            fresh_scratch: zeros_s(),
             fresh_count: 0,
             u_last: zeros_c(),
             u_new: zeros_c(),
@@ -582,12 +594,9 @@ where
     fn window(&self) -> Option<DMatrix<f64>> {
         let run = self.prediction.running.as_ref()?;
         let (states, nc, delay) = (self.zhat.len(), self.u_out.len(), self.law.delay_steps);
-        let a = DMatrix::from_column_slice(states, states, run.a.as_slice());
-        let mut block = DMatrix::from_column_slice(states, nc, run.input.as_slice());
         let mut w = DMatrix::zeros(states, delay * nc);
-        for i in (0..delay).rev() {
-            w.columns_mut(i * nc, nc).copy_from(&block);
-            block = &a * block;
+        for (i, power) in run.powers.iter().rev().enumerate() {
+            w.columns_mut(i * nc, nc).copy_from_slice(power.as_slice());
         }
         Some(w)
     }
@@ -746,26 +755,23 @@ where
     /// The refresh: the running sum's recurrence subtracts at every step the term it added L
     /// steps earlier; for modes of A on the unit circle (no damping, a rigid-body mode) the
     /// rounding of those subtractions never decays, and r would drift away from the sum it
-    /// stands for. So a second sum over the forces computed since the last refresh is built
-    /// by additions only (f ← A f + X u_new) and, once it holds L forces, it is the whole
-    /// window and replaces r: no rounding outlives L steps. Its product with A is made in the
-    /// same pass over A as r's ([`gemv_pair`]), so it costs little more than reading f.
+    /// stands for. So a second sum f over the forces computed since the last refresh is built
+    /// by additions only: the c-th of them (c = 0…L−1) enters with the weight A^{L−1−c} X it
+    /// has in r once the window is complete. When f holds L forces it is the whole window and
+    /// replaces r: no rounding outlives L steps. That costs one 2n × n_c product a step.
     fn commit(&mut self, refresh: bool) -> &[f64] {
         let p = &self.prediction;
         let delay = self.law.delay_steps;
         if let Some(run) = &p.running {
             // r ← A (r − A^{L−1} X u_oldest) + X u_new.
             self.running_scratch.copy_from(&self.running);
-            gemv(&mut self.running_scratch, -1.0, &run.oldest, &slot(&self.pending, self.head), 1.0);
+            gemv(&mut self.running_scratch, -1.0, &run.powers[delay - 1], &slot(&self.pending, self.head), 1.0);
+            gemv(&mut self.running, 1.0, &run.a, &self.running_scratch, 0.0);
+            gemv(&mut self.running, 1.0, &run.powers[0], &self.u_new, 1.0);
             if refresh {
-                self.fresh_scratch.copy_from(&self.fresh);
-                gemv_pair([&mut self.running, &mut self.fresh], &run.a, [&self.running_scratch, &self.fresh_scratch]);
-                gemv(&mut self.fresh, 1.0, &run.input, &self.u_new, 1.0);
+                gemv(&mut self.fresh, 1.0, &run.powers[delay - 1 - self.fresh_count], &self.u_new, 1.0);
                 self.fresh_count += 1;
-            } else {
-                gemv(&mut self.running, 1.0, &run.a, &self.running_scratch, 0.0);
             }
-            gemv(&mut self.running, 1.0, &run.input, &self.u_new, 1.0);
             if refresh && self.fresh_count == delay {
                 std::mem::swap(&mut self.running, &mut self.fresh);
                 self.fresh.fill(0.0);

@@ -295,36 +295,6 @@ pub(crate) fn gemv<R: Dim, K: Dim, SY, SA, SX>(
     }
 }
 
-/// The two products y₀ ← a·x₀ and y₁ ← a·x₁ with one pass over a from memory, each exactly
-/// as [`gemv`] computes it (β = 0).
-#[inline]
-pub(crate) fn gemv_pair<R: Dim, SY, SA, SX>(
-    y: [&mut Matrix<f64, R, U1, SY>; 2],
-    a: &Matrix<f64, R, R, SA>,
-    x: [&Matrix<f64, R, U1, SX>; 2],
-) where
-    SY: StorageMut<f64, R> + IsContiguous,
-    SA: Storage<f64, R, R> + IsContiguous,
-    SX: Storage<f64, R> + IsContiguous,
-{
-    let [y0, y1] = y;
-    if fixed_size::<R, R>() {
-        y0.gemv(1.0, a, x[0], 0.0);
-        y1.gemv(1.0, a, x[1], 0.0);
-    } else {
-        for (yi, xi) in [(&*y0, x[0]), (&*y1, x[1])] {
-            assert_eq!((a.nrows(), a.ncols()), (yi.nrows(), xi.nrows()), "gemv: dimensions mismatch");
-        }
-        gemv_columns(
-            [y0.as_mut_slice(), y1.as_mut_slice()],
-            1.0,
-            a.as_slice(),
-            [x[0].as_slice(), x[1].as_slice()],
-            0.0,
-        );
-    }
-}
-
 /// Whether both dimensions are known at compile time (nalgebra's `Const`).
 fn fixed_size<R: Dim, K: Dim>() -> bool {
     R::try_to_usize().is_some() && K::try_to_usize().is_some()

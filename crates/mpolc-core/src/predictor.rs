@@ -69,10 +69,8 @@ pub enum Feedback<'a> {
 pub struct RunningSum {
     /// A (2n×2n): propagates r by one step.
     pub a: DMatrix<f64>,
-    /// X (2n×n_c): weight of the newest force.
+    /// X (2n×n_c): weight of the newest force (the oldest, L − 1 steps older, has A^{L−1} X).
     pub input: DMatrix<f64>,
-    /// A^{L−1} X (2n×n_c): weight of the oldest force, removed each step.
-    pub oldest: DMatrix<f64>,
     /// P_r (2n×2n): weight of r in ẑ.
     pub readout: DMatrix<f64>,
 }
@@ -149,7 +147,6 @@ pub fn predictive(
             running: Some(RunningSum {
                 a: a.clone(),
                 input: discrete.b.clone(),
-                oldest: &a_pow * &discrete.b,
                 readout: DMatrix::identity(states, states),
             }),
             w_oldest: None,
@@ -179,7 +176,6 @@ pub fn predictive(
                 running: Some(RunningSum {
                     a: a.clone(),
                     input: bc.clone(),
-                    oldest: &a_pow * bc,
                     readout: &minv * a * dt,
                 }),
             })
