@@ -11,7 +11,7 @@ use thiserror::Error;
 
 use crate::discretize::Discrete;
 use crate::gains::{MolcGains, OlcGains};
-use crate::linalg::gemv;
+use crate::linalg::{self, gemv};
 use crate::model::StateSpace;
 use crate::predictor::{self, Feedback, PredictionMatrices, Predictor, PredictorError};
 
@@ -106,12 +106,34 @@ pub type ClosedLoop = (DMatrix<f64>, DMatrix<f64>);
 /// The coordinates a controller's state is described in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Coordinates {
-    /// The law's own state: [ẑ_{k−1} (MOLC); pending forces, oldest first; u_{k−1} (MOLC,
-    /// L = 0 only: for L ≥ 1 it is the newest pending force)].
+    /// The law's own state: [G₁ẑ_{k−1} (MOLC; ẑ_{k−1} itself if G₁ has dependent rows, see
+    /// [`History`]); pending forces, oldest first; u_{k−1} (MOLC, L = 0 only: for L ≥ 1 it
+    /// is the newest pending force)].
     Law,
     /// Everything the implementation stores: [ẑ_{k−1}; pending forces, oldest first;
     /// running sum r (with a predictor); last computed force].
     Implementation,
+}
+
+/// How the law's coordinates hold ẑ_{k−1}. MOLC reads it only through G₁ẑ_{k−1}: in u_k
+/// (Eq. 31, 43) and in the trapezoid predictor's P_h ẑ_{k−1}, P_h = −M⁻¹B_c G₁ Δt/2
+/// (Eq. 45). So those n_c values are the law's state, not the 2n of ẑ_{k−1}: the other
+/// 2n − n_c directions are never read, and storing them would only add modes at zero.
+struct History {
+    /// G₁ (n_c × 2n).
+    g1: DMatrix<f64>,
+    /// A right inverse of G₁ (2n × n_c, G₁·inverse = I): a ẑ_{k−1} with the stored G₁ẑ_{k−1}.
+    inverse: DMatrix<f64>,
+}
+
+impl History {
+    /// G₁ and its right inverse G₁ᵀ(G₁G₁ᵀ)⁻¹; `None` if G₁'s rows are (numerically)
+    /// dependent, and the law's coordinates keep all of ẑ_{k−1}.
+    fn new(g1: DMatrix<f64>) -> Option<Self> {
+        let inverse = linalg::solve(&linalg::mul_nt(&g1, &g1), &g1)?.transpose();
+        let identity = DMatrix::identity(g1.nrows(), g1.nrows());
+        ((&g1 * &inverse - identity).amax() <= 1e-10).then_some(Self { g1, inverse })
+    }
 }
 
 /// A controller as a discrete LTI system with state x_c. At step k it takes the plant's
@@ -515,18 +537,31 @@ where
         matches!(self.feedback, OwnedGains::Molc { .. })
     }
 
-    /// Dimension of the controller's state in `coordinates`.
-    fn dimension(&self, coordinates: Coordinates) -> usize {
+    /// The law's [`History`] (MOLC), `None` for OLC or when G₁'s rows are dependent.
+    fn history(&self) -> Option<History> {
+        match &self.feedback {
+            OwnedGains::Molc { g1, .. } => {
+                History::new(DMatrix::from_column_slice(g1.nrows(), g1.ncols(), g1.as_slice()))
+            }
+            OwnedGains::Olc { .. } => None,
+        }
+    }
+
+    /// Dimension of the controller's state in `coordinates` (`history`: [`Self::history`]).
+    fn dimension(&self, coordinates: Coordinates, history: Option<&History>) -> usize {
         let (states, nc, pending) = (self.zhat.len(), self.u_out.len(), self.pending.len());
         match coordinates {
-            Coordinates::Law if self.reads_history() => states + pending + if pending == 0 { nc } else { 0 },
+            Coordinates::Law if self.reads_history() => {
+                let held = if history.is_some() { nc } else { states };
+                held + pending + if pending == 0 { nc } else { 0 }
+            }
             Coordinates::Law => pending,
             Coordinates::Implementation => states + pending + self.running_len() + nc,
         }
     }
 
     /// Writes the controller's state in `coordinates` (layouts in [`Coordinates`]).
-    fn store(&self, coordinates: Coordinates, out: &mut [f64]) {
+    fn store(&self, coordinates: Coordinates, history: Option<&History>, out: &mut [f64]) {
         let (nc, delay) = (self.u_last.len(), self.law.delay_steps);
         let law_history = coordinates == Coordinates::Law && self.reads_history();
         let mut at = 0;
@@ -534,8 +569,10 @@ where
             out[at..at + values.len()].copy_from_slice(values);
             at += values.len();
         };
-        if coordinates == Coordinates::Implementation || law_history {
-            put(self.zhat_prev.as_slice());
+        match history.filter(|_| law_history) {
+            Some(h) => put((&h.g1 * DVector::from_column_slice(self.zhat_prev.as_slice())).as_slice()),
+            None if coordinates == Coordinates::Implementation || law_history => put(self.zhat_prev.as_slice()),
+            None => {}
         }
         for i in 0..delay {
             // Column-major with n_c rows: column `slot` is one contiguous run.
@@ -553,7 +590,7 @@ where
     /// The inverse of [`Controller::store`]. In law coordinates the running sum is rebuilt
     /// from the pending forces as the direct sum `window · pending` (see [`Controller::window`])
     /// and u_{k−1} is the newest pending force; what the law does not read is zero.
-    fn load(&mut self, coordinates: Coordinates, x: &[f64], window: Option<&DMatrix<f64>>) {
+    fn load(&mut self, coordinates: Coordinates, history: Option<&History>, x: &[f64], window: Option<&DMatrix<f64>>) {
         let (states, nc, pending) = (self.zhat_prev.len(), self.u_last.len(), self.pending.len());
         let law_history = coordinates == Coordinates::Law && self.reads_history();
         let mut at = 0;
@@ -565,8 +602,15 @@ where
         self.u_last.fill(0.0);
         self.running.fill(0.0);
         self.head = 0;
-        if coordinates == Coordinates::Implementation || law_history {
-            self.zhat_prev.copy_from_slice(take(states));
+        match history.filter(|_| law_history) {
+            Some(h) => {
+                let held = DVector::from_column_slice(take(nc));
+                self.zhat_prev.copy_from_slice((&h.inverse * held).as_slice());
+            }
+            None if coordinates == Coordinates::Implementation || law_history => {
+                self.zhat_prev.copy_from_slice(take(states));
+            }
+            None => {}
         }
         let forces = take(pending);
         self.pending.as_mut_slice().copy_from_slice(forces);
@@ -605,11 +649,11 @@ where
     /// state and input: the very arithmetic of [`Controller::step`].
     fn realize(&self, coordinates: Coordinates) -> Realization {
         let (states, nc, delay) = (self.zhat.len(), self.u_out.len(), self.law.delay_steps);
-        let dim = self.dimension(coordinates);
-        let window = match coordinates {
-            Coordinates::Law => self.window(),
-            Coordinates::Implementation => None,
+        let (window, history) = match coordinates {
+            Coordinates::Law => (self.window(), self.history()),
+            Coordinates::Implementation => (None, None),
         };
+        let dim = self.dimension(coordinates, history.as_ref());
         let mut c = self.clone();
         c.limits = None;
         let (mut x, mut z, mut next) = (vec![0.0; dim], vec![0.0; states], vec![0.0; dim]);
@@ -632,7 +676,7 @@ where
                 j if j < dim + states => z[j - dim] = 1.0,
                 _ => d = 1.0,
             }
-            c.load(coordinates, &x, window.as_ref());
+            c.load(coordinates, history.as_ref(), &x, window.as_ref());
             let u = c.advance(&z, d);
             let (state_col, out_col) = match j {
                 j if j < dim => (r.a.column_mut(j), r.c.column_mut(j)),
@@ -641,15 +685,15 @@ where
             };
             let mut out_col = out_col;
             out_col.copy_from_slice(u);
-            c.store(coordinates, &mut next);
+            c.store(coordinates, history.as_ref(), &mut next);
             let mut state_col = state_col;
             state_col.copy_from_slice(&next);
         }
         r
     }
 
-    /// The control law as an LTI system in its own coordinates: [ẑ_{k−1} (MOLC laws);
-    /// the L pending forces, oldest first; u_{k−1} (MOLC at L = 0)]. The predictor's sums
+    /// The control law as an LTI system in its own coordinates: [G₁ẑ_{k−1} (MOLC laws, see
+    /// [`History`]); the L pending forces, oldest first; u_{k−1} (MOLC at L = 0)]. The predictor's sums
     /// are the direct sums of Eq. (44)–(45) / the ZOH formula over the pending forces, so
     /// this carries none of the implementation's internal modes (see
     /// [`Controller::implementation_realization`]).

@@ -173,11 +173,7 @@ pub fn predictive(
                 w_oldest: Some(-(&minv * &a_l * bc * half)),
                 w_newest,
                 ph,
-                running: Some(RunningSum {
-                    a: a.clone(),
-                    input: bc.clone(),
-                    readout: &minv * a * dt,
-                }),
+                running: Some(RunningSum { a: a.clone(), input: bc.clone(), readout: &minv * a * dt }),
             })
         }
     }

@@ -79,9 +79,12 @@ fn the_implementation_adds_exactly_the_modes_of_a() {
                 let (lr, rr) = (spectral_radius(&law_loop), spectral_radius(&realized));
                 assert!(lr < plant_rho, "{algorithm:?} {predictor:?} L={delay}: law ρ {lr}");
                 assert!((rr - plant_rho).abs() <= 1e-9, "realized ρ {rr} vs ρ(A) {plant_rho}");
-                // The law's loop is smaller by the running sum and the duplicated newest force.
-                let extra = if algorithm == Algorithm::Molc { 6 + 1 } else { 6 + 6 + 1 };
-                assert_eq!(realized.nrows(), law_loop.nrows() + extra);
+                // The law's loop: the plant, the pending forces and (MOLC) G₁ẑ_{k−1}; the
+                // implementation adds the running sum, the duplicated newest force and the
+                // rest of ẑ_{k−1} (all of it for OLC, which does not read it).
+                let held = if algorithm == Algorithm::Molc { 1 } else { 0 };
+                assert_eq!(law_loop.nrows(), 6 + delay + held);
+                assert_eq!(realized.nrows(), law_loop.nrows() + (6 - held) + 6 + 1);
             }
         }
     }
