@@ -19,6 +19,7 @@ use faer::linalg::householder::{
     apply_block_householder_sequence_transpose_on_the_left_in_place_scratch,
     apply_block_householder_sequence_transpose_on_the_left_in_place_with_conj,
 };
+use faer::traits::pulp::{Arch, Simd, WithSimd};
 use faer::{Conj, Mat, MatRef, Par};
 use nalgebra::DMatrix;
 use num_complex::Complex64;
@@ -154,6 +155,13 @@ impl HessenbergSystem {
     /// # Panics
     /// If `work` was made for a smaller dimension.
     pub fn transfer(&self, z: Complex64, work: &mut Workspace) -> Option<Complex64> {
+        Arch::new().dispatch(Transfer { system: self, z, work })
+    }
+
+    /// [`Self::transfer`]'s elimination, inlined into [`Transfer`]'s per-instruction-set
+    /// copies so that its row loops vectorise to the widest registers the CPU has.
+    #[inline(always)]
+    fn eliminate(&self, z: Complex64, work: &mut Workspace) -> Option<Complex64> {
         let n = self.dim;
         if n == 0 {
             return Some(Complex64::new(0.0, 0.0));
@@ -240,5 +248,23 @@ impl HessenbergSystem {
         // The last row of U is what is left of the eliminated row.
         let last = Complex64::new(row_re[n - 1], row_im[n - 1]);
         (last != zero).then(|| y + open(n - 1, sum_re, sum_im) / last * rhs)
+    }
+}
+
+/// [`HessenbergSystem::transfer`] compiled for each instruction set and chosen at run time
+/// (pulp, through faer). Rust never fuses a·b + c into an FMA, so the arithmetic, and the
+/// result, is the same on every instruction set.
+struct Transfer<'a> {
+    system: &'a HessenbergSystem,
+    z: Complex64,
+    work: &'a mut Workspace,
+}
+
+impl WithSimd for Transfer<'_> {
+    type Output = Option<Complex64>;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _: S) -> Self::Output {
+        self.system.eliminate(self.z, self.work)
     }
 }
