@@ -105,7 +105,8 @@ def test_the_loop_with_an_estimator_is_bigger_and_stable(model, estimator) -> No
         control_weight=R_PAPER, estimator=estimator,
     )
     phi, gamma, c, d = ctrl.closed_loop(model)
-    assert phi.shape == (6 + 6 + 6 + 20, 6 + 6 + 6 + 20)
+    # The plant, the estimate, the law's G1 z_hat(k-1) (one value per actuator), 20 pending forces.
+    assert phi.shape == (6 + 6 + 1 + 20, 6 + 6 + 1 + 20)
     rho = max(abs(np.linalg.eigvals(phi)))
     _, _, rho_frf = mpolc.frequency_response(model, DT, [1.0], ctrl)
     assert rho < 1 and rho_frf == pytest.approx(rho, rel=1e-9)
