@@ -114,14 +114,28 @@ pub fn read_record(path: &Path) -> Result<Record, RecordError> {
     Ok(Record { name, dt, acceleration })
 }
 
-fn lines(path: &Path, reader: impl BufRead) -> impl Iterator<Item = Result<(usize, String), RecordError>> {
-    reader.lines().enumerate().map(move |(i, line)| {
-        let mut line = line.map_err(|source| RecordError::Io { path: path.to_owned(), error: source })?;
-        if i == 0 && line.starts_with('\u{feff}') {
-            line.drain(..'\u{feff}'.len_utf8());
+/// Calls `each` with the number (from 1) and text of every line, without its line ending
+/// (and without a byte-order mark on line 1). One buffer serves every line: a record of 10⁶
+/// samples is 10⁶ lines, and a string per line was most of the time of reading one.
+fn for_each_line(
+    path: &Path,
+    mut reader: impl BufRead,
+    mut each: impl FnMut(usize, &str) -> Result<(), RecordError>,
+) -> Result<(), RecordError> {
+    let mut buffer = String::new();
+    for number in 1.. {
+        buffer.clear();
+        let read = reader.read_line(&mut buffer).map_err(|error| RecordError::Io { path: path.to_owned(), error })?;
+        if read == 0 {
+            break;
         }
-        Ok((i + 1, line.trim_end_matches('\r').to_owned()))
-    })
+        let mut line = buffer.strip_suffix('\n').unwrap_or(&buffer).trim_end_matches('\r');
+        if number == 1 {
+            line = line.strip_prefix('\u{feff}').unwrap_or(line);
+        }
+        each(number, line)?;
+    }
+    Ok(())
 }
 
 fn parse_value(path: &Path, line: usize, text: &str) -> Result<f64, RecordError> {
@@ -144,8 +158,7 @@ fn parse_plain(path: &Path, reader: impl BufRead) -> Result<(f64, Vec<f64>), Rec
     let mut dt = None;
     let mut npts = None;
     let mut values = Vec::new();
-    for item in lines(path, reader) {
-        let (number, line) = item?;
+    for_each_line(path, reader, |number, line| {
         let text = line.trim();
         if let Some(header) = text.strip_prefix('#') {
             if let Some((key, value)) = header.split_once(':') {
@@ -158,7 +171,8 @@ fn parse_plain(path: &Path, reader: impl BufRead) -> Result<(f64, Vec<f64>), Rec
         } else if !text.is_empty() {
             values.push(parse_value(path, number, text)?);
         }
-    }
+        Ok(())
+    })?;
     let dt = dt.ok_or_else(|| RecordError::MissingDt { path: path.to_owned() })?;
     finish(path, dt, npts, values)
 }
@@ -189,13 +203,12 @@ fn parse_at2(path: &Path, reader: impl BufRead) -> Result<(f64, Vec<f64>), Recor
     let mut dt = None;
     let mut npts = None;
     let mut values = Vec::new();
-    for item in lines(path, reader) {
-        let (number, line) = item?;
+    for_each_line(path, reader, |number, line| {
         match number {
             1..=3 => {}
             4 => {
-                npts = Some(header_field(&line, "NPTS").and_then(|s| s.parse::<usize>().ok()).ok_or_else(bad_header)?);
-                dt = Some(parse_dt(path, number, header_field(&line, "DT").ok_or_else(bad_header)?)?);
+                npts = Some(header_field(line, "NPTS").and_then(|s| s.parse::<usize>().ok()).ok_or_else(bad_header)?);
+                dt = Some(parse_dt(path, number, header_field(line, "DT").ok_or_else(bad_header)?)?);
             }
             _ => {
                 for token in line.split_whitespace() {
@@ -203,7 +216,8 @@ fn parse_at2(path: &Path, reader: impl BufRead) -> Result<(f64, Vec<f64>), Recor
                 }
             }
         }
-    }
+        Ok(())
+    })?;
     finish(path, dt.ok_or_else(bad_header)?, npts, values)
 }
 
