@@ -79,7 +79,8 @@ pub(crate) fn vector(obj: &Bound<'_, PyAny>, name: &str) -> Result<Vec<f64>> {
     if view.ndim() != 1 {
         return Err(Error::shape(format!("{name}: expected a 1-D array, got {}", describe(&view))));
     }
-    Ok(view.iter().copied().collect())
+    // A contiguous array (the usual case) is one copy, not an element-by-element walk.
+    Ok(view.as_slice().map_or_else(|| view.iter().copied().collect(), <[f64]>::to_vec))
 }
 
 /// A new C-ordered numpy copy of a matrix.
