@@ -28,11 +28,20 @@ use crate::suite::{Design, SuiteError};
 /// # Panics
 /// If `output` is not a state of the loop.
 pub fn magnitude(phi: &DMatrix<f64>, gamma: &DMatrix<f64>, output: usize, dt: f64, frequencies_hz: &[f64]) -> Vec<f64> {
+    evaluate(&reduce(phi, gamma, output), dt, frequencies_hz)
+}
+
+/// (Φ, Γ's first column, the unit row picking x[`output`]) in Hessenberg form, O(N³) once.
+fn reduce(phi: &DMatrix<f64>, gamma: &DMatrix<f64>, output: usize) -> HessenbergSystem {
     let dim = phi.nrows();
     assert!(output < dim, "output {output} is not a state of the {dim}-state loop");
     let c: Vec<f64> = (0..dim).map(|i| if i == output { 1.0 } else { 0.0 }).collect();
-    let system = HessenbergSystem::new(phi, gamma.column(0).as_slice(), &c);
-    let mut work = Workspace::new(dim);
+    HessenbergSystem::new(phi, gamma.column(0).as_slice(), &c)
+}
+
+/// [`magnitude`] of a system already reduced, O(N²) per frequency.
+fn evaluate(system: &HessenbergSystem, dt: f64, frequencies_hz: &[f64]) -> Vec<f64> {
+    let mut work = Workspace::new(system.dim());
     frequencies_hz
         .iter()
         .map(|f| {
@@ -82,7 +91,9 @@ fn curve(
     grid: &[f64],
     modes_hz: &[f64],
 ) -> Curve {
-    let magnitude = magnitude(&phi, &gamma, output, dt, grid);
+    // One reduction serves the grid and the natural frequencies.
+    let system = reduce(&phi, &gamma, output);
+    let magnitude = evaluate(&system, dt, grid);
     let (peak_index, peak_magnitude) = magnitude
         .iter()
         .copied()
@@ -96,7 +107,7 @@ fn curve(
         spectral_radius: spectral_radius(&phi),
         peak_hz: grid.get(peak_index).copied().unwrap_or(f64::NAN),
         peak_magnitude,
-        magnitude_at_modes: self::magnitude(&phi, &gamma, output, dt, modes_hz),
+        magnitude_at_modes: evaluate(&system, dt, modes_hz),
         magnitude,
     }
 }
