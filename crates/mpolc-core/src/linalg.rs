@@ -291,7 +291,7 @@ pub(crate) fn gemv<R: Dim, K: Dim, SY, SA, SX>(
         y.gemv(alpha, a, x, beta);
     } else {
         assert_eq!((a.nrows(), a.ncols()), (y.nrows(), x.nrows()), "gemv: dimensions mismatch");
-        gemv_columns([y.as_mut_slice()], alpha, a.as_slice(), [x.as_slice()], beta);
+        gemv_columns(y.as_mut_slice(), alpha, a.as_slice(), x.as_slice(), beta);
     }
 }
 
@@ -303,26 +303,25 @@ fn fixed_size<R: Dim, K: Dim>() -> bool {
 /// Columns of a per pass over y in [`gemv_columns`].
 const GEMV_BLOCK: usize = 4;
 
-/// y_r ← α·a·x_r + β·y_r for each right-hand side r, a column-major with y_r.len() rows and
-/// x_r.len() columns. Each entry gets nalgebra's sequence of operations (see [`gemv`]); only
-/// the loop order differs: [`GEMV_BLOCK`] columns per pass over y, and every right-hand side
-/// reads a block of a while it is in cache.
-fn gemv_columns<const N: usize>(y: [&mut [f64]; N], alpha: f64, a: &[f64], x: [&[f64]; N], beta: f64) {
+/// y ← α·a·x + β·y, a column-major with y.len() rows and x.len() columns. Each entry gets
+/// nalgebra's sequence of operations (see [`gemv`]); only the loop order differs:
+/// [`GEMV_BLOCK`] columns per pass over y.
+fn gemv_columns(y: &mut [f64], alpha: f64, a: &[f64], x: &[f64], beta: f64) {
     Arch::new().dispatch(Gemv { y, alpha, a, x, beta });
 }
 
 /// [`gemv_columns`] compiled for each instruction set and chosen at run time (pulp, through
 /// faer), so its loops vectorise to the widest registers the CPU has. Rust never fuses
 /// a·b + c into an FMA, so the arithmetic stays nalgebra's on every instruction set.
-struct Gemv<'a, const N: usize> {
-    y: [&'a mut [f64]; N],
+struct Gemv<'a> {
+    y: &'a mut [f64],
     alpha: f64,
     a: &'a [f64],
-    x: [&'a [f64]; N],
+    x: &'a [f64],
     beta: f64,
 }
 
-impl<const N: usize> WithSimd for Gemv<'_, N> {
+impl WithSimd for Gemv<'_> {
     type Output = ();
 
     // Inlined into pulp's per-instruction-set function, which is what vectorises it.
@@ -339,55 +338,40 @@ impl<const N: usize> WithSimd for Gemv<'_, N> {
 }
 
 #[inline(always)]
-fn gemv_scaled<const N: usize>(
-    mut y: [&mut [f64]; N],
-    scale: impl Fn(f64) -> f64 + Copy,
-    a: &[f64],
-    x: [&[f64]; N],
-    beta: f64,
-) {
-    let rows = y.first().map_or(0, |y| y.len());
-    let cols = x.first().map_or(0, |x| x.len());
+fn gemv_scaled(y: &mut [f64], scale: impl Fn(f64) -> f64 + Copy, a: &[f64], x: &[f64], beta: f64) {
+    let (rows, cols) = (y.len(), x.len());
     if rows == 0 {
         return;
     }
     if cols == 0 {
-        for y in y {
-            // nalgebra: y ← β y, or 0 when β = 0 (y not read).
-            y.iter_mut().for_each(|v| *v = if beta == 0.0 { 0.0 } else { beta * *v });
-        }
+        // nalgebra: y ← β y, or 0 when β = 0 (y not read).
+        y.iter_mut().for_each(|v| *v = if beta == 0.0 { 0.0 } else { beta * *v });
         return;
     }
     let (first, rest) = a.split_at(rows);
     let blocks = rest.chunks_exact(GEMV_BLOCK * rows);
     let tail = blocks.remainder();
-    for (y, x) in y.iter_mut().zip(&x) {
-        let x0 = x[0];
-        if beta == 0.0 {
-            y.iter_mut().zip(first).for_each(|(v, &a)| *v = scale(a) * x0);
-        } else {
-            y.iter_mut().zip(first).for_each(|(v, &a)| *v = scale(a) * x0 + beta * *v);
-        }
+    let x0 = x[0];
+    if beta == 0.0 {
+        y.iter_mut().zip(first).for_each(|(v, &a)| *v = scale(a) * x0);
+    } else {
+        y.iter_mut().zip(first).for_each(|(v, &a)| *v = scale(a) * x0 + beta * *v);
     }
     for (b, block) in blocks.enumerate() {
         let (c0, block) = block.split_at(rows);
         let (c1, block) = block.split_at(rows);
         let (c2, c3) = block.split_at(rows);
         let at = 1 + b * GEMV_BLOCK;
-        for (y, x) in y.iter_mut().zip(&x) {
-            let (x0, x1, x2, x3) = (x[at], x[at + 1], x[at + 2], x[at + 3]);
-            for ((((v, &a0), &a1), &a2), &a3) in y.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
-                // (α a_ij) x_j + y_i, column after column, as nalgebra adds them.
-                *v = scale(a3) * x3 + (scale(a2) * x2 + (scale(a1) * x1 + (scale(a0) * x0 + *v)));
-            }
+        let (x0, x1, x2, x3) = (x[at], x[at + 1], x[at + 2], x[at + 3]);
+        for ((((v, &a0), &a1), &a2), &a3) in y.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
+            // (α a_ij) x_j + y_i, column after column, as nalgebra adds them.
+            *v = scale(a3) * x3 + (scale(a2) * x2 + (scale(a1) * x1 + (scale(a0) * x0 + *v)));
         }
     }
     let done = cols - tail.len() / rows;
     for (t, column) in tail.chunks_exact(rows).enumerate() {
-        for (y, x) in y.iter_mut().zip(&x) {
-            let xj = x[done + t];
-            y.iter_mut().zip(column).for_each(|(v, &a)| *v = scale(a) * xj + *v);
-        }
+        let xj = x[done + t];
+        y.iter_mut().zip(column).for_each(|(v, &a)| *v += scale(a) * xj);
     }
 }
 
