@@ -15,22 +15,23 @@ if [ -z "${MPOLC_RECORDS_DIR:-}" ] && [ -d ../shared/data/earthquakes ]; then
 fi
 echo "MPOLC_RECORDS_DIR=${MPOLC_RECORDS_DIR:-<not set: tests needing the unbundled records will say they were skipped>}"
 
-# The virtual environment first: its downloads overlap nothing, and maturin comes from it.
+# The virtual environment, maturin and (a head start only: the install of "${wheel}[test]"
+# below is the one that counts) the project's test requirements are set up in the
+# background while cargo compiles, which is most of the run; their log is shown if they fail.
+# (tomllib: Python >= 3.11; an older one just goes without the head start.)
 venv=.venv-test
-python3 -m venv "$venv"
-"$venv/bin/python" -m pip install --quiet --upgrade pip
-"$venv/bin/python" -m pip install --quiet "maturin>=1.9.4,<2"
-
-# A head start only (the install of "${wheel}[test]" below is the one that counts): the
-# project's test requirements download and install while cargo compiles.
-# (tomllib: Python >= 3.11; an older one just goes without.)
-head_start=
-if requirements=$("$venv/bin/python" -c 'import tomllib
+setup_log=$(mktemp)
+(
+  python3 -m venv "$venv"
+  "$venv/bin/python" -m pip install --quiet --upgrade pip
+  "$venv/bin/python" -m pip install --quiet "maturin>=1.9.4,<2"
+  if requirements=$("$venv/bin/python" -c 'import tomllib
 p = tomllib.load(open("pyproject.toml", "rb"))["project"]
 print(" ".join(p["dependencies"] + p["optional-dependencies"]["test"]))' 2>/dev/null); then
-  "$venv/bin/python" -m pip install --quiet $requirements > "$venv/head-start.log" 2>&1 &
-  head_start=$!
-fi
+    "$venv/bin/python" -m pip install --quiet $requirements || true
+  fi
+) > "$setup_log" 2>&1 &
+setup=$!
 
 # One profile for everything: the tests, the CLI that pytest runs and the wheel. `ci`
 # (Cargo.toml) is release without its link-time optimisation, which made most of the run.
@@ -46,11 +47,16 @@ MPOLC_CLI="$(cd "${CARGO_TARGET_DIR:-target}" && pwd)/$profile/mpolc"
 export MPOLC_CLI
 
 # The Python wheel, tested as installed (not an editable install).
+if ! wait "$setup"; then
+  cat "$setup_log" >&2
+  echo "scripts/test.sh: setting up the virtual environment $venv failed (log above)" >&2
+  exit 1
+fi
+rm -f "$setup_log"
 wheels="$venv/wheels"
 rm -rf "$wheels"
 "$venv/bin/maturin" build --profile "$profile" --quiet --out "$wheels"
 wheel=$(ls "$wheels"/mpolc-*.whl)
-[ -z "$head_start" ] || wait "$head_start" || true
 "$venv/bin/python" -m pip install --quiet "${wheel}[test]"
 # The same version number as an earlier build: make sure this build is the one installed.
 "$venv/bin/python" -m pip install --quiet --force-reinstall --no-deps "$wheel"
