@@ -8,9 +8,10 @@
 
 use std::fmt;
 
-use nalgebra::{DMatrix, SymmetricEigen};
+use nalgebra::DMatrix;
 use thiserror::Error;
 
+use crate::linalg::try_symmetric_eigenvalues;
 use crate::model::{Model, ModelError};
 
 /// Where a [`BuildingError`] points: a key of `[model.shear-building]` / `[[model.actuator]]`
@@ -330,7 +331,7 @@ impl ShearBuilding {
                 if modes[0] == modes[1] {
                     return Err(BuildingError::ModesEqual { mode: modes[0] });
                 }
-                let omega = natural_frequencies(&mass, &k);
+                let omega = natural_frequencies(&mass, &k)?;
                 let (wi, wj) = (omega[modes[0] - 1], omega[modes[1] - 1]);
                 &m * (2.0 * ratio * wi * wj / (wi + wj)) + &k * (2.0 * ratio / (wi + wj))
             }
@@ -358,9 +359,15 @@ impl ShearBuilding {
 
 /// Undamped natural frequencies ω (rad/s, ascending) of K φ = ω² M φ for the diagonal
 /// M = diag(`mass`), from the symmetric M^{−1/2} K M^{−1/2}.
-fn natural_frequencies(mass: &[f64], k: &DMatrix<f64>) -> Vec<f64> {
+///
+/// # Errors
+/// [`ModelError::Eigenvalues`] (of the stiffness) if they do not converge.
+fn natural_frequencies(mass: &[f64], k: &DMatrix<f64>) -> Result<Vec<f64>, ModelError> {
     let scaled = DMatrix::from_fn(k.nrows(), k.ncols(), |i, j| k[(i, j)] / (mass[i] * mass[j]).sqrt());
-    let mut omega: Vec<f64> = SymmetricEigen::new(scaled).eigenvalues.iter().map(|l| l.max(0.0).sqrt()).collect();
+    let lambda =
+        try_symmetric_eigenvalues(&scaled).map_err(|source| ModelError::Eigenvalues { matrix: "stiffness", source })?;
+    // A zero eigenvalue rounded below zero counts as ω = 0.
+    let mut omega: Vec<f64> = lambda.iter().map(|l| l.max(0.0).sqrt()).collect();
     omega.sort_by(f64::total_cmp);
-    omega
+    Ok(omega)
 }

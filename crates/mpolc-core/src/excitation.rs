@@ -12,9 +12,10 @@
 
 use std::io::Write;
 
-use nalgebra::{DMatrix, DVector, SymmetricEigen};
+use nalgebra::{DMatrix, DVector};
 use thiserror::Error;
 
+use crate::linalg::{ConvergenceError, try_symmetric_eigen};
 use crate::lyapunov::{self, LyapunovError};
 use crate::record::MAX_STEPS;
 
@@ -73,6 +74,10 @@ pub enum ExcitationError {
     /// The filter's covariance could not be computed (only for absurd parameters).
     #[error(transparent)]
     Lyapunov(#[from] LyapunovError),
+    /// The factor of the sampled noise covariance could not be computed (its eigenvalues
+    /// did not converge; only for absurd parameters).
+    #[error("kanai-tajimi: noise covariance factor: {0}")]
+    Factor(ConvergenceError),
 }
 
 impl ExcitationError {
@@ -85,7 +90,7 @@ impl ExcitationError {
             Self::NoIntensity => "rms",
             Self::EnvelopeTooLong { .. } => "envelope",
             Self::Samples { .. } => "duration",
-            Self::Lyapunov(_) => "kanai-tajimi",
+            Self::Lyapunov(_) | Self::Factor(_) => "kanai-tajimi",
         }
     }
 
@@ -371,10 +376,12 @@ impl SynthSpec {
 
 /// A matrix S with S Sᵀ = `cov` for a positive semidefinite `cov` (symmetric square root;
 /// rounding-level negative eigenvalues are taken as zero, where a Cholesky factor would fail).
-fn covariance_factor(cov: &DMatrix<f64>) -> DMatrix<f64> {
-    let eig = SymmetricEigen::new(cov.clone());
-    let sqrt = DMatrix::from_diagonal(&eig.eigenvalues.map(|l| l.max(0.0).sqrt()));
-    &eig.eigenvectors * sqrt
+///
+/// # Errors
+/// [`ExcitationError::Factor`] if its eigenvalues do not converge.
+fn covariance_factor(cov: &DMatrix<f64>) -> Result<DMatrix<f64>, ExcitationError> {
+    let (values, vectors) = try_symmetric_eigen(cov).map_err(ExcitationError::Factor)?;
+    Ok(vectors * DMatrix::from_diagonal(&values.map(|l| l.max(0.0).sqrt())))
 }
 
 /// A synthetic ground-acceleration record (m/s², sample k at t = k·dt): the filter output
@@ -388,7 +395,7 @@ pub fn synthesize(model: &KanaiTajimi, spec: &SynthSpec) -> Result<Vec<f64>, Exc
     let samples = spec.samples()?;
     let filter = model.filter();
     let (phi, qd) = lyapunov::sampled_noise(&filter.f, &filter.state_noise(), spec.dt)?;
-    let step_factor = covariance_factor(&qd);
+    let step_factor = covariance_factor(&qd)?;
     let nf = phi.nrows();
     let mut rng = SplitMix64::new(spec.seed);
     let mut normals = |out: &mut DVector<f64>| {
@@ -402,7 +409,7 @@ pub fn synthesize(model: &KanaiTajimi, spec: &SynthSpec) -> Result<Vec<f64>, Exc
     };
     let mut xi = DVector::zeros(nf);
     normals(&mut xi);
-    let mut x = covariance_factor(&model.state_covariance()?) * &xi;
+    let mut x = covariance_factor(&model.state_covariance()?)? * &xi;
     let h = filter.h.row(0).transpose();
     let mut acc = Vec::with_capacity(samples);
     for k in 0..samples {

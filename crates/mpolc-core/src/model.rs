@@ -1,9 +1,9 @@
 //! The structural model of Eq. (1) and its continuous state space, Eq. (2)–(3).
 
-use nalgebra::{DMatrix, SymmetricEigen};
+use nalgebra::DMatrix;
 use thiserror::Error;
 
-use crate::linalg::{block2, relative_asymmetry};
+use crate::linalg::{ConvergenceError, block2, relative_asymmetry, try_symmetric_eigenvalues};
 
 /// Relative tolerance for the symmetry of M and K and the semidefiniteness of K.
 pub const SYMMETRY_TOL: f64 = 1e-9;
@@ -59,6 +59,14 @@ pub enum ModelError {
         /// Smallest eigenvalue of K.
         min_eigenvalue: f64,
     },
+    /// The eigenvalues of M or K (for the checks above) did not converge.
+    #[error("{matrix}: {source}")]
+    Eigenvalues {
+        /// Matrix name.
+        matrix: &'static str,
+        /// The capped iteration that stopped.
+        source: ConvergenceError,
+    },
 }
 
 impl ModelError {
@@ -67,7 +75,10 @@ impl ModelError {
         match self {
             Self::Empty | Self::MassNotPositiveDefinite { .. } => "mass",
             Self::StiffnessNotPositiveSemidefinite { .. } => "stiffness",
-            Self::Shape { matrix, .. } | Self::NonFinite { matrix, .. } | Self::NotSymmetric { matrix, .. } => matrix,
+            Self::Shape { matrix, .. }
+            | Self::NonFinite { matrix, .. }
+            | Self::NotSymmetric { matrix, .. }
+            | Self::Eigenvalues { matrix, .. } => matrix,
         }
     }
 }
@@ -175,12 +186,14 @@ impl Model {
                 return Err(ModelError::NotSymmetric { matrix, asymmetry });
             }
         }
-        let min_eig = |m: &DMatrix<f64>| SymmetricEigen::new(m.clone()).eigenvalues.min();
-        let min_mass = min_eig(&mass);
+        let min_eig = |matrix, m: &DMatrix<f64>| {
+            try_symmetric_eigenvalues(m).map(|l| l.min()).map_err(|source| ModelError::Eigenvalues { matrix, source })
+        };
+        let min_mass = min_eig("mass", &mass)?;
         if min_mass <= 0.0 || mass.clone().cholesky().is_none() {
             return Err(ModelError::MassNotPositiveDefinite { min_eigenvalue: min_mass });
         }
-        let min_stiffness = min_eig(&stiffness);
+        let min_stiffness = min_eig("stiffness", &stiffness)?;
         if min_stiffness < -SYMMETRY_TOL * stiffness.amax() {
             return Err(ModelError::StiffnessNotPositiveSemidefinite { min_eigenvalue: min_stiffness });
         }

@@ -122,6 +122,7 @@ impl Classify for ModelError {
             | Self::NotSymmetric { .. }
             | Self::MassNotPositiveDefinite { .. }
             | Self::StiffnessNotPositiveSemidefinite { .. } => Kind::Model,
+            Self::Eigenvalues { .. } => Kind::Convergence,
         }
     }
 }
@@ -308,6 +309,7 @@ impl Classify for ExcitationError {
             | Self::EnvelopeTooLong { .. }
             | Self::Samples { .. } => Kind::Base,
             Self::Lyapunov(e) => e.kind(),
+            Self::Factor(_) => Kind::Convergence,
         }
     }
 }
