@@ -201,7 +201,7 @@ pub fn scan_delays(
 ) -> Result<DelayScan, SuiteError> {
     // Each delay is its own controller and eigenvalue problems: solved in parallel, the
     // results (and the first error) kept in delay order.
-    let per_delay: Vec<Result<(Option<f64>, Option<f64>), SuiteError>> = (0..=max_delay)
+    let per_delay: Vec<Result<Radii, SuiteError>> = (0..=max_delay)
         .into_par_iter()
         .map(|delay_steps| radii_at(design, Law { delay_steps, ..template }, plant, offset, realized))
         .collect();
@@ -217,15 +217,12 @@ pub fn scan_delays(
     })
 }
 
+/// ρ of a law's loop and of the loop as implemented ([`radii_at`]).
+type Radii = (Option<f64>, Option<f64>);
+
 /// ρ of `law`'s true loop (`None` where its true delay would be negative) and, with
 /// `realized`, of that loop as implemented where the running sum adds modes.
-fn radii_at(
-    design: &Design,
-    law: Law,
-    plant: &TruePlant,
-    offset: i64,
-    realized: bool,
-) -> Result<(Option<f64>, Option<f64>), SuiteError> {
+fn radii_at(design: &Design, law: Law, plant: &TruePlant, offset: i64, realized: bool) -> Result<Radii, SuiteError> {
     let Some(actual) = true_delay(law, offset) else { return Ok((None, None)) };
     if !design.hardware.is_ideal() {
         // The built loop reports the law's radius only.

@@ -107,6 +107,8 @@ impl TruePlant {
 }
 
 /// A law as the loop runs it: on the measured state, or on a Kalman filter's estimate.
+// One per loop, built once: the size difference of the variants costs nothing worth a box.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone)]
 pub enum LoopController {
     /// Reads the first `states` states of the plant exactly (z, and the lag states when

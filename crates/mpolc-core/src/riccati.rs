@@ -352,7 +352,8 @@ pub fn dare(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f6
             let Some(p_next) = newton_step(a, b, &h, &k, &res) else { break };
             let (res_next, k_next) = residual_matrix(a, b, q, r, &p_next);
             let residual_next = res_next.norm() / p_next.norm().max(f64::MIN_POSITIVE);
-            if !(residual_next < residual) {
+            // Kept only if strictly lower (a NaN residual is not).
+            if residual_next.partial_cmp(&residual) != Some(std::cmp::Ordering::Less) {
                 break;
             }
             (h, res, residual, k) = (p_next, res_next, residual_next, k_next);

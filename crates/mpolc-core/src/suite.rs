@@ -106,7 +106,8 @@ impl Design {
     ) -> Result<Self, SuiteError> {
         // The algorithms' Riccati equations are independent: solved in parallel, then taken
         // in order as a loop would (the first error; a repeated algorithm's last gains).
-        let solved: Vec<Result<(Option<OlcGains>, Option<MolcGains>), GainError>> = algorithms
+        type Solved = Result<(Option<OlcGains>, Option<MolcGains>), GainError>;
+        let solved: Vec<Solved> = algorithms
             .par_iter()
             .map(|(alg, w)| match alg {
                 Algorithm::Olc => olc_gains(&discrete.a, &discrete.b, &w.q, &w.r).map(|g| (Some(g), None)),

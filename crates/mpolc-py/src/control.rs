@@ -551,6 +551,9 @@ impl PyController {
     }
 }
 
+/// What `frequency_response` returns: frequencies (Hz), |H| (s²) and the loop's ρ.
+type Response<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, f64);
+
 /// Frequency response of the top-floor displacement to ground acceleration, |H(e^{iωΔt})|
 /// (s² = m per m/s²), of `model` discretised with step `dt`: uncontrolled, or in closed loop
 /// with `controller` (plant, delay line and predictor as one linear system, as in
@@ -578,7 +581,7 @@ pub(crate) fn frequency_response<'py>(
     dt: f64,
     frequencies_hz: Option<&Bound<'py, PyAny>>,
     controller: Option<PyRef<'py, PyController>>,
-) -> Result<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, f64)> {
+) -> Result<Response<'py>> {
     let grid = match frequencies_hz {
         Some(f) => vector(f, "frequencies_hz")?,
         None => mpolc_core::frequency::linear_grid(0.0, 25.0, 2001),

@@ -53,3 +53,8 @@ pub fn within<T: Send + 'static>(seconds: u64, f: impl FnOnce() -> T + Send + 's
     });
     rx.recv_timeout(std::time::Duration::from_secs(seconds)).ok()
 }
+
+/// `x ≤ tol`, false for NaN (a NaN measure fails the check).
+pub fn at_most(x: f64, tol: f64) -> bool {
+    x <= tol
+}

@@ -114,14 +114,14 @@ fn darex_real_cases_solved_to_scipy_tolerance_or_refused() {
              X vs SciPy {x_err:.1e}  {elapsed:.3} s",
             a.nrows()
         );
-        if !(max_abs <= tol) {
+        if !at_most(max_abs, tol) {
             failures.push(format!("{label}: max|res| {max_abs:.3e} > SciPy's tolerance {tol:.1e}"));
         }
         // Keep beating SciPy: no worse than its relative residual, up to roundoff (4ε).
-        if !(own_rel <= scipy_rel.max(4.0 * f64::EPSILON)) {
+        if !at_most(own_rel, scipy_rel.max(4.0 * f64::EPSILON)) {
             failures.push(format!("{label}: relative residual {own_rel:.3e} worse than SciPy's {scipy_rel:.3e}"));
         }
-        if !(sol.closed_loop_spectral_radius < 1.0) {
+        if sol.closed_loop_spectral_radius.partial_cmp(&1.0) != Some(std::cmp::Ordering::Less) {
             failures.push(format!("{label}: rho(A - BK) = {}", sol.closed_loop_spectral_radius));
         }
     }

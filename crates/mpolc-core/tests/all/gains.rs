@@ -160,7 +160,9 @@ fn molc_gains_return_on_degenerate_plants() {
     zero_block_q.view_mut((0, 0), (2, 2)).fill(0.0);
     let b2 = DMatrix::from_column_slice(2, 1, &[0.0, 1.0]);
     let b4 = DMatrix::from_column_slice(4, 1, &[0.0, 0.0, 0.0, 1.0]);
-    let cases: Vec<(&str, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> = vec![
+    // (name, A, B, Q)
+    type Case = (&'static str, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>);
+    let cases: Vec<Case> = vec![
         ("nilpotent 4", shift(4), b4.clone(), DMatrix::identity(4, 4)),
         ("nilpotent 4, zero Q block", shift(4), b4, zero_block_q),
         ("rotation", DMatrix::from_row_slice(2, 2, &[c, -s, s, c]), b2.clone(), DMatrix::identity(2, 2)),

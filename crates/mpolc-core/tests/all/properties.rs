@@ -277,11 +277,6 @@ proptest! {
 // ---------------------------------------------------------------------------------------
 // Ill-conditioned but solvable cases.
 
-/// `x ≤ tol`, false for NaN.
-fn at_most(x: f64, tol: f64) -> bool {
-    x <= tol
-}
-
 fn diag_q(model: &Model) -> DMatrix<f64> {
     let n = model.dofs();
     let mut q = DMatrix::zeros(2 * n, 2 * n);
