@@ -22,6 +22,8 @@ const MAX_RESIDUAL: f64 = 1e-8;
 const MAX_DOUBLING_STEPS: usize = 100;
 /// Newton steps of the refinement (each must lower the residual, or the refinement stops).
 const MAX_NEWTON_STEPS: usize = 2;
+/// Relative residual (4ε) below which the Newton refinement has nothing left to do.
+const REFINED: f64 = 4.0 * f64::EPSILON;
 /// Doubling steps of one Stein solve (the same horizon argument as [`MAX_DOUBLING_STEPS`]).
 const MAX_STEIN_STEPS: usize = 64;
 
@@ -284,7 +286,7 @@ enum Doubling {
 /// where H_k → P quadratically (W⁻¹A_k and W⁻¹G_k from one LU of W, at most
 /// [`MAX_DOUBLING_STEPS`] steps); up to two Newton steps (each a Stein equation solved by
 /// doubling, each kept only if it lowers the residual) then remove the doubling's
-/// rounding. The result is accepted only if its relative residual is below 1e-8 and
+/// rounding, unless the relative residual is already below 4ε. The result is accepted only if its relative residual is below 1e-8 and
 /// ρ(A − BK) < 1. Every iteration is capped, so the call always returns.
 ///
 /// # Errors
@@ -346,9 +348,14 @@ pub fn dare(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f6
     let (mut res, mut k) = residual_matrix(a, b, q, r, &h);
     let mut residual = res.norm() / h.norm().max(f64::MIN_POSITIVE);
     // Newton (Hewer) refinement from the doubling result: the doubling's rounding grows with
-    // n, one or two Newton steps bring the residual back to the roundoff of P itself.
+    // n, one or two Newton steps bring the residual back to the roundoff of P itself. A
+    // residual already at that roundoff ([`REFINED`]) is left alone: a step costs about a
+    // third of the doubling (at 200 states, 6.2e-16 → 3.1e-16 for 50 ms).
     if residual.is_finite() {
         for _ in 0..MAX_NEWTON_STEPS {
+            if residual <= REFINED {
+                break;
+            }
             let Some(p_next) = newton_step(a, b, &h, &k, &res) else { break };
             let (res_next, k_next) = residual_matrix(a, b, q, r, &p_next);
             let residual_next = res_next.norm() / p_next.norm().max(f64::MIN_POSITIVE);
