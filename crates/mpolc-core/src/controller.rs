@@ -310,15 +310,26 @@ where
     pd: OVector<f64, S>,
     running: Option<Running<S, C>>,
     w_oldest: Option<OMatrix<f64, S, C>>,
+    /// W_n. It multiplies MOLC's increment base u_{k−1} − G₁ẑ_{k−1} rather than u_{k−1}:
+    /// the only predictor with a W_n (MOLC trapezoid) has P_h = −W_n G₁, so
+    /// W_n u_{k−1} + P_h ẑ_{k−1} is W_n times the base the law computes anyway, and the
+    /// 2n×2n product P_h ẑ_{k−1} is not needed ([`Prediction::new`] checks the identity).
     w_newest: Option<OMatrix<f64, S, C>>,
-    ph: Option<OMatrix<f64, S, S>>,
 }
 
 impl<S: Dim, C: Dim> Prediction<S, C>
 where
     DefaultAllocator: ControllerStorage<S, C>,
 {
-    fn new(p: &PredictionMatrices, delay: usize, s: S, c: C) -> Self {
+    /// # Panics
+    /// If P_h is not −W_n G₁ (to 1e-12 of its norm), with `g1` MOLC's G₁: the step relies
+    /// on it.
+    fn new(p: &PredictionMatrices, g1: Option<&DMatrix<f64>>, delay: usize, s: S, c: C) -> Self {
+        if let Some(ph) = &p.ph {
+            let (Some(w), Some(g1)) = (&p.w_newest, g1) else { panic!("P_h without W_n and G₁") };
+            let mismatch = (ph + w * g1).norm();
+            assert!(mismatch <= 1e-12 * ph.norm(), "P_h is not −W_n G₁ (off by {mismatch:e})");
+        }
         Self {
             pz: unless_identity(&p.pz, s),
             pd: OVector::from_iterator_generic(s, U1, p.pd.iter().copied()),
@@ -329,7 +340,6 @@ where
             }),
             w_oldest: p.w_oldest.as_ref().map(|w| cast(w, s, c)),
             w_newest: p.w_newest.as_ref().map(|w| cast(w, s, c)),
-            ph: p.ph.as_ref().map(|m| cast(m, s, s)),
         }
     }
 }
@@ -373,6 +383,8 @@ where
     fresh_count: usize,
     /// The force computed last (u_{k−1} in Eq. 31/43).
     u_last: OVector<f64, C>,
+    /// MOLC's increment base u_{k−1} − G₁ẑ_{k−1} of the current computation.
+    base: OVector<f64, C>,
     u_new: OVector<f64, C>,
     u_out: OVector<f64, C>,
     /// |u_j| ≤ limit_j (units of u), applied to each force as it is computed; `None`:
@@ -428,7 +440,10 @@ impl Controller {
             }),
             w_oldest: self.prediction.w_oldest.clone(),
             w_newest: self.prediction.w_newest.clone(),
-            ph: self.prediction.ph.clone(),
+            ph: match (&self.prediction.w_newest, &self.feedback) {
+                (Some(w), OwnedGains::Molc { g1, .. }) => Some(-(w * g1)),
+                _ => None,
+            },
         };
         let fb = match &self.feedback {
             OwnedGains::Olc { kss } => Feedback::Olc { kss },
@@ -447,6 +462,10 @@ where
     DefaultAllocator: ControllerStorage<S, C>,
 {
     fn build(law: Law, prediction: &PredictionMatrices, fb: Feedback<'_>, s: S, c: C) -> Self {
+        let g1 = match fb {
+            Feedback::Olc { .. } => None,
+            Feedback::Molc { g1, .. } => Some(g1),
+        };
         let feedback = match fb {
             Feedback::Olc { kss } => OwnedGains::Olc { kss: cast(kss, c, s) },
             Feedback::Molc { g1, g2 } => OwnedGains::Molc { g1: cast(g1, c, s), g2: cast(g2, c, s) },
@@ -455,7 +474,7 @@ where
         let zeros_c = || OVector::<f64, C>::zeros_generic(c, U1);
         Self {
             law,
-            prediction: Prediction::new(prediction, law.delay_steps, s, c),
+            prediction: Prediction::new(prediction, g1, law.delay_steps, s, c),
             feedback,
             zhat_prev: zeros_s(),
             zhat: zeros_s(),
@@ -466,6 +485,7 @@ where
             fresh: zeros_s(),
             fresh_count: 0,
             u_last: zeros_c(),
+            base: zeros_c(),
             u_new: zeros_c(),
             u_out: zeros_c(),
             limits: None,
@@ -755,6 +775,10 @@ where
         assert_eq!(z.len(), self.zhat.len(), "state length");
         let p = &self.prediction;
         let z = MatrixView::<f64, S, U1>::from_slice_generic(z, self.zhat.shape_generic().0, U1);
+        if let OwnedGains::Molc { g1, .. } = &self.feedback {
+            self.base.copy_from(&self.u_last);
+            gemv(&mut self.base, -1.0, g1, &self.zhat_prev, 1.0);
+        }
         match &p.pz {
             Some(pz) => gemv(&mut self.zhat, 1.0, pz, &z, 0.0),
             None => self.zhat.copy_from(&z),
@@ -770,17 +794,15 @@ where
             gemv(&mut self.zhat, 1.0, w, &slot(&self.pending, self.head), 1.0);
         }
         if let Some(w) = &p.w_newest {
-            // The newest pending force u_{k−1} is the last one computed.
-            gemv(&mut self.zhat, 1.0, w, &self.u_last, 1.0);
-        }
-        if let Some(ph) = &p.ph {
-            gemv(&mut self.zhat, 1.0, ph, &self.zhat_prev, 1.0);
+            // W_n u_{k−1} + P_h ẑ_{k−1} (u_{k−1}, the newest pending force, is the last one
+            // computed).
+            gemv(&mut self.zhat, 1.0, w, &self.base, 1.0);
         }
         match &self.feedback {
             OwnedGains::Olc { kss } => gemv(&mut self.u_new, -1.0, kss, &self.zhat, 0.0),
-            OwnedGains::Molc { g1, g2 } => {
-                self.u_new.copy_from(&self.u_last);
-                gemv(&mut self.u_new, -1.0, g1, &self.zhat_prev, 1.0);
+            OwnedGains::Molc { g2, .. } => {
+                // Eq. (31)/(43): u_k = u_{k−1} − G₁ẑ_{k−1} − G₂ẑ_k.
+                self.u_new.copy_from(&self.base);
                 gemv(&mut self.u_new, -1.0, g2, &self.zhat, 1.0);
             }
         }
