@@ -180,31 +180,26 @@ pub fn spectral_radius(a: &DMatrix<f64>) -> f64 {
 /// [`ConvergenceError`] (residual NaN: faer does not report one).
 pub fn try_symmetric_eigenvalues(m: &DMatrix<f64>) -> Result<DVector<f64>, ConvergenceError> {
     let sym = (m + m.transpose()) * 0.5;
-    view(&sym).self_adjoint_eigenvalues(Side::Lower).map(DVector::from_vec).map_err(|_| symmetric_error(m))
-}
-
-/// Eigenvalues (ascending) and orthonormal eigenvectors (the columns, in the same order)
-/// of the symmetric part (m + mᵀ)/2, by the same capped tridiagonal QR as
-/// [`try_symmetric_eigenvalues`].
-///
-/// # Errors
-/// [`ConvergenceError`] as [`try_symmetric_eigenvalues`].
-pub fn try_symmetric_eigen(m: &DMatrix<f64>) -> Result<(DVector<f64>, DMatrix<f64>), ConvergenceError> {
-    let sym = (m + m.transpose()) * 0.5;
-    let eigen = view(&sym).self_adjoint_eigen(Side::Lower).map_err(|_| symmetric_error(m))?;
-    let n = m.nrows();
-    let values = DVector::from_fn(n, |i, _| eigen.S()[i]);
-    let vectors = DMatrix::from_fn(n, n, |i, j| eigen.U()[(i, j)]);
-    Ok((values, vectors))
-}
-
-/// The error of the symmetric eigenvalue routines (faer reports no residual).
-fn symmetric_error(m: &DMatrix<f64>) -> ConvergenceError {
-    ConvergenceError {
+    view(&sym).self_adjoint_eigenvalues(Side::Lower).map(DVector::from_vec).map_err(|_| ConvergenceError {
         what: "symmetric eigenvalues (tridiagonal QR)",
         iterations: 30 * m.nrows().max(10),
         residual: f64::NAN,
-    }
+    })
+}
+
+/// Eigenvalues and orthonormal eigenvectors (the columns, in the same order) of a
+/// symmetric `m`, read from its lower triangle: nalgebra's symmetric QR, the algorithm of
+/// its `SymmetricEigen::new`, with LAPACK's cap of 30·max(10, n) iterations (the results
+/// are `new`'s whenever it converges within the cap, so synthesised records keep their
+/// values for a given seed).
+///
+/// # Errors
+/// [`ConvergenceError`] when the cap is reached.
+pub fn try_symmetric_eigen(m: &DMatrix<f64>) -> Result<(DVector<f64>, DMatrix<f64>), ConvergenceError> {
+    let cap = 30 * m.nrows().max(10);
+    nalgebra::SymmetricEigen::try_new(m.clone(), f64::EPSILON, cap)
+        .map(|e| (e.eigenvalues, e.eigenvectors))
+        .ok_or(ConvergenceError { what: "symmetric eigen-decomposition (QR)", iterations: cap, residual: f64::NAN })
 }
 
 /// The eigenvalues λ of `a` with |λ| ≥ `min_modulus` at which the PBH matrix

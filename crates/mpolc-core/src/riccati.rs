@@ -286,8 +286,9 @@ enum Doubling {
 /// where H_k → P quadratically (W⁻¹A_k and W⁻¹G_k from one LU of W, at most
 /// [`MAX_DOUBLING_STEPS`] steps); up to two Newton steps (each a Stein equation solved by
 /// doubling, each kept only if it lowers the residual) then remove the doubling's
-/// rounding, unless the relative residual is already below 4ε. The result is accepted only if its relative residual is below 1e-8 and
-/// ρ(A − BK) < 1. Every iteration is capped, so the call always returns.
+/// rounding, unless the relative residual is already below 4ε. The result is accepted only
+/// if its relative residual is below 1e-8 and ρ(A − BK) < 1. Every iteration is capped, so
+/// the call always returns.
 ///
 /// # Errors
 /// [`DareError`] for wrong shapes, non-finite input, Q not PSD, R not PD, a mode that
@@ -349,8 +350,8 @@ pub fn dare(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f6
     let mut residual = res.norm() / h.norm().max(f64::MIN_POSITIVE);
     // Newton (Hewer) refinement from the doubling result: the doubling's rounding grows with
     // n, one or two Newton steps bring the residual back to the roundoff of P itself. A
-    // residual already at that roundoff ([`REFINED`]) is left alone: a step costs about a
-    // third of the doubling (at 200 states, 6.2e-16 → 3.1e-16 for 50 ms).
+    // residual already at that roundoff ([`REFINED`]) is left alone: at 200 states a step
+    // took about 50 ms to go from 6.2e-16 to 3.1e-16.
     if residual.is_finite() {
         for _ in 0..MAX_NEWTON_STEPS {
             if residual <= REFINED {

@@ -225,25 +225,26 @@ proptest! {
 proptest! {
     #![proptest_config(config(64, 0x6d70_6f6c_6300_0206))]
 
-    /// `linalg::try_symmetric_eigen` (the capped decomposition behind the model checks and
-    /// the noise factors): ascending eigenvalues, orthonormal vectors, V Λ Vᵀ = (m + mᵀ)/2,
-    /// and the same eigenvalues as `try_symmetric_eigenvalues`, on random matrices of
-    /// every scale.
+    /// `linalg::try_symmetric_eigen` (the capped decomposition behind the noise factors of
+    /// `excitation`): orthonormal vectors, V Λ Vᵀ = m, and the eigenvalues of the separate
+    /// eigenvalue routine (faer), on random symmetric matrices of every scale.
     #[test]
     fn symmetric_eigen_decomposes((n, entries, scale) in (1usize..=12).prop_flat_map(|n| {
         (Just(n), proptest::collection::vec(-1.0f64..1.0, n * n), -8i32..8)
     })) {
-        let m = DMatrix::from_vec(n, n, entries) * 10f64.powi(scale);
+        let g = DMatrix::from_vec(n, n, entries) * 10f64.powi(scale);
+        let m = (&g + g.transpose()) * 0.5;
         let (values, vectors) = try_symmetric_eigen(&m).unwrap();
-        let sym = (&m + m.transpose()) * 0.5;
-        let norm = sym.norm().max(f64::MIN_POSITIVE);
-        prop_assert!(values.as_slice().windows(2).all(|w| w[0] <= w[1]), "not ascending: {values}");
+        let norm = m.norm().max(f64::MIN_POSITIVE);
         let orthogonality = (vectors.transpose() * &vectors - DMatrix::identity(n, n)).norm();
         prop_assert!(orthogonality <= 1e-13, "‖VᵀV − I‖ = {orthogonality:e}");
-        let reconstruction = (&vectors * DMatrix::from_diagonal(&values) * vectors.transpose() - &sym).norm() / norm;
+        let reconstruction = (&vectors * DMatrix::from_diagonal(&values) * vectors.transpose() - &m).norm() / norm;
         prop_assert!(reconstruction <= 1e-13, "‖VΛVᵀ − m‖/‖m‖ = {reconstruction:e}");
+        let mut sorted: Vec<f64> = values.iter().copied().collect();
+        sorted.sort_by(f64::total_cmp);
         let alone = try_symmetric_eigenvalues(&m).unwrap();
-        prop_assert!((alone - &values).amax() <= 1e-13 * norm, "eigenvalues differ from the eigenvalue-only routine");
+        let worst = sorted.iter().zip(alone.iter()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        prop_assert!(worst <= 1e-13 * norm, "eigenvalues differ from the eigenvalue-only routine by {worst:e}");
     }
 }
 
