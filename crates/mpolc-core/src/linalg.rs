@@ -118,6 +118,12 @@ fn trace_mismatch(a: &DMatrix<f64>, lambda: &[Complex64]) -> f64 {
     if first.is_nan() || second.is_nan() { f64::INFINITY } else { first.max(second) }
 }
 
+/// LAPACK's cap on the QR iterations of an order-n eigenvalue or singular value problem,
+/// 30·max(10, n), used for every such iteration here (and reported when it is hit).
+fn qr_iteration_cap(n: usize) -> usize {
+    30 * n.max(10)
+}
+
 /// Eigenvalues of a real square matrix, as complex numbers, or the reason they could not
 /// be computed.
 ///
@@ -135,7 +141,7 @@ pub fn try_eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>, ConvergenceEr
     if a.iter().any(|x| !x.is_finite()) {
         return Ok(vec![Complex64::new(f64::NAN, f64::NAN); n]);
     }
-    let max_sweeps = 30 * n.max(10);
+    let max_sweeps = qr_iteration_cap(n);
     if n < FAER_EIGENVALUES_FROM {
         if let Some(schur) = nalgebra::Schur::try_new(a.clone(), f64::EPSILON, max_sweeps) {
             return Ok(schur.complex_eigenvalues().iter().copied().collect());
@@ -182,7 +188,7 @@ pub fn try_symmetric_eigenvalues(m: &DMatrix<f64>) -> Result<DVector<f64>, Conve
     let sym = (m + m.transpose()) * 0.5;
     view(&sym).self_adjoint_eigenvalues(Side::Lower).map(DVector::from_vec).map_err(|_| ConvergenceError {
         what: "symmetric eigenvalues (tridiagonal QR)",
-        iterations: 30 * m.nrows().max(10),
+        iterations: qr_iteration_cap(m.nrows()),
         residual: f64::NAN,
     })
 }
@@ -196,7 +202,7 @@ pub fn try_symmetric_eigenvalues(m: &DMatrix<f64>) -> Result<DVector<f64>, Conve
 /// # Errors
 /// [`ConvergenceError`] when the cap is reached.
 pub fn try_symmetric_eigen(m: &DMatrix<f64>) -> Result<(DVector<f64>, DMatrix<f64>), ConvergenceError> {
-    let cap = 30 * m.nrows().max(10);
+    let cap = qr_iteration_cap(m.nrows());
     nalgebra::SymmetricEigen::try_new(m.clone(), f64::EPSILON, cap)
         .map(|e| (e.eigenvalues, e.eigenvectors))
         .ok_or(ConvergenceError { what: "symmetric eigen-decomposition (QR)", iterations: cap, residual: f64::NAN })
@@ -245,7 +251,7 @@ pub fn unreachable_among(
     let scale = (a.norm_squared() + b.norm_squared()).sqrt().max(f64::MIN_POSITIVE);
     let svd_error = || ConvergenceError {
         what: "singular values of the PBH matrix (bidiagonal QR)",
-        iterations: 30 * n.max(10),
+        iterations: qr_iteration_cap(n),
         residual: f64::NAN,
     };
     let smallest = |sigma: Vec<f64>| sigma.into_iter().fold(f64::INFINITY, f64::min);
