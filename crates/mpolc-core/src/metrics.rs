@@ -133,6 +133,14 @@ impl<N: Dim, S: Dim, C: Dim> AccumulatorStorage<N, S, C> for DefaultAllocator wh
 {
 }
 
+/// `peak.max(v)` for a `peak` that is not NaN (a running peak that starts at 0), in one
+/// instruction: `f64::max` also handles a NaN `peak`, which costs four more per call, and
+/// the loops take a dozen peaks a step. A NaN `v` leaves `peak` unchanged, as `max` does.
+#[inline(always)]
+pub(crate) fn larger(peak: f64, v: f64) -> f64 {
+    if v > peak { v } else { peak }
+}
+
 /// Sum of squares and peak magnitude of each of a set of responses.
 #[derive(Clone)]
 struct Extremes<D: Dim>
@@ -154,7 +162,7 @@ where
     #[inline(always)]
     fn add(&mut self, i: usize, v: f64) {
         self.sum_sq[i] += v * v;
-        self.peak[i] = self.peak[i].max(v.abs());
+        self.peak[i] = larger(self.peak[i], v.abs());
     }
 
     /// (RMS, peak) over `count` samples.

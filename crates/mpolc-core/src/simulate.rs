@@ -13,7 +13,7 @@ use thiserror::Error;
 use crate::controller::{Controller, ControllerStorage};
 use crate::discretize::Discrete;
 use crate::linalg::gemv;
-use crate::metrics::{Accumulator, AccumulatorStorage, Metrics, ResponseModel};
+use crate::metrics::{Accumulator, AccumulatorStorage, Metrics, ResponseModel, larger};
 
 /// How a simulation ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -316,7 +316,7 @@ where
             }
             (None, _) => {}
         }
-        peak = peak.max(current);
+        peak = larger(peak, current);
         if let Some(acc) = acc.as_deref_mut() {
             acc.add(&z, &u, d);
         }
@@ -333,7 +333,7 @@ where
         for &x in z.iter() {
             let magnitude = x.abs();
             inside &= magnitude <= limit;
-            current = current.max(magnitude);
+            current = larger(current, magnitude);
         }
         if !inside {
             return (Outcome::Unstable { step: k + 1 }, k + 1, peak);
