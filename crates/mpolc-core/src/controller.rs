@@ -757,6 +757,9 @@ where
     ///
     /// # Panics
     /// If `z.len()` is not 2n.
+    // Always inlined, with `compute` and `commit`, so that the simulation loop compiled per
+    // instruction set (`simulate::Loop`) covers the controller too.
+    #[inline(always)]
     pub fn step(&mut self, z: &[f64], ground_acc: f64) -> &[f64] {
         self.compute(z, ground_acc);
         self.commit(true)
@@ -771,6 +774,7 @@ where
 
     /// The force the law computes from z_k and d_k now (u_{k+L}, clipped), into `u_new`, with
     /// ẑ into `zhat`; the controller's state is not changed.
+    #[inline(always)]
     pub(crate) fn compute(&mut self, z: &[f64], ground_acc: f64) -> &[f64] {
         assert_eq!(z.len(), self.zhat.len(), "state length");
         let p = &self.prediction;
@@ -825,6 +829,7 @@ where
     /// by additions only: the c-th of them (c = 0…L−1) enters with the weight A^{L−1−c} X it
     /// has in r once the window is complete. When f holds L forces it is the whole window and
     /// replaces r: no rounding outlives L steps. That costs one 2n × n_c product a step.
+    #[inline(always)]
     fn commit(&mut self, refresh: bool) -> &[f64] {
         let p = &self.prediction;
         let delay = self.law.delay_steps;

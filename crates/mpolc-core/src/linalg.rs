@@ -296,7 +296,9 @@ pub fn unreachable_among(
 /// keep nalgebra's loop, which the compiler unrolls; any dynamic dimension takes
 /// [`gemv_columns`], because nalgebra's dynamic loop loads and stores all of y once per
 /// column, and that was most of the time of a 100-state step.
-#[inline]
+// Always inlined: the real-time loop compiled per instruction set (`simulate::Loop`)
+// then has its fixed-size products compiled with it, not called out of line.
+#[inline(always)]
 pub(crate) fn gemv<R: Dim, K: Dim, SY, SA, SX>(
     y: &mut Matrix<f64, R, U1, SY>,
     alpha: f64,

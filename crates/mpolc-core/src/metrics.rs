@@ -241,7 +241,7 @@ where
     /// Adds step k: the state z_k (2n), the input u_k applied during it (n_c) and the ground
     /// acceleration d_k (m/s²). The absolute floor acceleration is the relative one of
     /// Eq. (3), ż = A_c z + B_c u + E_c d, plus d.
-    #[inline]
+    #[inline(always)]
     pub fn add(&mut self, z: &OVector<f64, S>, u: &OVector<f64, C>, d: f64) {
         let n = self.acceleration.len();
         let mut below = 0.0;

@@ -7,6 +7,7 @@
 //! it monomorphised on fixed-size (stack) matrices, any other size on dynamic ones; the
 //! arithmetic is the same, so so are the results.
 
+use faer::traits::pulp::{Arch, Simd, WithSimd};
 use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OMatrix, OVector, U1};
 use thiserror::Error;
 
@@ -252,8 +253,15 @@ where
     let sized_plant = SizedPlant::new(plant, s, c);
     let mut actuator = options.actual_delay.map(|a| ActuatorDelay::new(a, c.value()));
     let mut history = options.keep_history.then(|| Simulation::with_capacity(plant, ground.len()));
-    let (outcome, steps, peak_state) =
-        kernel(&sized_plant, ground, controller, actuator.as_mut(), options.bound, Some(acc), history.as_mut());
+    let (outcome, steps, peak_state) = Arch::new().dispatch(Loop {
+        plant: &sized_plant,
+        ground,
+        controller,
+        actuator: actuator.as_mut(),
+        bound: options.bound,
+        acc: Some(acc),
+        history: history.as_mut(),
+    });
     if let Some(h) = history.as_mut() {
         h.outcome = outcome;
         h.ground = ground[..steps].to_vec();
@@ -285,9 +293,45 @@ where
     }
 }
 
+/// [`kernel`] compiled for each instruction set and chosen at run time (pulp, through
+/// faer), as the FRF's Hessenberg solve and the dynamic products are: the fixed-size
+/// products of a small structure then use the CPU's widest vector registers (AVX2 where
+/// there is one: 6-state vectors in two registers instead of three). Rust never fuses
+/// a·b + c into an FMA, so the arithmetic, and the results, are the same on every
+/// instruction set. `mpolc sweep configs/sweep.toml` runs a quarter fewer instructions
+/// (callgrind; BENCHMARKS section 10) with byte-identical output.
+struct Loop<'a, N: Dim, S: Dim, C: Dim>
+where
+    DefaultAllocator: ControllerStorage<S, C> + AccumulatorStorage<N, S, C>,
+{
+    plant: &'a SizedPlant<S, C>,
+    ground: &'a [f64],
+    controller: Option<&'a mut Controller<S, C>>,
+    actuator: Option<&'a mut ActuatorDelay>,
+    bound: f64,
+    acc: Option<&'a mut Accumulator<N, S, C>>,
+    history: Option<&'a mut Simulation>,
+}
+
+impl<N: Dim, S: Dim, C: Dim> WithSimd for Loop<'_, N, S, C>
+where
+    DefaultAllocator: ControllerStorage<S, C> + AccumulatorStorage<N, S, C>,
+{
+    type Output = (Outcome, usize, f64);
+
+    #[inline(always)]
+    fn with_simd<V: Simd>(self, _: V) -> Self::Output {
+        let Self { plant, ground, controller, actuator, bound, acc, history } = self;
+        kernel(plant, ground, controller, actuator, bound, acc, history)
+    }
+}
+
 /// The loop: at every step k the controller's u_k (through the actuator delay, if any),
 /// the metrics and history of (z_k, u_k, d_k), then z_{k+1} of Eq. (5) and the bound check.
 /// Returns the outcome, the steps simulated and the largest |z_k| entry.
+// Always inlined into `Loop::with_simd`, so that it (with the controller's step and the
+// metrics, also always inlined) is compiled once per instruction set.
+#[inline(always)]
 fn kernel<N: Dim, S: Dim, C: Dim>(
     plant: &SizedPlant<S, C>,
     ground: &[f64],
@@ -380,8 +424,15 @@ pub fn simulate_with_delay(
     let sized_plant = SizedPlant::new(plant, Dyn(states), Dyn(actuators));
     let mut history = Simulation::with_capacity(plant, ground.len());
     let no_metrics: Option<&mut Accumulator<Dyn, Dyn, Dyn>> = None;
-    let (outcome, steps, _) =
-        kernel(&sized_plant, ground, controller, actuator.as_mut(), bound, no_metrics, Some(&mut history));
+    let (outcome, steps, _) = Arch::new().dispatch(Loop {
+        plant: &sized_plant,
+        ground,
+        controller,
+        actuator: actuator.as_mut(),
+        bound,
+        acc: no_metrics,
+        history: Some(&mut history),
+    });
     history.outcome = outcome;
     history.ground = ground[..steps].to_vec();
     history
