@@ -35,12 +35,15 @@ setup=$!
 
 # One profile for everything: the tests, the CLI that pytest runs and the wheel. `ci`
 # (Cargo.toml) is release without its link-time optimisation, which made most of the run.
-# --all-targets also builds the criterion benches and runs each once, so they cannot rot.
-# --workspace adds mpolc-py (no Rust tests of its own) so that its dependencies' features
-# are resolved here too: with crates/mpolc-py/Cargo.toml's pins, the wheel's build below
-# then finds faer, nalgebra and mpolc-core already compiled with the same features.
+# --benches also builds the criterion benches and runs each once, so they cannot rot.
+# --workspace adds mpolc-py so that its dependencies' features are resolved here too: with
+# crates/mpolc-py/Cargo.toml's pins, the wheel's build below then finds faer, nalgebra and
+# mpolc-core already compiled with the same features. --tests --benches (not --all-targets)
+# leaves out mpolc-py's own target (test = false, bench = false): it has no Rust tests, and
+# its pyo3 would be compiled for nothing, since maturin's PYO3_BUILD_EXTENSION_MODULE and
+# PYO3_CONFIG_FILE make the wheel's build compile pyo3 again anyway.
 profile=ci
-cargo test --profile "$profile" --workspace --all-targets
+cargo test --profile "$profile" --workspace --tests --benches
 # pytest compares against this very CLI binary (built above), rather than letting
 # `cargo run -p mpolc-cli` rebuild it with another feature set.
 MPOLC_CLI="$(cd "${CARGO_TARGET_DIR:-target}" && pwd)/$profile/mpolc"

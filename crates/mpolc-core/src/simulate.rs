@@ -295,8 +295,8 @@ where
 
 /// [`kernel`] compiled for each instruction set and chosen at run time (pulp, through
 /// faer), as the FRF's Hessenberg solve and the dynamic products are: the fixed-size
-/// products of a small structure then use the CPU's widest vector registers (AVX2 where
-/// there is one: 6-state vectors in two registers instead of three). Rust never fuses
+/// products of a small structure then use AVX2's registers where the CPU has them (a
+/// 6-state vector in two instead of SSE2's three). Rust never fuses
 /// a·b + c into an FMA, so the arithmetic, and the results, are the same on every
 /// instruction set. `mpolc sweep configs/sweep.toml` runs a quarter fewer instructions
 /// (callgrind; BENCHMARKS section 10) with byte-identical output.
