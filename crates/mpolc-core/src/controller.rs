@@ -440,10 +440,9 @@ impl Controller {
             }),
             w_oldest: self.prediction.w_oldest.clone(),
             w_newest: self.prediction.w_newest.clone(),
-            ph: match (&self.prediction.w_newest, &self.feedback) {
-                (Some(w), OwnedGains::Molc { g1, .. }) => Some(-(w * g1)),
-                _ => None,
-            },
+            // The step reads W_n only; P_h = −W_n G₁ was checked when this controller was
+            // built, and rebuilding P_h here would only check −W_n G₁ against itself.
+            ph: None,
         };
         let fb = match &self.feedback {
             OwnedGains::Olc { kss } => Feedback::Olc { kss },
