@@ -293,10 +293,10 @@ where
     }
 }
 
-/// [`kernel`] compiled for each instruction set and chosen at run time (pulp, through
-/// faer), as the FRF's Hessenberg solve and the dynamic products are: the fixed-size
-/// products of a small structure then use AVX2's registers where the CPU has them (a
-/// 6-state vector in two instead of SSE2's three). Rust never fuses
+/// The loop of [`run`] and [`simulate`], compiled for each instruction set and chosen at
+/// run time (pulp, through faer), as the FRF's Hessenberg solve and the dynamic products
+/// are: the fixed-size products of a small structure then use AVX2's registers where the
+/// CPU has them (a 6-state vector in two instead of SSE2's three). Rust never fuses
 /// a·b + c into an FMA, so the arithmetic, and the results, are the same on every
 /// instruction set. `mpolc sweep configs/sweep.toml` runs a quarter fewer instructions
 /// (callgrind; BENCHMARKS section 10) with byte-identical output.
@@ -319,71 +319,55 @@ where
 {
     type Output = (Outcome, usize, f64);
 
+    /// At every step k the controller's u_k (through the actuator delay, if any), the
+    /// metrics and history of (z_k, u_k, d_k), then z_{k+1} of Eq. (5) and the bound check.
+    /// Returns the outcome, the steps simulated and the largest |z_k| entry.
+    // Inlined into pulp's per-instruction-set function, with the controller's step and the
+    // metrics (also always inlined), so that all of it is compiled once per instruction set.
     #[inline(always)]
     fn with_simd<V: Simd>(self, _: V) -> Self::Output {
-        let Self { plant, ground, controller, actuator, bound, acc, history } = self;
-        kernel(plant, ground, controller, actuator, bound, acc, history)
-    }
-}
-
-/// The loop: at every step k the controller's u_k (through the actuator delay, if any),
-/// the metrics and history of (z_k, u_k, d_k), then z_{k+1} of Eq. (5) and the bound check.
-/// Returns the outcome, the steps simulated and the largest |z_k| entry.
-// Always inlined into `Loop::with_simd`, so that it (with the controller's step and the
-// metrics, also always inlined) is compiled once per instruction set.
-#[inline(always)]
-fn kernel<N: Dim, S: Dim, C: Dim>(
-    plant: &SizedPlant<S, C>,
-    ground: &[f64],
-    mut controller: Option<&mut Controller<S, C>>,
-    mut actuator: Option<&mut ActuatorDelay>,
-    bound: f64,
-    mut acc: Option<&mut Accumulator<N, S, C>>,
-    mut history: Option<&mut Simulation>,
-) -> (Outcome, usize, f64)
-where
-    DefaultAllocator: ControllerStorage<S, C> + AccumulatorStorage<N, S, C>,
-{
-    let (s, c) = plant.b.shape_generic();
-    let mut z = OVector::<f64, S>::zeros_generic(s, U1);
-    let mut next = OVector::<f64, S>::zeros_generic(s, U1);
-    let mut u = OVector::<f64, C>::zeros_generic(c, U1);
-    // A state entry is out of bounds unless |x| ≤ limit (false for NaN and ±∞ too).
-    let limit = bound.min(f64::MAX);
-    let (mut peak, mut current) = (0.0f64, 0.0f64);
-    for (k, &d) in ground.iter().enumerate() {
-        match (controller.as_deref_mut(), actuator.as_deref_mut()) {
-            (Some(ctrl), None) => u.copy_from_slice(ctrl.step(z.as_slice(), d)),
-            (Some(ctrl), Some(line)) => {
-                ctrl.step(z.as_slice(), d);
-                line.pass(ctrl.computed(), u.as_mut_slice());
+        let Self { plant, ground, mut controller, mut actuator, bound, mut acc, mut history } = self;
+        let (s, c) = plant.b.shape_generic();
+        let mut z = OVector::<f64, S>::zeros_generic(s, U1);
+        let mut next = OVector::<f64, S>::zeros_generic(s, U1);
+        let mut u = OVector::<f64, C>::zeros_generic(c, U1);
+        // A state entry is out of bounds unless |x| ≤ limit (false for NaN and ±∞ too).
+        let limit = bound.min(f64::MAX);
+        let (mut peak, mut current) = (0.0f64, 0.0f64);
+        for (k, &d) in ground.iter().enumerate() {
+            match (controller.as_deref_mut(), actuator.as_deref_mut()) {
+                (Some(ctrl), None) => u.copy_from_slice(ctrl.step(z.as_slice(), d)),
+                (Some(ctrl), Some(line)) => {
+                    ctrl.step(z.as_slice(), d);
+                    line.pass(ctrl.computed(), u.as_mut_slice());
+                }
+                (None, _) => {}
             }
-            (None, _) => {}
+            peak = larger(peak, current);
+            if let Some(acc) = acc.as_deref_mut() {
+                acc.add(&z, &u, d);
+            }
+            if let Some(h) = history.as_deref_mut() {
+                h.z.extend_from_slice(z.as_slice());
+                h.u.extend_from_slice(u.as_slice());
+            }
+            gemv(&mut next, 1.0, &plant.a, &z, 0.0);
+            gemv(&mut next, 1.0, &plant.b, &u, 1.0);
+            next.axpy(d, &plant.e, 1.0);
+            std::mem::swap(&mut z, &mut next);
+            let mut inside = true;
+            current = 0.0;
+            for &x in z.iter() {
+                let magnitude = x.abs();
+                inside &= magnitude <= limit;
+                current = larger(current, magnitude);
+            }
+            if !inside {
+                return (Outcome::Unstable { step: k + 1 }, k + 1, peak);
+            }
         }
-        peak = larger(peak, current);
-        if let Some(acc) = acc.as_deref_mut() {
-            acc.add(&z, &u, d);
-        }
-        if let Some(h) = history.as_deref_mut() {
-            h.z.extend_from_slice(z.as_slice());
-            h.u.extend_from_slice(u.as_slice());
-        }
-        gemv(&mut next, 1.0, &plant.a, &z, 0.0);
-        gemv(&mut next, 1.0, &plant.b, &u, 1.0);
-        next.axpy(d, &plant.e, 1.0);
-        std::mem::swap(&mut z, &mut next);
-        let mut inside = true;
-        current = 0.0;
-        for &x in z.iter() {
-            let magnitude = x.abs();
-            inside &= magnitude <= limit;
-            current = larger(current, magnitude);
-        }
-        if !inside {
-            return (Outcome::Unstable { step: k + 1 }, k + 1, peak);
-        }
+        (Outcome::Stable, ground.len(), peak)
     }
-    (Outcome::Stable, ground.len(), peak)
 }
 
 impl Simulation {
