@@ -19,8 +19,9 @@ Per size:
     25 Hz: `mpolc.frequency_response(model, dt, f, controller)` (which also discretises,
     builds the loop and its spectral radius; its 1-point time is printed as the fixed part)
     against `control.ss(*controller.closed_loop(model), dt).frequency_response(2πf)`
-    (python-control, Slycot TB05AD when importable), median of a few runs each, after
-    checking that both give the same |H| (relative 1e-6).
+    (python-control, Slycot TB05AD when importable), run in alternation: the ratio is the
+    median of the ratios of the rounds, after checking that both give the same |H|
+    (relative 1e-6).
 
 Run: bench/run.sh (after the criterion benches and peers), or alone with an interpreter
 that has numpy and python-control (+ slycot) and, for the ratio, the mpolc wheel:
@@ -136,11 +137,18 @@ def python_frf(config: pathlib.Path, runs: int) -> dict | None:
         control_weight=4 * KC * np.eye(model.actuators),
     )
     grid = np.linspace(0.0, MAX_HZ, POINTS)
-    t_mpolc, (_, h_mpolc, rho) = timed(lambda: mpolc.frequency_response(model, DT, grid, controller=ctrl), runs)
     t_fixed, _ = timed(lambda: mpolc.frequency_response(model, DT, grid[:1], controller=ctrl), runs)
     t_export, matrices = timed(lambda: ctrl.closed_loop(model), runs)
     sys_ = control.ss(*matrices, DT)
-    t_peer, response = timed(lambda: sys_.frequency_response(2 * np.pi * grid), runs)
+    # The two in alternation, a ratio per round: this machine's speed drifts by tens of
+    # per cent within a minute, which separate medians would put into the ratio.
+    rounds = []
+    for _ in range(runs):
+        t_mpolc, (_, h_mpolc, rho) = timed(lambda: mpolc.frequency_response(model, DT, grid, controller=ctrl), 1)
+        t_peer, response = timed(lambda: sys_.frequency_response(2 * np.pi * grid), 1)
+        rounds.append((t_mpolc, t_peer))
+    t_mpolc = statistics.median(r[0] for r in rounds)
+    t_peer = statistics.median(r[1] for r in rounds)
     h_peer = np.abs(np.asarray(response.complex).reshape(-1))
     worst = float(np.max(np.abs(h_peer - h_mpolc) / np.abs(h_peer)))
     if worst > 1e-6:
@@ -153,7 +161,8 @@ def python_frf(config: pathlib.Path, runs: int) -> dict | None:
         "mpolc_closed_loop_export_s": t_export,
         "peer": peer,
         "peer_frequency_response_s": t_peer,
-        "ratio_peer_over_mpolc": t_peer / t_mpolc,
+        "ratio_peer_over_mpolc": statistics.median(peer / ours for ours, peer in rounds),
+        "ratios_per_round": [peer / ours for ours, peer in rounds],
         "max_relative_difference": worst,
         "runs": runs,
     }
@@ -166,7 +175,7 @@ def fmt(seconds: float) -> str:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--sizes", default="3,10,25,50,100", help="storey counts (default 3,10,25,50,100)")
-    ap.add_argument("--runs", type=int, default=3, help="repetitions of the Python FRF timings (median)")
+    ap.add_argument("--runs", type=int, default=7, help="rounds of the Python FRF timings (median)")
     ap.add_argument("--max-delay", type=int, default=60)
     ap.add_argument("--commands", default="run,frf,stability", help="CLI commands to time (default all three)")
     args = ap.parse_args()

@@ -13,34 +13,56 @@ use rayon::prelude::*;
 
 use crate::controller::{ClosedLoop, Compensation, Law, Realization};
 use crate::hardware::TruePlant;
-use crate::hessenberg::{HessenbergSystem, Workspace};
 use crate::linalg::spectral_radius;
+use crate::schur::{SchurError, SchurSystem, Workspace};
 use crate::suite::{Design, SuiteError};
 
+/// The frequency response of one loop and its stability, from one reduction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Response {
+    /// |H(e^{iωΔt})| at each requested frequency (output per unit of d; `f64::INFINITY`
+    /// at an eigenvalue of Φ on the unit circle).
+    pub magnitude: Vec<f64>,
+    /// Φ's spectral radius: the response is a steady state only below 1.
+    pub spectral_radius: f64,
+}
+
 /// |H(e^{iωΔt})| at each frequency in `frequencies_hz` (Hz) of the system (Φ, Γ) of
-/// step `dt` (s), for the output x[`output`]. Units: output per unit of d (for the top-floor
-/// displacement per m/s² of ground acceleration, m/(m/s²) = s²).
+/// step `dt` (s), for the output x[`output`], and Φ's spectral radius. Units: output per
+/// unit of d (for the top-floor displacement per m/s² of ground acceleration,
+/// m/(m/s²) = s²).
 ///
 /// A frequency at an eigenvalue of Φ (resonance of an undamped loop) gives `f64::INFINITY`.
-/// Φ is reduced to Hessenberg form once, then each frequency costs O(N²) with no
-/// allocation ([`HessenbergSystem`]); the input is Γ's first column.
+/// Φ is reduced to real Schur form once, which also gives its eigenvalues, then each
+/// frequency costs O(N²) with no allocation ([`SchurSystem`]); the input is Γ's first
+/// column.
+///
+/// # Errors
+/// [`SchurError`] if Φ or Γ has a non-finite entry or the QR iteration does not converge.
 ///
 /// # Panics
 /// If `output` is not a state of the loop.
-pub fn magnitude(phi: &DMatrix<f64>, gamma: &DMatrix<f64>, output: usize, dt: f64, frequencies_hz: &[f64]) -> Vec<f64> {
-    evaluate(&reduce(phi, gamma, output), dt, frequencies_hz)
+pub fn response(
+    phi: &DMatrix<f64>,
+    gamma: &DMatrix<f64>,
+    output: usize,
+    dt: f64,
+    frequencies_hz: &[f64],
+) -> Result<Response, SchurError> {
+    let system = reduce(phi, gamma, output)?;
+    Ok(Response { magnitude: evaluate(&system, dt, frequencies_hz), spectral_radius: system.spectral_radius() })
 }
 
-/// (Φ, Γ's first column, the unit row picking x[`output`]) in Hessenberg form, O(N³) once.
-fn reduce(phi: &DMatrix<f64>, gamma: &DMatrix<f64>, output: usize) -> HessenbergSystem {
+/// (Φ, Γ's first column, the unit row picking x[`output`]) in real Schur form, O(N³) once.
+fn reduce(phi: &DMatrix<f64>, gamma: &DMatrix<f64>, output: usize) -> Result<SchurSystem, SchurError> {
     let dim = phi.nrows();
     assert!(output < dim, "output {output} is not a state of the {dim}-state loop");
     let c: Vec<f64> = (0..dim).map(|i| if i == output { 1.0 } else { 0.0 }).collect();
-    HessenbergSystem::new(phi, gamma.column(0).as_slice(), &c)
+    SchurSystem::new(phi, gamma.column(0).as_slice(), &c)
 }
 
-/// [`magnitude`] of a system already reduced, O(N²) per frequency.
-fn evaluate(system: &HessenbergSystem, dt: f64, frequencies_hz: &[f64]) -> Vec<f64> {
+/// |H| of a system already reduced, O(N²) per frequency.
+fn evaluate(system: &SchurSystem, dt: f64, frequencies_hz: &[f64]) -> Vec<f64> {
     let mut work = Workspace::new(system.dim());
     frequencies_hz
         .iter()
@@ -90,26 +112,26 @@ fn curve(
     dt: f64,
     grid: &[f64],
     modes_hz: &[f64],
-) -> Curve {
-    // One reduction serves the grid and the natural frequencies.
-    let system = reduce(&phi, &gamma, output);
+) -> Result<Curve, SchurError> {
+    // One reduction serves the grid, the natural frequencies and the spectral radius.
+    let system = reduce(&phi, &gamma, output)?;
     let magnitude = evaluate(&system, dt, grid);
     let (peak_index, peak_magnitude) = magnitude
         .iter()
         .copied()
         .enumerate()
         .fold((0, f64::NEG_INFINITY), |best, (i, m)| if m > best.1 { (i, m) } else { best });
-    Curve {
+    Ok(Curve {
         algorithm: law.map_or("none", |l| l.algorithm.as_str()),
         delay_steps: law.map_or(0, |l| l.delay_steps),
         compensation: law.map_or("none", |l| l.compensation.as_str()),
         predictor: law.and_then(|l| l.effective_predictor()).map(|p| p.as_str()),
-        spectral_radius: spectral_radius(&phi),
+        spectral_radius: system.spectral_radius(),
         peak_hz: grid.get(peak_index).copied().unwrap_or(f64::NAN),
         peak_magnitude,
         magnitude_at_modes: evaluate(&system, dt, modes_hz),
         magnitude,
-    }
+    })
 }
 
 /// The delay of the true loop for a `law` whose plant delays forces by L + `offset` steps:
@@ -141,7 +163,7 @@ pub fn true_loop(design: &Design, law: Law, plant: &TruePlant, offset: i64) -> R
 /// is also reported. Laws whose true delay would be negative are left out.
 ///
 /// # Errors
-/// [`SuiteError`] if a controller cannot be built.
+/// [`SuiteError`] if a controller cannot be built or a loop cannot be put in Schur form.
 pub fn responses(
     design: &Design,
     laws: &[Law],
@@ -151,10 +173,10 @@ pub fn responses(
     modes_hz: &[f64],
 ) -> Result<Vec<Curve>, SuiteError> {
     let (top, d) = (plant.floors - 1, &plant.discrete);
-    let mut curves = vec![curve(None, (d.a.clone(), d.e.clone()), top, d.dt, grid, modes_hz)];
+    let mut curves = vec![curve(None, (d.a.clone(), d.e.clone()), top, d.dt, grid, modes_hz)?];
     for &law in laws {
         if let Some(lp) = true_loop(design, law, plant, offset)? {
-            curves.push(curve(Some(law), lp, top, d.dt, grid, modes_hz));
+            curves.push(curve(Some(law), lp, top, d.dt, grid, modes_hz)?);
         }
     }
     Ok(curves)

@@ -120,7 +120,7 @@ fn trace_mismatch(a: &DMatrix<f64>, lambda: &[Complex64]) -> f64 {
 
 /// LAPACK's cap on the QR iterations of an order-n eigenvalue or singular value problem,
 /// 30·max(10, n), used for every such iteration here (and reported when it is hit).
-fn qr_iteration_cap(n: usize) -> usize {
+pub(crate) fn qr_iteration_cap(n: usize) -> usize {
     30 * n.max(10)
 }
 

@@ -294,7 +294,7 @@ where
 }
 
 /// The loop of [`run`] and [`simulate`], compiled for each instruction set and chosen at
-/// run time (pulp, through faer), as the FRF's Hessenberg solve and the dynamic products
+/// run time (pulp, through faer), as the FRF's Schur-form solve and the dynamic products
 /// are: the fixed-size products of a small structure then use AVX2's registers where the
 /// CPU has them (a 6-state vector in two instead of SSE2's three). Rust never fuses
 /// a·b + c into an FMA, so the arithmetic, and the results, are the same on every

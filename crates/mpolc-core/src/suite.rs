@@ -42,6 +42,9 @@ pub enum SuiteError {
     /// The Kalman filter could not be designed.
     #[error(transparent)]
     Estimator(#[from] EstimatorError),
+    /// A loop could not be put in real Schur form for its frequency response.
+    #[error(transparent)]
+    Schur(#[from] crate::schur::SchurError),
 }
 
 /// Discrete plant and gains of a study, computed once.

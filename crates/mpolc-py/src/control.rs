@@ -214,7 +214,18 @@ impl PyController {
     pub(crate) fn loop_on(&self, py: Python<'_>, model: &Model, dt: f64) -> Result<ClosedLoop> {
         let hardware = self.hardware(None)?;
         let controller = self.loop_controller();
-        py.detach(|| Ok(controller.closed_loop(&TruePlant::new(model, &hardware, dt)?)))
+        py.detach(|| {
+            // On its own design model, without sensors or lags, the plant is the design's
+            // discretisation, already computed (the same bits: the same exponential).
+            let plant = if *model == self.model && dt == self.discrete.dt && hardware.sensors.is_none()
+                && hardware.actuators.lagged().is_empty()
+            {
+                TruePlant::ideal(self.discrete.clone())
+            } else {
+                TruePlant::new(model, &hardware, dt)?
+            };
+            Ok(controller.closed_loop(&plant))
+        })
     }
 
     /// The controller as the loop runs it.
@@ -598,11 +609,8 @@ pub(crate) fn frequency_response<'py>(
         }
     };
     let top = model.inner.dofs() - 1;
-    let (magnitude, rho) = py.detach(|| {
-        let rho = mpolc_core::linalg::spectral_radius(&phi);
-        (mpolc_core::frequency::magnitude(&phi, &gamma, top, dt, &grid), rho)
-    });
-    Ok((to_numpy1(py, &grid), to_numpy1(py, &magnitude), rho))
+    let response = py.detach(|| mpolc_core::frequency::response(&phi, &gamma, top, dt, &grid))?;
+    Ok((to_numpy1(py, &grid), to_numpy1(py, &response.magnitude), response.spectral_radius))
 }
 
 /// Closed-loop spectral radius for delays L = 0…`max_delay` of one law family on its design

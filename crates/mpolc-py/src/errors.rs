@@ -21,6 +21,7 @@ use mpolc_core::model::ModelError;
 use mpolc_core::predictor::PredictorError;
 use mpolc_core::record::RecordError;
 use mpolc_core::riccati::DareError;
+use mpolc_core::schur::SchurError;
 use mpolc_core::sensors::SensorError;
 use mpolc_core::simulate::SimulateError;
 use mpolc_core::stationary::StationaryError;
@@ -202,6 +203,16 @@ impl Classify for SuiteError {
             Self::Input(e) => e.kind(),
             Self::Simulate(e) => e.kind(),
             Self::Estimator(e) => e.kind(),
+            Self::Schur(e) => e.kind(),
+        }
+    }
+}
+
+impl Classify for SchurError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::NonFinite { .. } => Kind::Base,
+            Self::Convergence(_) => Kind::Convergence,
         }
     }
 }

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use mpolc_core::config::Study;
 use mpolc_core::controller::{Algorithm, Compensation, Controller, Gains, Law};
-use mpolc_core::frequency::{magnitude, scan_delays};
+use mpolc_core::frequency::{response, scan_delays};
 use mpolc_core::gains::OlcGains;
 use mpolc_core::hardware::TruePlant;
 use mpolc_core::predictor::Predictor;
@@ -39,7 +39,7 @@ fn plant_response_equals_its_impulse_response_series() {
             sum += x[(2, 0)] * Complex64::from_polar(1.0, -theta * (k + 1) as f64);
             x = &plant.a * x;
         }
-        let h = magnitude(&plant.a, &plant.e, 2, plant.dt, &[f])[0];
+        let h = response(&plant.a, &plant.e, 2, plant.dt, &[f]).unwrap().magnitude[0];
         assert!((h - sum.norm()).abs() <= 1e-9 * h, "{f} Hz: {h} vs series {}", sum.norm());
     }
 }
@@ -62,8 +62,8 @@ fn zero_gain_loop_has_the_plant_response() {
     // The law's loop: the plant and the five pending forces (OLC reads no other history).
     assert_eq!(phi.nrows(), 6 + 5);
     let grid = [0.3, 2.2, 2.2367, 7.0, 11.4874, 24.0];
-    let a = magnitude(&phi, &gamma, 2, 0.01, &grid);
-    let b = magnitude(&d.discrete.a, &d.discrete.e, 2, 0.01, &grid);
+    let a = response(&phi, &gamma, 2, 0.01, &grid).unwrap().magnitude;
+    let b = response(&d.discrete.a, &d.discrete.e, 2, 0.01, &grid).unwrap().magnitude;
     for (x, y) in a.iter().zip(&b) {
         assert!((x - y).abs() <= 1e-10 * y, "{a:?} vs {b:?}");
     }
@@ -108,13 +108,13 @@ fn responses_match_spectra_of_long_simulations() {
         let mut c = d.controller(l).unwrap();
         let (phi, gamma) = c.closed_loop(&d.discrete);
         let grid: Vec<f64> = (0..=2500).map(|i| i as f64 * 0.01).collect();
-        let h = magnitude(&phi, &gamma, 2, 0.01, &grid);
+        let h = response(&phi, &gamma, 2, 0.01, &grid).unwrap().magnitude;
         let (peak, _) = h.iter().enumerate().fold((0, 0.0), |b, (i, &m)| if m > b.1 { (i, m) } else { b });
         let sim = simulate(&d.discrete, &noise, Some(&mut c), f64::INFINITY);
         assert_eq!(sim.outcome, Outcome::Stable);
         let top: Vec<f64> = (0..sim.steps()).map(|k| sim.state(k)[2]).collect();
         for f in [grid[peak], 6.8044] {
-            let predicted = magnitude(&phi, &gamma, 2, 0.01, &[f])[0];
+            let predicted = response(&phi, &gamma, 2, 0.01, &[f]).unwrap().magnitude[0];
             let measured = spectral_ratio(&noise, &top, f, 0.01, 8192);
             let err = (measured - predicted).abs() / predicted;
             eprintln!("{l:?} at {f:.3} Hz: |H| = {predicted:.5e}, simulated {measured:.5e} ({:.2} %)", err * 100.0);
@@ -176,8 +176,8 @@ fn in_flight_forces_at_the_design_delay_change_nothing() {
         let (phi2, gamma2) = c.closed_loop_with_delay(&d.discrete, Some(l.delay_steps));
         assert!((mpolc_core::linalg::spectral_radius(&phi) - mpolc_core::linalg::spectral_radius(&phi2)).abs() < 1e-9);
         let grid = [1.0, 2.5, 6.8];
-        let a = magnitude(&phi, &gamma, 2, 0.01, &grid);
-        let b = magnitude(&phi2, &gamma2, 2, 0.01, &grid);
+        let a = response(&phi, &gamma, 2, 0.01, &grid).unwrap().magnitude;
+        let b = response(&phi2, &gamma2, 2, 0.01, &grid).unwrap().magnitude;
         for (x, y) in a.iter().zip(&b) {
             assert!((x - y).abs() <= 1e-9 * x, "{l:?}");
         }

@@ -300,3 +300,12 @@ fn a_lag_moves_the_critical_delay_where_the_spectral_radius_says() {
     assert!(by_delay(0).stable && by_delay(0).unstable_step.is_none());
     assert!(by_delay(1).spectral_radius >= 1.0 && by_delay(1).unstable_step.is_some());
 }
+
+#[test]
+fn the_ideal_true_plant_is_the_design_discretisation_bit_for_bit() {
+    // Python's loop analyses reuse a controller's own discretisation when it is run on its
+    // design model without sensors or lags, instead of building this TruePlant again.
+    let model = Model::chung_tendon_3();
+    let plant = TruePlant::new(&model, &mpolc_core::hardware::Hardware::ideal(model.actuators()), 0.01).unwrap();
+    assert_eq!(plant, TruePlant::ideal(discretize(&model.state_space(), 0.01).unwrap()));
+}

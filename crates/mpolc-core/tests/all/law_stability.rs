@@ -10,7 +10,7 @@ use std::path::Path;
 use mpolc_core::config::Study;
 use mpolc_core::controller::{Algorithm, Compensation, Law};
 use mpolc_core::discretize::discretize;
-use mpolc_core::frequency::magnitude;
+use mpolc_core::frequency::response;
 use mpolc_core::linalg::spectral_radius;
 use mpolc_core::predictor::Predictor;
 use mpolc_core::record::resample;
@@ -114,8 +114,8 @@ fn law_and_implementation_loops_have_the_same_response_also_on_a_mismatched_plan
                     let c = d.controller(law(algorithm, delay, predictor)).unwrap();
                     let (phi, gamma) = c.closed_loop_with_delay(plant, actual);
                     let (phi_r, gamma_r) = c.implementation_realization().close(plant, actual);
-                    let h = magnitude(&phi, &gamma, 2, 0.01, &grid);
-                    let h_r = magnitude(&phi_r, &gamma_r, 2, 0.01, &grid);
+                    let h = response(&phi, &gamma, 2, 0.01, &grid).unwrap().magnitude;
+                    let h_r = response(&phi_r, &gamma_r, 2, 0.01, &grid).unwrap().magnitude;
                     for (x, y) in h.iter().zip(&h_r) {
                         let rel = (x - y).abs() / y;
                         worst = worst.max(rel);

@@ -1,7 +1,8 @@
-//! The O(N²)-per-frequency transfer function (`mpolc_core::hessenberg`, used by
-//! `frequency::magnitude`) against direct dense complex LU solves of (zI − Φ) x = Γ — the
-//! method it replaced — on the closed loops of the Table 1 structure and of a 25-storey
-//! building, and against transfer functions known in closed form.
+//! The real Schur form of `mpolc_core::schur` (used by `frequency::response`): its
+//! O(N²)-per-frequency transfer function against direct dense complex LU solves of
+//! (zI − Φ) x = Γ on the closed loops of the Table 1 structure and of a 25-storey building,
+//! and against transfer functions known in closed form; its eigenvalues against the
+//! general eigenvalue solver of `linalg`.
 
 use std::f64::consts::TAU;
 use std::path::Path;
@@ -10,8 +11,8 @@ use mpolc_core::building::{Actuator, Damping, ShearBuilding};
 use mpolc_core::config::{Study, Weights, energy_weight};
 use mpolc_core::controller::{Algorithm, Compensation, Law};
 use mpolc_core::discretize::discretize;
-use mpolc_core::frequency::{linear_grid, magnitude};
-use mpolc_core::hessenberg::{HessenbergSystem, Workspace};
+use mpolc_core::frequency::{linear_grid, response};
+use mpolc_core::schur::{SchurError, SchurSystem, Workspace};
 use mpolc_core::predictor::Predictor;
 use mpolc_core::suite::Design;
 use nalgebra::DMatrix;
@@ -31,7 +32,7 @@ fn unit(n: usize, i: usize) -> Vec<f64> {
 /// Over `grid` (Hz) with step `dt`: the largest |H_hess − H_dense| relative to the peak
 /// |H_dense| of the curve, and the largest relative to |H_dense| at the same frequency.
 fn differences(phi: &DMatrix<f64>, gamma: &DMatrix<f64>, output: usize, dt: f64, grid: &[f64]) -> (f64, f64) {
-    let system = HessenbergSystem::new(phi, gamma.column(0).as_slice(), &unit(phi.nrows(), output));
+    let system = SchurSystem::new(phi, gamma.column(0).as_slice(), &unit(phi.nrows(), output)).unwrap();
     let mut work = Workspace::new(system.dim());
     let pairs: Vec<(Complex64, Complex64)> = grid
         .iter()
@@ -144,7 +145,7 @@ fn a_rotated_delay_line_is_a_pure_delay() {
     let gamma = q.column(0).into_owned();
     for i in [0, 1, 17, n - 1] {
         let c: Vec<f64> = q.column(i).iter().copied().collect();
-        let system = HessenbergSystem::new(&phi, gamma.as_slice(), &c);
+        let system = SchurSystem::new(&phi, gamma.as_slice(), &c).unwrap();
         let mut work = Workspace::new(n);
         for f in [0.0, 0.37, 3.3, 12.5, 24.9] {
             let z = Complex64::from_polar(1.0, TAU * f * 0.01);
@@ -162,7 +163,7 @@ fn random_systems_match_dense_solves_inside_and_outside_the_unit_circle() {
         let phi = DMatrix::from_fn(n, n, |_, _| scale * r());
         let gamma = DMatrix::from_fn(n, 1, |_, _| r());
         let output = n / 2;
-        let system = HessenbergSystem::new(&phi, gamma.as_slice(), &unit(n, output));
+        let system = SchurSystem::new(&phi, gamma.as_slice(), &unit(n, output)).unwrap();
         let mut work = Workspace::new(n);
         for z in
             [Complex64::new(0.3, 0.8), Complex64::new(-2.0, 0.1), Complex64::new(50.0, -3.0), Complex64::new(0.0, 0.0)]
@@ -181,12 +182,99 @@ fn an_eigenvalue_on_the_unit_circle_gives_an_infinite_magnitude() {
     let lambda = [0.5, 1.0, -0.2];
     let diagonal = DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&lambda));
     let gamma = DMatrix::from_column_slice(3, 1, &[1.0, 2.0, 3.0]);
-    assert_eq!(magnitude(&diagonal, &gamma, 1, 0.01, &[0.0, 5.0])[0], f64::INFINITY);
+    assert_eq!(response(&diagonal, &gamma, 1, 0.01, &[0.0, 5.0]).unwrap().magnitude[0], f64::INFINITY);
     let q = orthogonal(3, 11);
     let phi = &q * diagonal * q.transpose();
-    let h = magnitude(&phi, &gamma, 1, 0.01, &[5.0])[0];
+    let h = response(&phi, &gamma, 1, 0.01, &[5.0]).unwrap().magnitude[0];
     let z = Complex64::from_polar(1.0, TAU * 5.0 * 0.01);
     let (qg, qc) = (q.transpose() * &gamma, q.row(1).transpose());
     let modal: Complex64 = (0..3).map(|k| qc[k] * qg[k] / (z - lambda[k])).sum();
     assert!((h - modal.norm()).abs() <= 1e-12 * modal.norm(), "{h} vs {}", modal.norm());
+}
+
+/// Φ's eigenvalues from the Schur form against `linalg::eigenvalues` (nalgebra's or faer's
+/// QR, independent code): the same spectral radius to 1e-12 and the same Σλ = tr Φ; and
+/// each eigenvalue of modulus ≥ ρ/2 within 1e-9·‖Φ‖ of one of the reference's. (A delay
+/// line is a nilpotent Jordan block: its eigenvalues, near 0, are determined only to
+/// about ε^{1/L} by either solver, and are left out.)
+fn check_eigenvalues(name: &str, phi: &DMatrix<f64>) {
+    let n = phi.nrows();
+    let system = SchurSystem::new(phi, &vec![1.0; n], &vec![1.0; n]).unwrap();
+    let ours = system.eigenvalues();
+    let reference = mpolc_core::linalg::eigenvalues(phi);
+    assert_eq!(ours.len(), n, "{name}");
+    let rho = mpolc_core::linalg::spectral_radius(phi);
+    assert!((system.spectral_radius() - rho).abs() <= 1e-12 * rho.max(1.0), "{name}: ρ {} vs {rho}", system.spectral_radius());
+    let scale = phi.norm();
+    let worst = ours
+        .iter()
+        .filter(|l| l.norm() >= 0.5 * rho)
+        .map(|l| reference.iter().map(|r| (l - r).norm()).fold(f64::INFINITY, f64::min))
+        .fold(0.0, f64::max);
+    eprintln!("{name} ({n} states): ρ {rho:.15}, farthest eigenvalue ≥ ρ/2 {:.1e} of ‖Φ‖", worst / scale);
+    assert!(worst <= 1e-9 * scale, "{name}: an eigenvalue {worst:e} from the reference's");
+    let trace: Complex64 = ours.iter().sum();
+    let tol = 1e-12 * scale * n as f64;
+    assert!((trace.re - phi.trace()).abs() <= tol && trace.im.abs() <= tol, "{name}: Σλ = {trace}, tr Φ = {}", phi.trace());
+}
+
+#[test]
+fn eigenvalues_match_the_general_eigenvalue_solver() {
+    let mut r = noise(3);
+    for (n, scale) in [(1, 2.0), (2, 0.5), (5, 1.0), (30, 1.0), (80, 10.0), (150, 0.1)] {
+        check_eigenvalues(&format!("random {n}×{n}"), &DMatrix::from_fn(n, n, |_, _| scale * r()));
+    }
+    let study = Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/elcentro.toml")).unwrap();
+    let d = Design::new(&study).unwrap();
+    for l in [
+        law(Algorithm::Olc, 3, Compensation::None, Predictor::Trapezoid),
+        law(Algorithm::Molc, 30, Compensation::Predictive, Predictor::Zoh),
+        law(Algorithm::Molc, 30, Compensation::Predictive, Predictor::Trapezoid),
+    ] {
+        check_eigenvalues(&format!("3 storeys, {l:?}"), &d.controller(l).unwrap().closed_loop(&d.discrete).0);
+    }
+    let model = tall25().model().unwrap();
+    let continuous = model.state_space();
+    let discrete = discretize(&continuous, 0.01).unwrap();
+    let weights = Weights { q: energy_weight(&model), r: DMatrix::identity(2, 2) * 4.0e7 };
+    let d = Design::with_weights(continuous, discrete, &[(Algorithm::Molc, weights)]).unwrap();
+    let l = law(Algorithm::Molc, 30, Compensation::Predictive, Predictor::Zoh);
+    check_eigenvalues("25 storeys, MPOLC ZOH L = 30", &d.controller(l).unwrap().closed_loop(&d.discrete).0);
+}
+
+#[test]
+fn a_cyclic_permutation_converges_by_the_exceptional_shifts() {
+    // The cyclic shift is orthogonal with eigenvalues the n-th roots of unity, all of
+    // modulus 1: the standard shifts give QR sweeps that change nothing, and only the ad
+    // hoc shifts make progress. Its transfer function is checked against dense solves.
+    let n = 12;
+    let phi = DMatrix::from_fn(n, n, |i, j| if i == (j + 1) % n { 1.0 } else { 0.0 });
+    let system = SchurSystem::new(&phi, &unit(n, 0), &unit(n, 5)).unwrap();
+    let mut moduli: Vec<f64> = system.eigenvalues().iter().map(|l| l.norm()).collect();
+    moduli.sort_by(f64::total_cmp);
+    assert!(moduli.iter().all(|m| (m - 1.0).abs() <= 1e-13), "moduli {moduli:?}");
+    let mut angles: Vec<f64> = system.eigenvalues().iter().map(|l| l.arg().rem_euclid(TAU)).collect();
+    angles.sort_by(f64::total_cmp);
+    for (k, a) in angles.iter().enumerate() {
+        let expected = TAU * k as f64 / n as f64;
+        assert!((a - expected).abs() <= 1e-12 || (k == 0 && (a - TAU).abs() <= 1e-12), "angle {k}: {a} vs {expected}");
+    }
+    let mut work = Workspace::new(n);
+    let gamma = DMatrix::from_column_slice(n, 1, &unit(n, 0));
+    for z in [Complex64::new(0.3, 0.8), Complex64::from_polar(1.0, 0.1)] {
+        let h = system.transfer(z, &mut work).unwrap();
+        let reference = dense(&phi, &gamma, 5, z);
+        assert!((h - reference).norm() <= 1e-12 * reference.norm(), "{z}: {h} vs {reference}");
+    }
+}
+
+#[test]
+fn a_non_finite_entry_is_an_error_naming_it() {
+    let mut phi = DMatrix::from_element(3, 3, 0.1);
+    phi[(2, 1)] = f64::NAN;
+    let err = SchurSystem::new(&phi, &[1.0; 3], &[1.0; 3]).unwrap_err();
+    assert_eq!(err, SchurError::NonFinite { row: 2, column: 1 });
+    let err = SchurSystem::new(&DMatrix::identity(3, 3), &[1.0, f64::INFINITY, 0.0], &[1.0; 3]).unwrap_err();
+    assert_eq!(err, SchurError::NonFinite { row: 1, column: 3 });
+    assert!(err.to_string().contains("non-finite"), "{err}");
 }
