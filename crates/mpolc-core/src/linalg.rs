@@ -15,6 +15,7 @@ use num_complex::Complex64;
 use thiserror::Error;
 
 use crate::faer_adapter::{view, view_mut};
+use crate::schur::SchurError;
 
 /// A matrix from row-major nested rows, as written in configs and JSON; `None` if ragged.
 pub fn from_rows(rows: &[Vec<f64>]) -> Option<DMatrix<f64>> {
@@ -49,15 +50,6 @@ pub struct ConvergenceError {
 const FAER_PRODUCT_FROM: usize = 24;
 /// Order from which faer's LU solves beat nalgebra's (0.53 at 16, 1.5 at 24, 2.6 at 64).
 const FAER_SOLVE_FROM: usize = 24;
-/// Order from which faer's eigenvalues are used: nalgebra's Schur was 2–4× faster at every
-/// size measured (8–64), so faer serves only beyond that and as the capped fallback.
-/// Larger sizes are not yet measured.
-const FAER_EIGENVALUES_FROM: usize = 64;
-/// Relative mismatch of Σλ against tr A (and Σλ² against tr A²) above which an eigenvalue
-/// computation is taken as not converged. A backward-stable Schur form misses by
-/// ~n^{3/2}·ε, far below this; an unfinished one misses by the unconverged eigenvalues.
-const EIGENVALUE_TRACE_TOL: f64 = 1e-8;
-
 fn use_faer(rows: usize, inner: usize, cols: usize, from: usize) -> bool {
     (rows as f64) * (inner as f64) * (cols as f64) >= (from as f64).powi(3)
 }
@@ -104,20 +96,6 @@ pub fn solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
-/// Σλ and Σλ² against tr A and tr A² = Σ_ij a_ij a_ji, relative to ‖A‖_F and ‖A‖²_F: the
-/// convergence measure of an eigenvalue computation.
-fn trace_mismatch(a: &DMatrix<f64>, lambda: &[Complex64]) -> f64 {
-    let scale = a.norm().max(f64::MIN_POSITIVE);
-    let n = a.nrows();
-    let trace = a.trace();
-    let trace_sq: f64 = (0..n).flat_map(|i| (0..n).map(move |j| (i, j))).map(|(i, j)| a[(i, j)] * a[(j, i)]).sum();
-    let sum: Complex64 = lambda.iter().sum();
-    let sum_sq: Complex64 = lambda.iter().map(|l| l * l).sum();
-    let first = (sum - trace).norm() / scale;
-    let second = (sum_sq - trace_sq).norm() / (scale * scale);
-    if first.is_nan() || second.is_nan() { f64::INFINITY } else { first.max(second) }
-}
-
 /// LAPACK's cap on the QR iterations of an order-n eigenvalue or singular value problem,
 /// 30·max(10, n), used for every such iteration here (and reported when it is hit).
 pub(crate) fn qr_iteration_cap(n: usize) -> usize {
@@ -125,34 +103,17 @@ pub(crate) fn qr_iteration_cap(n: usize) -> usize {
 }
 
 /// Eigenvalues of a real square matrix, as complex numbers, or the reason they could not
-/// be computed.
-///
-/// Below [`FAER_EIGENVALUES_FROM`] nalgebra's real Schur form with LAPACK's cap of
-/// 30·max(10, n) QR sweeps; from there, or if that cap is hit, faer's Hessenberg reduction
-/// and multishift QR (capped the same way inside faer). faer does not report hitting its
-/// cap, so its result is accepted only if Σλ = tr A and Σλ² = tr A² to
-/// [`EIGENVALUE_TRACE_TOL`] relative. A matrix with a non-finite entry has NaN eigenvalues.
+/// be computed: [`crate::schur::eigenvalues`] (balancing, faer's Hessenberg reduction,
+/// Francis double-shift QR with LAPACK's cap of 30·max(10, n) sweeps). A matrix with a
+/// non-finite entry has NaN eigenvalues.
 ///
 /// # Errors
-/// [`ConvergenceError`] (what = "eigenvalues (real Schur form)") with the relative trace
-/// mismatch as residual.
+/// [`ConvergenceError`] if the QR sweeps hit their cap.
 pub fn try_eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>, ConvergenceError> {
-    let n = a.nrows();
-    if a.iter().any(|x| !x.is_finite()) {
-        return Ok(vec![Complex64::new(f64::NAN, f64::NAN); n]);
-    }
-    let max_sweeps = qr_iteration_cap(n);
-    if n < FAER_EIGENVALUES_FROM {
-        if let Some(schur) = nalgebra::Schur::try_new(a.clone(), f64::EPSILON, max_sweeps) {
-            return Ok(schur.complex_eigenvalues().iter().copied().collect());
-        }
-    }
-    let lambda = view(a).eigenvalues().unwrap_or_else(|_| vec![Complex64::new(f64::NAN, f64::NAN); n]);
-    let residual = trace_mismatch(a, &lambda);
-    if residual <= EIGENVALUE_TRACE_TOL {
-        Ok(lambda)
-    } else {
-        Err(ConvergenceError { what: "eigenvalues (real Schur form)", iterations: max_sweeps, residual })
+    match crate::schur::eigenvalues(a) {
+        Ok(lambda) => Ok(lambda),
+        Err(SchurError::NonFinite { .. }) => Ok(vec![Complex64::new(f64::NAN, f64::NAN); a.nrows()]),
+        Err(SchurError::Convergence(e)) => Err(e),
     }
 }
 

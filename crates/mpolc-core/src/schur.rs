@@ -118,6 +118,68 @@ fn balance(phi: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>) {
     (a, d)
 }
 
+/// The eigenvalues of a real square matrix `a`, complex pairs adjacent, by the reduction of
+/// [`SchurSystem::new`] with the QR sweeps applied to the unreduced block only (no Schur
+/// form, no vectors): about half the work.
+///
+/// # Errors
+/// As [`SchurSystem::new`].
+///
+/// # Panics
+/// If `a` is not square.
+pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>, SchurError> {
+    let dim = a.nrows();
+    assert_eq!(a.ncols(), dim, "the matrix must be square");
+    if let Some(idx) = a.iter().position(|x| !x.is_finite()) {
+        return Err(SchurError::NonFinite { row: idx % dim, column: idx / dim });
+    }
+    let mut h = hessenberg(a, &mut []);
+    Arch::new().dispatch(Qr { h: &mut h, n: dim, vectors: &mut [], whole: false })?;
+    Ok(block_eigenvalues(&h, dim))
+}
+
+/// `a` balanced (D⁻¹aD) and reduced to upper Hessenberg form H = Qᵀ(D⁻¹aD)Q by faer's
+/// blocked Householder reduction (single-threaded), row-major; each of `vectors` becomes
+/// QᵀD⁻¹v, or QᵀDv for the second (an output row's transpose). O(N³).
+fn hessenberg<const V: usize>(a: &DMatrix<f64>, vectors: &mut [Vec<f64>; V]) -> Vec<f64> {
+    let dim = a.nrows();
+    let (balanced, scale) = balance(a);
+    // nalgebra and faer are both column-major: view the matrix in place, copy once to reduce it.
+    let mut m = MatRef::from_column_major_slice(balanced.as_slice(), dim, dim).to_owned();
+    let mut columns =
+        Mat::from_fn(dim, V, |i, j| if j == 0 { vectors[j][i] / scale[i] } else { vectors[j][i] * scale[i] });
+    if dim >= 2 {
+        let par = Par::Seq;
+        let block = faer::linalg::qr::no_pivoting::factor::recommended_block_size::<f64>(dim - 1, dim - 1);
+        let mut householder = Mat::<f64>::zeros(block, dim - 1);
+        let mut memory = MemBuffer::new(hessenberg_in_place_scratch::<f64>(dim, block, par, Default::default()).or(
+            apply_block_householder_sequence_transpose_on_the_left_in_place_scratch::<f64>(dim - 1, block, V),
+        ));
+        let stack = MemStack::new(&mut memory);
+        hessenberg_in_place(m.as_mut(), householder.as_mut(), par, stack, Default::default());
+        if V > 0 {
+            // The reflections act on rows 1…N−1; their vectors sit below the subdiagonal.
+            apply_block_householder_sequence_transpose_on_the_left_in_place_with_conj(
+                m.as_ref().submatrix(1, 0, dim - 1, dim - 1),
+                householder.as_ref(),
+                Conj::No,
+                columns.as_mut().subrows_mut(1, dim - 1),
+                par,
+                stack,
+            );
+        }
+    }
+    for (j, v) in vectors.iter_mut().enumerate() {
+        v.iter_mut().enumerate().for_each(|(i, x)| *x = columns[(i, j)]);
+    }
+    (0..dim * dim)
+        .map(|idx| {
+            let (i, j) = (idx / dim, idx % dim);
+            if i > j + 1 { 0.0 } else { m[(i, j)] }
+        })
+        .collect()
+}
+
 impl SchurSystem {
     /// Balances Φ by a diagonal similarity D⁻¹ΦD (powers of 2, exact), reduces it to
     /// Hessenberg form by faer's blocked Householder reduction (single-threaded), then to
@@ -142,39 +204,10 @@ impl SchurSystem {
         if let Some(row) = gamma.iter().zip(output).position(|(g, c)| !(g.is_finite() && c.is_finite())) {
             return Err(SchurError::NonFinite { row, column: dim });
         }
-        let (balanced, scale) = balance(phi);
-        // nalgebra and faer are both column-major: view Φ in place, copy once to reduce it.
-        let mut a = MatRef::from_column_major_slice(balanced.as_slice(), dim, dim).to_owned();
-        let mut vectors = Mat::from_fn(dim, 2, |i, j| if j == 0 { gamma[i] / scale[i] } else { output[i] * scale[i] });
-        if dim >= 2 {
-            let par = Par::Seq;
-            let block = faer::linalg::qr::no_pivoting::factor::recommended_block_size::<f64>(dim - 1, dim - 1);
-            let mut householder = Mat::<f64>::zeros(block, dim - 1);
-            let mut memory =
-                MemBuffer::new(hessenberg_in_place_scratch::<f64>(dim, block, par, Default::default()).or(
-                    apply_block_householder_sequence_transpose_on_the_left_in_place_scratch::<f64>(dim - 1, block, 2),
-                ));
-            let stack = MemStack::new(&mut memory);
-            hessenberg_in_place(a.as_mut(), householder.as_mut(), par, stack, Default::default());
-            // The reflections act on rows 1…N−1; their vectors sit below the subdiagonal.
-            apply_block_householder_sequence_transpose_on_the_left_in_place_with_conj(
-                a.as_ref().submatrix(1, 0, dim - 1, dim - 1),
-                householder.as_ref(),
-                Conj::No,
-                vectors.as_mut().subrows_mut(1, dim - 1),
-                par,
-                stack,
-            );
-        }
-        let mut t: Vec<f64> = (0..dim * dim)
-            .map(|idx| {
-                let (i, j) = (idx / dim, idx % dim);
-                if i > j + 1 { 0.0 } else { a[(i, j)] }
-            })
-            .collect();
-        let column = |j: usize| (0..dim).map(|i| vectors[(i, j)]).collect::<Vec<f64>>();
-        let (mut input, mut output) = (column(0), column(1));
-        Arch::new().dispatch(Qr { h: &mut t, n: dim, vectors: [&mut input, &mut output] })?;
+        let mut vectors = [gamma.to_vec(), output.to_vec()];
+        let mut t = hessenberg(phi, &mut vectors);
+        let [mut input, mut output] = vectors;
+        Arch::new().dispatch(Qr { h: &mut t, n: dim, vectors: &mut [&mut input, &mut output], whole: true })?;
         let eigenvalues = block_eigenvalues(&t, dim);
         Ok(Self { dim, t, input, output, eigenvalues })
     }
@@ -303,17 +336,18 @@ fn dot(row: &[f64], re: &[f64], im: &[f64]) -> Complex64 {
 const EXCEPTIONAL_EVERY: usize = 10;
 
 /// Reduces the upper Hessenberg `h` (row-major, n×n) in place to real Schur form by Francis
-/// double-shift QR sweeps (Golub & Van Loan, Matrix Computations, §7.5). The whole of T is
-/// updated, not only the active block, since the back substitution needs all of it, and
-/// each reflection P is applied to both `vectors` (v ← P v), which so become QᵀΓ and (cQ)ᵀ.
-/// The 2×2 blocks left are not standardised (their eigenvalues may be real); nothing here
-/// needs them triangular.
+/// double-shift QR sweeps (Golub & Van Loan, Matrix Computations, §7.5). With `whole`, all
+/// of T is updated, since the back substitution needs all of it, and each reflection P is
+/// applied to every one of `vectors` (v ← P v), which so become QᵀΓ and (cQ)ᵀ. Without, the
+/// sweeps touch only the unreduced block: its diagonal blocks, so the eigenvalues, come out
+/// the same, and the rest of `h` is left stale. The 2×2 blocks left are not standardised
+/// (their eigenvalues may be real); nothing here needs them triangular.
 ///
 /// # Errors
 /// [`ConvergenceError`] after 30·max(10, n) sweeps, with the last unconverged subdiagonal
 /// entry relative to its diagonal neighbours as residual.
 #[inline(always)]
-fn francis_qr(h: &mut [f64], n: usize, mut vectors: [&mut [f64]; 2]) -> Result<(), ConvergenceError> {
+fn francis_qr(h: &mut [f64], n: usize, vectors: &mut [&mut [f64]], whole: bool) -> Result<(), ConvergenceError> {
     let cap = qr_iteration_cap(n);
     let (mut sweeps, mut since_deflation) = (0, 0);
     // Rows and columns from `hi` on are in Schur form.
@@ -333,7 +367,7 @@ fn francis_qr(h: &mut [f64], n: usize, mut vectors: [&mut [f64]; 2]) -> Result<(
         sweeps += 1;
         since_deflation += 1;
         let (sum, product) = shifts(h, n, lo, hi, since_deflation);
-        sweep(h, n, lo, hi, sum, product, &mut vectors);
+        sweep(h, n, (lo, hi), (sum, product), vectors, whole);
     }
     Ok(())
 }
@@ -423,7 +457,16 @@ impl Reflector {
 /// 3×3 reflections, the last one 2×2; each applied from both sides to all of T, and to the
 /// vectors.
 #[inline(always)]
-fn sweep(h: &mut [f64], n: usize, lo: usize, hi: usize, sum: f64, product: f64, vectors: &mut [&mut [f64]; 2]) {
+fn sweep(
+    h: &mut [f64],
+    n: usize,
+    (lo, hi): (usize, usize),
+    (sum, product): (f64, f64),
+    vectors: &mut [&mut [f64]],
+    whole: bool,
+) {
+    // All of T, or (eigenvalues only) just the active block.
+    let (last_column, first_row) = if whole { (n, 0) } else { (hi, lo) };
     let at = |h: &[f64], i: usize, j: usize| h[i * n + j];
     let (h00, h01, h10, h11, h21) = (at(h, lo, lo), at(h, lo, lo + 1), at(h, lo + 1, lo), at(h, lo + 1, lo + 1), at(h, lo + 2, lo + 1));
     let (mut x, mut y, mut z) = (h00 * h00 + h01 * h10 - sum * h00 + product, h10 * (h00 + h11 - sum), h10 * h21);
@@ -443,18 +486,21 @@ fn sweep(h: &mut [f64], n: usize, lo: usize, hi: usize, sum: f64, product: f64, 
             };
             let (row0, rest) = h[k * n..].split_at_mut(n);
             let (row1, rest) = rest.split_at_mut(n);
+            let columns = first..last_column;
             if three {
-                for ((a0, a1), a2) in row0[first..].iter_mut().zip(&mut row1[first..]).zip(&mut rest[first..n]) {
+                for ((a0, a1), a2) in
+                    row0[columns.clone()].iter_mut().zip(&mut row1[columns.clone()]).zip(&mut rest[columns])
+                {
                     p.apply(a0, a1, a2);
                 }
             } else {
-                for (a0, a1) in row0[first..].iter_mut().zip(&mut row1[first..]) {
+                for (a0, a1) in row0[columns.clone()].iter_mut().zip(&mut row1[columns]) {
                     p.apply(a0, a1, &mut 0.0);
                 }
             }
-            // Columns k…k+2 of rows 0…k+3 (below, they are zero).
+            // Columns k…k+2 down to row k+3 (below, they are zero).
             let width = if three { 3 } else { 2 };
-            for i in 0..(k + width + 1).min(hi) {
+            for i in first_row..(k + width + 1).min(hi) {
                 let c = &mut h[i * n + k..i * n + k + width];
                 let (a0, rest) = c.split_first_mut().expect("width ≥ 2");
                 let (a1, rest) = rest.split_first_mut().expect("width ≥ 2");
@@ -504,18 +550,19 @@ fn block_eigenvalues(t: &[f64], n: usize) -> Vec<Complex64> {
 
 /// [`francis_qr`] compiled for each instruction set and chosen at run time, so that its
 /// row updates vectorise as wide as the CPU allows (same arithmetic, and result, on each).
-struct Qr<'a> {
+struct Qr<'a, 'v> {
     h: &'a mut [f64],
     n: usize,
-    vectors: [&'a mut [f64]; 2],
+    vectors: &'a mut [&'v mut [f64]],
+    whole: bool,
 }
 
-impl WithSimd for Qr<'_> {
+impl WithSimd for Qr<'_, '_> {
     type Output = Result<(), ConvergenceError>;
 
     #[inline(always)]
     fn with_simd<S: Simd>(self, _: S) -> Self::Output {
-        francis_qr(self.h, self.n, self.vectors)
+        francis_qr(self.h, self.n, self.vectors, self.whole)
     }
 }
 

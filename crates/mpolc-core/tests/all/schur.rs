@@ -12,7 +12,7 @@ use mpolc_core::config::{Study, Weights, energy_weight};
 use mpolc_core::controller::{Algorithm, Compensation, Law};
 use mpolc_core::discretize::discretize;
 use mpolc_core::frequency::{linear_grid, response};
-use mpolc_core::schur::{SchurError, SchurSystem, Workspace};
+use mpolc_core::schur::{SchurError, SchurSystem, Workspace, eigenvalues};
 use mpolc_core::predictor::Predictor;
 use mpolc_core::suite::Design;
 use nalgebra::DMatrix;
@@ -192,34 +192,43 @@ fn an_eigenvalue_on_the_unit_circle_gives_an_infinite_magnitude() {
     assert!((h - modal.norm()).abs() <= 1e-12 * modal.norm(), "{h} vs {}", modal.norm());
 }
 
-/// Φ's eigenvalues from the Schur form against `linalg::eigenvalues` (nalgebra's or faer's
-/// QR, independent code): the same spectral radius to 1e-12 and the same Σλ = tr Φ; and
-/// each eigenvalue of modulus ≥ ρ/2 within 1e-9·‖Φ‖ of one of the reference's. (A delay
-/// line is a nilpotent Jordan block: its eigenvalues, near 0, are determined only to
-/// about ε^{1/L} by either solver, and are left out.)
+/// Φ's eigenvalues from the Schur form, and from `schur::eigenvalues` (the active block
+/// only, behind `linalg::eigenvalues`), against nalgebra's real Schur form (independent
+/// code): the same spectral radius to 1e-12 and the same Σλ = tr Φ; and each eigenvalue of
+/// modulus ≥ ρ/2 within 1e-9·‖Φ‖ of one of nalgebra's. (A delay line is a nilpotent
+/// Jordan block: its eigenvalues, near 0, are determined only to about ε^{1/L} by any
+/// solver, and are left out.)
 fn check_eigenvalues(name: &str, phi: &DMatrix<f64>) {
     let n = phi.nrows();
     let system = SchurSystem::new(phi, &vec![1.0; n], &vec![1.0; n]).unwrap();
-    let ours = system.eigenvalues();
-    let reference = mpolc_core::linalg::eigenvalues(phi);
-    assert_eq!(ours.len(), n, "{name}");
-    let rho = mpolc_core::linalg::spectral_radius(phi);
-    assert!((system.spectral_radius() - rho).abs() <= 1e-12 * rho.max(1.0), "{name}: ρ {} vs {rho}", system.spectral_radius());
-    let scale = phi.norm();
-    let worst = ours
+    let reference: Vec<Complex64> = nalgebra::Schur::try_new(phi.clone(), f64::EPSILON, 30 * n.max(10))
+        .expect("nalgebra's Schur form converges")
+        .complex_eigenvalues()
         .iter()
-        .filter(|l| l.norm() >= 0.5 * rho)
-        .map(|l| reference.iter().map(|r| (l - r).norm()).fold(f64::INFINITY, f64::min))
-        .fold(0.0, f64::max);
-    eprintln!("{name} ({n} states): ρ {rho:.15}, farthest eigenvalue ≥ ρ/2 {:.1e} of ‖Φ‖", worst / scale);
-    assert!(worst <= 1e-9 * scale, "{name}: an eigenvalue {worst:e} from the reference's");
-    let trace: Complex64 = ours.iter().sum();
-    let tol = 1e-12 * scale * n as f64;
-    assert!((trace.re - phi.trace()).abs() <= tol && trace.im.abs() <= tol, "{name}: Σλ = {trace}, tr Φ = {}", phi.trace());
+        .copied()
+        .collect();
+    let rho = reference.iter().map(|l| l.norm()).fold(0.0, f64::max);
+    let scale = phi.norm();
+    for (how, ours) in [("Schur form", system.eigenvalues().to_vec()), ("active block", eigenvalues(phi).unwrap())] {
+        assert_eq!(ours.len(), n, "{name}, {how}");
+        let radius = ours.iter().map(|l| l.norm()).fold(0.0, f64::max);
+        assert!((radius - rho).abs() <= 1e-12 * rho.max(1.0), "{name}, {how}: ρ {radius} vs {rho}");
+        let worst = ours
+            .iter()
+            .filter(|l| l.norm() >= 0.5 * rho)
+            .map(|l| reference.iter().map(|r| (l - r).norm()).fold(f64::INFINITY, f64::min))
+            .fold(0.0, f64::max);
+        eprintln!("{name} ({n} states), {how}: ρ {rho:.15}, farthest eigenvalue ≥ ρ/2 {:.1e} of ‖Φ‖", worst / scale);
+        assert!(worst <= 1e-9 * scale, "{name}, {how}: an eigenvalue {worst:e} from nalgebra's");
+        let trace: Complex64 = ours.iter().sum();
+        let tol = 1e-12 * scale * n as f64;
+        assert!((trace.re - phi.trace()).abs() <= tol && trace.im.abs() <= tol, "{name}, {how}: Σλ = {trace}, tr Φ = {}", phi.trace());
+    }
+    assert_eq!(system.spectral_radius(), system.eigenvalues().iter().map(|l| l.norm()).fold(0.0, f64::max));
 }
 
 #[test]
-fn eigenvalues_match_the_general_eigenvalue_solver() {
+fn eigenvalues_match_nalgebra_s_schur_form() {
     let mut r = noise(3);
     for (n, scale) in [(1, 2.0), (2, 0.5), (5, 1.0), (30, 1.0), (80, 10.0), (150, 0.1)] {
         check_eigenvalues(&format!("random {n}×{n}"), &DMatrix::from_fn(n, n, |_, _| scale * r()));
