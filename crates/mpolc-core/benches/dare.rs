@@ -10,7 +10,8 @@
 //!   `bench/peers.py` measures both solutions' residuals with one formula.
 //! * `crossover/<op>_<library>/<n>`: the same operation by nalgebra and by faer on n×n
 //!   seeded random matrices (product, LU solve with n right-hand sides, eigenvalues), the
-//!   measurement behind the size thresholds in `linalg`.
+//!   measurement behind the size thresholds in `linalg`; for eigenvalues also mpolc's own
+//!   (`schur::eigenvalues`, which `linalg` uses at every size).
 //! * `spectral_radius/<n>`: `linalg::spectral_radius` of random closed-loop-sized matrices
 //!   (up to 700, the tall-building loops of a delay scan).
 //! * `setup_shear100`: discretisation + OLC + MOLC gains of a 100-storey shear building
@@ -155,6 +156,9 @@ fn bench_crossover(c: &mut Criterion) {
         });
         group.bench_function(BenchmarkId::new("eigenvalues_faer", n), |b| {
             b.iter(|| view(black_box(&y)).eigenvalues().expect("converges")[0])
+        });
+        group.bench_function(BenchmarkId::new("eigenvalues_mpolc", n), |b| {
+            b.iter(|| mpolc_core::schur::eigenvalues(black_box(&y)).expect("converges")[0])
         });
     }
     group.finish();
