@@ -11,7 +11,7 @@
 //! * `crossover/<op>_<library>/<n>`: the same operation by nalgebra and by faer on n×n
 //!   seeded random matrices (product, LU solve with n right-hand sides, eigenvalues), the
 //!   measurement behind the size thresholds in `linalg`; for eigenvalues also mpolc's own
-//!   (`schur::eigenvalues`, which `linalg` uses at every size).
+//!   (`schur::eigenvalues`, which `linalg` uses below 300 states).
 //! * `spectral_radius/<n>`: `linalg::spectral_radius` of random closed-loop-sized matrices
 //!   (up to 700, the tall-building loops of a delay scan).
 //! * `setup_shear100`: discretisation + OLC + MOLC gains of a 100-storey shear building

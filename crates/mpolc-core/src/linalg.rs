@@ -50,6 +50,17 @@ pub struct ConvergenceError {
 const FAER_PRODUCT_FROM: usize = 24;
 /// Order from which faer's LU solves beat nalgebra's (0.53 at 16, 1.5 at 24, 2.6 at 64).
 const FAER_SOLVE_FROM: usize = 24;
+/// Order from which faer's eigenvalues (multishift QR with aggressive early deflation) are
+/// used instead of [`crate::schur::eigenvalues`] (one bulge at a time): measured on random
+/// matrices, ours took 0.75× faer's time at 200, the same at 300, 1.4× at 500 and 1.5× at
+/// 700 (and 0.4–0.9× from 16 to 128, `crossover/eigenvalues_*`).
+const FAER_EIGENVALUES_FROM: usize = 300;
+/// Relative mismatch of Σλ against tr A (and Σλ² against tr A²) above which faer's
+/// eigenvalues are taken as not converged (faer does not report hitting its cap). A
+/// backward-stable Schur form misses by ~n^{3/2}·ε, far below this; an unfinished one
+/// misses by the unconverged eigenvalues.
+const EIGENVALUE_TRACE_TOL: f64 = 1e-8;
+
 fn use_faer(rows: usize, inner: usize, cols: usize, from: usize) -> bool {
     (rows as f64) * (inner as f64) * (cols as f64) >= (from as f64).powi(3)
 }
@@ -96,6 +107,20 @@ pub fn solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
+/// Σλ and Σλ² against tr A and tr A² = Σ_ij a_ij a_ji, relative to ‖A‖_F and ‖A‖²_F: the
+/// convergence measure of faer's eigenvalue computation.
+fn trace_mismatch(a: &DMatrix<f64>, lambda: &[Complex64]) -> f64 {
+    let scale = a.norm().max(f64::MIN_POSITIVE);
+    let n = a.nrows();
+    let trace = a.trace();
+    let trace_sq: f64 = (0..n).flat_map(|i| (0..n).map(move |j| (i, j))).map(|(i, j)| a[(i, j)] * a[(j, i)]).sum();
+    let sum: Complex64 = lambda.iter().sum();
+    let sum_sq: Complex64 = lambda.iter().map(|l| l * l).sum();
+    let first = (sum - trace).norm() / scale;
+    let second = (sum_sq - trace_sq).norm() / (scale * scale);
+    if first.is_nan() || second.is_nan() { f64::INFINITY } else { first.max(second) }
+}
+
 /// LAPACK's cap on the QR iterations of an order-n eigenvalue or singular value problem,
 /// 30·max(10, n), used for every such iteration here (and reported when it is hit).
 pub(crate) fn qr_iteration_cap(n: usize) -> usize {
@@ -103,17 +128,35 @@ pub(crate) fn qr_iteration_cap(n: usize) -> usize {
 }
 
 /// Eigenvalues of a real square matrix, as complex numbers, or the reason they could not
-/// be computed: [`crate::schur::eigenvalues`] (balancing, faer's Hessenberg reduction,
-/// Francis double-shift QR with LAPACK's cap of 30·max(10, n) sweeps). A matrix with a
-/// non-finite entry has NaN eigenvalues.
+/// be computed. Below [`FAER_EIGENVALUES_FROM`] [`crate::schur::eigenvalues`] (balancing,
+/// faer's Hessenberg reduction, Francis double-shift QR with LAPACK's cap of 30·max(10, n)
+/// sweeps); from there faer's multishift QR (capped the same way inside faer), whose
+/// result is accepted only if Σλ = tr A and Σλ² = tr A² to [`EIGENVALUE_TRACE_TOL`]
+/// relative, since faer does not report hitting its cap. A matrix with a non-finite entry
+/// has NaN eigenvalues.
 ///
 /// # Errors
-/// [`ConvergenceError`] if the QR sweeps hit their cap.
+/// [`ConvergenceError`] if the QR sweeps hit their cap (for faer's, with the relative
+/// trace mismatch as residual).
 pub fn try_eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>, ConvergenceError> {
-    match crate::schur::eigenvalues(a) {
-        Ok(lambda) => Ok(lambda),
-        Err(SchurError::NonFinite { .. }) => Ok(vec![Complex64::new(f64::NAN, f64::NAN); a.nrows()]),
-        Err(SchurError::Convergence(e)) => Err(e),
+    let n = a.nrows();
+    let not_finite = || vec![Complex64::new(f64::NAN, f64::NAN); n];
+    if n < FAER_EIGENVALUES_FROM {
+        return match crate::schur::eigenvalues(a) {
+            Ok(lambda) => Ok(lambda),
+            Err(SchurError::NonFinite { .. }) => Ok(not_finite()),
+            Err(SchurError::Convergence(e)) => Err(e),
+        };
+    }
+    if a.iter().any(|x| !x.is_finite()) {
+        return Ok(not_finite());
+    }
+    let lambda = view(a).eigenvalues().unwrap_or_else(|_| not_finite());
+    let residual = trace_mismatch(a, &lambda);
+    if residual <= EIGENVALUE_TRACE_TOL {
+        Ok(lambda)
+    } else {
+        Err(ConvergenceError { what: "eigenvalues (faer's multishift QR)", iterations: qr_iteration_cap(n), residual })
     }
 }
 

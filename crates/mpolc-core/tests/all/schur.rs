@@ -287,3 +287,21 @@ fn a_non_finite_entry_is_an_error_naming_it() {
     assert_eq!(err, SchurError::NonFinite { row: 1, column: 3 });
     assert!(err.to_string().contains("non-finite"), "{err}");
 }
+
+#[test]
+fn from_300_states_linalg_switches_to_faer_with_the_same_spectrum() {
+    // linalg::eigenvalues hands orders ≥ 300 to faer's multishift QR; on either side of the
+    // switch the two solvers give the same spectral radius and Σλ = tr A.
+    let mut r = noise(17);
+    for n in [299, 320] {
+        let a = DMatrix::from_fn(n, n, |_, _| r() * (1.8 / (n as f64).sqrt()));
+        let ours = eigenvalues(&a).unwrap();
+        let general = mpolc_core::linalg::eigenvalues(&a);
+        let radius = |l: &[Complex64]| l.iter().map(|x| x.norm()).fold(0.0, f64::max);
+        assert!((radius(&ours) - radius(&general)).abs() <= 1e-12, "n = {n}: ρ {} vs {}", radius(&ours), radius(&general));
+        for l in [&ours, &general] {
+            let trace: Complex64 = l.iter().sum();
+            assert!((trace.re - a.trace()).abs() <= 1e-10 && trace.im.abs() <= 1e-10, "n = {n}: Σλ = {trace}, tr A = {}", a.trace());
+        }
+    }
+}
