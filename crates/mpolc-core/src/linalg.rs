@@ -53,7 +53,8 @@ const FAER_SOLVE_FROM: usize = 24;
 /// Order from which faer's eigenvalues (multishift QR with aggressive early deflation) are
 /// used instead of [`crate::schur::eigenvalues`] (one bulge at a time): measured on random
 /// matrices, ours took 0.75× faer's time at 200, the same at 300, 1.4× at 500 and 1.5× at
-/// 700 (and 0.4–0.9× from 16 to 128, `crossover/eigenvalues_*`).
+/// 700; from 16 to 128, 0.5–0.9× the time of the faster of nalgebra and faer
+/// (`crossover/eigenvalues_*`).
 const FAER_EIGENVALUES_FROM: usize = 300;
 /// Relative mismatch of Σλ against tr A (and Σλ² against tr A²) above which faer's
 /// eigenvalues are taken as not converged (faer does not report hitting its cap). A

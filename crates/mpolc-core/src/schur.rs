@@ -152,9 +152,10 @@ fn hessenberg<const V: usize>(a: &DMatrix<f64>, vectors: &mut [Vec<f64>; V]) -> 
         let par = Par::Seq;
         let block = faer::linalg::qr::no_pivoting::factor::recommended_block_size::<f64>(dim - 1, dim - 1);
         let mut householder = Mat::<f64>::zeros(block, dim - 1);
-        let mut memory = MemBuffer::new(hessenberg_in_place_scratch::<f64>(dim, block, par, Default::default()).or(
-            apply_block_householder_sequence_transpose_on_the_left_in_place_scratch::<f64>(dim - 1, block, V),
-        ));
+        let mut memory = MemBuffer::new(
+            hessenberg_in_place_scratch::<f64>(dim, block, par, Default::default())
+                .or(apply_block_householder_sequence_transpose_on_the_left_in_place_scratch::<f64>(dim - 1, block, V)),
+        );
         let stack = MemStack::new(&mut memory);
         hessenberg_in_place(m.as_mut(), householder.as_mut(), par, stack, Default::default());
         if V > 0 {
@@ -253,15 +254,12 @@ impl SchurSystem {
                 let p = rows - 2;
                 let (r0, r1) = (self.residual(p, rows, x_re, x_im), self.residual(p + 1, rows, x_re, x_im));
                 let at = |i: usize, j: usize| t[i * n + j];
-                let m = [[z - at(p, p), -Complex64::from(at(p, p + 1))], [
-                    -Complex64::from(at(p + 1, p)),
-                    z - at(p + 1, p + 1),
-                ]];
-                let ([[a, b], [c, d]], r0, r1) = if m[1][0].l1_norm() > m[0][0].l1_norm() {
-                    ([m[1], m[0]], r1, r0)
-                } else {
-                    (m, r0, r1)
-                };
+                let m = [
+                    [z - at(p, p), -Complex64::from(at(p, p + 1))],
+                    [-Complex64::from(at(p + 1, p)), z - at(p + 1, p + 1)],
+                ];
+                let ([[a, b], [c, d]], r0, r1) =
+                    if m[1][0].l1_norm() > m[0][0].l1_norm() { ([m[1], m[0]], r1, r0) } else { (m, r0, r1) };
                 if a == zero {
                     return None;
                 }
@@ -468,7 +466,8 @@ fn sweep(
     // All of T, or (eigenvalues only) just the active block.
     let (last_column, first_row) = if whole { (n, 0) } else { (hi, lo) };
     let at = |h: &[f64], i: usize, j: usize| h[i * n + j];
-    let (h00, h01, h10, h11, h21) = (at(h, lo, lo), at(h, lo, lo + 1), at(h, lo + 1, lo), at(h, lo + 1, lo + 1), at(h, lo + 2, lo + 1));
+    let (h00, h01, h10, h11, h21) =
+        (at(h, lo, lo), at(h, lo, lo + 1), at(h, lo + 1, lo), at(h, lo + 1, lo + 1), at(h, lo + 2, lo + 1));
     let (mut x, mut y, mut z) = (h00 * h00 + h01 * h10 - sum * h00 + product, h10 * (h00 + h11 - sum), h10 * h21);
     for k in lo..hi - 1 {
         let three = k + 2 < hi;

@@ -217,7 +217,9 @@ impl PyController {
         py.detach(|| {
             // On its own design model, without sensors or lags, the plant is the design's
             // discretisation, already computed (the same bits: the same exponential).
-            let plant = if *model == self.model && dt == self.discrete.dt && hardware.sensors.is_none()
+            let plant = if *model == self.model
+                && dt == self.discrete.dt
+                && hardware.sensors.is_none()
                 && hardware.actuators.lagged().is_empty()
             {
                 TruePlant::ideal(self.discrete.clone())

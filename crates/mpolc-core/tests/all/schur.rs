@@ -12,8 +12,8 @@ use mpolc_core::config::{Study, Weights, energy_weight};
 use mpolc_core::controller::{Algorithm, Compensation, Law};
 use mpolc_core::discretize::discretize;
 use mpolc_core::frequency::{linear_grid, response};
-use mpolc_core::schur::{SchurError, SchurSystem, Workspace, eigenvalues};
 use mpolc_core::predictor::Predictor;
+use mpolc_core::schur::{SchurError, SchurSystem, Workspace, eigenvalues};
 use mpolc_core::suite::Design;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
@@ -222,7 +222,11 @@ fn check_eigenvalues(name: &str, phi: &DMatrix<f64>) {
         assert!(worst <= 1e-9 * scale, "{name}, {how}: an eigenvalue {worst:e} from nalgebra's");
         let trace: Complex64 = ours.iter().sum();
         let tol = 1e-12 * scale * n as f64;
-        assert!((trace.re - phi.trace()).abs() <= tol && trace.im.abs() <= tol, "{name}, {how}: Σλ = {trace}, tr Φ = {}", phi.trace());
+        assert!(
+            (trace.re - phi.trace()).abs() <= tol && trace.im.abs() <= tol,
+            "{name}, {how}: Σλ = {trace}, tr Φ = {}",
+            phi.trace()
+        );
     }
     assert_eq!(system.spectral_radius(), system.eigenvalues().iter().map(|l| l.norm()).fold(0.0, f64::max));
 }
@@ -298,10 +302,19 @@ fn from_300_states_linalg_switches_to_faer_with_the_same_spectrum() {
         let ours = eigenvalues(&a).unwrap();
         let general = mpolc_core::linalg::eigenvalues(&a);
         let radius = |l: &[Complex64]| l.iter().map(|x| x.norm()).fold(0.0, f64::max);
-        assert!((radius(&ours) - radius(&general)).abs() <= 1e-12, "n = {n}: ρ {} vs {}", radius(&ours), radius(&general));
+        assert!(
+            (radius(&ours) - radius(&general)).abs() <= 1e-12,
+            "n = {n}: ρ {} vs {}",
+            radius(&ours),
+            radius(&general)
+        );
         for l in [&ours, &general] {
             let trace: Complex64 = l.iter().sum();
-            assert!((trace.re - a.trace()).abs() <= 1e-10 && trace.im.abs() <= 1e-10, "n = {n}: Σλ = {trace}, tr A = {}", a.trace());
+            assert!(
+                (trace.re - a.trace()).abs() <= 1e-10 && trace.im.abs() <= 1e-10,
+                "n = {n}: Σλ = {trace}, tr A = {}",
+                a.trace()
+            );
         }
     }
 }
