@@ -12,6 +12,7 @@ use nalgebra::{DMatrix, Schur};
 use thiserror::Error;
 
 use crate::discretize::{DiscretizeError, expm};
+use crate::schur::block_pair;
 
 /// Why a Lyapunov equation was not solved.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -109,10 +110,8 @@ fn diagonal_blocks(t: &DMatrix<f64>) -> Result<(Vec<(usize, usize)>, f64), Lyapu
             if i + 2 < n && t[(i + 2, i + 1)] != 0.0 {
                 return Err(LyapunovError::Schur { dim: n });
             }
-            let (p, q, r, s) = (t[(i, i)], t[(i, i + 1)], t[(i + 1, i)], t[(i + 1, i + 1)]);
-            let half_trace = 0.5 * (p + s);
-            let disc = half_trace * half_trace - (p * s - q * r);
-            rho = rho.max(if disc < 0.0 { (p * s - q * r).abs().sqrt() } else { half_trace.abs() + disc.sqrt() });
+            let pair = block_pair(t[(i, i)], t[(i, i + 1)], t[(i + 1, i)], t[(i + 1, i + 1)]);
+            rho = pair.iter().map(|l| l.norm()).fold(rho, f64::max);
             blocks.push((i, 2));
             i += 2;
         } else {

@@ -130,10 +130,7 @@ fn balance(phi: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>) {
 pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>, SchurError> {
     let dim = a.nrows();
     assert_eq!(a.ncols(), dim, "the matrix must be square");
-    if let Some(idx) = a.iter().position(|x| !x.is_finite()) {
-        return Err(SchurError::NonFinite { row: idx % dim, column: idx / dim });
-    }
-    let mut h = hessenberg(a, &mut []);
+    let mut h = hessenberg(a, &mut [])?;
     Arch::new().dispatch(Qr { h: &mut h, n: dim, vectors: &mut [], whole: false })?;
     Ok(block_eigenvalues(&h, dim))
 }
@@ -141,8 +138,14 @@ pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>, SchurError> {
 /// `a` balanced (D⁻¹aD) and reduced to upper Hessenberg form H = Qᵀ(D⁻¹aD)Q by faer's
 /// blocked Householder reduction (single-threaded), row-major; each of `vectors` becomes
 /// QᵀD⁻¹v, or QᵀDv for the second (an output row's transpose). O(N³).
-fn hessenberg<const V: usize>(a: &DMatrix<f64>, vectors: &mut [Vec<f64>; V]) -> Vec<f64> {
+///
+/// # Errors
+/// [`SchurError::NonFinite`] for the first infinite or NaN entry of `a`.
+fn hessenberg<const V: usize>(a: &DMatrix<f64>, vectors: &mut [Vec<f64>; V]) -> Result<Vec<f64>, SchurError> {
     let dim = a.nrows();
+    if let Some(idx) = a.iter().position(|x| !x.is_finite()) {
+        return Err(SchurError::NonFinite { row: idx % dim, column: idx / dim });
+    }
     let (balanced, scale) = balance(a);
     // nalgebra and faer are both column-major: view the matrix in place, copy once to reduce it.
     let mut m = MatRef::from_column_major_slice(balanced.as_slice(), dim, dim).to_owned();
@@ -173,12 +176,12 @@ fn hessenberg<const V: usize>(a: &DMatrix<f64>, vectors: &mut [Vec<f64>; V]) -> 
     for (j, v) in vectors.iter_mut().enumerate() {
         v.iter_mut().enumerate().for_each(|(i, x)| *x = columns[(i, j)]);
     }
-    (0..dim * dim)
+    Ok((0..dim * dim)
         .map(|idx| {
             let (i, j) = (idx / dim, idx % dim);
             if i > j + 1 { 0.0 } else { m[(i, j)] }
         })
-        .collect()
+        .collect())
 }
 
 impl SchurSystem {
@@ -199,14 +202,11 @@ impl SchurSystem {
         let dim = phi.nrows();
         assert_eq!(phi.ncols(), dim, "Φ must be square");
         assert!(gamma.len() == dim && output.len() == dim, "Γ and c need one entry per state");
-        if let Some(idx) = phi.iter().position(|x| !x.is_finite()) {
-            return Err(SchurError::NonFinite { row: idx % dim, column: idx / dim });
-        }
         if let Some(row) = gamma.iter().zip(output).position(|(g, c)| !(g.is_finite() && c.is_finite())) {
             return Err(SchurError::NonFinite { row, column: dim });
         }
         let mut vectors = [gamma.to_vec(), output.to_vec()];
-        let mut t = hessenberg(phi, &mut vectors);
+        let mut t = hessenberg(phi, &mut vectors)?;
         let [mut input, mut output] = vectors;
         Arch::new().dispatch(Qr { h: &mut t, n: dim, vectors: &mut [&mut input, &mut output], whole: true })?;
         let eigenvalues = block_eigenvalues(&t, dim);
@@ -526,18 +526,7 @@ fn block_eigenvalues(t: &[f64], n: usize) -> Vec<Complex64> {
     while i < n {
         let at = |r: usize, c: usize| t[r * n + c];
         if i + 1 < n && at(i + 1, i) != 0.0 {
-            let (a, b, c, d) = (at(i, i), at(i, i + 1), at(i + 1, i), at(i + 1, i + 1));
-            let (mean, half) = (0.5 * (a + d), 0.5 * (a - d));
-            let discriminant = half * half + b * c;
-            if discriminant >= 0.0 {
-                // Real pair: the larger root without cancellation, the other from the product.
-                let large = mean + discriminant.sqrt().copysign(mean);
-                let small = if large == 0.0 { 0.0 } else { (a * d - b * c) / large };
-                out.extend([large, small].map(Complex64::from));
-            } else {
-                let im = (-discriminant).sqrt();
-                out.extend([Complex64::new(mean, im), Complex64::new(mean, -im)]);
-            }
+            out.extend(block_pair(at(i, i), at(i, i + 1), at(i + 1, i), at(i + 1, i + 1)));
             i += 2;
         } else {
             out.push(Complex64::from(at(i, i)));
@@ -545,6 +534,21 @@ fn block_eigenvalues(t: &[f64], n: usize) -> Vec<Complex64> {
         }
     }
     out
+}
+
+/// The two eigenvalues of the 2×2 block [[a, b], [c, d]] of a real Schur form.
+pub(crate) fn block_pair(a: f64, b: f64, c: f64, d: f64) -> [Complex64; 2] {
+    let (mean, half) = (0.5 * (a + d), 0.5 * (a - d));
+    let discriminant = half * half + b * c;
+    if discriminant >= 0.0 {
+        // Real pair: the larger root without cancellation, the other from the product.
+        let large = mean + discriminant.sqrt().copysign(mean);
+        let small = if large == 0.0 { 0.0 } else { (a * d - b * c) / large };
+        [large, small].map(Complex64::from)
+    } else {
+        let im = (-discriminant).sqrt();
+        [Complex64::new(mean, im), Complex64::new(mean, -im)]
+    }
 }
 
 /// [`francis_qr`] compiled for each instruction set and chosen at run time, so that its
