@@ -238,11 +238,12 @@ where
         }
     }
 
-    /// Adds step k: the state z_k (2n), the input u_k applied during it (n_c) and the ground
+    /// Adds step k: the state z_k (2n), the input u_k applied during it (n_c; `None` for
+    /// an uncontrolled step, u_k = 0, whose input terms are then skipped) and the ground
     /// acceleration d_k (m/s²). The absolute floor acceleration is the relative one of
     /// Eq. (3), ż = A_c z + B_c u + E_c d, plus d.
     #[inline(always)]
-    pub fn add(&mut self, z: &OVector<f64, S>, u: &OVector<f64, C>, d: f64) {
+    pub fn add(&mut self, z: &OVector<f64, S>, u: Option<&OVector<f64, C>>, d: f64) {
         let n = self.acceleration.len();
         let mut below = 0.0;
         for i in 0..n {
@@ -252,7 +253,9 @@ where
             below = x;
         }
         gemv(&mut self.acceleration, 1.0, &self.acceleration_state, z, 0.0);
-        gemv(&mut self.acceleration, 1.0, &self.acceleration_input, u, 1.0);
+        if let Some(u) = u {
+            gemv(&mut self.acceleration, 1.0, &self.acceleration_input, u, 1.0);
+        }
         self.acceleration.axpy(d, &self.acceleration_ground, 1.0);
         let mut shear = 0.0;
         for i in 0..n {
@@ -261,9 +264,12 @@ where
             shear += self.floor_mass[i] * a;
         }
         self.base_shear.add(0, shear);
-        for j in 0..u.len() {
-            self.stroke.add(j, u[j]);
-            self.force.add(j, u[j] * self.force_factors[j]);
+        // Without control the stroke and force sums stay 0, which `finish` reports as such.
+        if let Some(u) = u {
+            for j in 0..u.len() {
+                self.stroke.add(j, u[j]);
+                self.force.add(j, u[j] * self.force_factors[j]);
+            }
         }
         self.steps += 1;
     }
@@ -309,7 +315,7 @@ pub fn metrics(model: &Model, continuous: &StateSpace, sim: &Simulation) -> Opti
     }
     let mut acc = Accumulator::dynamic(&ResponseModel::new(model, continuous));
     for k in 0..sim.steps() {
-        acc.add(&DVector::from_column_slice(sim.state(k)), &DVector::from_column_slice(sim.input(k)), sim.ground[k]);
+        acc.add(&DVector::from_column_slice(sim.state(k)), Some(&DVector::from_column_slice(sim.input(k))), sim.ground[k]);
     }
     acc.finish()
 }

@@ -333,6 +333,9 @@ where
         let mut u = OVector::<f64, C>::zeros_generic(c, U1);
         // A state entry is out of bounds unless |x| ≤ limit (false for NaN and ±∞ too).
         let limit = bound.min(f64::MAX);
+        // Uncontrolled, u_k = 0 throughout, and its products (B u here, B_c u in the
+        // metrics) are skipped: adding their zeros could change only the sign of a zero.
+        let controlled = controller.is_some();
         let (mut peak, mut current) = (0.0f64, 0.0f64);
         for (k, &d) in ground.iter().enumerate() {
             match (controller.as_deref_mut(), actuator.as_deref_mut()) {
@@ -345,14 +348,16 @@ where
             }
             peak = larger(peak, current);
             if let Some(acc) = acc.as_deref_mut() {
-                acc.add(&z, &u, d);
+                acc.add(&z, controlled.then_some(&u), d);
             }
             if let Some(h) = history.as_deref_mut() {
                 h.z.extend_from_slice(z.as_slice());
                 h.u.extend_from_slice(u.as_slice());
             }
             gemv(&mut next, 1.0, &plant.a, &z, 0.0);
-            gemv(&mut next, 1.0, &plant.b, &u, 1.0);
+            if controlled {
+                gemv(&mut next, 1.0, &plant.b, &u, 1.0);
+            }
             next.axpy(d, &plant.e, 1.0);
             std::mem::swap(&mut z, &mut next);
             let mut inside = true;

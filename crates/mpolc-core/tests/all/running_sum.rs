@@ -35,6 +35,11 @@ fn running_sum_equals_direct_sums_for_l_1_to_100() {
     for i in 1..=101 {
         powers.push(a * &powers[i - 1]);
     }
+    // A^k B and A^k B_c, the products every term below begins with, computed once: each
+    // term keeps its arithmetic ((A^k B)·u, left to right) without a matrix product.
+    let column = |m: DMatrix<f64>| m.column(0).into_owned();
+    let powers_b: Vec<DVector<f64>> = powers.iter().map(|p| column(p * b)).collect();
+    let powers_bc: Vec<DVector<f64>> = powers.iter().map(|p| column(p * bc)).collect();
     let mut worst: f64 = 0.0;
     for delay in 1..=100usize {
         for algorithm in [Algorithm::Olc, Algorithm::Molc] {
@@ -64,15 +69,15 @@ fn running_sum_equals_direct_sums_for_l_1_to_100() {
                         Predictor::Zoh => {
                             let mut zh = &powers[delay] * &z + &powers[delay - 1] * &e * d;
                             for i in 0..delay {
-                                zh += &powers[delay - 1 - i] * b * pending(i);
+                                zh.axpy(pending(i), &powers_b[delay - 1 - i], 1.0);
                             }
                             zh
                         }
                         Predictor::Trapezoid => {
                             let mut bracket = &powers[delay] * (&z + &ec * (dt * d));
-                            bracket += &powers[delay] * bc * (0.5 * dt * pending(0));
+                            bracket.axpy(0.5 * dt * pending(0), &powers_bc[delay], 1.0);
                             for i in 1..delay {
-                                bracket += &powers[delay - i] * bc * (dt * pending(i));
+                                bracket.axpy(dt * pending(i), &powers_bc[delay - i], 1.0);
                             }
                             if algorithm == Algorithm::Molc {
                                 let u_prev = pending(delay - 1);
