@@ -21,16 +21,14 @@ echo "MPOLC_RECORDS_DIR=${MPOLC_RECORDS_DIR:-<not set: tests needing the unbundl
 # (tomllib: Python >= 3.11; an older one just goes without the head start.)
 venv=.venv-test
 setup_log=$(mktemp)
-# --no-compile: pip's byte-compilation of every installed module took half of this setup's
-# CPU time, while cargo needs both cores; Python compiles the modules the tests import.
 (
   python3 -m venv "$venv"
-  "$venv/bin/python" -m pip install --quiet --no-compile --upgrade pip
-  "$venv/bin/python" -m pip install --quiet --no-compile "maturin>=1.9.4,<2"
+  "$venv/bin/python" -m pip install --quiet --upgrade pip
+  "$venv/bin/python" -m pip install --quiet "maturin>=1.9.4,<2"
   if requirements=$("$venv/bin/python" -c 'import tomllib
 p = tomllib.load(open("pyproject.toml", "rb"))["project"]
 print(" ".join(p["dependencies"] + p["optional-dependencies"]["test"]))' 2>/dev/null); then
-    "$venv/bin/python" -m pip install --quiet --no-compile $requirements || true
+    "$venv/bin/python" -m pip install --quiet $requirements || true
   fi
 ) > "$setup_log" 2>&1 &
 setup=$!
@@ -62,7 +60,7 @@ wheels="$venv/wheels"
 rm -rf "$wheels"
 "$venv/bin/maturin" build --profile "$profile" --quiet --out "$wheels"
 wheel=$(ls "$wheels"/mpolc-*.whl)
-"$venv/bin/python" -m pip install --quiet --no-compile "${wheel}[test]"
+"$venv/bin/python" -m pip install --quiet "${wheel}[test]"
 # The same version number as an earlier build: make sure this build is the one installed.
-"$venv/bin/python" -m pip install --quiet --no-compile --force-reinstall --no-deps "$wheel"
+"$venv/bin/python" -m pip install --quiet --force-reinstall --no-deps "$wheel"
 "$venv/bin/python" -m pytest
