@@ -104,6 +104,30 @@ impl TruePlant {
             outputs: hardware.sensors.as_ref().map(|s| output_matrices(&ss, floors, &s.outputs)),
         })
     }
+
+    /// [`TruePlant::new`], reusing `design`, the discretisation of `design_model` that a
+    /// controller was built on, where `new` would compute the same matrices again: the same
+    /// model at the same step, with neither lags nor sensors to add.
+    ///
+    /// # Errors
+    /// As [`TruePlant::new`].
+    pub fn new_or_reuse(
+        model: &Model,
+        hardware: &Hardware,
+        dt: f64,
+        design_model: &Model,
+        design: &Discrete,
+    ) -> Result<Self, DiscretizeError> {
+        if model == design_model
+            && dt == design.dt
+            && hardware.sensors.is_none()
+            && hardware.actuators.lagged().is_empty()
+        {
+            Ok(Self::ideal(design.clone()))
+        } else {
+            Self::new(model, hardware, dt)
+        }
+    }
 }
 
 /// A law as the loop runs it: on the measured state, or on a Kalman filter's estimate.

@@ -315,7 +315,11 @@ pub fn metrics(model: &Model, continuous: &StateSpace, sim: &Simulation) -> Opti
     }
     let mut acc = Accumulator::dynamic(&ResponseModel::new(model, continuous));
     for k in 0..sim.steps() {
-        acc.add(&DVector::from_column_slice(sim.state(k)), Some(&DVector::from_column_slice(sim.input(k))), sim.ground[k]);
+        acc.add(
+            &DVector::from_column_slice(sim.state(k)),
+            Some(&DVector::from_column_slice(sim.input(k))),
+            sim.ground[k],
+        );
     }
     acc.finish()
 }

@@ -215,17 +215,7 @@ impl PyController {
         let hardware = self.hardware(None)?;
         let controller = self.loop_controller();
         py.detach(|| {
-            // On its own design model, without sensors or lags, the plant is the design's
-            // discretisation, already computed (the same bits: the same exponential).
-            let plant = if *model == self.model
-                && dt == self.discrete.dt
-                && hardware.sensors.is_none()
-                && hardware.actuators.lagged().is_empty()
-            {
-                TruePlant::ideal(self.discrete.clone())
-            } else {
-                TruePlant::new(model, &hardware, dt)?
-            };
+            let plant = TruePlant::new_or_reuse(model, &hardware, dt, &self.model, &self.discrete)?;
             Ok(controller.closed_loop(&plant))
         })
     }

@@ -304,8 +304,27 @@ fn a_lag_moves_the_critical_delay_where_the_spectral_radius_says() {
 #[test]
 fn the_ideal_true_plant_is_the_design_discretisation_bit_for_bit() {
     // Python's loop analyses reuse a controller's own discretisation when it is run on its
-    // design model without sensors or lags, instead of building this TruePlant again.
+    // design model without sensors or lags (TruePlant::new_or_reuse), instead of building
+    // this TruePlant again; elsewhere they must get exactly what TruePlant::new builds.
     let model = Model::chung_tendon_3();
-    let plant = TruePlant::new(&model, &mpolc_core::hardware::Hardware::ideal(model.actuators()), 0.01).unwrap();
-    assert_eq!(plant, TruePlant::ideal(discretize(&model.state_space(), 0.01).unwrap()));
+    let ideal = mpolc_core::hardware::Hardware::ideal(model.actuators());
+    let design = discretize(&model.state_space(), 0.01).unwrap();
+    let plant = TruePlant::new(&model, &ideal, 0.01).unwrap();
+    assert_eq!(plant, TruePlant::ideal(design.clone()));
+    assert_eq!(TruePlant::new_or_reuse(&model, &ideal, 0.01, &model, &design).unwrap(), plant);
+    let mut lagged = ideal.clone();
+    lagged.actuators.time_constant_s = vec![0.02];
+    let softer = Model::new(
+        model.mass().clone(),
+        model.damping().clone(),
+        model.stiffness() * 0.9,
+        model.control_location().clone(),
+        model.load_location().clone(),
+    )
+    .unwrap();
+    for (m, hardware, dt) in [(&model, &lagged, 0.01), (&model, &ideal, 0.005), (&softer, &ideal, 0.01)] {
+        let reused = TruePlant::new_or_reuse(m, hardware, dt, &model, &design).unwrap();
+        assert_eq!(reused, TruePlant::new(m, hardware, dt).unwrap());
+        assert_ne!(reused.discrete, design, "a plant other than the design's must not be the design's");
+    }
 }
