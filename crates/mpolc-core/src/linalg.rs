@@ -175,7 +175,13 @@ pub fn try_spectral_radius(a: &DMatrix<f64>) -> Result<f64, ConvergenceError> {
     if a.iter().any(|x| !x.is_finite()) {
         return Ok(f64::INFINITY);
     }
-    Ok(try_eigenvalues(a)?.iter().map(|l| l.norm()).fold(0.0, f64::max))
+    Ok(largest_modulus(&try_eigenvalues(a)?))
+}
+
+/// max |λ| over `lambda` (0 for none): the spectral radius of a matrix with these
+/// eigenvalues.
+pub(crate) fn largest_modulus(lambda: &[Complex64]) -> f64 {
+    lambda.iter().map(|l| l.norm()).fold(0.0, f64::max)
 }
 
 /// Spectral radius as [`try_spectral_radius`]; NaN (neither stable nor unstable: unknown)

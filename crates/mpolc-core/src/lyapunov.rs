@@ -12,6 +12,7 @@ use nalgebra::{DMatrix, Schur};
 use thiserror::Error;
 
 use crate::discretize::{DiscretizeError, expm};
+use crate::linalg::largest_modulus;
 use crate::schur::block_pair;
 
 /// Why a Lyapunov equation was not solved.
@@ -111,7 +112,7 @@ fn diagonal_blocks(t: &DMatrix<f64>) -> Result<(Vec<(usize, usize)>, f64), Lyapu
                 return Err(LyapunovError::Schur { dim: n });
             }
             let pair = block_pair(t[(i, i)], t[(i, i + 1)], t[(i + 1, i)], t[(i + 1, i + 1)]);
-            rho = pair.iter().map(|l| l.norm()).fold(rho, f64::max);
+            rho = rho.max(largest_modulus(&pair));
             blocks.push((i, 2));
             i += 2;
         } else {

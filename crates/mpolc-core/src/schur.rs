@@ -27,7 +27,7 @@ use nalgebra::DMatrix;
 use num_complex::Complex64;
 use thiserror::Error;
 
-use crate::linalg::{ConvergenceError, qr_iteration_cap};
+use crate::linalg::{ConvergenceError, largest_modulus, qr_iteration_cap};
 
 /// Why a system could not be put in Schur form.
 #[derive(Debug, Error, Clone, Copy, PartialEq)]
@@ -225,7 +225,7 @@ impl SchurSystem {
 
     /// Φ's spectral radius, max |λ| (0 for N = 0): the loop is stable below 1.
     pub fn spectral_radius(&self) -> f64 {
-        self.eigenvalues.iter().map(|l| l.norm()).fold(0.0, f64::max)
+        largest_modulus(&self.eigenvalues)
     }
 
     /// H(z) = c (zI − Φ)⁻¹ Γ at the complex point `z` (for a frequency f and step Δt,
