@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Every test of the project, on a fresh machine: the Rust workspace (cargo test, which also
-# replays the fuzz seeds), then the Python wheel built once by maturin into the workspace's
-# target directory (so it reuses the `ci`-profile build of mpolc-core the tests just made),
-# installed into a private virtual environment, then its pytest suite.
+# replays the fuzz seeds) and, while its tests run, the Python wheel built once by maturin
+# into the workspace's target directory (so it reuses the `ci`-profile build of mpolc-core
+# the tests were built with), installed into a private virtual environment, then its
+# pytest suite. Fails if either suite fails; the Rust tests' output follows pytest's.
 # Usage: bash scripts/test.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -43,11 +44,26 @@ setup=$!
 # its pyo3 would be compiled for nothing, since maturin's PYO3_BUILD_EXTENSION_MODULE and
 # PYO3_CONFIG_FILE make the wheel's build compile pyo3 again anyway.
 profile=ci
-cargo test --profile "$profile" --workspace --tests --benches
+cargo_test=(cargo test --profile "$profile" --workspace --tests --benches)
+"${cargo_test[@]}" --no-run
 # pytest compares against this very CLI binary (built above), rather than letting
 # `cargo run -p mpolc-cli` rebuild it with another feature set.
 MPOLC_CLI="$(cd "${CARGO_TARGET_DIR:-target}" && pwd)/$profile/mpolc"
 export MPOLC_CLI
+
+# The Rust tests run while the wheel is built and tested: cargo holds its build lock only
+# while it compiles, and the same arguments find everything built. Their output is shown
+# when they end; the longest (drift, 10⁶ steps) takes about as long as the Python part.
+rust_log=$(mktemp)
+"${cargo_test[@]}" > "$rust_log" 2>&1 &
+rust_tests=$!
+trap 'kill "$rust_tests" 2> /dev/null || true' EXIT
+rust_status=0
+show_rust_tests() {
+  wait "$rust_tests" || rust_status=$?
+  cat "$rust_log"
+  rm -f "$rust_log"
+}
 
 # The Python wheel, tested as installed (not an editable install).
 if ! wait "$setup"; then
@@ -63,4 +79,10 @@ wheel=$(ls "$wheels"/mpolc-*.whl)
 "$venv/bin/python" -m pip install --quiet "${wheel}[test]"
 # The same version number as an earlier build: make sure this build is the one installed.
 "$venv/bin/python" -m pip install --quiet --force-reinstall --no-deps "$wheel"
-"$venv/bin/python" -m pytest
+python_status=0
+"$venv/bin/python" -m pytest || python_status=$?
+show_rust_tests
+if [ "$rust_status" -ne 0 ] || [ "$python_status" -ne 0 ]; then
+  echo "scripts/test.sh: failed (cargo test: exit $rust_status, pytest: exit $python_status)" >&2
+  exit 1
+fi

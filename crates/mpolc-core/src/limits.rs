@@ -115,10 +115,17 @@ pub fn finite(value: f64) -> Result<f64, InputError> {
 /// # Errors
 /// [`InputError::NonFiniteEntry`] naming the first bad entry.
 pub fn finite_entries(values: &[f64]) -> Result<(), InputError> {
-    match values.iter().position(|x| !x.is_finite()) {
-        Some(index) => Err(InputError::NonFiniteEntry { index, value: values[index] }),
-        None => Ok(()),
+    // A block at a time with no early exit inside it, which vectorises (a record of 10⁶
+    // samples is checked on every call of Python's `simulate`); the first bad entry is then
+    // looked for in the block that has one.
+    const BLOCK: usize = 64;
+    for (b, block) in values.chunks(BLOCK).enumerate() {
+        if !block.iter().fold(true, |finite, x| finite & x.is_finite()) {
+            let index = b * BLOCK + block.iter().position(|x| !x.is_finite()).expect("a non-finite entry");
+            return Err(InputError::NonFiniteEntry { index, value: values[index] });
+        }
     }
+    Ok(())
 }
 
 /// Ground-acceleration samples: at least one, all finite.

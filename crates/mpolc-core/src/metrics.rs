@@ -2,10 +2,9 @@
 //! a structural engineer checks.
 
 use nalgebra::allocator::Allocator;
-use nalgebra::{DMatrix, DVector, DefaultAllocator, Dim, Dyn, OMatrix, OVector, U1};
+use nalgebra::{Const, DMatrix, DVector, DefaultAllocator, Dim, Dyn, OMatrix, OVector, U1};
 
 use crate::STANDARD_GRAVITY;
-use crate::linalg::gemv;
 use crate::model::{Model, StateSpace};
 use crate::simulate::{Outcome, Simulation};
 
@@ -118,7 +117,18 @@ impl ResponseModel {
 /// The matrix sizes of an [`Accumulator`]: `N` floors, `S` = 2n states, `C` actuators,
 /// each `Dyn` or a `Const`.
 pub trait AccumulatorStorage<N: Dim, S: Dim, C: Dim>:
-    Allocator<N, S> + Allocator<N, C> + Allocator<N> + Allocator<C> + Allocator<S> + Allocator<S, S> + Allocator<S, C>
+    Allocator<N, S>
+    + Allocator<N, C>
+    + Allocator<N>
+    + Allocator<C>
+    + Allocator<S>
+    + Allocator<S, S>
+    + Allocator<S, C>
+    + Allocator<Block, S>
+    + Allocator<Block, C>
+    + Allocator<Block, N>
+    + Allocator<Lanes, N>
+    + Allocator<Lanes, C>
 {
 }
 
@@ -130,8 +140,25 @@ impl<N: Dim, S: Dim, C: Dim> AccumulatorStorage<N, S, C> for DefaultAllocator wh
         + Allocator<S>
         + Allocator<S, S>
         + Allocator<S, C>
+        + Allocator<Block, S>
+        + Allocator<Block, C>
+        + Allocator<Block, N>
+        + Allocator<Lanes, N>
+        + Allocator<Lanes, C>
 {
 }
+
+/// Steps an [`Accumulator`] holds before it adds them to its sums. A power of two, so
+/// that a step's row index can be masked into range (which lets the compiler drop the
+/// bounds checks of the stores), and a multiple of [`LANES`].
+const BLOCK: usize = 64;
+type Block = Const<BLOCK>;
+
+/// Partial sums per response: step k goes to sum k mod `LANES`, so that a block's sums
+/// vectorise across steps (four doubles in an AVX2 register). The order is fixed, so a run's
+/// metrics do not depend on how it was fed or where it stopped.
+const LANES: usize = 4;
+type Lanes = Const<LANES>;
 
 /// `peak.max(v)` for a `peak` that is not NaN (a running peak that starts at 0), in one
 /// instruction: `f64::max` also handles a NaN `peak`, which costs four more per call, and
@@ -141,33 +168,50 @@ pub(crate) fn larger(peak: f64, v: f64) -> f64 {
     if v > peak { v } else { peak }
 }
 
-/// Sum of squares and peak magnitude of each of a set of responses.
+/// Sums of squares and peak magnitudes of a set of responses, [`LANES`] partial ones each.
 #[derive(Clone)]
 struct Extremes<D: Dim>
 where
-    DefaultAllocator: Allocator<D>,
+    DefaultAllocator: Allocator<Lanes, D>,
 {
-    sum_sq: OVector<f64, D>,
-    peak: OVector<f64, D>,
+    sum_sq: OMatrix<f64, Lanes, D>,
+    peak: OMatrix<f64, Lanes, D>,
 }
 
 impl<D: Dim> Extremes<D>
 where
-    DefaultAllocator: Allocator<D>,
+    DefaultAllocator: Allocator<Lanes, D>,
 {
     fn new(d: D) -> Self {
-        Self { sum_sq: OVector::zeros_generic(d, U1), peak: OVector::zeros_generic(d, U1) }
+        Self { sum_sq: OMatrix::zeros_generic(Lanes {}, d), peak: OMatrix::zeros_generic(Lanes {}, d) }
     }
 
+    /// Adds the samples `values` (a block's, in step order from a block start) of response `i`.
     #[inline(always)]
-    fn add(&mut self, i: usize, v: f64) {
-        self.sum_sq[i] += v * v;
-        self.peak[i] = larger(self.peak[i], v.abs());
+    fn add(&mut self, i: usize, values: &[f64]) {
+        let mut sum: [f64; LANES] = self.sum_sq.column(i).into();
+        let mut peak: [f64; LANES] = self.peak.column(i).into();
+        let chunks = values.chunks_exact(LANES);
+        let rest = chunks.remainder();
+        for chunk in chunks {
+            for l in 0..LANES {
+                sum[l] += chunk[l] * chunk[l];
+                peak[l] = larger(peak[l], chunk[l].abs());
+            }
+        }
+        for (l, &v) in rest.iter().enumerate() {
+            sum[l] += v * v;
+            peak[l] = larger(peak[l], v.abs());
+        }
+        self.sum_sq.set_column(i, &sum.into());
+        self.peak.set_column(i, &peak.into());
     }
 
     /// (RMS, peak) over `count` samples.
     fn finish(&self, count: usize) -> (Vec<f64>, Vec<f64>) {
-        (self.sum_sq.iter().map(|s| (s / count as f64).sqrt()).collect(), self.peak.iter().copied().collect())
+        let rms = self.sum_sq.column_iter().map(|s| (((s[0] + s[1]) + (s[2] + s[3])) / count as f64).sqrt());
+        let peak = self.peak.column_iter().map(|p| larger(larger(p[0], p[1]), larger(p[2], p[3])));
+        (rms.collect(), peak.collect())
     }
 }
 
@@ -175,6 +219,11 @@ where
 /// history: each step adds z_k, u_k and d_k. Sized `N` floors, `S` states, `C` actuators
 /// (fixed sizes for the common structures, `Dyn` for any); [`Accumulator::add`] does not
 /// allocate.
+///
+/// The steps are kept in blocks of [`BLOCK`], each response's samples side by side, and
+/// added to the sums a block at a time: a step then costs the loop a few stores, and the
+/// block's products and sums run across steps in full vector registers (with the sums
+/// per step kept in the loop, the metrics took about as long as the plant; issue 13).
 #[derive(Clone)]
 pub struct Accumulator<N: Dim, S: Dim, C: Dim>
 where
@@ -186,7 +235,18 @@ where
     floor_mass: OVector<f64, N>,
     force_factors: OVector<f64, C>,
     weight: f64,
-    acceleration: OVector<f64, N>,
+    /// The block: column j holds state j at each of its steps, and likewise for the inputs
+    /// and the ground acceleration.
+    states: OMatrix<f64, Block, S>,
+    inputs: OMatrix<f64, Block, C>,
+    ground: [f64; BLOCK],
+    /// Steps in the block, and whether any of them had an input.
+    filled: usize,
+    controlled: bool,
+    /// Room for the block's floor accelerations and, one response at a time, its drifts,
+    /// base shear or actuator forces.
+    acceleration: OMatrix<f64, Block, N>,
+    scratch: [f64; BLOCK],
     displacement: Extremes<N>,
     drift: Extremes<N>,
     absolute_acceleration: Extremes<N>,
@@ -227,7 +287,13 @@ where
             floor_mass: cast(model.floor_mass.as_slice(), n, U1),
             force_factors: cast(model.force_factors.as_slice(), c, U1),
             weight: model.weight,
-            acceleration: OVector::zeros_generic(n, U1),
+            states: OMatrix::zeros_generic(Block {}, s),
+            inputs: OMatrix::zeros_generic(Block {}, c),
+            ground: [0.0; BLOCK],
+            filled: 0,
+            controlled: false,
+            acceleration: OMatrix::zeros_generic(Block {}, n),
+            scratch: [0.0; BLOCK],
             displacement: Extremes::new(n),
             drift: Extremes::new(n),
             absolute_acceleration: Extremes::new(n),
@@ -239,43 +305,110 @@ where
     }
 
     /// Adds step k: the state z_k (2n), the input u_k applied during it (n_c; `None` for
-    /// an uncontrolled step, u_k = 0, whose input terms are then skipped) and the ground
-    /// acceleration d_k (m/s²). The absolute floor acceleration is the relative one of
-    /// Eq. (3), ż = A_c z + B_c u + E_c d, plus d.
+    /// an uncontrolled step, u_k = 0) and the ground acceleration d_k (m/s²).
     #[inline(always)]
     pub fn add(&mut self, z: &OVector<f64, S>, u: Option<&OVector<f64, C>>, d: f64) {
-        let n = self.acceleration.len();
-        let mut below = 0.0;
+        // `filled` < BLOCK always; the mask says so to the compiler.
+        let k = self.filled & (BLOCK - 1);
+        let states = self.states.as_mut_slice();
+        for (j, &x) in z.iter().enumerate() {
+            states[j * BLOCK + k] = x;
+        }
+        let inputs = self.inputs.as_mut_slice();
+        match u {
+            Some(u) => {
+                self.controlled = true;
+                for (j, &x) in u.iter().enumerate() {
+                    inputs[j * BLOCK + k] = x;
+                }
+            }
+            // Only read if another step of the block had an input.
+            None => (0..inputs.len() / BLOCK).for_each(|j| inputs[j * BLOCK + k] = 0.0),
+        }
+        self.ground[k] = d;
+        self.filled = k + 1;
+        if self.filled == BLOCK {
+            self.add_block();
+        }
+    }
+
+    /// Adds the block's steps to the sums and empties it. The absolute floor acceleration
+    /// is the relative one of Eq. (3), ż = A_c z + B_c u + E_c d, plus d; the input terms
+    /// are skipped for a block without control (u = 0: the stroke and force sums stay 0,
+    /// which [`Accumulator::finish`] reports as such).
+    // Inlined into the simulation loop, and so compiled for its instruction set.
+    #[inline(always)]
+    fn add_block(&mut self) {
+        let m = self.filled;
+        let (n, s) = self.acceleration_state.shape();
+        let states = self.states.as_slice();
+        let inputs = self.inputs.as_slice();
+        let ground = &self.ground[..m];
+        // Column j of a block's matrix, over its steps.
+        fn column(all: &[f64], j: usize, m: usize) -> &[f64] {
+            &all[j * BLOCK..][..m]
+        }
+        let mut below: &[f64] = &[];
         for i in 0..n {
-            let x = z[i];
+            let x = column(states, i, m);
             self.displacement.add(i, x);
-            self.drift.add(i, x - below);
+            if i == 0 {
+                self.drift.add(i, x);
+            } else {
+                let drift = &mut self.scratch[..m];
+                drift.iter_mut().zip(x).zip(below).for_each(|((v, &x), &b)| *v = x - b);
+                self.drift.add(i, drift);
+            }
             below = x;
         }
-        gemv(&mut self.acceleration, 1.0, &self.acceleration_state, z, 0.0);
-        if let Some(u) = u {
-            gemv(&mut self.acceleration, 1.0, &self.acceleration_input, u, 1.0);
-        }
-        self.acceleration.axpy(d, &self.acceleration_ground, 1.0);
-        let mut shear = 0.0;
+        // Per floor, the products in the order of a gemv on one state: the columns of A_c
+        // one after another, then those of B_c, then E_c d, then + d.
+        let accelerations = self.acceleration.as_mut_slice();
         for i in 0..n {
-            let a = self.acceleration[i] + d;
+            let a = &mut accelerations[i * BLOCK..i * BLOCK + m];
+            let coefficient = self.acceleration_state[(i, 0)];
+            a.iter_mut().zip(column(states, 0, m)).for_each(|(v, &z)| *v = coefficient * z);
+            for j in 1..s {
+                let coefficient = self.acceleration_state[(i, j)];
+                a.iter_mut().zip(column(states, j, m)).for_each(|(v, &z)| *v += coefficient * z);
+            }
+            if self.controlled {
+                for j in 0..self.force_factors.len() {
+                    let coefficient = self.acceleration_input[(i, j)];
+                    a.iter_mut().zip(column(inputs, j, m)).for_each(|(v, &u)| *v += coefficient * u);
+                }
+            }
+            let coefficient = self.acceleration_ground[i];
+            a.iter_mut().zip(ground).for_each(|(v, &d)| *v = (*v + coefficient * d) + d);
             self.absolute_acceleration.add(i, a);
-            shear += self.floor_mass[i] * a;
+        }
+        let shear = &mut self.scratch[..m];
+        shear.fill(0.0);
+        for i in 0..n {
+            let mass = self.floor_mass[i];
+            shear.iter_mut().zip(column(accelerations, i, m)).for_each(|(v, &a)| *v += mass * a);
         }
         self.base_shear.add(0, shear);
-        // Without control the stroke and force sums stay 0, which `finish` reports as such.
-        if let Some(u) = u {
-            for j in 0..u.len() {
-                self.stroke.add(j, u[j]);
-                self.force.add(j, u[j] * self.force_factors[j]);
+        if self.controlled {
+            for j in 0..self.force_factors.len() {
+                let u = column(inputs, j, m);
+                self.stroke.add(j, u);
+                let factor = self.force_factors[j];
+                let force = &mut self.scratch[..m];
+                force.iter_mut().zip(u).for_each(|(v, &u)| *v = u * factor);
+                self.force.add(j, force);
             }
         }
-        self.steps += 1;
+        self.steps += m;
+        self.filled = 0;
+        self.controlled = false;
     }
 
     /// The metrics of the steps added; `None` if there were none.
-    pub fn finish(&self) -> Option<Metrics> {
+    pub fn finish(&mut self) -> Option<Metrics> {
+        if self.filled > 0 {
+            self.add_block();
+        }
         let steps = self.steps;
         if steps == 0 {
             return None;

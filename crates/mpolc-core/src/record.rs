@@ -255,7 +255,12 @@ pub fn resample(acc: &[f64], dt_record: f64, dt: f64, scale: f64) -> Result<Vec<
     // rounding per step (a tenth of the cost of a simulated step otherwise).
     if ratio.fract() == 0.0 && ratio <= (1u64 << 52) as f64 {
         let stride = ratio as usize;
-        return Ok(acc.iter().step_by(stride).take(steps).map(|a| scale * a).collect());
+        return Ok(if stride == 1 {
+            // The record's own step, as one vectorised pass (`step_by` is not).
+            acc.iter().take(steps).map(|a| scale * a).collect()
+        } else {
+            acc.iter().step_by(stride).take(steps).map(|a| scale * a).collect()
+        });
     }
     Ok((0..steps)
         .map(|k| {

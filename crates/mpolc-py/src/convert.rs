@@ -74,13 +74,21 @@ pub(crate) fn matrix_or_scalar(obj: &Bound<'_, PyAny>, name: &str) -> Result<DMa
 
 /// A 1-D array as a vector.
 pub(crate) fn vector(obj: &Bound<'_, PyAny>, name: &str) -> Result<Vec<f64>> {
+    with_slice(obj, name, |values| Ok(values.to_vec()))
+}
+
+/// `f` of a 1-D array's values: those of a contiguous float64 array (the usual case)
+/// where they are, without a copy, and a contiguous copy of any other.
+pub(crate) fn with_slice<T>(obj: &Bound<'_, PyAny>, name: &str, f: impl FnOnce(&[f64]) -> Result<T>) -> Result<T> {
     let arr = array(obj, name)?;
     let view = arr.as_array();
     if view.ndim() != 1 {
         return Err(Error::shape(format!("{name}: expected a 1-D array, got {}", describe(&view))));
     }
-    // A contiguous array (the usual case) is one copy, not an element-by-element walk.
-    Ok(view.as_slice().map_or_else(|| view.iter().copied().collect(), <[f64]>::to_vec))
+    match view.as_slice() {
+        Some(values) => f(values),
+        None => f(&view.iter().copied().collect::<Vec<f64>>()),
+    }
 }
 
 /// A new C-ordered numpy copy of a matrix.

@@ -14,7 +14,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
 use crate::control::PyController;
-use crate::convert::{rows_to_numpy2, to_numpy1, vector};
+use crate::convert::{rows_to_numpy2, to_numpy1, vector, with_slice};
 use crate::errors::{Error, Result};
 use crate::model::PyModel;
 use mpolc_core::discretize::discretize;
@@ -210,8 +210,27 @@ pub(crate) fn simulate<'py>(
     measurement_noise: bool,
     actuator_time_constant: Option<&Bound<'py, PyAny>>,
 ) -> Result<PySimulationResult> {
+    // The control step: the controller's, else `dt`, else the record's; checked for a
+    // record of `samples` at `dt_record`.
+    let control_step = |dt_record: f64, samples: usize| -> Result<f64> {
+        let dt = match (&controller, dt) {
+            (Some(c), Some(dt)) if dt != c.discrete.dt => {
+                return Err(Error::value(format!(
+                    "dt: the controller was designed for dt = {} s, simulate got dt = {} s",
+                    number(c.discrete.dt),
+                    number(dt)
+                )));
+            }
+            (Some(c), _) => c.discrete.dt,
+            (None, Some(dt)) => dt,
+            (None, None) => dt_record,
+        };
+        limits::time_step(dt).map_err(|e| e.at("dt"))?;
+        limits::resampled_steps(samples, dt_record, dt).map_err(|e| e.at("dt"))?;
+        Ok(dt)
+    };
     let is_path = ground_acc.is_instance_of::<PyString>() || ground_acc.hasattr("__fspath__")?;
-    let (name, acc, dt_record) = if is_path {
+    let (name, ground, dt) = if is_path {
         let path: PathBuf = ground_acc.extract()?;
         let record = py.detach(|| core_read_record(&path))?;
         if let Some(given) = dt_record.filter(|&given| given != record.dt) {
@@ -221,30 +240,23 @@ pub(crate) fn simulate<'py>(
                 number(given)
             )));
         }
-        (record.name, record.acceleration, record.dt)
+        check_record(&record.acceleration, "ground_acc", record.dt, scale)?;
+        let dt = control_step(record.dt, record.acceleration.len())?;
+        let ground = py.detach(|| core_resample(&record.acceleration, record.dt, dt, scale)).map_err(|e| e.at("dt"))?;
+        (record.name, ground, dt)
     } else {
-        let acc = vector(ground_acc, "ground_acc")?;
-        let dt_record = dt_record.ok_or_else(|| {
-            Error::value("dt_record: required when ground_acc is an array (sample interval, s)".to_owned())
-        })?;
-        (String::new(), acc, dt_record)
+        // Resampled from numpy's buffer with the GIL held (it may not be read without),
+        // in the one pass that makes the loop's copy.
+        with_slice(ground_acc, "ground_acc", |acc| {
+            let dt_record = dt_record.ok_or_else(|| {
+                Error::value("dt_record: required when ground_acc is an array (sample interval, s)".to_owned())
+            })?;
+            check_record(acc, "ground_acc", dt_record, scale)?;
+            let dt = control_step(dt_record, acc.len())?;
+            Ok((String::new(), core_resample(acc, dt_record, dt, scale).map_err(|e| e.at("dt"))?, dt))
+        })?
     };
-    check_record(&acc, "ground_acc", dt_record, scale)?;
     let model = &model.inner;
-    let dt = match (&controller, dt) {
-        (Some(c), Some(dt)) if dt != c.discrete.dt => {
-            return Err(Error::value(format!(
-                "dt: the controller was designed for dt = {} s, simulate got dt = {} s",
-                number(c.discrete.dt),
-                number(dt)
-            )));
-        }
-        (Some(c), _) => c.discrete.dt,
-        (None, Some(dt)) => dt,
-        (None, None) => dt_record,
-    };
-    limits::time_step(dt).map_err(|e| e.at("dt"))?;
-    limits::resampled_steps(acc.len(), dt_record, dt).map_err(|e| e.at("dt"))?;
     let actual_delay = match (actual_delay_steps, &controller) {
         (None, _) => None,
         (Some(_), None) => {
@@ -277,7 +289,6 @@ pub(crate) fn simulate<'py>(
         }
     };
     let (free, controlled) = py.detach(|| {
-        let ground = core_resample(&acc, dt_record, dt, scale).map_err(|e| e.at("dt"))?;
         let (controller, design) = match &loop_parts {
             Some((c, h, m)) => (Some((c, h)), Some(m)),
             None => (None, None),

@@ -140,3 +140,71 @@ fn one_pass_metrics_equal_the_history_metrics() {
         assert_eq!(fast, reference, "{} dofs", model.dofs());
     }
 }
+
+/// The accumulator sums a block of steps at a time, four partial sums per response: its
+/// RMS values agree with plain sums over the history to rounding, and its peaks exactly,
+/// for runs that end inside, at and just after a block (64 steps).
+#[test]
+fn blocked_sums_match_plain_sums_of_the_history() {
+    let model = two_storey();
+    let ss = model.state_space();
+    let factor = actuator_force_factors(&model)[0];
+    for steps in [1, 3, 63, 64, 65, 1000, 3001] {
+        let wave = |k: usize, f: f64| (k as f64 * f).sin() + 0.3 * (k as f64 * f * 2.7).cos();
+        let z: Vec<f64> = (0..steps * 4).map(|i| wave(i, 0.37) * 0.01).collect();
+        let u: Vec<f64> = (0..steps).map(|k| wave(k, 0.11)).collect();
+        let ground: Vec<f64> = (0..steps).map(|k| wave(k, 0.05)).collect();
+        let sim = Simulation { dt: 0.01, states: 4, actuators: 1, z, u, ground, outcome: Outcome::Stable };
+        let m = metrics(&model, &ss, &sim).unwrap();
+        // Plain sums in step order.
+        let (mut sq, mut peak) = ([0.0f64; 4], [0.0f64; 4]);
+        let mut add = |i: usize, v: f64| {
+            sq[i] += v * v;
+            peak[i] = peak[i].max(v.abs());
+        };
+        for k in 0..steps {
+            let (x1, x2) = (sim.z[4 * k], sim.z[4 * k + 1]);
+            add(0, x2);
+            add(1, x2 - x1);
+            add(2, sim.u[k]);
+            add(3, sim.u[k] * factor);
+        }
+        let rms = |s: f64| (s / steps as f64).sqrt();
+        let close = |got: f64, want: f64| (got - want).abs() <= 1e-14 * want;
+        assert!(close(m.rms_displacement_m[1], rms(sq[0])), "{steps} steps");
+        assert!(close(m.rms_drift_m[1], rms(sq[1])), "{steps} steps");
+        assert!(close(m.rms_actuator_stroke[0], rms(sq[2])), "{steps} steps");
+        assert!(close(m.rms_control_force_n[0], rms(sq[3])), "{steps} steps");
+        assert_eq!(
+            [m.peak_displacement_m[1], m.peak_drift_m[1], m.peak_actuator_stroke[0], m.peak_control_force_n[0]],
+            peak,
+            "{steps} steps"
+        );
+    }
+}
+
+/// A step added without an input (uncontrolled) counts as u = 0, also inside a block whose
+/// other steps have one: the metrics equal those of the same steps with explicit zeros.
+#[test]
+fn steps_without_input_count_as_zero_input() {
+    use mpolc_core::metrics::{Accumulator, ResponseModel};
+    use nalgebra::DVector;
+
+    let model = two_storey();
+    let responses = ResponseModel::new(&model, &model.state_space());
+    let (mut mixed, mut zeros) = (Accumulator::dynamic(&responses), Accumulator::dynamic(&responses));
+    let zero = DVector::from_element(1, 0.0);
+    for k in 0..150 {
+        let t = k as f64;
+        let z = DVector::from_fn(4, |i, _| (t * 0.1 + i as f64).sin() * 0.01);
+        let u = DVector::from_element(1, (t * 0.07).cos());
+        let d = (t * 0.03).sin();
+        // Inputs on a third of the steps, in blocks with and without any.
+        let input = (k % 3 == 0 && k < 100).then_some(&u);
+        mixed.add(&z, input, d);
+        zeros.add(&z, Some(input.unwrap_or(&zero)), d);
+    }
+    let (mixed, zeros) = (mixed.finish().unwrap(), zeros.finish().unwrap());
+    assert!(mixed.peak_actuator_stroke[0] > 0.0);
+    assert_eq!(mixed, zeros);
+}
