@@ -57,6 +57,9 @@ export MPOLC_CLI
 rust_log=$(mktemp)
 "${cargo_test[@]}" > "$rust_log" 2>&1 &
 rust_tests=$!
+# maturin's cargo takes the package-cache lock for its whole build; let this cargo take it
+# first, for the moment it needs it, so that the tests start now rather than after the wheel.
+while kill -0 "$rust_tests" 2> /dev/null && ! grep -q '^ *Running' "$rust_log"; do sleep 0.1; done
 trap 'kill "$rust_tests" 2> /dev/null || true' EXIT
 rust_status=0
 show_rust_tests() {
