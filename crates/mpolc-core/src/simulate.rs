@@ -319,27 +319,13 @@ where
 {
     type Output = (Outcome, usize, f64);
 
+    /// At every step k the controller's u_k (through the actuator delay, if any), the
+    /// metrics and history of (z_k, u_k, d_k), then z_{k+1} of Eq. (5) and the bound check.
+    /// Returns the outcome, the steps simulated and the largest |z_k| entry.
     // Inlined into pulp's per-instruction-set function, with the controller's step and the
     // metrics (also always inlined), so that all of it is compiled once per instruction set.
     #[inline(always)]
     fn with_simd<V: Simd>(self, _: V) -> Self::Output {
-        // Compiled separately for the two: the uncontrolled loop has its own registers.
-        if self.controller.is_some() { self.steps::<true>() } else { self.steps::<false>() }
-    }
-}
-
-impl<N: Dim, S: Dim, C: Dim> Loop<'_, N, S, C>
-where
-    DefaultAllocator: ControllerStorage<S, C> + AccumulatorStorage<N, S, C>,
-{
-    /// At every step k the controller's u_k (through the actuator delay, if any), the
-    /// metrics and history of (z_k, u_k, d_k), then z_{k+1} of Eq. (5) and the bound check.
-    /// Returns the outcome, the steps simulated and the largest |z_k| entry. `CONTROLLED`
-    /// is whether there is a controller; without one u_k = 0 throughout, and its products
-    /// (B u here, B_c u in the metrics) are skipped: adding their zeros could change only
-    /// the sign of a zero.
-    #[inline(always)]
-    fn steps<const CONTROLLED: bool>(self) -> (Outcome, usize, f64) {
         let Self { plant, ground, mut controller, mut actuator, bound, mut acc, mut history } = self;
         let (s, c) = plant.b.shape_generic();
         let mut z = OVector::<f64, S>::zeros_generic(s, U1);
@@ -350,28 +336,29 @@ where
         // The largest |z| of each state entry over the steps checked so far: entrywise, so
         // that a step adds no chain of comparisons across its entries.
         let mut largest = OVector::<f64, S>::zeros_generic(s, U1);
+        // Uncontrolled, u_k = 0 throughout, and its products (B u here, B_c u in the
+        // metrics) are skipped: adding their zeros could change only the sign of a zero.
+        let controlled = controller.is_some();
         let mut outcome = (Outcome::Stable, ground.len());
         for (k, &d) in ground.iter().enumerate() {
-            if CONTROLLED {
-                let ctrl = controller.as_deref_mut().expect("CONTROLLED: a controller");
-                match actuator.as_deref_mut() {
-                    None => u.copy_from_slice(ctrl.step(z.as_slice(), d)),
-                    Some(line) => {
-                        ctrl.step(z.as_slice(), d);
-                        line.pass(ctrl.computed(), u.as_mut_slice());
-                    }
+            match (controller.as_deref_mut(), actuator.as_deref_mut()) {
+                (Some(ctrl), None) => u.copy_from_slice(ctrl.step(z.as_slice(), d)),
+                (Some(ctrl), Some(line)) => {
+                    ctrl.step(z.as_slice(), d);
+                    line.pass(ctrl.computed(), u.as_mut_slice());
                 }
+                (None, _) => {}
             }
             largest.zip_apply(&z, |l, x| *l = larger(*l, x.abs()));
             if let Some(acc) = acc.as_deref_mut() {
-                acc.add(&z, CONTROLLED.then_some(&u), d);
+                acc.add(&z, controlled.then_some(&u), d);
             }
             if let Some(h) = history.as_deref_mut() {
                 h.z.extend_from_slice(z.as_slice());
                 h.u.extend_from_slice(u.as_slice());
             }
             gemv(&mut next, 1.0, &plant.a, &z, 0.0);
-            if CONTROLLED {
+            if controlled {
                 gemv(&mut next, 1.0, &plant.b, &u, 1.0);
             }
             next.axpy(d, &plant.e, 1.0);
