@@ -365,7 +365,7 @@ where
         // one after another, then those of B_c, then E_c d, then + d.
         let accelerations = self.acceleration.as_mut_slice();
         for i in 0..n {
-            let a = &mut accelerations[i * BLOCK..i * BLOCK + m];
+            let a = &mut accelerations[i * BLOCK..][..m];
             let coefficient = self.acceleration_state[(i, 0)];
             a.iter_mut().zip(column(states, 0, m)).for_each(|(v, &z)| *v = coefficient * z);
             for j in 1..s {

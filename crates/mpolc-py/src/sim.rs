@@ -210,9 +210,10 @@ pub(crate) fn simulate<'py>(
     measurement_noise: bool,
     actuator_time_constant: Option<&Bound<'py, PyAny>>,
 ) -> Result<PySimulationResult> {
-    // The control step: the controller's, else `dt`, else the record's; checked for a
-    // record of `samples` at `dt_record`.
-    let control_step = |dt_record: f64, samples: usize| -> Result<f64> {
+    // The record `acc` (sampled at `dt_record`) checked and resampled to the control step
+    // (the controller's, else `dt`, else the record's), with that step.
+    let resampled = |acc: &[f64], dt_record: f64| -> Result<(Vec<f64>, f64)> {
+        check_record(acc, "ground_acc", dt_record, scale)?;
         let dt = match (&controller, dt) {
             (Some(c), Some(dt)) if dt != c.discrete.dt => {
                 return Err(Error::value(format!(
@@ -226,8 +227,8 @@ pub(crate) fn simulate<'py>(
             (None, None) => dt_record,
         };
         limits::time_step(dt).map_err(|e| e.at("dt"))?;
-        limits::resampled_steps(samples, dt_record, dt).map_err(|e| e.at("dt"))?;
-        Ok(dt)
+        limits::resampled_steps(acc.len(), dt_record, dt).map_err(|e| e.at("dt"))?;
+        Ok((core_resample(acc, dt_record, dt, scale).map_err(|e| e.at("dt"))?, dt))
     };
     let is_path = ground_acc.is_instance_of::<PyString>() || ground_acc.hasattr("__fspath__")?;
     let (name, ground, dt) = if is_path {
@@ -240,21 +241,18 @@ pub(crate) fn simulate<'py>(
                 number(given)
             )));
         }
-        check_record(&record.acceleration, "ground_acc", record.dt, scale)?;
-        let dt = control_step(record.dt, record.acceleration.len())?;
-        let ground = py.detach(|| core_resample(&record.acceleration, record.dt, dt, scale)).map_err(|e| e.at("dt"))?;
+        let (ground, dt) = resampled(&record.acceleration, record.dt)?;
         (record.name, ground, dt)
     } else {
         // Resampled from numpy's buffer with the GIL held (it may not be read without),
         // in the one pass that makes the loop's copy.
-        with_slice(ground_acc, "ground_acc", |acc| {
+        let (ground, dt) = with_slice(ground_acc, "ground_acc", |acc| {
             let dt_record = dt_record.ok_or_else(|| {
                 Error::value("dt_record: required when ground_acc is an array (sample interval, s)".to_owned())
             })?;
-            check_record(acc, "ground_acc", dt_record, scale)?;
-            let dt = control_step(dt_record, acc.len())?;
-            Ok((String::new(), core_resample(acc, dt_record, dt, scale).map_err(|e| e.at("dt"))?, dt))
-        })?
+            resampled(acc, dt_record)
+        })?;
+        (String::new(), ground, dt)
     };
     let model = &model.inner;
     let actual_delay = match (actual_delay_steps, &controller) {
