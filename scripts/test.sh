@@ -16,21 +16,21 @@ if [ -z "${MPOLC_RECORDS_DIR:-}" ] && [ -d ../shared/data/earthquakes ]; then
 fi
 echo "MPOLC_RECORDS_DIR=${MPOLC_RECORDS_DIR:-<not set: tests needing the unbundled records will say they were skipped>}"
 
-# The virtual environment, maturin and (a head start only: the install of "${wheel}[test]"
-# below is the one that counts) the project's test requirements are set up in the
-# background while cargo compiles, which is most of the run; their log is shown if they fail.
-# (tomllib: Python >= 3.11; an older one just goes without the head start.)
+# The virtual environment with maturin and the project's test requirements is set up in
+# the background while cargo compiles, which is most of the run; its log is shown if it
+# fails. uv (from PyPI, into a folder of its own) does it: pip's venv, its self-upgrade and
+# its installs (bytecode compiled for every file of SciPy and pandas) took 71 CPU-seconds
+# of a 2-core run that is CPU-bound throughout, uv about 7 (issue 13).
 venv=.venv-test
+tools=.venv-tools
+uv="$tools/bin/uv"
 setup_log=$(mktemp)
 (
-  python3 -m venv "$venv"
-  "$venv/bin/python" -m pip install --quiet --upgrade pip
-  "$venv/bin/python" -m pip install --quiet "maturin>=1.9.4,<2"
-  if requirements=$("$venv/bin/python" -c 'import tomllib
-p = tomllib.load(open("pyproject.toml", "rb"))["project"]
-print(" ".join(p["dependencies"] + p["optional-dependencies"]["test"]))' 2>/dev/null); then
-    "$venv/bin/python" -m pip install --quiet $requirements || true
-  fi
+  python3 -m pip install --quiet --no-compile --upgrade --root-user-action=ignore --target "$tools" uv
+  "$uv" venv --quiet --allow-existing --python python3 "$venv"
+  # The project's dependencies and test extra, read from pyproject.toml: the wheel's
+  # install below then only adds mpolc itself.
+  "$uv" pip install --quiet --python "$venv/bin/python" "maturin>=1.9.4,<2" -r pyproject.toml --extra test
 ) > "$setup_log" 2>&1 &
 setup=$!
 
@@ -79,9 +79,8 @@ wheels="$venv/wheels"
 rm -rf "$wheels"
 "$venv/bin/maturin" build --profile "$profile" --quiet --out "$wheels"
 wheel=$(ls "$wheels"/mpolc-*.whl)
-"$venv/bin/python" -m pip install --quiet "${wheel}[test]"
 # The same version number as an earlier build: make sure this build is the one installed.
-"$venv/bin/python" -m pip install --quiet --force-reinstall --no-deps "$wheel"
+"$uv" pip install --quiet --python "$venv/bin/python" --reinstall-package mpolc "${wheel}[test]"
 python_status=0
 "$venv/bin/python" -m pytest || python_status=$?
 show_rust_tests

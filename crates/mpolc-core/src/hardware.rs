@@ -276,7 +276,7 @@ pub fn run(
         hardware.actuators.delivered(structure, x.as_slice(), u.as_slice(), delivered.as_mut_slice());
         z.copy_from(&x.rows(0, structure));
         peak = peak.max(current);
-        acc.add(&z, Some(&delivered), d);
+        acc.add(&z, Some(&delivered), d, k + 1 == ground.len());
         if let Some(h) = history.as_mut() {
             h.z.extend_from_slice(z.as_slice());
             h.u.extend_from_slice(delivered.as_slice());

@@ -305,9 +305,13 @@ where
     }
 
     /// Adds step k: the state z_k (2n), the input u_k applied during it (n_c; `None` for
-    /// an uncontrolled step, u_k = 0) and the ground acceleration d_k (m/s²).
+    /// an uncontrolled step, u_k = 0) and the ground acceleration d_k (m/s²); `last`: no
+    /// step follows. The steps are summed a block at a time, when the block is full and
+    /// after the last step.
+    // The one place that sums a block: inlined into the simulation loop, it is then
+    // compiled once per size, where a second place (in `finish`) compiled it again.
     #[inline(always)]
-    pub fn add(&mut self, z: &OVector<f64, S>, u: Option<&OVector<f64, C>>, d: f64) {
+    pub fn add(&mut self, z: &OVector<f64, S>, u: Option<&OVector<f64, C>>, d: f64, last: bool) {
         // `filled` < BLOCK always; the mask says so to the compiler.
         let k = self.filled & (BLOCK - 1);
         let states = self.states.as_mut_slice();
@@ -327,7 +331,7 @@ where
         }
         self.ground[k] = d;
         self.filled = k + 1;
-        if self.filled == BLOCK {
+        if self.filled == BLOCK || last {
             self.add_block();
         }
     }
@@ -405,10 +409,11 @@ where
     }
 
     /// The metrics of the steps added; `None` if there were none.
-    pub fn finish(&mut self) -> Option<Metrics> {
-        if self.filled > 0 {
-            self.add_block();
-        }
+    ///
+    /// # Panics
+    /// If steps were added after the one marked `last`.
+    pub fn finish(&self) -> Option<Metrics> {
+        assert_eq!(self.filled, 0, "Accumulator::finish: steps added after the last one");
         let steps = self.steps;
         if steps == 0 {
             return None;
@@ -452,6 +457,7 @@ pub fn metrics(model: &Model, continuous: &StateSpace, sim: &Simulation) -> Opti
             &DVector::from_column_slice(sim.state(k)),
             Some(&DVector::from_column_slice(sim.input(k))),
             sim.ground[k],
+            k + 1 == sim.steps(),
         );
     }
     acc.finish()

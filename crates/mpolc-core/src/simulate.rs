@@ -7,6 +7,10 @@
 //! it monomorphised on fixed-size (stack) matrices, any other size on dynamic ones; the
 //! arithmetic is the same, so so are the results.
 
+#[cfg(not(target_arch = "x86_64"))]
+use faer::traits::pulp::Scalar;
+#[cfg(target_arch = "x86_64")]
+use faer::traits::pulp::x86::V3;
 use faer::traits::pulp::{Arch, Simd, WithSimd};
 use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OMatrix, OVector, U1};
 use thiserror::Error;
@@ -186,65 +190,84 @@ pub fn run(
     if let Some(c) = controller {
         check_fits(plant, c)?;
     }
-    macro_rules! fixed {
-        ($(($n:literal, $c:literal)),* $(,)?) => {
-            match (states / 2, actuators) {
-                $(($n, $c) => {
-                    let mut fixed = controller.map(|c| c.fixed::<{ 2 * $n }, $c>().expect("sizes checked"));
-                    let mut acc = Accumulator::new(responses, Const::<$n>, Const::<{ 2 * $n }>, Const::<$c>);
-                    return Ok(sized(plant, ground, fixed.as_mut(), &mut acc, options));
-                })*
-                _ => {}
-            }
-        };
+    if let Some(simd) = fixed_simd() {
+        macro_rules! fixed {
+            ($(($n:literal, $c:literal)),* $(,)?) => {
+                match (states / 2, actuators) {
+                    $(($n, $c) => {
+                        let mut fixed = controller.map(|c| c.fixed::<{ 2 * $n }, $c>().expect("sizes checked"));
+                        let mut acc = Accumulator::new(responses, Const::<$n>, Const::<{ 2 * $n }>, Const::<$c>);
+                        return Ok(sized(plant, ground, fixed.as_mut(), &mut acc, options, |op| Simd::vectorize(simd, op)));
+                    })*
+                    _ => {}
+                }
+            };
+        }
+        fixed!(
+            (1, 1),
+            (2, 1),
+            (3, 1),
+            (4, 1),
+            (5, 1),
+            (6, 1),
+            (7, 1),
+            (8, 1),
+            (9, 1),
+            (10, 1),
+            (1, 2),
+            (2, 2),
+            (3, 2),
+            (4, 2),
+            (5, 2),
+            (6, 2),
+            (7, 2),
+            (8, 2),
+            (9, 2),
+            (10, 2),
+            (1, 3),
+            (2, 3),
+            (3, 3),
+            (4, 3),
+            (5, 3),
+            (6, 3),
+            (7, 3),
+            (8, 3),
+            (9, 3),
+            (10, 3),
+        );
     }
-    fixed!(
-        (1, 1),
-        (2, 1),
-        (3, 1),
-        (4, 1),
-        (5, 1),
-        (6, 1),
-        (7, 1),
-        (8, 1),
-        (9, 1),
-        (10, 1),
-        (1, 2),
-        (2, 2),
-        (3, 2),
-        (4, 2),
-        (5, 2),
-        (6, 2),
-        (7, 2),
-        (8, 2),
-        (9, 2),
-        (10, 2),
-        (1, 3),
-        (2, 3),
-        (3, 3),
-        (4, 3),
-        (5, 3),
-        (6, 3),
-        (7, 3),
-        (8, 3),
-        (9, 3),
-        (10, 3),
-    );
     let mut dynamic = controller.cloned();
     if let Some(c) = dynamic.as_mut() {
         c.reset();
     }
     let mut acc = Accumulator::dynamic(responses);
-    Ok(sized(plant, ground, dynamic.as_mut(), &mut acc, options))
+    Ok(sized(plant, ground, dynamic.as_mut(), &mut acc, options, |op| Arch::new().dispatch(op)))
 }
 
-/// [`run`] in the sizes of `acc` and `controller`.
+/// The instruction set the fixed-size loops of [`run`] are compiled for: on x86-64, AVX2
+/// with FMA (x86-64-v3, every x86-64 CPU since 2013–2015), and a CPU without it runs them
+/// on dynamic matrices (same arithmetic, same results); elsewhere the baseline. Compiled
+/// for both AVX2 and the baseline, the 30 sizes doubled their share of the test command's
+/// build (issue 13).
+#[cfg(target_arch = "x86_64")]
+fn fixed_simd() -> Option<V3> {
+    V3::try_new()
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn fixed_simd() -> Option<Scalar> {
+    Some(Scalar::new())
+}
+
+/// [`run`] in the sizes of `acc` and `controller`, its loop compiled and run by `dispatch`
+/// (for an instruction set, or for each with a choice at run time).
 fn sized<N: Dim, S: Dim, C: Dim>(
     plant: &Discrete,
     ground: &[f64],
     controller: Option<&mut Controller<S, C>>,
     acc: &mut Accumulator<N, S, C>,
     options: &RunOptions,
+    dispatch: impl FnOnce(Loop<'_, N, S, C>) -> (Outcome, usize, f64),
 ) -> Run
 where
     DefaultAllocator: ControllerStorage<S, C> + AccumulatorStorage<N, S, C>,
@@ -253,7 +276,7 @@ where
     let sized_plant = SizedPlant::new(plant, s, c);
     let mut actuator = options.actual_delay.map(|a| ActuatorDelay::new(a, c.value()));
     let mut history = options.keep_history.then(|| Simulation::with_capacity(plant, ground.len()));
-    let (outcome, steps, peak_state) = Arch::new().dispatch(Loop {
+    let (outcome, steps, peak_state) = dispatch(Loop {
         plant: &sized_plant,
         ground,
         controller,
@@ -293,10 +316,10 @@ where
     }
 }
 
-/// The loop of [`run`] and [`simulate`], compiled for each instruction set and chosen at
-/// run time (pulp, through faer), as the FRF's Schur-form solve and the dynamic products
-/// are: the fixed-size products of a small structure then use AVX2's registers where the
-/// CPU has them (a 6-state vector in two instead of SSE2's three). Rust never fuses
+/// The loop of [`run`] and [`simulate`], compiled for an instruction set (pulp, through
+/// faer): on dynamic matrices for each, chosen at run time, as the FRF's Schur-form solve
+/// and the dynamic products are; on fixed-size ones for AVX2 ([`fixed_simd`]), whose
+/// registers then hold a 6-state vector in two instead of SSE2's three. Rust never fuses
 /// a·b + c into an FMA, so the arithmetic, and the results, are the same on every
 /// instruction set. `mpolc sweep configs/sweep.toml` runs a quarter fewer instructions
 /// (callgrind; BENCHMARKS section 10) with byte-identical output.
@@ -351,7 +374,7 @@ where
             }
             largest.zip_apply(&z, |l, x| *l = larger(*l, x.abs()));
             if let Some(acc) = acc.as_deref_mut() {
-                acc.add(&z, controlled.then_some(&u), d);
+                acc.add(&z, controlled.then_some(&u), d, k + 1 == ground.len());
             }
             if let Some(h) = history.as_deref_mut() {
                 h.z.extend_from_slice(z.as_slice());

@@ -13,12 +13,14 @@ use mpolc_core::gains::{molc_gains, olc_gains};
 use mpolc_core::linalg::spectral_radius;
 use mpolc_core::model::Model;
 use mpolc_core::predictor::{Feedback, Predictor, predictive};
-use nalgebra::{DMatrix, SMatrix, SVector};
+use nalgebra::DMatrix;
 
-type V6 = SVector<f64, 6>;
-type M6 = SMatrix<f64, 6, 6>;
-type Col = SMatrix<f64, 6, 1>;
-type Row = SMatrix<f64, 1, 6>;
+/// The reference works on plain arrays: the `ci` profile's 16 codegen units leave
+/// nalgebra's small products out of line, and they made this test most of the suite's CPU
+/// time (issue 13). A 6-vector, or the 6 entries of a row or column.
+type V6 = [f64; 6];
+/// A 6×6 matrix by columns.
+type M6 = [V6; 6];
 
 const STEPS: usize = 1_000_000;
 
@@ -73,8 +75,35 @@ fn free_floating() -> (Model, DMatrix<f64>) {
     (m, q)
 }
 
-fn fixed<const R: usize, const C: usize>(m: &DMatrix<f64>) -> SMatrix<f64, R, C> {
-    SMatrix::from_iterator(m.iter().copied())
+/// The 6 entries of a row or column vector.
+fn entries(m: &[f64]) -> V6 {
+    std::array::from_fn(|i| m[i])
+}
+
+fn columns(m: &DMatrix<f64>) -> M6 {
+    std::array::from_fn(|j| entries(m.column(j).as_slice()))
+}
+
+/// m·x, column after column.
+fn mul(m: &M6, x: &V6) -> V6 {
+    let mut y = [0.0; 6];
+    for j in 0..6 {
+        for i in 0..6 {
+            y[i] += m[j][i] * x[j];
+        }
+    }
+    y
+}
+
+/// y ← y + x·a.
+fn add_scaled(y: &mut V6, x: &V6, a: f64) {
+    for i in 0..6 {
+        y[i] += x[i] * a;
+    }
+}
+
+fn dot(row: &V6, x: &V6) -> f64 {
+    (0..6).fold(0.0, |sum, j| sum + row[j] * x[j])
 }
 
 /// Largest |u − u_direct| / max |u_direct| over the run, or the law's spectral radius if
@@ -108,41 +137,50 @@ fn drift(
     let p = predictive(&ss, &plant, feedback, predictor, delay).unwrap();
     let run = p.running.as_ref().unwrap();
     let mut weight = run.input.clone();
-    let mut weights = vec![Col::zeros(); delay];
+    let mut weights = vec![[0.0; 6]; delay];
     for i in (0..delay).rev() {
-        weights[i] = fixed(&(&run.readout * &weight));
+        weights[i] = entries((&run.readout * &weight).as_slice());
         weight = &run.a * weight;
     }
-    let (pz, pd): (M6, Col) = (fixed(&p.pz), fixed(&DMatrix::from_column_slice(6, 1, p.pd.as_slice())));
-    let w_oldest: Col = p.w_oldest.as_ref().map_or(Col::zeros(), fixed);
-    let w_newest: Col = p.w_newest.as_ref().map_or(Col::zeros(), fixed);
-    let ph: M6 = p.ph.as_ref().map_or(M6::zeros(), fixed);
-    let (g1, g2, kss): (Row, Row, Row) = (fixed(&molc.g1), fixed(&molc.g2), fixed(&olc.kss));
-    let (a, b, e): (M6, Col, Col) = (fixed(&plant.a), fixed(&plant.b), fixed(&plant.e));
+    let (pz, pd) = (columns(&p.pz), entries(p.pd.as_slice()));
+    let vector = |w: &Option<DMatrix<f64>>| w.as_ref().map_or([0.0; 6], |w| entries(w.as_slice()));
+    let (w_oldest, w_newest) = (vector(&p.w_oldest), vector(&p.w_newest));
+    let ph = p.ph.as_ref().map_or([[0.0; 6]; 6], columns);
+    let (g1, g2, kss) = (entries(molc.g1.as_slice()), entries(molc.g2.as_slice()), entries(olc.kss.as_slice()));
+    let (a, b, e) = (columns(&plant.a), entries(plant.b.as_slice()), entries(plant.e.as_slice()));
 
     let mut computed = vec![0.0; delay]; // u_0 … u_{L−1} are zero
     computed.reserve(ground.len());
-    let (mut z_ref, mut z, mut zhat_prev) = (V6::zeros(), V6::zeros(), V6::zeros());
+    let (mut z_ref, mut z, mut zhat_prev) = ([0.0; 6], [0.0; 6], [0.0; 6]);
     let (mut max_u, mut max_diff): (f64, f64) = (0.0, 0.0);
     for (m, &d) in ground.iter().enumerate() {
         let window = &computed[m..m + delay];
-        let mut zhat = pz * z_ref + pd * d + w_oldest * window[0] + w_newest * window[delay - 1] + ph * zhat_prev;
-        for (w, u) in weights.iter().zip(window) {
-            zhat += w * *u;
+        let mut zhat = mul(&pz, &z_ref);
+        add_scaled(&mut zhat, &pd, d);
+        add_scaled(&mut zhat, &w_oldest, window[0]);
+        add_scaled(&mut zhat, &w_newest, window[delay - 1]);
+        let held = mul(&ph, &zhat_prev);
+        add_scaled(&mut zhat, &held, 1.0);
+        for (w, &u) in weights.iter().zip(window) {
+            add_scaled(&mut zhat, w, u);
         }
         let u_new = match algorithm {
-            Algorithm::Olc => -(kss * zhat)[0],
-            Algorithm::Molc => window[delay - 1] - (g1 * zhat_prev)[0] - (g2 * zhat)[0],
+            Algorithm::Olc => -dot(&kss, &zhat),
+            Algorithm::Molc => window[delay - 1] - dot(&g1, &zhat_prev) - dot(&g2, &zhat),
         };
         zhat_prev = zhat;
         computed.push(u_new);
         let applied_ref = computed[m];
-        let applied = controller.step(z.as_slice(), d)[0];
+        let applied = controller.step(&z, d)[0];
         max_u = max_u.max(applied_ref.abs());
         max_diff = max_diff.max((applied - applied_ref).abs());
         // Each closes its own loop: a MOLC controller alone integrates and is not stable.
-        z_ref = a * z_ref + b * applied_ref + e * d;
-        z = a * z + b * applied + e * d;
+        for (state, u) in [(&mut z_ref, applied_ref), (&mut z, applied)] {
+            let mut next = mul(&a, state);
+            add_scaled(&mut next, &b, u);
+            add_scaled(&mut next, &e, d);
+            *state = next;
+        }
     }
     assert!(max_u > 0.0 && max_u.is_finite(), "the loop must move: {max_u}");
     Ok(max_diff / max_u)
