@@ -33,6 +33,16 @@ setup_log=$(mktemp)
   "$uv" pip install --quiet --python "$venv/bin/python" "maturin>=1.9.4,<2" -r pyproject.toml --extra test
 ) > "$setup_log" 2>&1 &
 setup=$!
+# The bytecode of the test dependencies, compiled by importing them at the lowest priority,
+# so mostly on a core the build leaves idle: uv installs without it, unlike pip, and with
+# PYTHONDONTWRITEBYTECODE set (as on this CI machine) every process of the Python tests
+# compiled its imports again (pytest took 26 s instead of 10). A head start only: a
+# module it has not reached is compiled when pytest imports it.
+(
+  while kill -0 "$setup" 2> /dev/null; do sleep 0.5; done
+  nice -n 19 env -u PYTHONDONTWRITEBYTECODE "$venv/bin/python" -c 'import numpy, scipy.linalg, pandas, control, distributed, pytest'
+) > /dev/null 2>&1 &
+warm=$!
 
 # One profile for everything: the tests, the CLI that pytest runs and the wheel. `ci`
 # (Cargo.toml) is release without its link-time optimisation, which made most of the run.
@@ -81,8 +91,9 @@ rm -rf "$wheels"
 wheel=$(ls "$wheels"/mpolc-*.whl)
 # The same version number as an earlier build: make sure this build is the one installed.
 "$uv" pip install --quiet --python "$venv/bin/python" --reinstall-package mpolc "${wheel}[test]"
+wait "$warm" || true
 python_status=0
-"$venv/bin/python" -m pytest || python_status=$?
+env -u PYTHONDONTWRITEBYTECODE "$venv/bin/python" -m pytest || python_status=$?
 show_rust_tests
 if [ "$rust_status" -ne 0 ] || [ "$python_status" -ne 0 ]; then
   echo "scripts/test.sh: failed (cargo test: exit $rust_status, pytest: exit $python_status)" >&2
