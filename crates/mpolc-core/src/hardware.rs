@@ -276,7 +276,7 @@ pub fn run(
         hardware.actuators.delivered(structure, x.as_slice(), u.as_slice(), delivered.as_mut_slice());
         z.copy_from(&x.rows(0, structure));
         peak = peak.max(current);
-        acc.add(&z, Some(&delivered), d, k + 1 == ground.len());
+        acc.add(&z, Some(&delivered), d);
         if let Some(h) = history.as_mut() {
             h.z.extend_from_slice(z.as_slice());
             h.u.extend_from_slice(delivered.as_slice());
@@ -301,6 +301,7 @@ pub fn run(
         h.outcome = outcome;
         h.ground = ground[..steps].to_vec();
     }
+    acc.flush();
     let metrics = if outcome == Outcome::Stable { acc.finish() } else { None };
     let saturation_percent = limits.map(|_| at_limit.iter().map(|&n| 100.0 * n as f64 / steps.max(1) as f64).collect());
     HardwareRun { run: Run { outcome, steps, peak_state: peak, metrics, history }, saturation_percent }

@@ -305,13 +305,11 @@ where
     }
 
     /// Adds step k: the state z_k (2n), the input u_k applied during it (n_c; `None` for
-    /// an uncontrolled step, u_k = 0) and the ground acceleration d_k (m/s²); `last`: no
-    /// step follows. The steps are summed a block at a time, when the block is full and
-    /// after the last step.
-    // The one place that sums a block: inlined into the simulation loop, it is then
-    // compiled once per size, where a second place (in `finish`) compiled it again.
+    /// an uncontrolled step, u_k = 0) and the ground acceleration d_k (m/s²). The steps
+    /// are summed a block at a time: here when the block is full, and the rest by
+    /// [`Accumulator::flush`].
     #[inline(always)]
-    pub fn add(&mut self, z: &OVector<f64, S>, u: Option<&OVector<f64, C>>, d: f64, last: bool) {
+    pub fn add(&mut self, z: &OVector<f64, S>, u: Option<&OVector<f64, C>>, d: f64) {
         // `filled` < BLOCK always; the mask says so to the compiler.
         let k = self.filled & (BLOCK - 1);
         let states = self.states.as_mut_slice();
@@ -331,7 +329,19 @@ where
         }
         self.ground[k] = d;
         self.filled = k + 1;
-        if self.filled == BLOCK || last {
+        if self.filled == BLOCK {
+            self.add_block();
+        }
+    }
+
+    /// Sums the steps added since the last full block, after the last step.
+    // Called by the simulation loop, so that the block's sums are compiled into it (for its
+    // instruction set) and not a third time, in `finish`, for each structure size. (Telling
+    // `add` which step is the last instead cost the uncontrolled loop 31 more instructions
+    // per step, callgrind.)
+    #[inline(always)]
+    pub fn flush(&mut self) {
+        if self.filled > 0 {
             self.add_block();
         }
     }
@@ -408,12 +418,13 @@ where
         self.controlled = false;
     }
 
-    /// The metrics of the steps added; `None` if there were none.
+    /// The metrics of the steps added and flushed ([`Accumulator::flush`]); `None` if there
+    /// were none.
     ///
     /// # Panics
-    /// If steps were added after the one marked `last`.
+    /// If steps were added after the last flush.
     pub fn finish(&self) -> Option<Metrics> {
-        assert_eq!(self.filled, 0, "Accumulator::finish: steps added after the last one");
+        assert_eq!(self.filled, 0, "Accumulator::finish: steps added since the last flush");
         let steps = self.steps;
         if steps == 0 {
             return None;
@@ -457,8 +468,8 @@ pub fn metrics(model: &Model, continuous: &StateSpace, sim: &Simulation) -> Opti
             &DVector::from_column_slice(sim.state(k)),
             Some(&DVector::from_column_slice(sim.input(k))),
             sim.ground[k],
-            k + 1 == sim.steps(),
         );
     }
+    acc.flush();
     acc.finish()
 }

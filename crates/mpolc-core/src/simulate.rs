@@ -374,7 +374,7 @@ where
             }
             largest.zip_apply(&z, |l, x| *l = larger(*l, x.abs()));
             if let Some(acc) = acc.as_deref_mut() {
-                acc.add(&z, controlled.then_some(&u), d, k + 1 == ground.len());
+                acc.add(&z, controlled.then_some(&u), d);
             }
             if let Some(h) = history.as_deref_mut() {
                 h.z.extend_from_slice(z.as_slice());
@@ -390,6 +390,9 @@ where
                 outcome = (Outcome::Unstable { step: k + 1 }, k + 1);
                 break;
             }
+        }
+        if let Some(acc) = acc {
+            acc.flush();
         }
         (outcome.0, outcome.1, largest.iter().fold(0.0, |peak, &x| larger(peak, x)))
     }

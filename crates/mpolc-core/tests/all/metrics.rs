@@ -201,9 +201,11 @@ fn steps_without_input_count_as_zero_input() {
         let d = (t * 0.03).sin();
         // Inputs on a third of the steps, in blocks with and without any.
         let input = (k % 3 == 0 && k < 100).then_some(&u);
-        mixed.add(&z, input, d, k == 149);
-        zeros.add(&z, Some(input.unwrap_or(&zero)), d, k == 149);
+        mixed.add(&z, input, d);
+        zeros.add(&z, Some(input.unwrap_or(&zero)), d);
     }
+    mixed.flush();
+    zeros.flush();
     let (mixed, zeros) = (mixed.finish().unwrap(), zeros.finish().unwrap());
     assert!(mixed.peak_actuator_stroke[0] > 0.0);
     assert_eq!(mixed, zeros);
