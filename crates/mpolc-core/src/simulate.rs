@@ -247,8 +247,8 @@ pub fn run(
 /// The instruction set the fixed-size loops of [`run`] are compiled for: on x86-64, AVX2
 /// with FMA (x86-64-v3, every x86-64 CPU since 2013–2015), and a CPU without it runs them
 /// on dynamic matrices (same arithmetic, same results); elsewhere the baseline. Compiled
-/// for both AVX2 and the baseline, the 30 sizes doubled their share of the test command's
-/// build (issue 13).
+/// for both AVX2 and the baseline, the 30 sizes took about half of the library's compile
+/// time in the test command's build (73 of 141 CPU-seconds; issue 13).
 #[cfg(target_arch = "x86_64")]
 fn fixed_simd() -> Option<V3> {
     V3::try_new()
