@@ -335,8 +335,8 @@ where
     }
 
     /// Sums the steps added since the last full block, after the last step.
-    // Called by the simulation loop, so that the block's sums are compiled into it (for its
-    // instruction set) and not a third time, in `finish`, for each structure size. (Telling
+    // Called by the simulation loop, so that the block's sums are compiled into the loop,
+    // for its instruction set, and not once more per structure size in `finish`. (Telling
     // `add` which step is the last instead cost the uncontrolled loop 31 more instructions
     // per step, callgrind.)
     #[inline(always)]
