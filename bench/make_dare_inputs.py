@@ -3,7 +3,7 @@
 and dare_n400.json (6 MB, so written to target/mpolc-bench/, or $MPOLC_BENCH_OUT, not committed).
 
 Each file holds A (n×n), B (n×m), Q (n×n), R (m×m), row-major nested lists, read by both
-`crates/mpolc-core/benches/dare.rs` (mpolc_core::riccati::dare) and `bench/peers.py`
+`crates/mpolc-bench/benches/dare.rs` (mpolc_core::riccati::dare) and `bench/peers.py`
 (scipy.linalg.solve_discrete_are), so the two solve the very same matrices.
 
 The systems are random but stabilizable and detectable, with a few unstable modes:

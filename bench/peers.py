@@ -18,7 +18,7 @@
       Python loop and `mpolc.simulate`.
 
 Rust step and DARE times come from criterion (`target/criterion/**/new/estimates.json`,
-mean point estimates) when `cargo bench -p mpolc-core` has run; the table of ratios is
+mean point estimates) when `cargo bench -p mpolc-bench` has run; the table of ratios is
 printed at the end and every number is written to target/mpolc-bench/peers.json.
 
 The numpy loops are checked against the CLI (`mpolc run configs/elcentro.toml`): the RMS
@@ -437,7 +437,7 @@ def main() -> int:
     results["criterion"] = crit
     rust_ns = lambda full_id: crit.get(full_id, {}).get("mean_ns")  # noqa: E731
     if not crit:
-        print("\nno criterion results under target/criterion: run `cargo bench -p mpolc-core` first for the ratios")
+        print("\nno criterion results under target/criterion: run `cargo bench -p mpolc-bench` first for the ratios")
 
     # ---------------------------------------------------------------- (a)
     section("(a) numpy/SciPy MPOLC loop, Table 1, El Centro, trapezoid L = 30")

@@ -5,7 +5,7 @@
 #   bench/run.sh --quick    # criterion --measurement-time 2 --warm-up-time 1, fewer peer repetitions (≈ 2 min)
 #
 # 1. machine, load and versions; 2. `cargo build --release` (the CLI timed by the peers);
-# 3. criterion: `cargo bench -p mpolc-core --bench step --bench dare` (crates/mpolc-core/benches/);
+# 3. criterion: `cargo bench -p mpolc-bench --bench step --bench dare` (crates/mpolc-bench/benches/);
 # 4. bench/peers.py in the venv $MPOLC_BENCH_VENV (default /work/venvs/bench, created with
 #    numpy scipy control slycot threadpoolctl if missing), with OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE
 #    unset for that command only, so SciPy runs the BLAS kernel OpenBLAS picks for this CPU
@@ -68,8 +68,8 @@ fi
 criterion_args+=(${CRITERION_ARGS:-})
 
 echo
-echo "== criterion: cargo bench -p mpolc-core --bench step --bench dare -- ${criterion_args[*]}"
-cargo bench -p mpolc-core --bench step --bench dare -- "${criterion_args[@]}"
+echo "== criterion: cargo bench -p mpolc-bench --bench step --bench dare -- ${criterion_args[*]}"
+cargo bench -p mpolc-bench --bench step --bench dare -- "${criterion_args[@]}"
 
 echo
 echo "== peers: bench/peers.py ${peer_args[*]}"

@@ -46,7 +46,8 @@ warm=$!
 
 # One profile for everything: the tests, the CLI that pytest runs and the wheel. `ci`
 # (Cargo.toml) is release without its link-time optimisation, which made most of the run.
-# --benches also builds the criterion benches and runs each once, so they cannot rot.
+# --benches also builds the criterion benches (crates/mpolc-bench, unoptimised in this
+# profile) and runs each once, so they cannot rot.
 # --workspace adds mpolc-py so that its dependencies' features are resolved here too: with
 # crates/mpolc-py/Cargo.toml's pins, the wheel's build below then finds faer, nalgebra and
 # mpolc-core already compiled with the same features. --tests --benches (not --all-targets)

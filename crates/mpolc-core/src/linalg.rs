@@ -1,6 +1,7 @@
 //! Small dense linear-algebra helpers shared by the offline computations (allocating), and
 //! the one place that decides, per operation and by size, whether nalgebra or faer does
-//! the work (the crossovers are measured by `benches/dare.rs`, group `crossover`).
+//! the work (the crossovers are measured by `crates/mpolc-bench/benches/dare.rs`, group
+//! `crossover`).
 //!
 //! Every iterative decomposition here has an iteration cap and ends with an answer or a
 //! [`ConvergenceError`]; nalgebra's `complex_eigenvalues`, `symmetric_eigenvalues` and

@@ -3,8 +3,15 @@
 //! mode (K singular, a Jordan block of A at 1). Over 10⁶ steps of seeded white-noise ground
 //! motion, the forces of the controller and of a reference that evaluates the sums of
 //! Eq. (44)–(45) / the ZOH formula term by term stay within 1e-12 (relative to the largest
-//! force), for L = 1, 30, 100, both predictors and both laws. Without the refresh in
-//! `Controller::step` the rigid-body case drifts to ~1e-6 within 3·10⁵ steps.
+//! force), for L = 1, 30, 100, both predictors and both laws. With the refresh in
+//! `Controller::step` switched off these cases stay within 4e-14 as well (measured for
+//! issue 13): the test holds the running sum to the direct sums, but does not show that the
+//! refresh is needed.
+//!
+//! The controller is the fixed-size one (`Controller::fixed`), the one `simulate` runs for
+//! this size: a dynamic one took about twice the test's time (27–29 against 13–16
+//! CPU-seconds, issue 13). Both run the same generic step; `running_sum.rs` checks the
+//! dynamic one against the direct sums over a whole record, and the fixed one against it.
 
 use mpolc_core::config::energy_weight;
 use mpolc_core::controller::{Algorithm, Compensation, Controller, Gains, Law};
@@ -126,9 +133,10 @@ fn drift(
         Algorithm::Molc => (Gains::Molc(&molc), Feedback::Molc { g1: &molc.g1, g2: &molc.g2 }),
     };
     let law = Law { algorithm, delay_steps: delay, compensation: Compensation::Predictive, predictor };
-    let mut controller = Controller::new(&ss, &plant, gains, law).unwrap();
+    let dynamic = Controller::new(&ss, &plant, gains, law).unwrap();
+    let mut controller = dynamic.fixed::<6, 1>().unwrap();
     // Forces can be compared over a whole run only where the law's own loop is stable.
-    let rho = spectral_radius(&controller.closed_loop(&plant).0);
+    let rho = spectral_radius(&dynamic.closed_loop(&plant).0);
     if rho >= 1.0 {
         return Err(rho);
     }

@@ -21,7 +21,7 @@
 //!   pass, no history — over 10⁶ steps (El Centro repeated), MPOLC trapezoid L = 30 and
 //!   uncontrolled; one iteration is the whole run, so ns per step = time / 10⁶.
 //!
-//! Run: `cargo bench -p mpolc-core --bench step` (add `-- --measurement-time 2
+//! Run: `cargo bench -p mpolc-bench --bench step` (add `-- --measurement-time 2
 //! --warm-up-time 1` for a quick run). `MPOLC_BENCH_SETUP_MAX_N` (default 100) limits the
 //! setup group's largest n.
 

@@ -17,7 +17,7 @@
 //! * `setup_shear100`: discretisation + OLC + MOLC gains of a 100-storey shear building
 //!   (200 states, 2 actuators; see [`shear_building_100`]).
 //!
-//! Run: `cargo bench -p mpolc-core --bench dare` (a filter such as `-- crossover` runs one
+//! Run: `cargo bench -p mpolc-bench --bench dare` (a filter such as `-- crossover` runs one
 //! group). Regenerate the inputs with `python3 bench/make_dare_inputs.py`.
 
 use std::hint::black_box;
