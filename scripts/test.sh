@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# Every test of the project, on a fresh machine: the Rust workspace (cargo test, which also
-# replays the fuzz seeds) and, while its tests run, the Python wheel built once by maturin
-# into the workspace's target directory (so it reuses the `ci`-profile build of mpolc-core
-# the tests were built with), installed into a private virtual environment, then its
-# pytest suite. Fails if either suite fails; the Rust tests' output follows pytest's.
+# Every test of the project, on a fresh machine: one cargo build of the Rust workspace's
+# tests and of the Python extension, then the Rust tests (cargo test, which also replays
+# the fuzz seeds) and, while they run, the wheel that maturin makes of that build,
+# installed into a private virtual environment, and its pytest suite. Fails if either
+# suite fails; the Rust tests' output follows pytest's.
 # Usage: bash scripts/test.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -47,29 +47,40 @@ warm=$!
 # One profile for everything: the tests, the CLI that pytest runs and the wheel. `ci`
 # (Cargo.toml) is release without its link-time optimisation, which made most of the run.
 # --benches also builds the criterion benches (crates/mpolc-bench, unoptimised in this
-# profile) and runs each once, so they cannot rot.
-# --workspace adds mpolc-py so that its dependencies' features are resolved here too: with
-# crates/mpolc-py/Cargo.toml's pins, the wheel's build below then finds faer, nalgebra and
-# mpolc-core already compiled with the same features. --tests --benches (not --all-targets)
-# leaves out mpolc-py's own target (test = false, bench = false): it has no Rust tests, and
-# its pyo3 would be compiled for nothing, since maturin's PYO3_BUILD_EXTENSION_MODULE and
-# PYO3_CONFIG_FILE make the wheel's build compile pyo3 again anyway.
+# profile) and runs each once, so that they cannot rot.
 profile=ci
-cargo_test=(cargo test --profile "$profile" --workspace --tests --benches)
-"${cargo_test[@]}" --no-run
+targets=(--profile "$profile" --workspace --tests --benches)
+target_dir="$(mkdir -p "${CARGO_TARGET_DIR:-target}" && cd "${CARGO_TARGET_DIR:-target}" && pwd)"
+
+# The extension is compiled by this same build, beside the tests (--lib adds mpolc-py's,
+# the one library nothing else depends on), so that its pyo3 chain (40 CPU-seconds, most of
+# it one crate after another) fills the cores with the rest instead of running alone at the
+# end (issue 13). maturin's build below then finds it compiled: its cargo gets the
+# environment set here. maturin sets PYO3_BUILD_EXTENSION_MODULE itself, and a
+# PYO3_CONFIG_FILE already set it passes through instead of writing its own. The file is
+# pyo3's interpreter configuration for the abi3 wheel (CPython ≥ 3.9, the `abi3-py39` of
+# Cargo.toml); it is rewritten only if it changed, since pyo3's build script reruns, and
+# pyo3 is compiled again, when its modification time does.
+# --workspace resolves the features of the whole workspace; with crates/mpolc-py/Cargo.toml's
+# pins, maturin's build of mpolc-py alone resolves the same ones and finds every crate built.
+pyo3_config="$target_dir/pyo3-config-abi3-py39.txt"
+printf '%s\n' implementation=CPython version=3.9 abi3=true shared=true > "$pyo3_config.new"
+if cmp -s "$pyo3_config.new" "$pyo3_config"; then rm "$pyo3_config.new"; else mv "$pyo3_config.new" "$pyo3_config"; fi
+export PYO3_CONFIG_FILE="$pyo3_config" PYO3_BUILD_EXTENSION_MODULE=1
+cargo build "${targets[@]}" --lib
 # pytest compares against this very CLI binary (built above), rather than letting
 # `cargo run -p mpolc-cli` rebuild it with another feature set.
-MPOLC_CLI="$(cd "${CARGO_TARGET_DIR:-target}" && pwd)/$profile/mpolc"
+MPOLC_CLI="$target_dir/$profile/mpolc"
 export MPOLC_CLI
 
-# The Rust tests run while the wheel is built and tested: cargo holds its build lock only
-# while it compiles, and the same arguments find everything built. Their output is shown
+# The Rust tests run while the wheel is made and tested: the same arguments find everything
+# built. Their output is shown
 # when they end; the longest (drift, 10⁶ steps) takes about as long as the Python part.
 rust_log=$(mktemp)
-"${cargo_test[@]}" > "$rust_log" 2>&1 &
+cargo test "${targets[@]}" > "$rust_log" 2>&1 &
 rust_tests=$!
-# maturin's cargo takes the package-cache lock for its whole build; let this cargo take it
-# first, for the moment it needs it, so that the tests start now rather than after the wheel.
+# maturin's cargo takes the package-cache lock while it checks its build; let this cargo
+# take it first, for the moment it needs it, so that the tests do not wait for it.
 while kill -0 "$rust_tests" 2> /dev/null && ! grep -q '^ *Running' "$rust_log"; do sleep 0.1; done
 trap 'kill "$rust_tests" 2> /dev/null || true' EXIT
 rust_status=0
