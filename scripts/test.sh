@@ -53,14 +53,13 @@ targets=(--profile "$profile" --workspace --tests --benches)
 target_dir="$(mkdir -p "${CARGO_TARGET_DIR:-target}" && cd "${CARGO_TARGET_DIR:-target}" && pwd)"
 
 # The extension is compiled by this same build, beside the tests (--lib adds mpolc-py's,
-# the one library nothing else depends on), so that its pyo3 chain (40 CPU-seconds, most of
-# it one crate after another) fills the cores with the rest instead of running alone at the
-# end (issue 13). maturin's build below then finds it compiled: its cargo gets the
-# environment set here. maturin sets PYO3_BUILD_EXTENSION_MODULE itself, and a
-# PYO3_CONFIG_FILE already set it passes through instead of writing its own. The file is
-# pyo3's interpreter configuration for the abi3 wheel (CPython ≥ 3.9, the `abi3-py39` of
-# Cargo.toml); it is rewritten only if it changed, since pyo3's build script reruns, and
-# pyo3 is compiled again, when its modification time does.
+# the one library nothing depends on): its pyo3 chain, 40 CPU-seconds mostly one crate
+# after another, then shares the cores with the rest instead of running alone at the end
+# (issue 13). For maturin's build below to find it compiled, its cargo must see the same
+# environment. maturin sets PYO3_BUILD_EXTENSION_MODULE, and it passes a PYO3_CONFIG_FILE
+# that is already set through instead of writing its own. That file is pyo3's interpreter
+# configuration for the abi3 wheel (CPython >= 3.9, Cargo.toml's `abi3-py39`). It is
+# rewritten only when it changes: pyo3's build script reruns when its mtime does.
 # --workspace resolves the features of the whole workspace; with crates/mpolc-py/Cargo.toml's
 # pins, maturin's build of mpolc-py alone resolves the same ones and finds every crate built.
 pyo3_config="$target_dir/pyo3-config-abi3-py39.txt"
@@ -74,8 +73,7 @@ MPOLC_CLI="$target_dir/$profile/mpolc"
 export MPOLC_CLI
 
 # The Rust tests run while the wheel is made and tested: the same arguments find everything
-# built. Their output is shown
-# when they end; the longest (drift, 10⁶ steps) takes about as long as the Python part.
+# built. Their output is shown when they end.
 rust_log=$(mktemp)
 cargo test "${targets[@]}" > "$rust_log" 2>&1 &
 rust_tests=$!
