@@ -213,26 +213,29 @@ fn row(record: &str, law: Law, control_weight_factor: f64, rho: f64, run: Run, r
     }
 }
 
-/// Runs `job(0..count)` in parallel, each returning its row and the steps it simulated,
-/// polling `cancel` and reporting progress; rows in job order.
+/// Runs `job(0..count)` in parallel, each returning its rows (one run each) and the steps
+/// it simulated, polling `cancel` between jobs and reporting progress in runs; the rows of
+/// each job, in job order.
 fn parallel_rows(
     count: usize,
+    runs: u64,
     progress: &(dyn Fn(u64) + Sync),
     cancel: &AtomicBool,
-    job: impl Fn(usize) -> Result<(SweepRow, usize), SweepError> + Sync,
-) -> Result<(Vec<SweepRow>, u64), SweepError> {
+    job: impl Fn(usize) -> Result<(Vec<SweepRow>, usize), SweepError> + Sync,
+) -> Result<(Vec<Vec<SweepRow>>, u64), SweepError> {
     let done = AtomicU64::new(0);
     let steps = AtomicU64::new(0);
     let rows = (0..count)
         .into_par_iter()
         .map(|i| {
             if cancel.load(Ordering::Relaxed) {
-                return Err(SweepError::Interrupted { done: done.load(Ordering::Relaxed), total: count as u64 });
+                return Err(SweepError::Interrupted { done: done.load(Ordering::Relaxed), total: runs });
             }
-            let (row, simulated) = job(i)?;
+            let (rows, simulated) = job(i)?;
             steps.fetch_add(simulated as u64, Ordering::Relaxed);
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-            Ok(row)
+            let finished = rows.len() as u64;
+            progress(done.fetch_add(finished, Ordering::Relaxed) + finished);
+            Ok(rows)
         })
         .collect::<Result<Vec<_>, _>>()?;
     Ok((rows, steps.into_inner()))
@@ -263,24 +266,38 @@ pub fn run_grid(
             Design::with_weights(continuous.clone(), discrete.clone(), &weights)
         })
         .collect::<Result<_, _>>()?;
-    // ρ per (factor, law): the loop does not depend on the record.
-    let radii: Vec<Vec<f64>> = designs
-        .par_iter()
-        .map(|d| laws.iter().map(|&l| Ok(spectral_radius(&d.controller(l)?.closed_loop(&d.discrete).0))).collect())
-        .collect::<Result<_, SuiteError>>()?;
     let responses = ResponseModel::new(grid.model, &continuous);
     let (free, free_steps) = baselines(&discrete, &responses, records)?;
     let (n_factors, n_laws) = (designs.len(), laws.len());
-    let (rows, steps) = parallel_rows(records.len() * n_factors * n_laws, progress, cancel, |i| {
-        let (r, f, l) = (i / (n_factors * n_laws), i / n_laws % n_factors, i % n_laws);
-        let design = &designs[f];
-        let controller = design.controller(laws[l])?;
-        let options = RunOptions { bound: free[r].1, actual_delay: None, keep_history: false };
-        let run = simulate::run(&design.discrete, &responses, &records[r].acceleration, Some(&controller), &options)
-            .map_err(SuiteError::from)?;
-        let simulated = run.steps;
-        Ok((row(&records[r].name, laws[l], grid.control_weight_factors[f], radii[f][l], run, free[r].0), simulated))
-    })?;
+    // One job per (factor, law): its controller, built once, gives ρ (the loop does not
+    // depend on the record) and runs every record.
+    let (jobs, steps) =
+        parallel_rows(n_factors * n_laws, (records.len() * n_factors * n_laws) as u64, progress, cancel, |i| {
+            let (f, l) = (i / n_laws, i % n_laws);
+            let design = &designs[f];
+            let controller = design.controller(laws[l])?;
+            let rho = spectral_radius(&controller.closed_loop(&design.discrete).0);
+            let mut simulated = 0;
+            let rows = records
+                .iter()
+                .zip(&free)
+                .map(|(record, &(rms_free, bound))| {
+                    let options = RunOptions { bound, actual_delay: None, keep_history: false };
+                    let run =
+                        simulate::run(&design.discrete, &responses, &record.acceleration, Some(&controller), &options)
+                            .map_err(SuiteError::from)?;
+                    simulated += run.steps;
+                    Ok(row(&record.name, laws[l], grid.control_weight_factors[f], rho, run, rms_free))
+                })
+                .collect::<Result<Vec<_>, SweepError>>()?;
+            Ok((rows, simulated))
+        })?;
+    // The rows in the order record, factor, law: for each record, every job's row of it.
+    let mut rows = Vec::with_capacity(records.len() * jobs.len());
+    let mut per_job: Vec<_> = jobs.into_iter().map(Vec::into_iter).collect();
+    for _ in records {
+        rows.extend(per_job.iter_mut().filter_map(Iterator::next));
+    }
     Ok(SweepReport::finished(rows, free_steps + steps, start))
 }
 
@@ -310,13 +327,14 @@ pub fn run_controllers(
     let responses = ResponseModel::new(model, &continuous);
     let (free, free_steps) = baselines(&discrete, &responses, records)?;
     let n = controllers.len();
-    let (rows, steps) = parallel_rows(records.len() * n, progress, cancel, |i| {
+    let runs = records.len() * n;
+    let (rows, steps) = parallel_rows(runs, runs as u64, progress, cancel, |i| {
         let (r, c) = (i / n, i % n);
         let options = RunOptions { bound: free[r].1, actual_delay: None, keep_history: false };
         let run = simulate::run(&discrete, &responses, &records[r].acceleration, Some(controllers[c]), &options)
             .map_err(SuiteError::from)?;
         let simulated = run.steps;
-        Ok((row(&records[r].name, controllers[c].law(), f64::NAN, radii[c], run, free[r].0), simulated))
+        Ok((vec![row(&records[r].name, controllers[c].law(), f64::NAN, radii[c], run, free[r].0)], simulated))
     })?;
-    Ok(SweepReport::finished(rows, free_steps + steps, start))
+    Ok(SweepReport::finished(rows.into_iter().flatten().collect(), free_steps + steps, start))
 }
