@@ -269,7 +269,7 @@ pub fn run_grid(
     let responses = ResponseModel::new(grid.model, &continuous);
     let (free, free_steps) = baselines(&discrete, &responses, records)?;
     let (n_factors, n_laws) = (designs.len(), laws.len());
-    // One job per (factor, law): its controller, built once, gives ρ (the loop does not
+    // One job per (factor, law): its controller, built once, gives ρ (the closed loop does not
     // depend on the record) and runs every record.
     let (jobs, steps) =
         parallel_rows(n_factors * n_laws, (records.len() * n_factors * n_laws) as u64, progress, cancel, |i| {
