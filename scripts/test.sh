@@ -44,11 +44,12 @@ setup=$!
 ) > /dev/null 2>&1 &
 warm=$!
 
-# One profile for everything: the tests, the CLI that pytest runs and the wheel. `ci`
-# (Cargo.toml) is release without its link-time optimisation, which made most of the run.
-# --benches also builds the criterion benches (crates/mpolc-bench, unoptimised in this
-# profile) and runs each once, so that they cannot rot.
-profile=ci
+# One profile for everything: the tests, the CLI that pytest runs and the wheel. It is
+# `release` (Cargo.toml: opt-level 3 without link-time optimisation), the profile of the
+# README's `cargo run --release` and of `pip install .`, so that each reuses the others'
+# build (issue 30). --benches also builds the criterion benches (crates/mpolc-bench,
+# unoptimised in this profile) and runs each once, so that they cannot rot.
+profile=release
 targets=(--profile "$profile" --workspace --tests --benches)
 target_dir="$(mkdir -p "${CARGO_TARGET_DIR:-target}" && cd "${CARGO_TARGET_DIR:-target}" && pwd)"
 
