@@ -9,8 +9,8 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use mpolc_core::config::Study;
-use mpolc_core::record::read_record;
+use mpolc_core::ground::record::read_record;
+use mpolc_core::study::config::Study;
 
 /// A per-process scratch file with the given extension (`txt`, `AT2`), rewritten for each input.
 fn scratch(extension: &str) -> PathBuf {

@@ -25,12 +25,15 @@ use std::path::{Path, PathBuf};
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use faer::linalg::solvers::Solve;
-use mpolc_core::discretize::discretize;
-use mpolc_core::faer_adapter::{view, view_mut};
-use mpolc_core::gains::{molc_gains, olc_gains};
-use mpolc_core::linalg::{from_rows, spectral_radius, to_rows};
-use mpolc_core::model::Model;
-use mpolc_core::riccati::dare;
+use mpolc_core::control::gains::{molc_gains, olc_gains};
+use mpolc_core::numerics::faer_adapter::{view, view_mut};
+use mpolc_core::numerics::riccati::dare;
+use mpolc_core::structure::discretize::discretize;
+use mpolc_core::structure::model::Model;
+use mpolc_core::{
+    numerics::eigen::spectral_radius,
+    numerics::linalg::{from_rows, to_rows},
+};
 use nalgebra::DMatrix;
 
 const SIZES: [usize; 4] = [20, 80, 160, 400];
@@ -158,7 +161,7 @@ fn bench_crossover(c: &mut Criterion) {
             b.iter(|| view(black_box(&y)).eigenvalues().expect("converges")[0])
         });
         group.bench_function(BenchmarkId::new("eigenvalues_mpolc", n), |b| {
-            b.iter(|| mpolc_core::schur::eigenvalues(black_box(&y)).expect("converges")[0])
+            b.iter(|| mpolc_core::numerics::schur::eigenvalues(black_box(&y)).expect("converges")[0])
         });
     }
     group.finish();
@@ -190,7 +193,8 @@ fn shear_building_100() -> (Model, DMatrix<f64>, DMatrix<f64>) {
         _ if i == j + 1 => -k[i],
         _ => 0.0,
     });
-    let omega1 = mpolc_core::linalg::try_symmetric_eigenvalues(&(&stiffness / 1e5)).expect("eigenvalues").min().sqrt();
+    let omega1 =
+        mpolc_core::numerics::linalg::try_symmetric_eigenvalues(&(&stiffness / 1e5)).expect("eigenvalues").min().sqrt();
     let damping = &stiffness * (2.0 * 0.02 / omega1);
     let gain = 1e6;
     let mut b1 = DMatrix::zeros(n, 2);

@@ -29,13 +29,13 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use mpolc_core::config::energy_weight;
-use mpolc_core::controller::{Algorithm, Compensation, Controller, Gains, Law};
-use mpolc_core::discretize::{Discrete, discretize};
-use mpolc_core::gains::{molc_gains, olc_gains};
-use mpolc_core::model::{Model, StateSpace, TABLE1_TENDON_STIFFNESS};
-use mpolc_core::predictor::Predictor;
-use mpolc_core::record::{read_record, resample};
+use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Gains, Law};
+use mpolc_core::control::gains::{molc_gains, olc_gains};
+use mpolc_core::control::predictor::Predictor;
+use mpolc_core::ground::record::{read_record, resample};
+use mpolc_core::structure::discretize::{Discrete, discretize};
+use mpolc_core::structure::model::{Model, StateSpace, TABLE1_TENDON_STIFFNESS};
+use mpolc_core::study::config::energy_weight;
 use nalgebra::{Const, DMatrix, DVector, DVectorView, SMatrix, SVector, SymmetricEigen};
 
 const DT: f64 = 0.01;
@@ -103,8 +103,8 @@ fn elcentro() -> Vec<f64> {
 struct Design {
     continuous: StateSpace,
     discrete: Discrete,
-    olc: mpolc_core::gains::OlcGains,
-    molc: mpolc_core::gains::MolcGains,
+    olc: mpolc_core::control::gains::OlcGains,
+    molc: mpolc_core::control::gains::MolcGains,
 }
 
 fn design(model: &Model, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Design {
@@ -377,8 +377,8 @@ fn bench_shear(c: &mut Criterion) {
 const RUN_STEPS: usize = 1_000_000;
 
 fn bench_simulate_run(c: &mut Criterion) {
-    use mpolc_core::metrics::ResponseModel;
-    use mpolc_core::simulate::{RunOptions, run};
+    use mpolc_core::analysis::metrics::ResponseModel;
+    use mpolc_core::analysis::simulate::{RunOptions, run};
     let ground: Vec<f64> = elcentro().into_iter().cycle().take(RUN_STEPS).collect();
     let (model, q, r) = table1();
     let d = design(&model, &q, &r);

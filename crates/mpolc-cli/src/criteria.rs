@@ -1,10 +1,10 @@
 //! `--criteria` of `mpolc run` and `mpolc rms`: the benchmark evaluation criteria as a table
-//! (the numbers come from `mpolc_core::criteria`).
+//! (the numbers come from `mpolc_core::study::criteria`).
 
 use std::io::Write;
 
 use anyhow::Result;
-use mpolc_core::criteria::{Criteria, Ratios};
+use mpolc_core::study::criteria::{Criteria, Ratios};
 
 /// One row per law: the peak ratios (if any), then the RMS ratios.
 pub fn write_table(title: &str, criteria: &[Criteria], out: &mut impl Write) -> Result<()> {

@@ -5,12 +5,12 @@ use std::io::Write;
 use std::path::Path;
 
 use anyhow::Result;
-use mpolc_core::config::{PlantVariant, Study};
-use mpolc_core::controller::{Compensation, Law};
-use mpolc_core::frequency::{Curve, linear_grid, responses, scan_delays};
-use mpolc_core::hardware::TruePlant;
-use mpolc_core::predictor::Predictor;
-use mpolc_core::suite::{self, Design};
+use mpolc_core::analysis::frequency::{Curve, linear_grid, responses, scan_delays};
+use mpolc_core::control::controller::{Compensation, Law};
+use mpolc_core::control::predictor::Predictor;
+use mpolc_core::devices::assembly::TruePlant;
+use mpolc_core::study::config::{PlantVariant, Study};
+use mpolc_core::study::suite::{self, Design};
 
 use crate::TableFormat;
 

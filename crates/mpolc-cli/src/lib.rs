@@ -10,9 +10,9 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
-use mpolc_core::config::{ConfigError, LoadOptions, Study};
-use mpolc_core::linalg::to_rows;
-use mpolc_core::suite::{self, Design, Report};
+use mpolc_core::numerics::linalg::to_rows;
+use mpolc_core::study::config::{ConfigError, LoadOptions, Study};
+use mpolc_core::study::suite::{self, Design, Report};
 
 mod criteria;
 mod frequency;
@@ -231,7 +231,7 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
 pub fn exit_code(e: &anyhow::Error) -> u8 {
     if e.chain().any(|c| {
         c.is::<Interrupted>()
-            || c.is::<mpolc_core::sweep::SweepError>() && INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst)
+            || c.is::<mpolc_core::study::sweep::SweepError>() && INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst)
     }) {
         EXIT_INTERRUPTED
     } else if e.chain().any(|c| c.is::<ConfigError>() || c.is::<UsageError>()) {
@@ -340,7 +340,7 @@ fn print_report(
     with_criteria: bool,
     stdout: &mut impl Write,
 ) -> Result<()> {
-    let criteria = with_criteria.then(|| mpolc_core::criteria::of_runs(&study.model, &report.results));
+    let criteria = with_criteria.then(|| mpolc_core::study::criteria::of_runs(&study.model, &report.results));
     match format {
         RunFormat::Json => {
             let mut value = serde_json::to_value(report)?;

@@ -5,10 +5,10 @@ use std::io::Write;
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use mpolc_core::config::{PlantVariant, Study};
-use mpolc_core::hardware::Hardware;
-use mpolc_core::metrics::actuator_force_factors;
-use mpolc_core::suite::{Report, RunResult};
+use mpolc_core::analysis::metrics::actuator_force_factors;
+use mpolc_core::devices::assembly::Hardware;
+use mpolc_core::study::config::{PlantVariant, Study};
+use mpolc_core::study::suite::{Report, RunResult};
 
 /// How a table cell is written from a run (`None`: no value).
 type CellText = Box<dyn Fn(&RunResult) -> Option<String>>;

@@ -5,9 +5,9 @@
 use std::path::Path;
 
 use anyhow::{Context, Result, anyhow};
-use mpolc_core::config::Study;
-use mpolc_core::metrics::actuator_force_factors;
-use mpolc_core::suite::{Report, RunResult};
+use mpolc_core::analysis::metrics::actuator_force_factors;
+use mpolc_core::study::config::Study;
+use mpolc_core::study::suite::{Report, RunResult};
 use plotters::prelude::*;
 
 /// A named curve of (x, y) points.
@@ -156,7 +156,11 @@ pub fn run_figures(dir: &Path, study: &Study, report: &Report) -> Result<()> {
 
 /// Figures of `mpolc frf --out`: per delay, |H| of the uncontrolled structure and of every
 /// stable law at that delay (Fig. 9 a–d), log scale; one set per true plant.
-pub fn frf_figures(dir: &Path, grid: &[f64], groups: &[(String, Vec<&mpolc_core::frequency::Curve>)]) -> Result<()> {
+pub fn frf_figures(
+    dir: &Path,
+    grid: &[f64],
+    groups: &[(String, Vec<&mpolc_core::analysis::frequency::Curve>)],
+) -> Result<()> {
     std::fs::create_dir(dir)?;
     for (tag, curves) in groups {
         let mut delays: Vec<usize> = curves.iter().map(|c| c.delay_steps).collect();

@@ -7,11 +7,12 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
-use mpolc_core::config::Study;
-use mpolc_core::excitation::{
+use mpolc_core::analysis::stationary::Response;
+use mpolc_core::ground::excitation::{
     Amplitude, CloughPenzien, Envelope, ExcitationError, KanaiTajimi, SynthSpec, synthesize, write_record,
 };
-use mpolc_core::stationary::{Response, StationaryReport, analyse};
+use mpolc_core::study::config::Study;
+use mpolc_core::study::rms::{StationaryReport, analyse};
 
 use crate::{INTERRUPTED, Interrupted, UsageError};
 
@@ -170,7 +171,7 @@ pub fn rms(study: &Study, format: RmsFormat, with_criteria: bool, stdout: &mut i
     let start = Instant::now();
     let report = analyse(study, &excitation)?;
     let seconds = start.elapsed().as_secs_f64();
-    let criteria = with_criteria.then(|| mpolc_core::criteria::of_stationary(&study.model, &report.results));
+    let criteria = with_criteria.then(|| mpolc_core::study::criteria::of_stationary(&study.model, &report.results));
     match format {
         RmsFormat::Json => {
             let mut value = serde_json::to_value(&report)?;

@@ -5,8 +5,8 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use mpolc_core::config::Study;
-use mpolc_core::sweep::{SweepError, SweepReport, planned_runs, run_sweep};
+use mpolc_core::study::config::Study;
+use mpolc_core::study::sweep::{SweepError, SweepReport, planned_runs, run_sweep};
 
 use crate::{INTERRUPTED, Interrupted, SweepFormat};
 

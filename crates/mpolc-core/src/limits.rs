@@ -45,10 +45,10 @@ pub enum InputError {
     /// A record with no samples.
     #[error("no acceleration samples")]
     NoSamples,
-    /// A record that would be resampled to more than [`crate::record::MAX_STEPS`] steps.
+    /// A record that would be resampled to more than [`crate::limits::MAX_STEPS`] steps.
     #[error(
         "{} s would resample {samples} samples of {} s to {steps} steps; at most {} are simulated",
-        number(*.dt), number(*.dt_record), crate::record::MAX_STEPS
+        number(*.dt), number(*.dt_record), crate::limits::MAX_STEPS
     )]
     TooManySteps {
         /// The control step (s).
@@ -140,15 +140,30 @@ pub fn samples(values: &[f64]) -> Result<(), InputError> {
 }
 
 /// Number of control steps of `samples` record samples at `dt_record` (s) resampled to `dt`
-/// (s), [`crate::record::resampled_len`], checked against [`crate::record::MAX_STEPS`].
+/// (s), [`crate::limits::resampled_len`], checked against [`crate::limits::MAX_STEPS`].
 ///
 /// # Errors
 /// [`InputError::TooManySteps`] above the limit (a control step absurdly short for the
 /// record), rather than trying to allocate it.
 pub fn resampled_steps(samples: usize, dt_record: f64, dt: f64) -> Result<usize, InputError> {
-    let steps = crate::record::resampled_len(samples, dt_record, dt);
-    if steps > crate::record::MAX_STEPS {
+    let steps = crate::limits::resampled_len(samples, dt_record, dt);
+    if steps > crate::limits::MAX_STEPS {
         return Err(InputError::TooManySteps { dt, samples, dt_record, steps });
     }
     Ok(steps)
+}
+
+/// Most control steps one record may be resampled to (10⁸).
+pub const MAX_STEPS: usize = 100_000_000;
+
+/// Number of control steps t = k·dt, k = 0, 1, … with t ≤ the last sample time of a record
+/// of `len` samples at `dt_record` (a 1e-9 relative slack keeps the last sample when the
+/// grids meet).
+pub fn resampled_len(len: usize, dt_record: f64, dt: f64) -> usize {
+    if len == 0 {
+        return 0;
+    }
+    let last_time = (len - 1) as f64 * dt_record;
+    // `as` saturates for absurd ratios; callers compare the result with their limits.
+    (((last_time / dt) * (1.0 + 1e-12) + 1e-9).floor() as usize).saturating_add(1)
 }

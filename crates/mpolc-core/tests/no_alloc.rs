@@ -10,12 +10,12 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use mpolc_core::config::energy_weight;
-use mpolc_core::controller::{Algorithm, Compensation, Controller, Gains, Law};
-use mpolc_core::discretize::discretize;
-use mpolc_core::gains::{molc_gains, olc_gains};
-use mpolc_core::model::Model;
-use mpolc_core::predictor::Predictor;
+use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Gains, Law};
+use mpolc_core::control::gains::{molc_gains, olc_gains};
+use mpolc_core::control::predictor::Predictor;
+use mpolc_core::structure::discretize::discretize;
+use mpolc_core::structure::model::Model;
+use mpolc_core::study::config::energy_weight;
 use nalgebra::DMatrix;
 
 struct Counting;
@@ -123,7 +123,7 @@ fn controller_step_does_not_allocate() {
         let ground: Vec<f64> = (0..steps).map(|k| (k as f64 * 0.1).sin()).collect();
         controller.reset();
         let before = allocations();
-        let sim = mpolc_core::simulate::simulate(&plant, &ground, Some(&mut controller), f64::INFINITY);
+        let sim = mpolc_core::analysis::simulate::simulate(&plant, &ground, Some(&mut controller), f64::INFINITY);
         let n = allocations() - before;
         assert_eq!(sim.steps(), steps);
         n
@@ -152,8 +152,8 @@ fn shear_building(n: usize) -> (Model, DMatrix<f64>, DMatrix<f64>) {
 
 #[test]
 fn simulate_run_does_not_allocate_per_step() {
-    use mpolc_core::metrics::ResponseModel;
-    use mpolc_core::simulate::{RunOptions, run};
+    use mpolc_core::analysis::metrics::ResponseModel;
+    use mpolc_core::analysis::simulate::{RunOptions, run};
     let table1 = {
         let model = Model::chung_tendon_3();
         let q = energy_weight(&model);
@@ -199,12 +199,15 @@ fn simulate_run_does_not_allocate_per_step() {
 
 #[test]
 fn the_loop_as_built_does_not_allocate_per_step() {
-    use mpolc_core::actuator::Actuators;
-    use mpolc_core::estimator::EstimatedController;
-    use mpolc_core::hardware::{Hardware, LoopController, SensorSet, TruePlant, run};
-    use mpolc_core::metrics::{ResponseModel, actuator_force_factors};
-    use mpolc_core::sensors::Output;
-    use mpolc_core::simulate::RunOptions;
+    use mpolc_core::analysis::metrics::{ResponseModel, actuator_force_factors};
+    use mpolc_core::analysis::simulate::RunOptions;
+    use mpolc_core::devices::actuator::Actuators;
+    use mpolc_core::devices::estimator::EstimatedController;
+    use mpolc_core::devices::sensors::Output;
+    use mpolc_core::{
+        analysis::hardware_run::run,
+        devices::assembly::{Hardware, LoopController, SensorSet, TruePlant},
+    };
     let model = Model::chung_tendon_3();
     let ss = model.state_space();
     let plant = discretize(&ss, 0.01).unwrap();

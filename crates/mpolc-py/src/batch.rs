@@ -4,13 +4,13 @@
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
-use mpolc_core::config::{LoadOptions, Study, Weights};
-use mpolc_core::controller::{Algorithm, Compensation, Controller};
+use mpolc_core::control::controller::{Algorithm, Compensation, Controller};
+use mpolc_core::control::predictor::Predictor;
+use mpolc_core::ground::record::{read_record, resample};
 use mpolc_core::limits;
-use mpolc_core::predictor::Predictor;
-use mpolc_core::record::{read_record, resample};
-use mpolc_core::suite::law_grid;
-use mpolc_core::sweep::{Grid, GroundMotion, SweepReport, run_controllers, run_grid, run_sweep};
+use mpolc_core::study::config::{LoadOptions, Study, Weights};
+use mpolc_core::study::suite::law_grid;
+use mpolc_core::study::sweep::{Grid, GroundMotion, SweepReport, run_controllers, run_grid, run_sweep};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
@@ -87,7 +87,7 @@ fn names<T: for<'de> serde::Deserialize<'de>>(grid: &Bound<'_, PyDict>, key: &st
 struct GridSpec {
     dt: f64,
     algorithms: Vec<(Algorithm, Weights)>,
-    laws: Vec<mpolc_core::controller::Law>,
+    laws: Vec<mpolc_core::control::controller::Law>,
     factors: Vec<f64>,
 }
 
@@ -143,7 +143,7 @@ fn grid_spec(model: &PyModel, grid: &Bound<'_, PyDict>) -> Result<GridSpec> {
 fn columns<'py>(py: Python<'py>, report: &SweepReport, actuators: usize) -> Result<Bound<'py, PyDict>> {
     let rows = &report.rows;
     let d = PyDict::new(py);
-    let strings = |f: &dyn Fn(&mpolc_core::sweep::SweepRow) -> Option<String>| -> PyResult<Bound<'py, PyList>> {
+    let strings = |f: &dyn Fn(&mpolc_core::study::sweep::SweepRow) -> Option<String>| -> PyResult<Bound<'py, PyList>> {
         PyList::new(py, rows.iter().map(f))
     };
     d.set_item("record", strings(&|r| Some(r.record.clone()))?)?;
@@ -154,7 +154,7 @@ fn columns<'py>(py: Python<'py>, report: &SweepReport, actuators: usize) -> Resu
     d.set_item("delay_steps", ints(&|i| rows[i].delay_steps))?;
     d.set_item("compensation", strings(&|r| Some(r.compensation.to_owned()))?)?;
     d.set_item("predictor", strings(&|r| r.predictor.map(str::to_owned))?)?;
-    let floats = |f: &dyn Fn(&mpolc_core::sweep::SweepRow) -> Option<f64>| -> Bound<'py, PyArray1<f64>> {
+    let floats = |f: &dyn Fn(&mpolc_core::study::sweep::SweepRow) -> Option<f64>| -> Bound<'py, PyArray1<f64>> {
         to_numpy1(py, &rows.iter().map(|r| f(r).unwrap_or(f64::NAN)).collect::<Vec<_>>())
     };
     d.set_item("control_weight_factor", floats(&|r| Some(r.control_weight_factor)))?;

@@ -1,15 +1,15 @@
 //! Riccati solutions, gains and the real-time `mpolc.Controller`.
 
-use mpolc_core::config::energy_weight;
-use mpolc_core::controller::{Algorithm, ClosedLoop, Compensation, Controller, Gains, Law};
-use mpolc_core::discretize::Discrete;
-use mpolc_core::estimator::EstimatedController;
-use mpolc_core::gains::{MolcGains, OlcGains, molc_gains as core_molc_gains, olc_gains};
-use mpolc_core::hardware::{Hardware, LoopController, SensorSet, TruePlant};
-use mpolc_core::metrics::actuator_force_factors;
-use mpolc_core::model::{Model, StateSpace};
-use mpolc_core::predictor::Predictor;
-use mpolc_core::riccati;
+use mpolc_core::analysis::metrics::actuator_force_factors;
+use mpolc_core::control::controller::{Algorithm, ClosedLoop, Compensation, Controller, Gains, Law};
+use mpolc_core::control::gains::{MolcGains, OlcGains, molc_gains as core_molc_gains, olc_gains};
+use mpolc_core::control::predictor::Predictor;
+use mpolc_core::devices::assembly::{Hardware, LoopController, SensorSet, TruePlant};
+use mpolc_core::devices::estimator::EstimatedController;
+use mpolc_core::numerics::riccati;
+use mpolc_core::structure::discretize::Discrete;
+use mpolc_core::structure::model::{Model, StateSpace};
+use mpolc_core::study::config::energy_weight;
 use nalgebra::DMatrix;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
@@ -23,7 +23,7 @@ use crate::convert::{matrix, matrix_or_scalar, to_numpy1, to_numpy2, vector};
 use crate::errors::{Error, Result};
 use crate::estimator::{PyEstimator, actuators};
 use crate::model::{PyModel, Triple};
-use mpolc_core::discretize::discretize;
+use mpolc_core::structure::discretize::discretize;
 
 type Four<'py> =
     (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
@@ -127,7 +127,7 @@ pub(crate) enum DesignGains {
 
 /// Real-time controller of one control law: ideal OLC (Eq. 11) or MOLC (Eq. 31),
 /// delayed (Eq. 32–35) or predictive POLC / MPOLC (Eq. 41–45). It runs the same Rust
-/// code as `mpolc run`: `step` is `mpolc_core::controller::Controller::step`.
+/// code as `mpolc run`: `step` is `mpolc_core::control::controller::Controller::step`.
 ///
 /// Args:
 ///     model: the structure (`Model`).
@@ -228,7 +228,7 @@ impl PyController {
         }
     }
 
-    /// Designs a controller exactly as `mpolc_core::suite::Design` does for a study:
+    /// Designs a controller exactly as `mpolc_core::study::suite::Design` does for a study:
     /// the model's continuous state space, its ZOH discretisation with `dt`, the gains of
     /// the law's algorithm from (A, B, Q, R), then `Controller::new`. Releases the GIL.
     pub(crate) fn design(
@@ -587,7 +587,7 @@ pub(crate) fn frequency_response<'py>(
 ) -> Result<Response<'py>> {
     let grid = match frequencies_hz {
         Some(f) => vector(f, "frequencies_hz")?,
-        None => mpolc_core::frequency::linear_grid(0.0, 25.0, 2001),
+        None => mpolc_core::analysis::frequency::linear_grid(0.0, 25.0, 2001),
     };
     limits::finite_entries(&grid).map_err(|e| e.at("frequencies_hz"))?;
     if let Some(c) = &controller {
@@ -601,7 +601,7 @@ pub(crate) fn frequency_response<'py>(
         }
     };
     let top = model.inner.dofs() - 1;
-    let response = py.detach(|| mpolc_core::frequency::response(&phi, &gamma, top, dt, &grid))?;
+    let response = py.detach(|| mpolc_core::analysis::frequency::response(&phi, &gamma, top, dt, &grid))?;
     Ok((to_numpy1(py, &grid), to_numpy1(py, &response.magnitude), response.spectral_radius))
 }
 
@@ -645,7 +645,7 @@ pub(crate) fn critical_delay<'py>(
         (0..=max_delay)
             .map(|delay_steps| {
                 let ctrl = Controller::new(&c.continuous, &c.discrete, gains, Law { delay_steps, ..template })?;
-                Ok(mpolc_core::linalg::spectral_radius(&ctrl.closed_loop(&c.discrete).0))
+                Ok(mpolc_core::numerics::eigen::spectral_radius(&ctrl.closed_loop(&c.discrete).0))
             })
             .collect()
     })?;

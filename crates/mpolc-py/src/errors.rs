@@ -7,26 +7,26 @@
 
 use std::error::Error as StdError;
 
-use mpolc_core::actuator::ActuatorError;
-use mpolc_core::building::BuildingError;
-use mpolc_core::config::ConfigError;
-use mpolc_core::controller::ControllerError;
-use mpolc_core::discretize::DiscretizeError;
-use mpolc_core::estimator::EstimatorError;
-use mpolc_core::excitation::ExcitationError;
-use mpolc_core::gains::GainError;
+use mpolc_core::analysis::simulate::SimulateError;
+use mpolc_core::analysis::stationary::StationaryError;
+use mpolc_core::control::controller::ControllerError;
+use mpolc_core::control::gains::GainError;
+use mpolc_core::control::predictor::PredictorError;
+use mpolc_core::devices::actuator::ActuatorError;
+use mpolc_core::devices::estimator::EstimatorError;
+use mpolc_core::devices::sensors::SensorError;
+use mpolc_core::ground::excitation::ExcitationError;
+use mpolc_core::ground::record::RecordError;
 use mpolc_core::limits::{InputError, Invalid};
-use mpolc_core::lyapunov::LyapunovError;
-use mpolc_core::model::ModelError;
-use mpolc_core::predictor::PredictorError;
-use mpolc_core::record::RecordError;
-use mpolc_core::riccati::DareError;
-use mpolc_core::schur::SchurError;
-use mpolc_core::sensors::SensorError;
-use mpolc_core::simulate::SimulateError;
-use mpolc_core::stationary::StationaryError;
-use mpolc_core::suite::SuiteError;
-use mpolc_core::sweep::SweepError;
+use mpolc_core::numerics::expm::DiscretizeError;
+use mpolc_core::numerics::lyapunov::LyapunovError;
+use mpolc_core::numerics::riccati::DareError;
+use mpolc_core::numerics::schur::SchurError;
+use mpolc_core::structure::building::BuildingError;
+use mpolc_core::structure::model::ModelError;
+use mpolc_core::study::config::ConfigError;
+use mpolc_core::study::suite::SuiteError;
+use mpolc_core::study::sweep::SweepError;
 use pyo3::PyErr;
 
 /// The exception classes (a module of their own: their names are those of core error types).
@@ -330,7 +330,6 @@ impl Classify for StationaryError {
         match self {
             Self::Discretize(e) => e.kind(),
             Self::Lyapunov(e) => e.kind(),
-            Self::Suite(e) => e.kind(),
             Self::Excitation(e) => e.kind(),
         }
     }

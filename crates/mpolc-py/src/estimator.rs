@@ -1,11 +1,11 @@
 //! The Kalman estimator `mpolc.Estimator` and the loop's hardware settings.
 
-use mpolc_core::actuator::Actuators;
-use mpolc_core::discretize::discretize;
-use mpolc_core::estimator::{Estimator, EstimatorError};
-use mpolc_core::hardware::SensorSet;
-use mpolc_core::model::Model;
-use mpolc_core::sensors::Output;
+use mpolc_core::devices::actuator::Actuators;
+use mpolc_core::devices::assembly::SensorSet;
+use mpolc_core::devices::estimator::{Estimator, EstimatorError};
+use mpolc_core::devices::sensors::Output;
+use mpolc_core::structure::discretize::discretize;
+use mpolc_core::structure::model::Model;
 use numpy::PyArray2;
 use pyo3::prelude::*;
 

@@ -25,9 +25,9 @@ fn _mpolc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("STANDARD_GRAVITY", mpolc_core::STANDARD_GRAVITY)?;
-    m.add("DIVERGENCE_FACTOR", mpolc_core::suite::DIVERGENCE_FACTOR)?;
+    m.add("DIVERGENCE_FACTOR", mpolc_core::study::suite::DIVERGENCE_FACTOR)?;
     m.add("MAX_DELAY_STEPS", mpolc_core::limits::MAX_DELAY_STEPS)?;
-    m.add("MAX_STEPS", mpolc_core::record::MAX_STEPS)?;
+    m.add("MAX_STEPS", mpolc_core::limits::MAX_STEPS)?;
 
     m.add("MpolcError", py.get_type::<errors::py::MpolcError>())?;
     m.add("ShapeError", py.get_type::<errors::py::ShapeError>())?;

@@ -2,10 +2,10 @@
 
 use std::path::PathBuf;
 
-use mpolc_core::building::{Actuator, Damping, ShearBuilding};
-use mpolc_core::config::Study;
-use mpolc_core::discretize::discretize;
-use mpolc_core::model::Model;
+use mpolc_core::structure::building::{Actuator, Damping, ShearBuilding};
+use mpolc_core::structure::discretize::discretize;
+use mpolc_core::structure::model::Model;
+use mpolc_core::study::config::Study;
 use nalgebra::DMatrix;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyImportError;

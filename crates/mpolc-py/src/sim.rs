@@ -2,13 +2,16 @@
 
 use std::path::PathBuf;
 
-use mpolc_core::hardware::{Hardware, LoopController, TruePlant, run as hardware_run};
-use mpolc_core::linalg::spectral_radius;
-use mpolc_core::metrics::{Metrics, ResponseModel, actuator_force_factors};
-use mpolc_core::model::Model;
-use mpolc_core::record::{read_record as core_read_record, resample as core_resample};
-use mpolc_core::simulate::{RunOptions, check_fits, run as core_run};
-use mpolc_core::suite::{DIVERGENCE_FACTOR, RunContext, RunResult};
+use mpolc_core::analysis::metrics::{Metrics, ResponseModel, actuator_force_factors};
+use mpolc_core::analysis::simulate::{RunOptions, check_fits, run as core_run};
+use mpolc_core::ground::record::{read_record as core_read_record, resample as core_resample};
+use mpolc_core::numerics::eigen::spectral_radius;
+use mpolc_core::structure::model::Model;
+use mpolc_core::study::suite::{DIVERGENCE_FACTOR, RunContext, RunResult};
+use mpolc_core::{
+    analysis::hardware_run::run as hardware_run,
+    devices::assembly::{Hardware, LoopController, TruePlant},
+};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -17,8 +20,8 @@ use crate::control::PyController;
 use crate::convert::{rows_to_numpy2, to_numpy1, vector, with_slice};
 use crate::errors::{Error, Result};
 use crate::model::PyModel;
-use mpolc_core::discretize::discretize;
 use mpolc_core::limits::{self, number};
+use mpolc_core::structure::discretize::discretize;
 
 /// `json.loads(text)`.
 pub(crate) fn json_loads<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
@@ -95,10 +98,10 @@ fn scales(plant: &Model, design: Option<&Model>) -> (f64, f64) {
 }
 
 /// The uncontrolled run and, with a controller, the controlled run of one record on one
-/// true plant, as `mpolc_core::suite::run` does them. `actual_delay` is the true loop's
+/// true plant, as `mpolc_core::study::suite::run` does them. `actual_delay` is the true loop's
 /// delay when it differs from the controller's design delay (forces in flight that the
 /// predictor does not know of). A loop with sensors, force limits or actuator lags
-/// (`hardware` not ideal) runs through `mpolc_core::hardware::run`.
+/// (`hardware` not ideal) runs through `mpolc_core::analysis::hardware_run::run`.
 #[allow(clippy::too_many_arguments)]
 fn runs(
     model: &Model,
@@ -486,7 +489,7 @@ impl PySimulationResult {
         opt_numpy1(py, self.run.rms_control_force_n.as_ref())
     }
 
-    /// Every floor's peaks and RMS (`mpolc_core::metrics::Metrics`) as a dict of new 1-D
+    /// Every floor's peaks and RMS (`mpolc_core::analysis::metrics::Metrics`) as a dict of new 1-D
     /// arrays: rms/peak_displacement_m, rms/peak_drift_m (m),
     /// rms/peak_absolute_acceleration_m_s2 (m/s²), rms/peak_control_force_n (N),
     /// rms/peak_actuator_stroke (units of u), ku_percent (%), and the floats

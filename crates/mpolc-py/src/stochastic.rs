@@ -1,8 +1,10 @@
 //! Random ground motion from Python: `mpolc.KanaiTajimi`, `mpolc.stationary_rms` (the
 //! exact stationary response of `mpolc rms`) and `mpolc.kanai_tajimi_record` (`mpolc synth`).
 
-use mpolc_core::excitation::{Amplitude, CloughPenzien, Envelope, ExcitationError, KanaiTajimi, SynthSpec, synthesize};
-use mpolc_core::stationary::{Response, SampledPlant, response};
+use mpolc_core::analysis::stationary::{Response, SampledPlant, response};
+use mpolc_core::ground::excitation::{
+    Amplitude, CloughPenzien, Envelope, ExcitationError, KanaiTajimi, SynthSpec, synthesize,
+};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 

@@ -2,10 +2,10 @@
 
 use std::path::PathBuf;
 
-use mpolc_core::config::Study;
-use mpolc_core::controller::Algorithm;
-use mpolc_core::predictor::Predictor;
-use mpolc_core::suite;
+use mpolc_core::control::controller::Algorithm;
+use mpolc_core::control::predictor::Predictor;
+use mpolc_core::study::config::Study;
+use mpolc_core::study::suite;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
@@ -211,7 +211,7 @@ impl PyStudy {
 }
 
 impl PyStudy {
-    fn find(&self, algorithm: &str) -> Result<&mpolc_core::config::Weights> {
+    fn find(&self, algorithm: &str) -> Result<&mpolc_core::study::config::Weights> {
         let wanted: Algorithm = law(algorithm, 0, "none", "trapezoid")?.algorithm;
         self.inner.algorithms.iter().find(|(a, _)| *a == wanted).map(|(_, w)| w).ok_or_else(|| {
             Error::value(format!(

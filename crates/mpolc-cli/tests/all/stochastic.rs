@@ -120,7 +120,7 @@ fn synth_writes_the_same_record_for_the_same_seed() {
     assert!(a.contains("# seed: 5") && a.contains("Kanai-Tajimi") && a.contains("# dt_s: 0.01"));
     assert!(a.contains("# npts: 2000"));
     // Every command reads it: its peak is the target.
-    let rec = mpolc_core::record::read_record(&file("a.txt")).unwrap();
+    let rec = mpolc_core::ground::record::read_record(&file("a.txt")).unwrap();
     let peak = rec.acceleration.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     assert!((peak - 3.0).abs() < 1e-8, "{peak}");
     // stdout without --out, identical to the file.

@@ -1,11 +1,11 @@
-//! Shear buildings from storeys (`mpolc_core::building`) and their study-file form
+//! Shear buildings from storeys (`mpolc_core::structure::building`) and their study-file form
 //! (`[model.shear-building]`, `[[model.actuator]]`): the assembled matrices, the damping
 //! against closed-form results, and every refusal with its key.
 
 use std::path::Path;
 
-use mpolc_core::building::{Actuator, BuildingError, Damping, Key, ShearBuilding};
-use mpolc_core::config::{ConfigError, Study};
+use mpolc_core::structure::building::{Actuator, BuildingError, Damping, Key, ShearBuilding};
+use mpolc_core::study::config::{ConfigError, Study};
 use nalgebra::DMatrix;
 
 fn building(mass: &[f64], k: &[f64], damping: Damping, storeys: Option<usize>) -> ShearBuilding {

@@ -5,7 +5,7 @@
 // Each test module uses a different subset.
 #![allow(dead_code)]
 
-use mpolc_core::linalg::from_rows;
+use mpolc_core::numerics::linalg::from_rows;
 use nalgebra::DMatrix;
 use serde_json::Value;
 

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use mpolc_core::config::Study;
+use mpolc_core::study::config::Study;
 
 fn configs() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs")
@@ -290,7 +290,7 @@ fn limits_are_the_shared_ones() {
 /// `keep_going`.
 #[test]
 fn record_globs() {
-    use mpolc_core::config::LoadOptions;
+    use mpolc_core::study::config::LoadOptions;
     let dir = tempfile::tempdir().unwrap();
     std::fs::create_dir(dir.path().join("recs")).unwrap();
     let data = configs().join("../data/earthquakes");

@@ -4,11 +4,11 @@
 
 use std::path::Path;
 
-use mpolc_core::config::Study;
-use mpolc_core::criteria::{of_runs, of_stationary};
-use mpolc_core::excitation::KanaiTajimi;
-use mpolc_core::stationary::analyse;
-use mpolc_core::suite::run;
+use mpolc_core::ground::excitation::KanaiTajimi;
+use mpolc_core::study::config::Study;
+use mpolc_core::study::criteria::{of_runs, of_stationary};
+use mpolc_core::study::rms::analyse;
+use mpolc_core::study::suite::run;
 
 fn study(name: &str) -> Study {
     Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs").join(name)).unwrap()

@@ -12,7 +12,7 @@
 
 use std::time::Instant;
 
-use mpolc_core::riccati::{DareError, DareSolution, dare};
+use mpolc_core::numerics::riccati::{DareError, DareSolution, dare};
 use nalgebra::DMatrix;
 use serde_json::Value;
 

@@ -13,13 +13,13 @@
 //! CPU-seconds, issue 13). Both run the same generic step; `running_sum.rs` checks the
 //! dynamic one against the direct sums over a whole record, and the fixed one against it.
 
-use mpolc_core::config::energy_weight;
-use mpolc_core::controller::{Algorithm, Compensation, Controller, Gains, Law};
-use mpolc_core::discretize::discretize;
-use mpolc_core::gains::{molc_gains, olc_gains};
-use mpolc_core::linalg::spectral_radius;
-use mpolc_core::model::Model;
-use mpolc_core::predictor::{Feedback, Predictor, predictive};
+use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Gains, Law};
+use mpolc_core::control::gains::{molc_gains, olc_gains};
+use mpolc_core::control::predictor::{Feedback, Predictor, predictive};
+use mpolc_core::numerics::eigen::spectral_radius;
+use mpolc_core::structure::discretize::discretize;
+use mpolc_core::structure::model::Model;
+use mpolc_core::study::config::energy_weight;
 use nalgebra::DMatrix;
 
 /// The reference works on plain arrays: the `ci` profile's 16 codegen units leave

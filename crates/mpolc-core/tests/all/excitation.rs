@@ -2,11 +2,11 @@
 //! form, validation, the generator's published stream, the statistics of long records
 //! against the filter's exact covariance, envelopes, scaling, and the record file format.
 
-use mpolc_core::excitation::{
+use mpolc_core::ground::excitation::{
     Amplitude, CloughPenzien, Envelope, ExcitationError, KanaiTajimi, SplitMix64, SynthSpec, synthesize, write_record,
 };
-use mpolc_core::lyapunov::sampled_noise;
-use mpolc_core::record::read_record;
+use mpolc_core::ground::record::read_record;
+use mpolc_core::numerics::lyapunov::sampled_noise;
 
 fn kt(rms: f64) -> KanaiTajimi {
     KanaiTajimi::new(15.6, 0.6, Some(rms), None, None).unwrap()

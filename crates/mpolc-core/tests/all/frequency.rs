@@ -5,14 +5,14 @@
 
 use std::path::Path;
 
-use mpolc_core::config::Study;
-use mpolc_core::controller::{Algorithm, Compensation, Controller, Gains, Law};
-use mpolc_core::frequency::{response, scan_delays};
-use mpolc_core::gains::OlcGains;
-use mpolc_core::hardware::TruePlant;
-use mpolc_core::predictor::Predictor;
-use mpolc_core::simulate::{Outcome, simulate};
-use mpolc_core::suite::Design;
+use mpolc_core::analysis::frequency::{response, scan_delays};
+use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Gains, Law};
+use mpolc_core::control::gains::OlcGains;
+use mpolc_core::control::predictor::Predictor;
+use mpolc_core::devices::assembly::TruePlant;
+use mpolc_core::study::config::Study;
+use mpolc_core::study::suite::Design;
+use mpolc_core::{analysis::history::Outcome, analysis::simulate::simulate};
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
@@ -174,7 +174,11 @@ fn in_flight_forces_at_the_design_delay_change_nothing() {
         let c = d.controller(l).unwrap();
         let (phi, gamma) = c.closed_loop(&d.discrete);
         let (phi2, gamma2) = c.closed_loop_with_delay(&d.discrete, Some(l.delay_steps));
-        assert!((mpolc_core::linalg::spectral_radius(&phi) - mpolc_core::linalg::spectral_radius(&phi2)).abs() < 1e-9);
+        assert!(
+            (mpolc_core::numerics::eigen::spectral_radius(&phi) - mpolc_core::numerics::eigen::spectral_radius(&phi2))
+                .abs()
+                < 1e-9
+        );
         let grid = [1.0, 2.5, 6.8];
         let a = response(&phi, &gamma, 2, 0.01, &grid).unwrap().magnitude;
         let b = response(&phi2, &gamma2, 2, 0.01, &grid).unwrap().magnitude;
@@ -188,7 +192,7 @@ fn in_flight_forces_at_the_design_delay_change_nothing() {
 fn unmodelled_delay_matches_time_domain() {
     // A predictive loop designed for L = 10 on a plant whose true delay is 10 + offset: the
     // spectral radius of the mismatched loop predicts whether the simulation diverges.
-    use mpolc_core::simulate::{ActuatorDelay, simulate_with_delay};
+    use mpolc_core::analysis::simulate::{ActuatorDelay, simulate_with_delay};
     let (_, d) = design();
     let ground: Vec<f64> = (0..40_000).map(|k| (k as f64 * 0.137).sin() + (k as f64 * 0.0123).cos()).collect();
     let free = simulate(&d.discrete, &ground, None, f64::INFINITY);
@@ -201,7 +205,7 @@ fn unmodelled_delay_matches_time_domain() {
             // Offset 0 goes through the in-flight model too (`true_loop` would use the design loop).
             let c0 = d.controller(l).unwrap();
             let (phi, _) = c0.closed_loop_with_delay(&d.discrete, Some(actual));
-            let rho = mpolc_core::linalg::spectral_radius(&phi);
+            let rho = mpolc_core::numerics::eigen::spectral_radius(&phi);
             let mut c = d.controller(l).unwrap();
             let sim =
                 simulate_with_delay(&d.discrete, &ground, Some(&mut c), Some(ActuatorDelay::new(actual, 1)), bound);

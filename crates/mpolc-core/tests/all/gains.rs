@@ -4,10 +4,10 @@
 //! `tests/reference/make_vectors.py`), against the paper's own Riccati recursion of
 //! Eq. (25)–(26), and for the identities stated in `gains::molc_gains`.
 
-use mpolc_core::discretize::{Discrete, discretize};
-use mpolc_core::gains::{GainError, MolcGains, molc_gains, molc_gains_by_recursion, olc_gains};
-use mpolc_core::linalg::spectral_radius;
-use mpolc_core::model::Model;
+use mpolc_core::control::gains::{GainError, MolcGains, molc_gains, molc_gains_by_recursion, olc_gains};
+use mpolc_core::numerics::eigen::spectral_radius;
+use mpolc_core::structure::discretize::{Discrete, discretize};
+use mpolc_core::structure::model::Model;
 use nalgebra::DMatrix;
 use serde_json::Value;
 

@@ -6,17 +6,17 @@
 
 use std::path::{Path, PathBuf};
 
-use mpolc_core::config::Study;
-use mpolc_core::controller::{Algorithm, Compensation, Law};
-use mpolc_core::discretize::discretize;
-use mpolc_core::estimator::EstimatedController;
-use mpolc_core::excitation::SplitMix64;
-use mpolc_core::hardware::{LoopController, TruePlant};
-use mpolc_core::linalg::spectral_radius;
-use mpolc_core::model::Model;
-use mpolc_core::predictor::Predictor;
-use mpolc_core::sensors::{Noise, Output, output_matrices};
-use mpolc_core::suite::{Design, run};
+use mpolc_core::control::controller::{Algorithm, Compensation, Law};
+use mpolc_core::control::predictor::Predictor;
+use mpolc_core::devices::assembly::{LoopController, TruePlant};
+use mpolc_core::devices::estimator::EstimatedController;
+use mpolc_core::devices::sensors::{Noise, Output, output_matrices};
+use mpolc_core::ground::excitation::SplitMix64;
+use mpolc_core::numerics::eigen::spectral_radius;
+use mpolc_core::structure::discretize::discretize;
+use mpolc_core::structure::model::Model;
+use mpolc_core::study::config::Study;
+use mpolc_core::study::suite::{Design, run};
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
@@ -141,7 +141,7 @@ fn the_filter_matches_scipy_solve_discrete_are() {
         .map(|o| Output::parse(o.as_str().unwrap(), 3).unwrap())
         .collect();
     let noise: Vec<f64> = serde_json::from_value(reference["noise_rms"].clone()).unwrap();
-    let est = mpolc_core::estimator::Estimator::design(
+    let est = mpolc_core::devices::estimator::Estimator::design(
         &discrete,
         &outputs,
         output_matrices(&ss, 3, &outputs),
@@ -213,7 +213,7 @@ fn mpolc_study(extra: &str) -> Study {
 }
 
 /// The controlled run of a one-law report.
-fn controlled(report: &mpolc_core::suite::Report) -> &mpolc_core::suite::RunResult {
+fn controlled(report: &mpolc_core::study::suite::Report) -> &mpolc_core::study::suite::RunResult {
     let runs: Vec<_> = report.results.iter().filter(|r| r.algorithm != "none").collect();
     assert_eq!(runs.len(), 1);
     runs[0]
@@ -280,7 +280,7 @@ fn a_lag_moves_the_critical_delay_where_the_spectral_radius_says() {
         let study = study("[0]", extra);
         let design = Design::new(&study).unwrap();
         let plant = TruePlant::new(&study.model, &study.hardware, study.dt).unwrap();
-        mpolc_core::frequency::scan_delays(&design, family, 10, &plant, 0, false).unwrap().critical_delay
+        mpolc_core::analysis::frequency::scan_delays(&design, family, 10, &plant, 0, false).unwrap().critical_delay
     };
     let lag = "[actuators]\ntime-constant = [0.01]\n";
     // Uncompensated OLC on Table 1: unstable from L = 2 with ideal actuators, from L = 1
@@ -307,7 +307,7 @@ fn the_ideal_true_plant_is_the_design_discretisation_bit_for_bit() {
     // design model without sensors or lags (TruePlant::new_or_reuse), instead of building
     // this TruePlant again; elsewhere they must get exactly what TruePlant::new builds.
     let model = Model::chung_tendon_3();
-    let ideal = mpolc_core::hardware::Hardware::ideal(model.actuators());
+    let ideal = mpolc_core::devices::assembly::Hardware::ideal(model.actuators());
     let design = discretize(&model.state_space(), 0.01).unwrap();
     let plant = TruePlant::new(&model, &ideal, 0.01).unwrap();
     assert_eq!(plant, TruePlant::ideal(design.clone()));

@@ -7,15 +7,15 @@
 
 use std::path::Path;
 
-use mpolc_core::config::Study;
-use mpolc_core::controller::{Algorithm, Compensation, Law};
-use mpolc_core::discretize::discretize;
-use mpolc_core::frequency::response;
-use mpolc_core::linalg::spectral_radius;
-use mpolc_core::predictor::Predictor;
-use mpolc_core::record::resample;
-use mpolc_core::simulate::simulate;
-use mpolc_core::suite::Design;
+use mpolc_core::analysis::frequency::response;
+use mpolc_core::analysis::simulate::simulate;
+use mpolc_core::control::controller::{Algorithm, Compensation, Law};
+use mpolc_core::control::predictor::Predictor;
+use mpolc_core::ground::record::resample;
+use mpolc_core::numerics::eigen::spectral_radius;
+use mpolc_core::structure::discretize::discretize;
+use mpolc_core::study::config::Study;
+use mpolc_core::study::suite::Design;
 use nalgebra::DVector;
 
 /// Table 1 with consistent weights (Q = diag(K, M), R = 4kc, Δt = 0.01 s).
@@ -95,7 +95,7 @@ fn law_and_implementation_loops_have_the_same_response_also_on_a_mismatched_plan
     let (study, d) = design();
     let stiff = {
         let m = &study.model;
-        mpolc_core::model::Model::new(
+        mpolc_core::structure::model::Model::new(
             m.mass().clone(),
             m.damping().clone(),
             m.stiffness() * 1.1,

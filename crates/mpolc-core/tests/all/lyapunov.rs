@@ -5,8 +5,8 @@
 
 use std::time::Instant;
 
-use mpolc_core::excitation::SplitMix64;
-use mpolc_core::lyapunov::{LyapunovError, continuous, discrete, sampled_noise};
+use mpolc_core::ground::excitation::SplitMix64;
+use mpolc_core::numerics::lyapunov::{LyapunovError, continuous, discrete, sampled_noise};
 use nalgebra::DMatrix;
 use serde_json::Value;
 
@@ -137,7 +137,7 @@ fn van_loan_integral_matches_a_fine_quadrature() {
     let step = h / panels as f64;
     let mut sum = DMatrix::zeros(3, 3);
     for i in 0..=panels {
-        let e = mpolc_core::discretize::expm(&(&a * (i as f64 * step))).unwrap();
+        let e = mpolc_core::numerics::expm::expm(&(&a * (i as f64 * step))).unwrap();
         let weight = if i == 0 || i == panels {
             1.0
         } else if i % 2 == 1 {
@@ -150,7 +150,7 @@ fn van_loan_integral_matches_a_fine_quadrature() {
     let quad = sum * (step / 3.0);
     let err = (&qd - &quad).norm() / quad.norm();
     assert!(err < 1e-12, "Van Loan vs Simpson: {err:e}");
-    assert!((&phi - mpolc_core::discretize::expm(&(&a * h)).unwrap()).norm() < 1e-14);
+    assert!((&phi - mpolc_core::numerics::expm::expm(&(&a * h)).unwrap()).norm() < 1e-14);
 }
 
 #[test]

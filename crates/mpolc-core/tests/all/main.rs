@@ -17,6 +17,7 @@ mod fuzz_replay;
 mod gains;
 mod hardware;
 mod law_stability;
+mod layout;
 mod lyapunov;
 mod metrics;
 mod paper;

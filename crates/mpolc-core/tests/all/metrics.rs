@@ -1,8 +1,8 @@
 //! Metrics of Eq. (46)–(47) and the response quantities, checked on hand-made histories.
 
-use mpolc_core::metrics::{actuator_force_factors, kd_percent, metrics};
-use mpolc_core::model::Model;
-use mpolc_core::simulate::{Outcome, Simulation};
+use mpolc_core::analysis::history::{Outcome, Simulation};
+use mpolc_core::analysis::metrics::{actuator_force_factors, kd_percent, metrics};
+use mpolc_core::structure::model::Model;
 use nalgebra::DMatrix;
 
 fn two_storey() -> Model {
@@ -90,13 +90,13 @@ fn unstable_or_empty_runs_have_no_metrics() {
 /// the dynamic `simulate` of the same controller, bit for bit.
 #[test]
 fn one_pass_metrics_equal_the_history_metrics() {
-    use mpolc_core::config::energy_weight;
-    use mpolc_core::controller::{Algorithm, Compensation, Controller, Gains, Law};
-    use mpolc_core::discretize::discretize;
-    use mpolc_core::gains::olc_gains;
-    use mpolc_core::metrics::ResponseModel;
-    use mpolc_core::predictor::Predictor;
-    use mpolc_core::simulate::{RunOptions, run, simulate};
+    use mpolc_core::analysis::metrics::ResponseModel;
+    use mpolc_core::analysis::simulate::{RunOptions, run, simulate};
+    use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Gains, Law};
+    use mpolc_core::control::gains::olc_gains;
+    use mpolc_core::control::predictor::Predictor;
+    use mpolc_core::structure::discretize::discretize;
+    use mpolc_core::study::config::energy_weight;
 
     let twelve = {
         let n = 12;
@@ -187,7 +187,7 @@ fn blocked_sums_match_plain_sums_of_the_history() {
 /// other steps have one: the metrics equal those of the same steps with explicit zeros.
 #[test]
 fn steps_without_input_count_as_zero_input() {
-    use mpolc_core::metrics::{Accumulator, ResponseModel};
+    use mpolc_core::analysis::metrics::{Accumulator, ResponseModel};
     use nalgebra::DVector;
 
     let model = two_storey();

@@ -3,8 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
-use mpolc_core::config::{RECORDS_DIR_VAR, Study};
-use mpolc_core::suite::{Report, RunResult, run};
+use mpolc_core::study::config::{RECORDS_DIR_VAR, Study};
+use mpolc_core::study::suite::{Report, RunResult, run};
 
 fn config(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs").join(name)

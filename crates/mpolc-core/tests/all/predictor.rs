@@ -11,11 +11,14 @@
 //! The plant is Eq. (5), z_{k+1} = A z_k + B u_k + E d_k, for the Table 1 model at
 //! Δt = 0.01 s with Q = diag(K, M), R = 4k_c.
 
-use mpolc_core::controller::{Algorithm, Compensation, Controller, Gains, Law};
-use mpolc_core::discretize::{Discrete, discretize, expm};
-use mpolc_core::gains::{MolcGains, OlcGains, molc_gains, olc_gains};
-use mpolc_core::model::{Model, StateSpace};
-use mpolc_core::predictor::Predictor;
+use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Gains, Law};
+use mpolc_core::control::gains::{MolcGains, OlcGains, molc_gains, olc_gains};
+use mpolc_core::control::predictor::Predictor;
+use mpolc_core::structure::model::{Model, StateSpace};
+use mpolc_core::{
+    numerics::expm::expm,
+    structure::discretize::{Discrete, discretize},
+};
 use nalgebra::{DMatrix, DVector};
 
 const DT: f64 = 0.01;

@@ -28,14 +28,15 @@
 //! fixed): a Schur iteration that never returned, a rank test that depended on the units of
 //! Q and B, and an overflow in resampling.
 
-use mpolc_core::discretize::discretize;
-use mpolc_core::gains::{GainError, MolcGains, molc_gains, molc_gains_by_recursion, olc_gains};
-use mpolc_core::linalg::{
-    relative_asymmetry, spectral_radius, try_symmetric_eigen, try_symmetric_eigenvalues, unreachable_modes,
+use mpolc_core::control::gains::{GainError, MolcGains, molc_gains, molc_gains_by_recursion, olc_gains};
+use mpolc_core::ground::record::resample;
+use mpolc_core::numerics::riccati::{DareError, dare};
+use mpolc_core::structure::discretize::discretize;
+use mpolc_core::structure::model::Model;
+use mpolc_core::{
+    numerics::eigen::{spectral_radius, unreachable_modes},
+    numerics::linalg::{relative_asymmetry, try_symmetric_eigen, try_symmetric_eigenvalues},
 };
-use mpolc_core::model::Model;
-use mpolc_core::record::resample;
-use mpolc_core::riccati::{DareError, dare};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, RngSeed};

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use mpolc_core::record::{RecordError, read_record, resample};
+use mpolc_core::ground::record::{RecordError, read_record, resample};
 
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/earthquakes").join(name)
@@ -114,7 +114,7 @@ fn resampling_interpolates_linearly_up_to_the_last_sample() {
 
 #[test]
 fn wildcards_and_globs() {
-    use mpolc_core::record::{glob, wildcard_match};
+    use mpolc_core::ground::record::{glob, wildcard_match};
     for (pattern, name, want) in [
         ("*.AT2", "a.AT2", true),
         ("*.AT2", "a.at2", false),

@@ -4,8 +4,8 @@
 //! `scipy.signal.cont2discrete(method="zoh")` with e = A·Ec·dt, all cross-checked there
 //! against a 60-digit Taylor evaluation) and the paper's Section 6 modal values.
 
-use mpolc_core::discretize::{discretize, expm};
-use mpolc_core::model::{Model, StateSpace};
+use mpolc_core::structure::model::{Model, StateSpace};
+use mpolc_core::{numerics::expm::expm, structure::discretize::discretize};
 use nalgebra::DMatrix;
 use serde_json::Value;
 
@@ -149,12 +149,15 @@ fn table1_modes_match_paper() {
 #[test]
 fn absurd_time_step_overflows_cleanly() {
     // e^(Ac·dt) for dt = 1e300 overflows; discretize says so instead of returning inf/NaN.
-    let ss = mpolc_core::model::StateSpace {
+    let ss = mpolc_core::structure::model::StateSpace {
         a: nalgebra::DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -100.0, 0.5]),
         b: nalgebra::DMatrix::from_column_slice(2, 1, &[0.0, 1.0]),
         e: nalgebra::DMatrix::from_column_slice(2, 1, &[0.0, -1.0]),
     };
-    let err = mpolc_core::discretize::discretize(&ss, 1e300).unwrap_err();
-    assert!(matches!(err, mpolc_core::discretize::DiscretizeError::Overflow { .. }), "{err}");
-    assert_eq!(mpolc_core::linalg::spectral_radius(&nalgebra::DMatrix::from_element(2, 2, f64::NAN)), f64::INFINITY);
+    let err = mpolc_core::structure::discretize::discretize(&ss, 1e300).unwrap_err();
+    assert!(matches!(err, mpolc_core::numerics::expm::DiscretizeError::Overflow { .. }), "{err}");
+    assert_eq!(
+        mpolc_core::numerics::eigen::spectral_radius(&nalgebra::DMatrix::from_element(2, 2, f64::NAN)),
+        f64::INFINITY
+    );
 }

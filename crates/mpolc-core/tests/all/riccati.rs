@@ -4,10 +4,10 @@
 //! MOLC system of Eq. (20) (which has no stabilizing solution), and on ~50 seeded random
 //! stabilizable systems.
 
-use mpolc_core::discretize::discretize;
-use mpolc_core::linalg::spectral_radius;
-use mpolc_core::model::Model;
-use mpolc_core::riccati::{DareError, DareSolution, dare};
+use mpolc_core::numerics::eigen::spectral_radius;
+use mpolc_core::numerics::riccati::{DareError, DareSolution, dare};
+use mpolc_core::structure::discretize::discretize;
+use mpolc_core::structure::model::Model;
 use nalgebra::{DMatrix, SymmetricEigen};
 
 use crate::common::*;
@@ -80,7 +80,7 @@ fn dare_python_control_published_example() {
     }
 }
 
-fn expect_modes_near(modes: &[mpolc_core::riccati::Eigenvalue], value: f64) {
+fn expect_modes_near(modes: &[mpolc_core::numerics::riccati::Eigenvalue], value: f64) {
     assert!(!modes.is_empty(), "no mode named");
     assert!(
         modes.iter().all(|m| (m.0.re - value).abs() < 1e-12 && m.0.im.abs() < 1e-12),
@@ -260,7 +260,7 @@ fn dare_random_stabilizable_systems() {
 
 #[test]
 fn empty_and_mis_shaped_inputs_are_refused_not_panicking() {
-    use mpolc_core::gains::{GainError, molc_gains};
+    use mpolc_core::control::gains::{GainError, molc_gains};
     let e = DMatrix::<f64>::zeros(0, 0);
     let one = DMatrix::<f64>::identity(1, 1);
     assert!(matches!(dare(&e, &DMatrix::zeros(0, 1), &e, &one), Err(DareError::Empty { matrix: "A", .. })));
@@ -276,7 +276,7 @@ fn empty_and_mis_shaped_inputs_are_refused_not_panicking() {
 #[test]
 fn molc_gains_name_the_mode_that_cannot_be_stabilized() {
     // (A, B) with an unreachable unstable mode 1.2: the (z, u) problem behind MOLC inherits it.
-    use mpolc_core::gains::{GainError, molc_gains};
+    use mpolc_core::control::gains::{GainError, molc_gains};
     let a = DMatrix::from_row_slice(2, 2, &[1.2, 0.0, 0.0, 0.5]);
     let b = DMatrix::from_column_slice(2, 1, &[0.0, 1.0]);
     let q = DMatrix::identity(2, 2);
@@ -443,7 +443,10 @@ fn dare_refinement_returns_on_nilpotent_and_near_unit_closed_loops() {
 /// circle. Each answers within the watchdog with eigenvalues that pass their own checks.
 #[test]
 fn linalg_iterations_return_on_hard_inputs() {
-    use mpolc_core::linalg::{try_eigenvalues, try_symmetric_eigenvalues, unreachable_modes};
+    use mpolc_core::{
+        numerics::eigen::{try_eigenvalues, unreachable_modes},
+        numerics::linalg::try_symmetric_eigenvalues,
+    };
     let mut companion = DMatrix::zeros(11, 11);
     for i in 1..11 {
         companion[(i, i - 1)] = 1.0;

@@ -5,13 +5,13 @@
 
 use std::path::Path;
 
-use mpolc_core::config::energy_weight;
-use mpolc_core::controller::{Algorithm, Compensation, Controller, Gains, Law};
-use mpolc_core::discretize::discretize;
-use mpolc_core::gains::{molc_gains, olc_gains};
-use mpolc_core::model::Model;
-use mpolc_core::predictor::Predictor;
-use mpolc_core::record::{read_record, resample};
+use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Gains, Law};
+use mpolc_core::control::gains::{molc_gains, olc_gains};
+use mpolc_core::control::predictor::Predictor;
+use mpolc_core::ground::record::{read_record, resample};
+use mpolc_core::structure::discretize::discretize;
+use mpolc_core::structure::model::Model;
+use mpolc_core::study::config::energy_weight;
 use nalgebra::{DMatrix, DVector};
 
 #[test]
@@ -112,8 +112,8 @@ fn running_sum_equals_direct_sums_for_l_1_to_100() {
 
 #[test]
 fn fixed_size_controller_gives_the_dynamic_forces() {
-    use mpolc_core::config::Study;
-    use mpolc_core::suite::{Design, laws};
+    use mpolc_core::study::config::Study;
+    use mpolc_core::study::suite::{Design, laws};
     let study = Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/elcentro.toml")).unwrap();
     let design = Design::new(&study).unwrap();
     let ground = resample(&study.records[0].record.acceleration, study.records[0].record.dt, 0.01, 1.0).unwrap();

@@ -1,4 +1,4 @@
-//! The real Schur form of `mpolc_core::schur` (used by `frequency::response`): its
+//! The real Schur form of `mpolc_core::numerics::schur` (used by `frequency::response`): its
 //! O(N²)-per-frequency transfer function against direct dense complex LU solves of
 //! (zI − Φ) x = Γ on the closed loops of the Table 1 structure and of a 25-storey building,
 //! and against transfer functions known in closed form; its eigenvalues against the
@@ -7,14 +7,14 @@
 use std::f64::consts::TAU;
 use std::path::Path;
 
-use mpolc_core::building::{Actuator, Damping, ShearBuilding};
-use mpolc_core::config::{Study, Weights, energy_weight};
-use mpolc_core::controller::{Algorithm, Compensation, Law};
-use mpolc_core::discretize::discretize;
-use mpolc_core::frequency::{linear_grid, response};
-use mpolc_core::predictor::Predictor;
-use mpolc_core::schur::{SchurError, SchurSystem, Workspace, eigenvalues};
-use mpolc_core::suite::Design;
+use mpolc_core::analysis::frequency::{linear_grid, response};
+use mpolc_core::control::controller::{Algorithm, Compensation, Law};
+use mpolc_core::control::predictor::Predictor;
+use mpolc_core::numerics::schur::{SchurError, SchurSystem, Workspace, eigenvalues};
+use mpolc_core::structure::building::{Actuator, Damping, ShearBuilding};
+use mpolc_core::structure::discretize::discretize;
+use mpolc_core::study::config::{Study, Weights, energy_weight};
+use mpolc_core::study::suite::Design;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
@@ -300,7 +300,7 @@ fn from_300_states_linalg_switches_to_faer_with_the_same_spectrum() {
     for n in [299, 320] {
         let a = DMatrix::from_fn(n, n, |_, _| r() * (1.8 / (n as f64).sqrt()));
         let ours = eigenvalues(&a).unwrap();
-        let general = mpolc_core::linalg::eigenvalues(&a);
+        let general = mpolc_core::numerics::eigen::eigenvalues(&a);
         let radius = |l: &[Complex64]| l.iter().map(|x| x.norm()).fold(0.0, f64::max);
         assert!(
             (radius(&ours) - radius(&general)).abs() <= 1e-12,

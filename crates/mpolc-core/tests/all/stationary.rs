@@ -6,15 +6,16 @@
 
 use std::path::Path;
 
-use mpolc_core::config::Study;
-use mpolc_core::controller::Law;
-use mpolc_core::controller::Realization;
-use mpolc_core::excitation::{CloughPenzien, KanaiTajimi, SplitMix64};
-use mpolc_core::linalg::spectral_radius;
-use mpolc_core::lyapunov::discrete;
-use mpolc_core::metrics::actuator_force_factors;
-use mpolc_core::stationary::{Response, SampledPlant, analyse, response};
-use mpolc_core::suite::{Design, laws_with_delays};
+use mpolc_core::analysis::metrics::actuator_force_factors;
+use mpolc_core::analysis::stationary::{Response, SampledPlant, response};
+use mpolc_core::control::controller::Law;
+use mpolc_core::control::controller::Realization;
+use mpolc_core::ground::excitation::{CloughPenzien, KanaiTajimi, SplitMix64};
+use mpolc_core::numerics::eigen::spectral_radius;
+use mpolc_core::numerics::lyapunov::discrete;
+use mpolc_core::study::config::Study;
+use mpolc_core::study::rms::analyse;
+use mpolc_core::study::suite::{Design, laws_with_delays};
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 use serde_json::Value;
 
@@ -50,7 +51,7 @@ fn uncontrolled_sampled_covariance_is_the_continuous_one() {
             eprintln!("{} dt = {dt}: ‖X_sampled − P_scipy‖/‖P‖ = {err:.2e}", case["name"]);
             assert!(err <= 1e-8, "{}: {err:e}", case["name"]);
             // The sampled plant is the exponential of SciPy's augmented matrix.
-            let phi = mpolc_core::discretize::expm(&(mat(&case["a"]) * dt)).unwrap();
+            let phi = mpolc_core::numerics::expm::expm(&(mat(&case["a"]) * dt)).unwrap();
             assert!(rel(&plant.phi, &phi) < 1e-12);
         }
         // And the uncontrolled response reads its RMS from that covariance.
@@ -181,7 +182,7 @@ fn analysis_of_a_study_reports_every_law() {
     let study = study();
     let kt = KanaiTajimi::new(15.6, 0.6, Some(1.0), None, None).unwrap();
     let report = analyse(&study, &kt).unwrap();
-    assert_eq!(report.results.len(), 1 + mpolc_core::suite::laws(&study).len());
+    assert_eq!(report.results.len(), 1 + mpolc_core::study::suite::laws(&study).len());
     let free: &Response = &report.results[0];
     assert_eq!(free.algorithm, "none");
     let free_top = free.rms_top_displacement_m().unwrap();

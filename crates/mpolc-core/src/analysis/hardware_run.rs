@@ -1,0 +1,132 @@
+//! Simulation of the loop as built ([`crate::devices`]): sensors with noise, the Kalman
+//! filter, force limits and actuator lag, on dynamic sizes.
+
+use nalgebra::DVector;
+
+use crate::analysis::history::{Outcome, Simulation};
+use crate::analysis::metrics::{Accumulator, ResponseModel};
+use crate::analysis::simulate::{Run, RunOptions};
+use crate::devices::assembly::{Hardware, LoopController, TruePlant};
+use crate::devices::sensors::Noise;
+
+/// The result of [`run`]: the run and, with force limits, the share of steps each
+/// actuator spent at its limit (%).
+#[derive(Debug, Clone, PartialEq)]
+pub struct HardwareRun {
+    /// As [`crate::analysis::simulate::run`] gives it; metrics from the structure's states and the
+    /// force each actuator delivers.
+    pub run: Run,
+    /// Per actuator, % of the simulated steps whose applied force is at the limit.
+    pub saturation_percent: Option<Vec<f64>>,
+}
+
+/// Runs the loop of `controller` on `plant` over `ground` (m/s² per control step) from
+/// rest: at every step the sensors' reading (with seeded noise) or the state, the
+/// controller's force (clipped to the limits), the lags, and the metrics of `responses`
+/// accumulated in the loop. Dynamic sizes; `options.actual_delay` must be `None`.
+pub fn run(
+    plant: &TruePlant,
+    hardware: &Hardware,
+    responses: &ResponseModel,
+    ground: &[f64],
+    controller: &LoopController,
+    options: &RunOptions,
+) -> HardwareRun {
+    assert!(options.actual_delay.is_none(), "a delay offset is not supported with sensors or actuator dynamics");
+    let (states, nc) = plant.discrete.b.shape();
+    let structure = 2 * plant.floors;
+    let mut controller = controller.clone();
+    match &mut controller {
+        LoopController::FullState(c) => c.reset(),
+        LoopController::Estimated(c) => c.reset(),
+    }
+    let mut noise = hardware.sensors.as_ref().map(|s| Noise::new(&s.noise_rms, s.seed));
+    let p = plant.outputs.as_ref().map_or(0, |o| o.c.nrows());
+    let limits = controller.controller().input_limits().map(<[f64]>::to_vec);
+    // Whether the filter's D is the sensors' true D (no unmodelled lag), so that the
+    // measurement less the force's feedthrough is what the filter removes itself.
+    let same_feedthrough = match (&controller, &plant.outputs) {
+        (LoopController::Estimated(c), Some(o)) => c.estimator().matrices.d == o.d,
+        _ => true,
+    };
+    let (mut x, mut next) = (DVector::zeros(states), DVector::zeros(states));
+    let (mut u, mut delivered) = (DVector::zeros(nc), DVector::zeros(nc));
+    let mut z = DVector::zeros(structure);
+    let mut y = DVector::zeros(p);
+    let mut at_limit = vec![0usize; nc];
+    let mut acc = Accumulator::dynamic(responses);
+    let mut history = options.keep_history.then(|| Simulation {
+        dt: plant.discrete.dt,
+        states: structure,
+        actuators: nc,
+        z: Vec::with_capacity(ground.len() * structure),
+        u: Vec::with_capacity(ground.len() * nc),
+        ground: Vec::new(),
+        outcome: Outcome::Stable,
+    });
+    let limit = options.bound.min(f64::MAX);
+    let (mut peak, mut current) = (0.0f64, 0.0f64);
+    let mut outcome = Outcome::Stable;
+    let mut steps = ground.len();
+    for (k, &d) in ground.iter().enumerate() {
+        match &mut controller {
+            LoopController::FullState(c) => u.copy_from_slice(c.step(&x.as_slice()[..c.states()], d)),
+            LoopController::Estimated(c) => {
+                let o = plant.outputs.as_ref().expect("a plant with sensors");
+                // ỹ = C x + F d + v: the reading less the force's own feedthrough.
+                y.gemv(1.0, &o.c, &x, 0.0);
+                y.axpy(d, &o.f.column(0), 1.0);
+                if let Some(n) = noise.as_mut() {
+                    n.add_to(y.as_mut_slice());
+                }
+                let applied = if let Some(up) = c.controller().upcoming() {
+                    u.copy_from_slice(up);
+                    y.gemv(1.0, &o.d, &u, 1.0);
+                    c.step(y.as_slice())
+                } else if same_feedthrough {
+                    c.step_corrected(y.as_slice())
+                } else {
+                    // An unmodelled lag: the true D is zero (the force is a state), so ỹ is y.
+                    c.step(y.as_slice())
+                };
+                u.copy_from_slice(applied);
+            }
+        }
+        if let Some(l) = &limits {
+            for j in 0..nc {
+                at_limit[j] += usize::from(u[j].abs() >= l[j] * (1.0 - 1e-12));
+            }
+        }
+        hardware.actuators.delivered(structure, x.as_slice(), u.as_slice(), delivered.as_mut_slice());
+        z.copy_from(&x.rows(0, structure));
+        peak = peak.max(current);
+        acc.add(&z, Some(&delivered), d);
+        if let Some(h) = history.as_mut() {
+            h.z.extend_from_slice(z.as_slice());
+            h.u.extend_from_slice(delivered.as_slice());
+        }
+        next.gemv(1.0, &plant.discrete.a, &x, 0.0);
+        next.gemv(1.0, &plant.discrete.b, &u, 1.0);
+        next.axpy(d, &plant.discrete.e.column(0), 1.0);
+        std::mem::swap(&mut x, &mut next);
+        let mut inside = true;
+        current = 0.0;
+        for &v in x.iter() {
+            inside &= v.abs() <= limit;
+            current = current.max(v.abs());
+        }
+        if !inside {
+            outcome = Outcome::Unstable { step: k + 1 };
+            steps = k + 1;
+            break;
+        }
+    }
+    if let Some(h) = history.as_mut() {
+        h.outcome = outcome;
+        h.ground = ground[..steps].to_vec();
+    }
+    acc.flush();
+    let metrics = if outcome == Outcome::Stable { acc.finish() } else { None };
+    let saturation_percent = limits.map(|_| at_limit.iter().map(|&n| 100.0 * n as f64 / steps.max(1) as f64).collect());
+    HardwareRun { run: Run { outcome, steps, peak_state: peak, metrics, history }, saturation_percent }
+}

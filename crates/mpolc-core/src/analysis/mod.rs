@@ -1,0 +1,16 @@
+//! What a loop does, computed from the loop itself (no study file).
+//!
+//! - [`simulate`]: the allocation-free simulation of Eq. (5), fixed-size where it can be;
+//!   [`hardware_run`]: the loop as built (sensors, filter, limits, lag); [`history`]: how a
+//!   run ended and its histories.
+//! - [`metrics`]: K_d and K_u (Eq. 46–47) and the peaks and RMS of every response,
+//!   accumulated in the loop.
+//! - [`frequency`]: frequency responses and spectral radii of closed loops.
+//! - [`stationary`]: exact stationary RMS under random ground motion (Lyapunov).
+
+pub mod frequency;
+pub mod hardware_run;
+pub mod history;
+pub mod metrics;
+pub mod simulate;
+pub mod stationary;

@@ -1,0 +1,862 @@
+//! The six control laws of the paper behind one real-time [`Controller`]:
+//! ideal OLC (Eq. 11) and MOLC (Eq. 31), delayed OLC and MOLC (Eq. 32–35), and the
+//! predictive POLC (Eq. 42 + 44) and MPOLC (Eq. 43 + 45).
+//!
+//! Delay convention (Eq. 32): the force computed at step k from z_k is applied at step
+//! k + L. Forces u_m for m < L are zero, as are ẑ_m for m < L, z_{−1} and u_{−1}.
+
+use nalgebra::allocator::Allocator;
+use nalgebra::{Const, DMatrix, DVector, DefaultAllocator, Dim, Dyn, MatrixView, OMatrix, OVector, U1};
+use thiserror::Error;
+
+use crate::control::gains::{MolcGains, OlcGains};
+use crate::control::predictor::{self, Feedback, PredictionMatrices, Predictor, PredictorError};
+use crate::numerics::linalg::{self, gemv};
+use crate::structure::discretize::Discrete;
+use crate::structure::model::StateSpace;
+
+/// The control algorithm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Algorithm {
+    /// Optimal linear control, u_k = −K_ss z_k.
+    Olc,
+    /// Modified optimal linear control, u_k = u_{k−1} − G₂ z_k − G₁ z_{k−1}.
+    Molc,
+}
+
+impl Algorithm {
+    /// Name used in configs and outputs.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Olc => "olc",
+            Self::Molc => "molc",
+        }
+    }
+}
+
+/// How the delay is handled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Compensation {
+    /// Apply the delayed law as is (Eq. 32–35).
+    None,
+    /// Predict the state L steps ahead (Eq. 36–45).
+    Predictive,
+}
+
+impl Compensation {
+    /// Name used in configs and outputs.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Predictive => "predictive",
+        }
+    }
+}
+
+/// A control law: what the controller does at every step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+pub struct Law {
+    /// OLC or MOLC.
+    pub algorithm: Algorithm,
+    /// Delay L in control steps (τ = LΔt).
+    pub delay_steps: usize,
+    /// Compensation; with L = 0 there is nothing to compensate and the law is ideal.
+    pub compensation: Compensation,
+    /// Predictor, used only with predictive compensation and L ≥ 1.
+    pub predictor: Predictor,
+}
+
+impl Law {
+    /// The predictor in effect, `None` when the law makes no prediction.
+    pub fn effective_predictor(&self) -> Option<Predictor> {
+        (self.compensation == Compensation::Predictive && self.delay_steps > 0).then_some(self.predictor)
+    }
+}
+
+/// Gains a controller is built from.
+#[derive(Debug, Clone, Copy)]
+pub enum Gains<'a> {
+    /// K_ss of Eq. (12).
+    Olc(&'a OlcGains),
+    /// G₁, G₂ of Eq. (31).
+    Molc(&'a MolcGains),
+}
+
+/// Why a controller could not be built.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ControllerError {
+    /// The law asks for one algorithm and the gains are of the other.
+    #[error("law is {law} but the gains given are {gains} gains")]
+    AlgorithmMismatch {
+        /// Algorithm of the law.
+        law: &'static str,
+        /// Algorithm of the gains.
+        gains: &'static str,
+    },
+    /// The prediction matrices could not be built.
+    #[error(transparent)]
+    Predictor(#[from] PredictorError),
+}
+
+/// A closed loop x_{k+1} = Φ x_k + Γ d_k as (Φ, Γ).
+pub type ClosedLoop = (DMatrix<f64>, DMatrix<f64>);
+
+/// The coordinates a controller's state is described in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Coordinates {
+    /// The law's own state: [G₁ẑ_{k−1} (MOLC; ẑ_{k−1} itself if G₁ has dependent rows, see
+    /// [`History`]); pending forces, oldest first; u_{k−1} (MOLC, L = 0 only: for L ≥ 1 it
+    /// is the newest pending force)].
+    Law,
+    /// Everything the implementation stores: [ẑ_{k−1}; pending forces, oldest first;
+    /// running sum r (with a predictor); last computed force].
+    Implementation,
+}
+
+/// How the law's coordinates hold ẑ_{k−1}. MOLC reads it only through G₁ẑ_{k−1}: in u_k
+/// (Eq. 31, 43) and in the trapezoid predictor's P_h ẑ_{k−1}, P_h = −M⁻¹B_c G₁ Δt/2
+/// (Eq. 45). So those n_c values are the law's state, not the 2n of ẑ_{k−1}: the other
+/// 2n − n_c directions are never read, and storing them would only add modes at zero.
+struct History {
+    /// G₁ (n_c × 2n).
+    g1: DMatrix<f64>,
+    /// A right inverse of G₁ (2n × n_c, G₁·inverse = I): a ẑ_{k−1} with the stored G₁ẑ_{k−1}.
+    inverse: DMatrix<f64>,
+}
+
+impl History {
+    /// G₁ and its right inverse G₁ᵀ(G₁G₁ᵀ)⁻¹; `None` if G₁'s rows are (numerically)
+    /// dependent, and the law's coordinates keep all of ẑ_{k−1}.
+    fn new(g1: DMatrix<f64>) -> Option<Self> {
+        let inverse = linalg::solve(&linalg::mul_nt(&g1, &g1), &g1)?.transpose();
+        let identity = DMatrix::identity(g1.nrows(), g1.nrows());
+        ((&g1 * &inverse - identity).amax() <= 1e-10).then_some(Self { g1, inverse })
+    }
+}
+
+/// A controller as a discrete LTI system with state x_c. At step k it takes the plant's
+/// state z_k (2n, m and m/s, for a law of the paper; the state of the plant as built, lags
+/// included, for [`crate::devices::estimator::EstimatedController::realization`] and
+/// [`crate::devices::assembly::LoopController::realization`]) and the ground acceleration d_k (m/s²),
+/// and returns the control input applied during step k:
+///
+/// u_k = c x_c + d_z z_k + d_d d_k,   x_c ← a x_c + b_z z_k + b_d d_k.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Realization {
+    /// State update (dim × dim).
+    pub a: DMatrix<f64>,
+    /// Effect of z_k on the next state (dim × 2n).
+    pub b_z: DMatrix<f64>,
+    /// Effect of d_k on the next state (dim × 1, per m/s²).
+    pub b_d: DMatrix<f64>,
+    /// Applied input from the state (n_c × dim).
+    pub c: DMatrix<f64>,
+    /// Applied input from z_k (n_c × 2n).
+    pub d_z: DMatrix<f64>,
+    /// Applied input from d_k (n_c × 1).
+    pub d_d: DMatrix<f64>,
+    /// Rows of the next state holding the force computed at step k (u_{k+L}); `None` for
+    /// L = 0, where the computed force is the applied one.
+    pub computed: Option<std::ops::Range<usize>>,
+}
+
+impl Realization {
+    /// The force computed at step k as [on z_k, on x_c, on d_k].
+    fn computed_force(&self) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+        match &self.computed {
+            None => (self.d_z.clone(), self.c.clone(), self.d_d.clone()),
+            Some(rows) => {
+                let (start, len) = (rows.start, rows.len());
+                (
+                    self.b_z.rows(start, len).into_owned(),
+                    self.a.rows(start, len).into_owned(),
+                    self.b_d.rows(start, len).into_owned(),
+                )
+            }
+        }
+    }
+
+    /// This controller around `plant` (Eq. 5) as x_{k+1} = Φ x_k + Γ d_k with
+    /// x = [z_k; x_c; forces in flight]. With `actual_delay = None` the plant receives the
+    /// controller's output u_k; with `Some(a)` it receives instead the force computed `a`
+    /// steps earlier (a true delay the controller does not know), and the a·n_c forces in
+    /// flight, oldest first, are states too.
+    pub fn close(&self, plant: &Discrete, actual_delay: Option<usize>) -> ClosedLoop {
+        let (states, nc) = plant.b.shape();
+        let dim = self.a.nrows();
+        let flight = actual_delay.map_or(0, |a| a * nc);
+        let total = states + dim + flight;
+        // The applied force as G x + g d.
+        let mut g = DMatrix::zeros(nc, total);
+        let mut g_d = DMatrix::zeros(nc, 1);
+        let (comp_z, comp_c, comp_d) = self.computed_force();
+        match actual_delay {
+            None => {
+                g.columns_mut(0, states).copy_from(&self.d_z);
+                g.columns_mut(states, dim).copy_from(&self.c);
+                g_d.copy_from(&self.d_d);
+            }
+            Some(0) => {
+                g.columns_mut(0, states).copy_from(&comp_z);
+                g.columns_mut(states, dim).copy_from(&comp_c);
+                g_d.copy_from(&comp_d);
+            }
+            Some(_) => g.view_mut((0, states + dim), (nc, nc)).fill_with_identity(),
+        }
+        let mut phi = DMatrix::zeros(total, total);
+        let mut gamma = DMatrix::zeros(total, 1);
+        phi.rows_mut(0, states).copy_from(&(&plant.b * &g));
+        let mut plant_block = phi.view_mut((0, 0), (states, states));
+        plant_block += &plant.a;
+        gamma.rows_mut(0, states).copy_from(&(&plant.e + &plant.b * &g_d));
+        phi.view_mut((states, 0), (dim, states)).copy_from(&self.b_z);
+        phi.view_mut((states, states), (dim, dim)).copy_from(&self.a);
+        gamma.rows_mut(states, dim).copy_from(&self.b_d);
+        if flight > 0 {
+            let first = states + dim;
+            // Each force moves one place towards the plant; the newest is the one computed now.
+            for i in 0..flight - nc {
+                phi[(first + i, first + i + nc)] = 1.0;
+            }
+            let newest = total - nc;
+            phi.view_mut((newest, 0), (nc, states)).copy_from(&comp_z);
+            phi.view_mut((newest, states), (nc, dim)).copy_from(&comp_c);
+            gamma.rows_mut(newest, nc).copy_from(&comp_d);
+        }
+        (phi, gamma)
+    }
+}
+
+/// The allocations a controller with state dimension `S` and `C` actuators needs: with
+/// `S = C = Dyn` (any model, sized at construction) or `Const<N>` (fixed size, no indirection).
+pub trait ControllerStorage<S: Dim, C: Dim>:
+    Allocator<S, S> + Allocator<S> + Allocator<C, S> + Allocator<S, C> + Allocator<C> + Allocator<C, Dyn>
+{
+}
+
+impl<S: Dim, C: Dim> ControllerStorage<S, C> for DefaultAllocator where
+    DefaultAllocator:
+        Allocator<S, S> + Allocator<S> + Allocator<C, S> + Allocator<S, C> + Allocator<C> + Allocator<C, Dyn>
+{
+}
+
+/// A dynamic matrix in the controller's storage.
+fn cast<R: Dim, K: Dim>(m: &DMatrix<f64>, rows: R, cols: K) -> OMatrix<f64, R, K>
+where
+    DefaultAllocator: Allocator<R, K>,
+{
+    OMatrix::from_iterator_generic(rows, cols, m.iter().copied())
+}
+
+/// `m` in the controller's storage, `None` if it is exactly the identity. I·x is x, and
+/// nalgebra's product by I gives x bit for bit (it adds only zeros), so the step copies or
+/// adds instead: one 2n×2n product less per step for the uncompensated laws and the ZOH
+/// predictor.
+fn unless_identity<S: Dim>(m: &DMatrix<f64>, s: S) -> Option<OMatrix<f64, S, S>>
+where
+    DefaultAllocator: Allocator<S, S>,
+{
+    (!m.is_identity(0.0)).then(|| cast(m, s, s))
+}
+
+/// [A⁰X, A¹X, …, A^{L−1}X] for `delay` = L, in the controller's sizes.
+fn powers<S: Dim, C: Dim>(a: &DMatrix<f64>, x: &DMatrix<f64>, delay: usize, s: S, c: C) -> Vec<OMatrix<f64, S, C>>
+where
+    DefaultAllocator: Allocator<S, C>,
+{
+    let mut term = x.clone();
+    (0..delay)
+        .map(|_| {
+            let block = cast(&term, s, c);
+            term = a * &term;
+            block
+        })
+        .collect()
+}
+
+/// Column `slot` of the delay line as a contiguous view (what [`gemv`] reads).
+fn slot<C: Dim>(pending: &OMatrix<f64, C, Dyn>, slot: usize) -> MatrixView<'_, f64, C, U1>
+where
+    DefaultAllocator: Allocator<C, Dyn>,
+{
+    let c = pending.shape_generic().0;
+    let nc = c.value();
+    MatrixView::from_slice_generic(&pending.as_slice()[slot * nc..(slot + 1) * nc], c, U1)
+}
+
+#[derive(Clone)]
+struct Running<S: Dim, C: Dim>
+where
+    DefaultAllocator: ControllerStorage<S, C>,
+{
+    a: OMatrix<f64, S, S>,
+    /// A^i X for i = 0…L−1, the weights of the terms of the sum: the first, X, is the newest
+    /// force's, the last, A^{L−1} X, the oldest force's.
+    powers: Vec<OMatrix<f64, S, C>>,
+    /// P_r, `None` for the identity (the ZOH predictor): ẑ gets r added.
+    readout: Option<OMatrix<f64, S, S>>,
+}
+
+/// [`PredictionMatrices`] in the controller's storage.
+#[derive(Clone)]
+struct Prediction<S: Dim, C: Dim>
+where
+    DefaultAllocator: ControllerStorage<S, C>,
+{
+    /// P_z, `None` for the identity (no compensation): ẑ starts as a copy of z.
+    pz: Option<OMatrix<f64, S, S>>,
+    pd: OVector<f64, S>,
+    running: Option<Running<S, C>>,
+    w_oldest: Option<OMatrix<f64, S, C>>,
+    /// W_n. It multiplies MOLC's increment base u_{k−1} − G₁ẑ_{k−1} rather than u_{k−1}:
+    /// the only predictor with a W_n (MOLC trapezoid) has P_h = −W_n G₁, so
+    /// W_n u_{k−1} + P_h ẑ_{k−1} is W_n times the base the law computes anyway, and the
+    /// 2n×2n product P_h ẑ_{k−1} is not needed ([`Prediction::new`] checks the identity).
+    w_newest: Option<OMatrix<f64, S, C>>,
+}
+
+impl<S: Dim, C: Dim> Prediction<S, C>
+where
+    DefaultAllocator: ControllerStorage<S, C>,
+{
+    /// # Panics
+    /// If P_h is not −W_n G₁ (to 1e-12 of its norm), with `g1` MOLC's G₁: the step relies
+    /// on it.
+    fn new(p: &PredictionMatrices, g1: Option<&DMatrix<f64>>, delay: usize, s: S, c: C) -> Self {
+        if let Some(ph) = &p.ph {
+            let (Some(w), Some(g1)) = (&p.w_newest, g1) else { panic!("P_h without W_n and G₁") };
+            let mismatch = (ph + w * g1).norm();
+            assert!(mismatch <= 1e-12 * ph.norm(), "P_h is not −W_n G₁ (off by {mismatch:e})");
+        }
+        Self {
+            pz: unless_identity(&p.pz, s),
+            pd: OVector::from_iterator_generic(s, U1, p.pd.iter().copied()),
+            running: p.running.as_ref().map(|r| Running {
+                a: cast(&r.a, s, s),
+                powers: powers(&r.a, &r.input, delay, s, c),
+                readout: unless_identity(&r.readout, s),
+            }),
+            w_oldest: p.w_oldest.as_ref().map(|w| cast(w, s, c)),
+            w_newest: p.w_newest.as_ref().map(|w| cast(w, s, c)),
+        }
+    }
+}
+
+#[derive(Clone)]
+enum OwnedGains<S: Dim, C: Dim>
+where
+    DefaultAllocator: ControllerStorage<S, C>,
+{
+    Olc { kss: OMatrix<f64, C, S> },
+    Molc { g1: OMatrix<f64, C, S>, g2: OMatrix<f64, C, S> },
+}
+
+/// A real-time controller for one [`Law`]. [`Controller::step`] takes the measured state
+/// and ground acceleration at the current step and returns the force to apply now. All
+/// storage is sized in [`Controller::new`]; `step` performs no heap allocation.
+///
+/// `Controller` (dynamic sizes) serves any model; [`Controller::fixed`] gives the same
+/// controller with sizes fixed at compile time (e.g. `Controller<Const<6>, Const<1>>` for
+/// the paper's structure), whose step runs on stack matrices with the same code.
+#[derive(Clone)]
+pub struct Controller<S: Dim = Dyn, C: Dim = Dyn>
+where
+    DefaultAllocator: ControllerStorage<S, C>,
+{
+    law: Law,
+    prediction: Prediction<S, C>,
+    feedback: OwnedGains<S, C>,
+    /// ẑ of the previous computation (ẑ_{k−1}); zero before the first step.
+    zhat_prev: OVector<f64, S>,
+    zhat: OVector<f64, S>,
+    /// Forces waiting in the delay line, columns in a ring starting at `head` (oldest).
+    pending: OMatrix<f64, C, Dyn>,
+    head: usize,
+    /// The running sum r over the pending forces (used only with a predictor).
+    running: OVector<f64, S>,
+    running_scratch: OVector<f64, S>,
+    /// The same sum over the forces computed since the last refresh, each added once with
+    /// its final weight (see [`Controller::commit`]); `fresh_count` forces so far.
+    fresh: OVector<f64, S>,
+    fresh_count: usize,
+    /// The force computed last (u_{k−1} in Eq. 31/43).
+    u_last: OVector<f64, C>,
+    /// MOLC's increment base u_{k−1} − G₁ẑ_{k−1} of the current computation.
+    base: OVector<f64, C>,
+    u_new: OVector<f64, C>,
+    u_out: OVector<f64, C>,
+    /// |u_j| ≤ limit_j (units of u), applied to each force as it is computed; `None`:
+    /// unlimited.
+    limits: Option<OVector<f64, C>>,
+}
+
+impl Controller {
+    /// Builds the controller for `law` on the plant `discrete` (Eq. 5) with continuous
+    /// matrices `continuous` (B_c, E_c are used by the trapezoid predictor) and `gains`.
+    ///
+    /// # Errors
+    /// [`ControllerError`] if the gains do not match the algorithm or the trapezoid
+    /// predictor's implicit equation is singular.
+    pub fn new(
+        continuous: &StateSpace,
+        discrete: &Discrete,
+        gains: Gains<'_>,
+        law: Law,
+    ) -> Result<Self, ControllerError> {
+        let (states, nc) = discrete.b.shape();
+        let fb = match (law.algorithm, gains) {
+            (Algorithm::Olc, Gains::Olc(g)) => Feedback::Olc { kss: &g.kss },
+            (Algorithm::Molc, Gains::Molc(g)) => Feedback::Molc { g1: &g.g1, g2: &g.g2 },
+            (law_alg, Gains::Olc(_)) => {
+                return Err(ControllerError::AlgorithmMismatch { law: law_alg.as_str(), gains: "olc" });
+            }
+            (law_alg, Gains::Molc(_)) => {
+                return Err(ControllerError::AlgorithmMismatch { law: law_alg.as_str(), gains: "molc" });
+            }
+        };
+        let prediction = match law.effective_predictor() {
+            Some(p) => predictor::predictive(continuous, discrete, fb, p, law.delay_steps)?,
+            None => predictor::uncompensated(states),
+        };
+        Ok(Self::build(law, &prediction, fb, Dyn(states), Dyn(nc)))
+    }
+
+    /// The same controller with sizes fixed at compile time: `S` states and `C` actuators.
+    /// `None` if the sizes differ from this controller's.
+    pub fn fixed<const S: usize, const C: usize>(&self) -> Option<Controller<Const<S>, Const<C>>> {
+        if self.states() != S || self.actuators() != C {
+            return None;
+        }
+        let identity = || DMatrix::identity(S, S);
+        let prediction = PredictionMatrices {
+            pz: self.prediction.pz.clone().unwrap_or_else(identity),
+            pd: self.prediction.pd.clone(),
+            running: self.prediction.running.as_ref().map(|r| predictor::RunningSum {
+                a: r.a.clone(),
+                input: r.powers[0].clone(),
+                readout: r.readout.clone().unwrap_or_else(identity),
+            }),
+            w_oldest: self.prediction.w_oldest.clone(),
+            w_newest: self.prediction.w_newest.clone(),
+            // The step reads W_n only; P_h = −W_n G₁ was checked when this controller was
+            // built, and rebuilding P_h here would only check −W_n G₁ against itself.
+            ph: None,
+        };
+        let fb = match &self.feedback {
+            OwnedGains::Olc { kss } => Feedback::Olc { kss },
+            OwnedGains::Molc { g1, g2 } => Feedback::Molc { g1, g2 },
+        };
+        let fixed = Controller::build(self.law, &prediction, fb, Const::<S>, Const::<C>);
+        Some(match self.input_limits() {
+            Some(l) => fixed.with_input_limits(l),
+            None => fixed,
+        })
+    }
+}
+
+impl<S: Dim, C: Dim> Controller<S, C>
+where
+    DefaultAllocator: ControllerStorage<S, C>,
+{
+    fn build(law: Law, prediction: &PredictionMatrices, fb: Feedback<'_>, s: S, c: C) -> Self {
+        let g1 = match fb {
+            Feedback::Olc { .. } => None,
+            Feedback::Molc { g1, .. } => Some(g1),
+        };
+        let feedback = match fb {
+            Feedback::Olc { kss } => OwnedGains::Olc { kss: cast(kss, c, s) },
+            Feedback::Molc { g1, g2 } => OwnedGains::Molc { g1: cast(g1, c, s), g2: cast(g2, c, s) },
+        };
+        let zeros_s = || OVector::<f64, S>::zeros_generic(s, U1);
+        let zeros_c = || OVector::<f64, C>::zeros_generic(c, U1);
+        Self {
+            law,
+            prediction: Prediction::new(prediction, g1, law.delay_steps, s, c),
+            feedback,
+            zhat_prev: zeros_s(),
+            zhat: zeros_s(),
+            pending: OMatrix::zeros_generic(c, Dyn(law.delay_steps)),
+            head: 0,
+            running: zeros_s(),
+            running_scratch: zeros_s(),
+            fresh: zeros_s(),
+            fresh_count: 0,
+            u_last: zeros_c(),
+            base: zeros_c(),
+            u_new: zeros_c(),
+            u_out: zeros_c(),
+            limits: None,
+        }
+    }
+
+    /// The same controller with each computed force clipped to |u_j| ≤ `limits[j]` (units of
+    /// u; the force limit of an actuator divided by its force factor). A memoryless clip
+    /// commutes with the delay line, so the pending forces, MOLC's u_{k−1} and the
+    /// predictor's sums all hold the forces that will really act. The realizations
+    /// ([`Controller::realization`]) describe the unclipped, linear law.
+    ///
+    /// # Panics
+    /// If `limits` does not have one positive value per actuator.
+    pub fn with_input_limits(mut self, limits: &[f64]) -> Self {
+        assert_eq!(limits.len(), self.u_out.len(), "one limit per actuator");
+        assert!(limits.iter().all(|&l| l > 0.0), "limits must be positive");
+        self.limits = Some(OVector::from_iterator_generic(self.u_out.shape_generic().0, U1, limits.iter().copied()));
+        self
+    }
+
+    /// The input limits of [`Controller::with_input_limits`], if any.
+    pub fn input_limits(&self) -> Option<&[f64]> {
+        self.limits.as_ref().map(|l| l.as_slice())
+    }
+
+    /// The force the next [`Controller::step`] applies when it was computed earlier: the
+    /// oldest pending force for L ≥ 1, `None` for L = 0 (computed in that step).
+    pub fn upcoming(&self) -> Option<&[f64]> {
+        let nc = self.u_out.len();
+        (self.law.delay_steps > 0).then(|| &self.pending.as_slice()[self.head * nc..(self.head + 1) * nc])
+    }
+
+    /// The law this controller runs.
+    pub fn law(&self) -> Law {
+        self.law
+    }
+
+    /// Number of states 2n the controller expects.
+    pub fn states(&self) -> usize {
+        self.zhat.len()
+    }
+
+    /// Number of control forces n_c it returns.
+    pub fn actuators(&self) -> usize {
+        self.u_out.len()
+    }
+
+    /// Back to the state before the first step.
+    pub fn reset(&mut self) {
+        self.zhat_prev.fill(0.0);
+        self.pending.fill(0.0);
+        self.head = 0;
+        self.running.fill(0.0);
+        self.fresh.fill(0.0);
+        self.fresh_count = 0;
+        self.u_last.fill(0.0);
+        self.u_out.fill(0.0);
+    }
+
+    /// Length of the running sum in the implementation's state (0 without a predictor).
+    fn running_len(&self) -> usize {
+        if self.prediction.running.is_some() { self.running.len() } else { 0 }
+    }
+
+    /// Whether the law reads ẑ_{k−1} and u_{k−1}: MOLC's G₁ and u_{k−1} terms (Eq. 31, 33,
+    /// 43, 45). An OLC controller overwrites both at every step without reading them.
+    fn reads_history(&self) -> bool {
+        matches!(self.feedback, OwnedGains::Molc { .. })
+    }
+
+    /// The law's [`History`] (MOLC), `None` for OLC or when G₁'s rows are dependent.
+    fn history(&self) -> Option<History> {
+        match &self.feedback {
+            OwnedGains::Molc { g1, .. } => {
+                History::new(DMatrix::from_column_slice(g1.nrows(), g1.ncols(), g1.as_slice()))
+            }
+            OwnedGains::Olc { .. } => None,
+        }
+    }
+
+    /// Dimension of the controller's state in `coordinates` (`history`: [`Self::history`]).
+    fn dimension(&self, coordinates: Coordinates, history: Option<&History>) -> usize {
+        let (states, nc, pending) = (self.zhat.len(), self.u_out.len(), self.pending.len());
+        match coordinates {
+            Coordinates::Law if self.reads_history() => {
+                let held = if history.is_some() { nc } else { states };
+                held + pending + if pending == 0 { nc } else { 0 }
+            }
+            Coordinates::Law => pending,
+            Coordinates::Implementation => states + pending + self.running_len() + nc,
+        }
+    }
+
+    /// Writes the controller's state in `coordinates` (layouts in [`Coordinates`]).
+    fn store(&self, coordinates: Coordinates, history: Option<&History>, out: &mut [f64]) {
+        let (nc, delay) = (self.u_last.len(), self.law.delay_steps);
+        let law_history = coordinates == Coordinates::Law && self.reads_history();
+        let mut at = 0;
+        let mut put = |values: &[f64]| {
+            out[at..at + values.len()].copy_from_slice(values);
+            at += values.len();
+        };
+        match history.filter(|_| law_history) {
+            Some(h) => put((&h.g1 * DVector::from_column_slice(self.zhat_prev.as_slice())).as_slice()),
+            None if coordinates == Coordinates::Implementation || law_history => put(self.zhat_prev.as_slice()),
+            None => {}
+        }
+        for i in 0..delay {
+            // Column-major with n_c rows: column `slot` is one contiguous run.
+            let slot = (self.head + i) % delay;
+            put(&self.pending.as_slice()[slot * nc..(slot + 1) * nc]);
+        }
+        if coordinates == Coordinates::Implementation {
+            put(&self.running.as_slice()[..self.running_len()]);
+            put(self.u_last.as_slice());
+        } else if law_history && delay == 0 {
+            put(self.u_last.as_slice());
+        }
+    }
+
+    /// The inverse of [`Controller::store`]. In law coordinates the running sum is rebuilt
+    /// from the pending forces as the direct sum `window · pending` (see [`Controller::window`])
+    /// and u_{k−1} is the newest pending force; what the law does not read is zero.
+    fn load(&mut self, coordinates: Coordinates, history: Option<&History>, x: &[f64], window: Option<&DMatrix<f64>>) {
+        let (states, nc, pending) = (self.zhat_prev.len(), self.u_last.len(), self.pending.len());
+        let law_history = coordinates == Coordinates::Law && self.reads_history();
+        let mut at = 0;
+        let mut take = |len: usize| {
+            at += len;
+            &x[at - len..at]
+        };
+        self.zhat_prev.fill(0.0);
+        self.u_last.fill(0.0);
+        self.running.fill(0.0);
+        self.head = 0;
+        match history.filter(|_| law_history) {
+            Some(h) => {
+                let held = DVector::from_column_slice(take(nc));
+                self.zhat_prev.copy_from_slice((&h.inverse * held).as_slice());
+            }
+            None if coordinates == Coordinates::Implementation || law_history => {
+                self.zhat_prev.copy_from_slice(take(states));
+            }
+            None => {}
+        }
+        let forces = take(pending);
+        self.pending.as_mut_slice().copy_from_slice(forces);
+        match coordinates {
+            Coordinates::Implementation => {
+                let running = self.running_len();
+                self.running.as_mut_slice()[..running].copy_from_slice(take(running));
+                self.u_last.copy_from_slice(take(nc));
+            }
+            Coordinates::Law => {
+                if let Some(w) = window {
+                    self.running.copy_from_slice((w * DVector::from_column_slice(forces)).as_slice());
+                }
+                if pending > 0 {
+                    self.u_last.copy_from_slice(&forces[pending - nc..]);
+                } else if law_history {
+                    self.u_last.copy_from_slice(take(nc));
+                }
+            }
+        }
+    }
+
+    /// [A^{L−1}X, …, AX, X] (2n × L·n_c): the running sum r as the direct sum over the
+    /// pending forces, oldest first (the sums of Eq. 44–45 and of the ZOH predictor).
+    fn window(&self) -> Option<DMatrix<f64>> {
+        let run = self.prediction.running.as_ref()?;
+        let (states, nc, delay) = (self.zhat.len(), self.u_out.len(), self.law.delay_steps);
+        let mut w = DMatrix::zeros(states, delay * nc);
+        for (i, power) in run.powers.iter().rev().enumerate() {
+            w.columns_mut(i * nc, nc).copy_from_slice(power.as_slice());
+        }
+        Some(w)
+    }
+
+    /// The controller in `coordinates` as an LTI system, by applying one step to each unit
+    /// state and input: the very arithmetic of [`Controller::step`].
+    fn realize(&self, coordinates: Coordinates) -> Realization {
+        let (states, nc, delay) = (self.zhat.len(), self.u_out.len(), self.law.delay_steps);
+        let (window, history) = match coordinates {
+            Coordinates::Law => (self.window(), self.history()),
+            Coordinates::Implementation => (None, None),
+        };
+        let dim = self.dimension(coordinates, history.as_ref());
+        let mut c = self.clone();
+        c.limits = None;
+        let (mut x, mut z, mut next) = (vec![0.0; dim], vec![0.0; states], vec![0.0; dim]);
+        let mut r = Realization {
+            a: DMatrix::zeros(dim, dim),
+            b_z: DMatrix::zeros(dim, states),
+            b_d: DMatrix::zeros(dim, 1),
+            c: DMatrix::zeros(nc, dim),
+            d_z: DMatrix::zeros(nc, states),
+            d_d: DMatrix::zeros(nc, 1),
+            // Both layouts end with the newest force: the last pending one, or u_last.
+            computed: (delay > 0).then(|| dim - nc..dim),
+        };
+        for j in 0..dim + states + 1 {
+            x.fill(0.0);
+            z.fill(0.0);
+            let mut d = 0.0;
+            match j {
+                j if j < dim => x[j] = 1.0,
+                j if j < dim + states => z[j - dim] = 1.0,
+                _ => d = 1.0,
+            }
+            c.load(coordinates, history.as_ref(), &x, window.as_ref());
+            let u = c.advance(&z, d);
+            let (state_col, out_col) = match j {
+                j if j < dim => (r.a.column_mut(j), r.c.column_mut(j)),
+                j if j < dim + states => (r.b_z.column_mut(j - dim), r.d_z.column_mut(j - dim)),
+                _ => (r.b_d.column_mut(0), r.d_d.column_mut(0)),
+            };
+            let mut out_col = out_col;
+            out_col.copy_from_slice(u);
+            c.store(coordinates, history.as_ref(), &mut next);
+            let mut state_col = state_col;
+            state_col.copy_from_slice(&next);
+        }
+        r
+    }
+
+    /// The control law as an LTI system in its own coordinates: [G₁ẑ_{k−1} (MOLC laws, see
+    /// [`History`]); the L pending forces, oldest first; u_{k−1} (MOLC at L = 0)]. The predictor's sums
+    /// are the direct sums of Eq. (44)–(45) / the ZOH formula over the pending forces, so
+    /// this carries none of the implementation's internal modes (see
+    /// [`Controller::implementation_realization`]).
+    pub fn realization(&self) -> Realization {
+        self.realize(Coordinates::Law)
+    }
+
+    /// The controller as implemented, in the coordinates [ẑ_{k−1}; pending forces oldest
+    /// first; running sum r; last computed force]. The running sum adds the modes of the
+    /// design A (its deviation from the direct sum evolves as r ← A r), which cancel exactly
+    /// and are invisible from outside; the refresh in [`Controller::step`] keeps its rounding
+    /// from accumulating. For diagnostics: its spectral radius is that of the
+    /// implementation, not of the law.
+    pub fn implementation_realization(&self) -> Realization {
+        self.realize(Coordinates::Implementation)
+    }
+
+    /// The law's loop around `plant` (Eq. 5) as one LTI system x_{k+1} = Φ x_k + Γ d_k with
+    /// x = [z_k; the law's state of [`Controller::realization`]]. Its spectral radius decides
+    /// the law's stability exactly.
+    pub fn closed_loop(&self, plant: &Discrete) -> ClosedLoop {
+        self.realization().close(plant, None)
+    }
+
+    /// As [`Controller::closed_loop`], but the forces reach `plant` `actual_delay` steps
+    /// after they are computed instead of the design delay L (a delay the predictor does not
+    /// know); the extra states are the forces in flight, oldest first. `None` is the design
+    /// delay.
+    pub fn closed_loop_with_delay(&self, plant: &Discrete, actual_delay: Option<usize>) -> ClosedLoop {
+        self.realization().close(plant, actual_delay)
+    }
+    /// The force computed by the last [`Controller::step`] (u_{m+L}, to be applied L steps
+    /// later by design).
+    pub fn computed(&self) -> &[f64] {
+        self.u_last.as_slice()
+    }
+
+    /// One control step at step m: takes the measured state z_m (2n, m and m/s) and the
+    /// measured ground acceleration d_m (m/s²), computes u_{m+L} and returns u_m, the
+    /// control input to apply during step m (n_c values).
+    ///
+    /// # Panics
+    /// If `z.len()` is not 2n.
+    // Always inlined, with `compute` and `commit`, so that the simulation loop compiled per
+    // instruction set (`simulate::Loop`) covers the controller too.
+    #[inline(always)]
+    pub fn step(&mut self, z: &[f64], ground_acc: f64) -> &[f64] {
+        self.compute(z, ground_acc);
+        self.commit(true)
+    }
+
+    /// [`Controller::step`] without the refresh: a linear time-invariant map of the state
+    /// (without input limits), which [`Controller::realize`] samples.
+    fn advance(&mut self, z: &[f64], ground_acc: f64) -> &[f64] {
+        self.compute(z, ground_acc);
+        self.commit(false)
+    }
+
+    /// The force the law computes from z_k and d_k now (u_{k+L}, clipped), into `u_new`, with
+    /// ẑ into `zhat`; the controller's state is not changed.
+    #[inline(always)]
+    pub(crate) fn compute(&mut self, z: &[f64], ground_acc: f64) -> &[f64] {
+        assert_eq!(z.len(), self.zhat.len(), "state length");
+        let p = &self.prediction;
+        let z = MatrixView::<f64, S, U1>::from_slice_generic(z, self.zhat.shape_generic().0, U1);
+        if let OwnedGains::Molc { g1, .. } = &self.feedback {
+            self.base.copy_from(&self.u_last);
+            gemv(&mut self.base, -1.0, g1, &self.zhat_prev, 1.0);
+        }
+        match &p.pz {
+            Some(pz) => gemv(&mut self.zhat, 1.0, pz, &z, 0.0),
+            None => self.zhat.copy_from(&z),
+        }
+        self.zhat.axpy(ground_acc, &p.pd, 1.0);
+        if let Some(run) = &p.running {
+            match &run.readout {
+                Some(readout) => gemv(&mut self.zhat, 1.0, readout, &self.running, 1.0),
+                None => self.zhat += &self.running,
+            }
+        }
+        if let Some(w) = &p.w_oldest {
+            gemv(&mut self.zhat, 1.0, w, &slot(&self.pending, self.head), 1.0);
+        }
+        if let Some(w) = &p.w_newest {
+            // W_n u_{k−1} + P_h ẑ_{k−1} (u_{k−1}, the newest pending force, is the last one
+            // computed).
+            gemv(&mut self.zhat, 1.0, w, &self.base, 1.0);
+        }
+        match &self.feedback {
+            OwnedGains::Olc { kss } => gemv(&mut self.u_new, -1.0, kss, &self.zhat, 0.0),
+            OwnedGains::Molc { g2, .. } => {
+                // Eq. (31)/(43): u_k = u_{k−1} − G₁ẑ_{k−1} − G₂ẑ_k.
+                self.u_new.copy_from(&self.base);
+                gemv(&mut self.u_new, -1.0, g2, &self.zhat, 1.0);
+            }
+        }
+        if let Some(limits) = &self.limits {
+            for (u, &l) in self.u_new.iter_mut().zip(limits.iter()) {
+                *u = u.clamp(-l, l);
+            }
+        }
+        self.u_new.as_slice()
+    }
+
+    /// Moves the controller on by one step with the force of [`Controller::compute`] and
+    /// returns u_k, the force applied now; with `refresh` (every real step) it also keeps the
+    /// running sum true to the direct sum.
+    ///
+    /// The refresh: the running sum's recurrence subtracts at every step the term it added L
+    /// steps earlier; for modes of A on the unit circle (no damping, a rigid-body mode) the
+    /// rounding of those subtractions never decays, and r would drift away from the sum it
+    /// stands for. So a second sum f over the forces computed since the last refresh is built
+    /// by additions only: the c-th of them (c = 0…L−1) enters with the weight A^{L−1−c} X it
+    /// has in r once the window is complete. When f holds L forces it is the whole window and
+    /// replaces r: no rounding outlives L steps. That costs one 2n × n_c product a step.
+    #[inline(always)]
+    fn commit(&mut self, refresh: bool) -> &[f64] {
+        let p = &self.prediction;
+        let delay = self.law.delay_steps;
+        if let Some(run) = &p.running {
+            // r ← A (r − A^{L−1} X u_oldest) + X u_new.
+            self.running_scratch.copy_from(&self.running);
+            gemv(&mut self.running_scratch, -1.0, &run.powers[delay - 1], &slot(&self.pending, self.head), 1.0);
+            gemv(&mut self.running, 1.0, &run.a, &self.running_scratch, 0.0);
+            gemv(&mut self.running, 1.0, &run.powers[0], &self.u_new, 1.0);
+            if refresh {
+                gemv(&mut self.fresh, 1.0, &run.powers[delay - 1 - self.fresh_count], &self.u_new, 1.0);
+                self.fresh_count += 1;
+            }
+            if refresh && self.fresh_count == delay {
+                std::mem::swap(&mut self.running, &mut self.fresh);
+                self.fresh.fill(0.0);
+                self.fresh_count = 0;
+            }
+        }
+        if delay == 0 {
+            self.u_out.copy_from(&self.u_new);
+        } else {
+            self.u_out.copy_from(&self.pending.column(self.head));
+            self.pending.column_mut(self.head).copy_from(&self.u_new);
+            self.head = (self.head + 1) % delay;
+        }
+        self.u_last.copy_from(&self.u_new);
+        std::mem::swap(&mut self.zhat_prev, &mut self.zhat);
+        self.u_out.as_slice()
+    }
+}

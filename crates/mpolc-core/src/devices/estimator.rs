@@ -1,0 +1,410 @@
+//! The steady-state Kalman filter that turns measurements ([`crate::devices::sensors`]) into the
+//! state estimate x̂_{k|k} every law of the paper reads in place of z_k, and the controller
+//! it makes with a law ([`EstimatedController`]).
+//!
+//! Model: the plant of Eq. (5), x_{k+1} = A x_k + B u_k + E w_k, with the ground
+//! acceleration w_k = d_k taken as white noise of variance σ², measured as
+//! y_k = C x_k + D u_k + F w_k + v_k with white v_k ~ N(0, R_v), R_v = diag(noise-rms²).
+//! The ground acceleration drives both, so process and measurement noise are correlated:
+//! S = E σ² Fᵀ. The a priori covariance P solves
+//! P = A P Aᵀ − (A P Cᵀ + S) Σ⁻¹ (A P Cᵀ + S)ᵀ + E σ² Eᵀ,   Σ = C P Cᵀ + F σ² Fᵀ + R_v,
+//! and the filter, in current-estimator form, is
+//! e_k = y_k − D u_k − C x̂_{k|k−1},  x̂_{k|k} = x̂_{k|k−1} + M e_k,  ŵ_k = W e_k,
+//! x̂_{k+1|k} = A x̂_{k|k} + B u_k + E ŵ_k,   M = P Cᵀ Σ⁻¹,  W = σ² Fᵀ Σ⁻¹,
+//! where ŵ_k is the estimate of w_k from the innovation (so that A M + E W is the
+//! one-step predictor gain (A P Cᵀ + S) Σ⁻¹ of the correlated problem).
+
+use nalgebra::{DMatrix, DVector};
+use thiserror::Error;
+
+use crate::control::controller::{Controller, Realization};
+use crate::devices::sensors::{Output, OutputMatrices};
+use crate::numerics::riccati::{DareError, dare};
+use crate::structure::discretize::Discrete;
+use crate::{
+    numerics::eigen::{try_eigenvalues, unreachable_among},
+    numerics::linalg::{mul, solve},
+};
+
+/// Relative rank threshold of the observability (PBH) test of the sensors. Looser than the
+/// Riccati solver's own test: a mode the sensors barely see gives a filter that runs it
+/// nearly open loop, which is a sensor layout to fix, not to accept silently.
+const OBSERVABILITY_TOL: f64 = 1e-9;
+
+/// Why an estimator could not be designed. The message does not name the setting;
+/// [`EstimatorError::key`] does.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum EstimatorError {
+    /// No output to estimate from.
+    #[error("lists no sensor")]
+    NoSensors,
+    /// noise-rms with another length than the outputs.
+    #[error("needs one value per output ({outputs}), got {len}")]
+    NoiseLength {
+        /// Outputs.
+        outputs: usize,
+        /// Values given.
+        len: usize,
+    },
+    /// A measurement-noise RMS that is not positive and finite.
+    #[error(
+        "must be a positive finite number, got {value} (a noiseless sensor makes the \
+         measurement covariance singular: give it a small RMS instead)"
+    )]
+    Noise {
+        /// 0-based output.
+        index: usize,
+        /// The value given.
+        value: f64,
+    },
+    /// ground-noise-rms that is not positive and finite.
+    #[error("must be a positive finite number of m/s², got {value}")]
+    GroundNoise {
+        /// The value given.
+        value: f64,
+    },
+    /// A mode of the plant the sensors do not see (the lowest in frequency, if several).
+    #[error(
+        "the sensors do not observe the mode at {frequency_hz:.4} Hz (damping {:.3} %); \
+         the filter would run it open loop: add a sensor that sees it",
+        damping_ratio * 100.0
+    )]
+    Unobservable {
+        /// Its frequency (Hz).
+        frequency_hz: f64,
+        /// Its damping ratio (fraction).
+        damping_ratio: f64,
+    },
+    /// The filter's Riccati equation failed.
+    #[error("the Kalman filter's Riccati equation: {0}")]
+    Riccati(#[from] DareError),
+    /// An eigenvalue computation failed.
+    #[error(transparent)]
+    Convergence(#[from] crate::numerics::linalg::ConvergenceError),
+}
+
+impl EstimatorError {
+    /// The setting the error is about, as named in a `[sensors]` / `[estimator]` section:
+    /// `outputs`, `noise-rms`, `noise-rms[i]` or `ground-noise-rms`.
+    pub fn key(&self) -> String {
+        match self {
+            Self::NoiseLength { .. } => "noise-rms".into(),
+            Self::Noise { index, .. } => format!("noise-rms[{index}]"),
+            Self::GroundNoise { .. } => "ground-noise-rms".into(),
+            Self::NoSensors | Self::Unobservable { .. } | Self::Riccati(_) | Self::Convergence(_) => "outputs".into(),
+        }
+    }
+}
+
+/// A steady-state Kalman filter in current-estimator form (module docs), designed for one
+/// discrete plant and one sensor set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimator {
+    /// The plant it was designed on (Eq. 5).
+    pub plant: Discrete,
+    /// The sensors.
+    pub outputs: Vec<Output>,
+    /// C, D, F of the sensors on that plant.
+    pub matrices: OutputMatrices,
+    /// RMS of each sensor's noise (its output's SI unit).
+    pub noise_rms: Vec<f64>,
+    /// σ, the RMS of the ground acceleration taken as white noise (m/s²).
+    pub ground_noise_rms: f64,
+    /// P: steady-state a priori error covariance (states × states).
+    pub covariance: DMatrix<f64>,
+    /// Σ = C P Cᵀ + F σ² Fᵀ + R_v: covariance of the innovation (p × p).
+    pub innovation_covariance: DMatrix<f64>,
+    /// M = P Cᵀ Σ⁻¹ (states × p).
+    pub gain: DMatrix<f64>,
+    /// W = σ² Fᵀ Σ⁻¹ (1 × p): ŵ_k = W e_k.
+    pub ground_gain: DMatrix<f64>,
+    /// The first ground-acceleration sensor, whose reading the predictor uses as d_k.
+    pub ground_channel: Option<usize>,
+}
+
+impl Estimator {
+    /// Designs the filter for `plant` measured by `outputs` (matrices `matrices`) with
+    /// sensor noise `noise_rms` and the ground acceleration as white noise of RMS
+    /// `ground_noise_rms` (module docs). The Riccati equation is solved with the crate's
+    /// own [`dare`] on the dual problem with the cross term removed: Ā = A − S R⁻¹ C and
+    /// E σ̄² Eᵀ with σ̄² = σ² / (1 + σ² Fᵀ R_v⁻¹ F) (= σ² − σ⁴ Fᵀ R⁻¹ F, R = F σ² Fᵀ + R_v,
+    /// written without the cancellation), everything divided by the smallest noise
+    /// variance so that nearly exact sensors stay well scaled.
+    ///
+    /// # Errors
+    /// [`EstimatorError`] for no sensor, noise of the wrong length or not positive, a mode
+    /// the sensors do not observe, or a failed Riccati solve.
+    pub fn design(
+        plant: &Discrete,
+        outputs: &[Output],
+        matrices: OutputMatrices,
+        noise_rms: &[f64],
+        ground_noise_rms: f64,
+    ) -> Result<Self, EstimatorError> {
+        let p = outputs.len();
+        if p == 0 {
+            return Err(EstimatorError::NoSensors);
+        }
+        if noise_rms.len() != p {
+            return Err(EstimatorError::NoiseLength { outputs: p, len: noise_rms.len() });
+        }
+        if let Some((index, &value)) = noise_rms.iter().enumerate().find(|(_, v)| !(v.is_finite() && **v > 0.0)) {
+            return Err(EstimatorError::Noise { index, value });
+        }
+        if !(ground_noise_rms.is_finite() && ground_noise_rms > 0.0) {
+            return Err(EstimatorError::GroundNoise { value: ground_noise_rms });
+        }
+        let (a, e, c, f) = (&plant.a, &plant.e, &matrices.c, &matrices.f);
+        let eigenvalues = try_eigenvalues(a)?;
+        // The lowest-frequency mode the sensors miss, if any, is named.
+        let unobserved = unreachable_among(&a.transpose(), &c.transpose(), &eigenvalues, OBSERVABILITY_TOL)?
+            .into_iter()
+            .map(|lambda| {
+                let s = lambda.ln() / plant.dt;
+                (s.norm() / std::f64::consts::TAU, -s.re / s.norm())
+            })
+            .min_by(|x, y| x.0.total_cmp(&y.0));
+        if let Some((frequency_hz, damping_ratio)) = unobserved {
+            return Err(EstimatorError::Unobservable { frequency_hz, damping_ratio });
+        }
+
+        let variance = ground_noise_rms * ground_noise_rms;
+        let noise_var: Vec<f64> = noise_rms.iter().map(|v| v * v).collect();
+        let scale = noise_var.iter().copied().fold(f64::INFINITY, f64::min);
+        // Fᵀ R_v⁻¹ (1 × p) and Fᵀ R_v⁻¹ F, in the scaled units.
+        let f_rv: DMatrix<f64> = DMatrix::from_fn(1, p, |_, j| f[(j, 0)] * scale / noise_var[j]);
+        let f_rv_f = (&f_rv * f)[(0, 0)];
+        let scaled_var = variance / scale;
+        // S R⁻¹ = E σ² Fᵀ R⁻¹ = E (σ² Fᵀ R_v⁻¹) / (1 + σ² Fᵀ R_v⁻¹ F) by Woodbury (R = F σ² Fᵀ + R_v).
+        let s_rinv_row = &f_rv * (scaled_var / (1.0 + scaled_var * f_rv_f));
+        let a_bar = a - e * (&s_rinv_row * c);
+        let q_bar = e * e.transpose() * (scaled_var / (1.0 + scaled_var * f_rv_f));
+        let r_scaled =
+            f * f.transpose() * scaled_var + DMatrix::from_diagonal(&DVector::from_fn(p, |j, _| noise_var[j] / scale));
+        let covariance = dare(&a_bar.transpose(), &c.transpose(), &q_bar, &r_scaled)?.p * scale;
+        let pct = mul(&covariance, &c.transpose());
+        let innovation_covariance =
+            mul(c, &pct) + f * f.transpose() * variance + DMatrix::from_diagonal(&DVector::from_vec(noise_var));
+        let innovation_covariance = (&innovation_covariance + innovation_covariance.transpose()) * 0.5;
+        // M = P Cᵀ Σ⁻¹ and W = σ² Fᵀ Σ⁻¹ by solving Σ Xᵀ = (P Cᵀ)ᵀ (Σ is symmetric).
+        let gain = solve(&innovation_covariance, &pct.transpose())
+            .ok_or(DareError::ControlWeightNotPd { min_eigenvalue: 0.0 })?
+            .transpose();
+        let ground_gain = solve(&innovation_covariance, &(f * variance))
+            .ok_or(DareError::ControlWeightNotPd { min_eigenvalue: 0.0 })?
+            .transpose();
+        Ok(Self {
+            plant: plant.clone(),
+            outputs: outputs.to_vec(),
+            matrices,
+            noise_rms: noise_rms.to_vec(),
+            ground_noise_rms,
+            covariance,
+            innovation_covariance,
+            gain,
+            ground_gain,
+            ground_channel: outputs.iter().position(|o| *o == Output::GroundAcceleration),
+        })
+    }
+
+    /// Number of states estimated.
+    pub fn states(&self) -> usize {
+        self.plant.a.nrows()
+    }
+
+    /// Number of sensors p.
+    pub fn sensors(&self) -> usize {
+        self.outputs.len()
+    }
+
+    /// Covariance of the error of x̂_{k|k}: P − M Σ Mᵀ.
+    pub fn filtered_covariance(&self) -> DMatrix<f64> {
+        &self.covariance - &self.gain * &self.innovation_covariance * self.gain.transpose()
+    }
+
+    /// A − (A M + E W) C: the estimation error's dynamics (its eigenvalues are the
+    /// estimator's poles, which the closed loop adds to the law's).
+    pub fn error_dynamics(&self) -> DMatrix<f64> {
+        let predictor_gain = &self.plant.a * &self.gain + &self.plant.e * &self.ground_gain;
+        &self.plant.a - predictor_gain * &self.matrices.c
+    }
+}
+
+/// A law of the paper fed by a Kalman filter: every law uses x̂_{k|k} where it used z_k,
+/// and, as d_k, the ground-acceleration sensor's reading when there is one (else ŵ_k).
+/// The predictor uses x̂ and its own pending forces. Storage is sized in
+/// [`EstimatedController::new`]; a step performs no heap allocation.
+#[derive(Clone)]
+pub struct EstimatedController {
+    controller: Controller,
+    estimator: Estimator,
+    /// (I + D_z M D)⁻¹ with D_z the law's direct gain on x̂, for L = 0 when the sensors
+    /// feel the force (accelerometers): see [`EstimatedController::step`].
+    feedthrough_solve: Option<DMatrix<f64>>,
+    prior: DVector<f64>,
+    estimate: DVector<f64>,
+    innovation: DVector<f64>,
+    corrected: DVector<f64>,
+    applied: DVector<f64>,
+    free_force: DVector<f64>,
+}
+
+impl EstimatedController {
+    /// `controller` fed by `estimator`.
+    ///
+    /// # Panics
+    /// If they were designed for different numbers of states or actuators.
+    pub fn new(controller: Controller, estimator: Estimator) -> Self {
+        let (states, nc) = estimator.plant.b.shape();
+        assert_eq!((controller.states(), controller.actuators()), (states, nc), "controller and estimator sizes");
+        let feedthrough_solve = (controller.law().delay_steps == 0 && estimator.matrices.d.amax() > 0.0)
+            .then(|| {
+                let direct = controller.realization().d_z;
+                (DMatrix::identity(nc, nc) + direct * &estimator.gain * &estimator.matrices.d).try_inverse()
+            })
+            .flatten();
+        let p = estimator.sensors();
+        Self {
+            controller,
+            estimator,
+            feedthrough_solve,
+            prior: DVector::zeros(states),
+            estimate: DVector::zeros(states),
+            innovation: DVector::zeros(p),
+            corrected: DVector::zeros(p),
+            applied: DVector::zeros(nc),
+            free_force: DVector::zeros(nc),
+        }
+    }
+
+    /// The law.
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// The filter.
+    pub fn estimator(&self) -> &Estimator {
+        &self.estimator
+    }
+
+    /// x̂_{k|k} of the last step.
+    pub fn estimate(&self) -> &[f64] {
+        self.estimate.as_slice()
+    }
+
+    /// Back to the state before the first step (x̂_{0|−1} = 0).
+    pub fn reset(&mut self) {
+        self.controller.reset();
+        self.prior.fill(0.0);
+        self.estimate.fill(0.0);
+    }
+
+    /// One step from the measurement with the force's feedthrough removed,
+    /// ỹ_k = y_k − D u_k = C x_k + F d_k + v_k (p values, each in its output's unit); returns
+    /// u_k, the force applied now. This is the form a simulation has at hand (no
+    /// dependence on the force being decided).
+    ///
+    /// # Panics
+    /// If `corrected.len()` is not the number of sensors.
+    pub fn step_corrected(&mut self, corrected: &[f64]) -> &[f64] {
+        self.corrected.copy_from_slice(corrected);
+        self.update()
+    }
+
+    /// The filter and the law on ỹ_k in `corrected`.
+    fn update(&mut self) -> &[f64] {
+        let est = &self.estimator;
+        self.innovation.copy_from(&self.corrected);
+        self.innovation.gemv(-1.0, &est.matrices.c, &self.prior, 1.0);
+        self.estimate.copy_from(&self.prior);
+        self.estimate.gemv(1.0, &est.gain, &self.innovation, 1.0);
+        // ŵ_k = W e_k (W is one row).
+        let w_hat: f64 = est.ground_gain.iter().zip(self.innovation.iter()).map(|(w, e)| w * e).sum();
+        let ground = est.ground_channel.map_or(w_hat, |g| self.corrected[g]);
+        self.applied.copy_from_slice(self.controller.step(self.estimate.as_slice(), ground));
+        // x̂_{k+1|k} = A x̂_{k|k} + B u_k + E ŵ_k.
+        self.prior.gemv(1.0, &est.plant.a, &self.estimate, 0.0);
+        self.prior.gemv(1.0, &est.plant.b, &self.applied, 1.0);
+        self.prior.axpy(w_hat, &est.plant.e.column(0), 1.0);
+        self.applied.as_slice()
+    }
+
+    /// One step from the measurement y_k = C x_k + D u_k + F d_k + v_k as the sensors give it
+    /// (p values); returns u_k. For L ≥ 1, u_k was computed L steps ago, so D u_k is known
+    /// and removed. For L = 0 with accelerometers u_k depends on x̂_{k|k}, which depends on
+    /// y_k − D u_k: the law is affine in x̂ with gain D_z, so u_k = (I + D_z M D)⁻¹ u(x̂⁰)
+    /// with x̂⁰ the estimate without the feedthrough (exact for the unclipped law).
+    ///
+    /// # Panics
+    /// If `y.len()` is not the number of sensors.
+    pub fn step(&mut self, y: &[f64]) -> &[f64] {
+        let d = &self.estimator.matrices.d;
+        self.corrected.copy_from_slice(y);
+        if let Some(up) = self.controller.upcoming() {
+            self.applied.copy_from_slice(up);
+            self.corrected.gemv(-1.0, d, &self.applied, 1.0);
+        } else if let Some(solve) = &self.feedthrough_solve {
+            let est = &self.estimator;
+            self.innovation.copy_from(&self.corrected);
+            self.innovation.gemv(-1.0, &est.matrices.c, &self.prior, 1.0);
+            self.estimate.copy_from(&self.prior);
+            self.estimate.gemv(1.0, &est.gain, &self.innovation, 1.0);
+            // At L = 0 the law does not read d_k (there is no prediction).
+            self.free_force.copy_from_slice(self.controller.compute(self.estimate.as_slice(), 0.0));
+            self.applied.gemv(1.0, solve, &self.free_force, 0.0);
+            self.corrected.gemv(-1.0, d, &self.applied, 1.0);
+        }
+        self.update()
+    }
+
+    /// This controller as an LTI system on a true plant whose sensors read
+    /// y = C_t x + D_t u + F_t d (`true_outputs`, on the true plant's state x): state
+    /// [x̂_{k|k−1}; the law's state of [`Controller::realization`]], inputs x and d. The
+    /// filter removes its own D u (the force it decided), so a true D_t other than the
+    /// design's (an actuator lag the design does not know) feeds the force back, solved
+    /// here exactly. Close it with [`Realization::close`] at the design delay.
+    pub fn realization(&self, true_outputs: &OutputMatrices) -> Realization {
+        let est = &self.estimator;
+        let law = self.controller.realization();
+        let (s, nc, p) = (est.states(), est.plant.b.ncols(), est.sensors());
+        let dim = law.a.nrows();
+        let (a, b, e, c, m) = (&est.plant.a, &est.plant.b, &est.plant.e, &est.matrices.c, &est.gain);
+        let w = &est.ground_gain;
+        // x̂ = X_p x̂⁻ + M ỹ; d̂ = H_p x̂⁻ + H_y ỹ.
+        let x_p = DMatrix::identity(s, s) - m * c;
+        let (h_p, h_y) = match est.ground_channel {
+            Some(g) => (DMatrix::zeros(1, s), DMatrix::from_fn(1, p, |_, j| if j == g { 1.0 } else { 0.0 })),
+            None => (-(w * c), w.clone()),
+        };
+        // The controller from ỹ: u = C_K x_K + D_K ỹ, x_K ← A_K x_K + B_K ỹ.
+        let mut c_k = DMatrix::zeros(nc, s + dim);
+        c_k.columns_mut(0, s).copy_from(&(&law.d_z * &x_p + &law.d_d * &h_p));
+        c_k.columns_mut(s, dim).copy_from(&law.c);
+        let d_k = &law.d_z * m + &law.d_d * &h_y;
+        let mut a_k = DMatrix::zeros(s + dim, s + dim);
+        a_k.view_mut((0, 0), (s, s)).copy_from(&(a * &x_p - e * (w * c)));
+        a_k.view_mut((s, 0), (dim, s)).copy_from(&(&law.b_z * &x_p + &law.b_d * &h_p));
+        a_k.view_mut((s, s), (dim, dim)).copy_from(&law.a);
+        let mut plant_rows = a_k.rows_mut(0, s);
+        plant_rows += b * &c_k;
+        let mut b_k = DMatrix::zeros(s + dim, p);
+        b_k.rows_mut(0, s).copy_from(&(a * m + e * w + b * &d_k));
+        b_k.rows_mut(s, dim).copy_from(&(&law.b_z * m + &law.b_d * &h_y));
+        // ỹ = C_t x + F_t d + ΔD u with ΔD = D_t − D: solve u = C_K x_K + D_K ỹ for u.
+        let delta = &true_outputs.d - &est.matrices.d;
+        let t = (DMatrix::identity(nc, nc) - &d_k * &delta).try_inverse().expect("I − D_K ΔD is invertible");
+        let c_f = &t * &c_k;
+        let d_z = &t * &d_k * &true_outputs.c;
+        let d_d = &t * &d_k * &true_outputs.f;
+        let b_delta = &b_k * &delta;
+        Realization {
+            a: &a_k + &b_delta * &c_f,
+            b_z: &b_k * &true_outputs.c + &b_delta * &d_z,
+            b_d: &b_k * &true_outputs.f + &b_delta * &d_d,
+            c: c_f,
+            d_z,
+            d_d,
+            computed: law.computed.map(|r| r.start + s..r.end + s),
+        }
+    }
+}

@@ -1,0 +1,16 @@
+//! Dense numerics, offline (they allocate): nothing here knows about buildings.
+//!
+//! - [`linalg`]: products, solves and symmetric eigenproblems, choosing nalgebra or faer by
+//!   size; [`faer_adapter`]: views between the two.
+//! - [`schur`]: balancing, Hessenberg and real Schur form (Francis QR), the loop's FRF solve;
+//!   [`eigen`]: eigenvalues, spectral radius and the Hautus rank tests built on it.
+//! - [`expm`]: the matrix exponential; [`riccati`]: the discrete algebraic Riccati equation
+//!   (Eq. 10); [`lyapunov`]: discrete Lyapunov equations and Van Loan's noise integral.
+
+pub mod eigen;
+pub mod expm;
+pub mod faer_adapter;
+pub mod linalg;
+pub mod lyapunov;
+pub mod riccati;
+pub mod schur;

@@ -1,0 +1,13 @@
+//! A study: the TOML file that names a model, laws, delays and records, and what runs it.
+//!
+//! - [`config`]: the study file, validated section by section with key paths in errors.
+//! - [`suite`]: the design of a study's laws and `mpolc run`'s runs.
+//! - [`sweep`]: grids of runs in parallel.
+//! - [`criteria`]: the benchmark evaluation criteria over a study's records.
+//! - [`rms`]: the stationary RMS analysis of a study's laws (`mpolc rms`).
+
+pub mod config;
+pub mod criteria;
+pub mod rms;
+pub mod suite;
+pub mod sweep;

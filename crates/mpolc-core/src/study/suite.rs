@@ -1,0 +1,460 @@
+//! Runs a [`Study`]: every record × algorithm × delay × compensation × predictor, plus the
+//! uncontrolled run of each record, and reports the metrics of Eq. (46)–(47).
+
+use rayon::prelude::*;
+use thiserror::Error;
+
+use crate::analysis::hardware_run;
+use crate::analysis::metrics::{Metrics, ResponseModel, actuator_force_factors, kd_percent};
+use crate::control::controller::{Algorithm, Compensation, Controller, ControllerError, Gains, Law};
+use crate::control::gains::{GainError, MolcGains, OlcGains, molc_gains, olc_gains};
+use crate::control::predictor::Predictor;
+use crate::devices::assembly::{Hardware, LoopController, TruePlant as HardwarePlant};
+use crate::devices::estimator::{EstimatedController, Estimator, EstimatorError};
+use crate::ground::record::resample;
+use crate::numerics::eigen::spectral_radius;
+use crate::structure::model::StateSpace;
+use crate::study::config::{PlantVariant, SkippedRecord, Study, Weights};
+use crate::{
+    analysis::history::{Outcome, Simulation},
+    analysis::simulate::{self, Run, RunOptions, SimulateError},
+};
+use crate::{
+    numerics::expm::DiscretizeError,
+    structure::discretize::{Discrete, discretize},
+};
+
+/// A controlled run counts as diverged once a state exceeds this multiple of the largest
+/// |state| of the uncontrolled run of the same record.
+pub const DIVERGENCE_FACTOR: f64 = 1e6;
+
+/// Why a study could not be run.
+#[derive(Debug, Error)]
+pub enum SuiteError {
+    /// Discretisation failed.
+    #[error(transparent)]
+    Discretize(#[from] DiscretizeError),
+    /// A gain could not be computed.
+    #[error(transparent)]
+    Gains(#[from] GainError),
+    /// A controller could not be built.
+    #[error(transparent)]
+    Controller(#[from] ControllerError),
+    /// An input out of its limits (a record resampled to too many steps).
+    #[error(transparent)]
+    Input(#[from] crate::limits::Invalid),
+    /// A controller does not fit the plant it is run on.
+    #[error(transparent)]
+    Simulate(#[from] SimulateError),
+    /// The Kalman filter could not be designed.
+    #[error(transparent)]
+    Estimator(#[from] EstimatorError),
+    /// A loop could not be put in real Schur form for its frequency response.
+    #[error(transparent)]
+    Schur(#[from] crate::numerics::schur::SchurError),
+}
+
+/// Discrete plant and gains of a study, computed once.
+#[derive(Debug, Clone)]
+pub struct Design {
+    /// Continuous matrices (Eq. 3).
+    pub continuous: StateSpace,
+    /// Discrete matrices (Eq. 6).
+    pub discrete: Discrete,
+    /// OLC gains, if the study runs OLC.
+    pub olc: Option<OlcGains>,
+    /// MOLC gains, if the study runs MOLC.
+    pub molc: Option<MolcGains>,
+    /// Sensors and actuators of the loop (the paper's ideal ones by default).
+    pub hardware: Hardware,
+    /// The Kalman filter, when the loop has sensors.
+    pub estimator: Option<Estimator>,
+    /// The actuators' force limits in units of u, if any.
+    pub input_limits: Option<Vec<f64>>,
+}
+
+impl Design {
+    /// Discretises the study's model and computes the gains of each of its algorithms with
+    /// that algorithm's weights.
+    ///
+    /// # Errors
+    /// [`SuiteError`] if discretisation or a Riccati equation fails.
+    pub fn new(study: &Study) -> Result<Self, SuiteError> {
+        let hw = &study.hardware;
+        let continuous = hw.design_space(&study.model.state_space());
+        let discrete = discretize(&continuous, study.dt)?;
+        // Lag states the design includes carry no weight: Q penalises the structure only.
+        let states = continuous.a.nrows();
+        let algorithms: Vec<(Algorithm, Weights)> = study
+            .algorithms
+            .iter()
+            .map(|(a, w)| {
+                let mut q = nalgebra::DMatrix::zeros(states, states);
+                q.view_mut((0, 0), w.q.shape()).copy_from(&w.q);
+                (*a, Weights { q, r: w.r.clone() })
+            })
+            .collect();
+        let mut design = Self::with_weights(continuous, discrete, &algorithms)?;
+        design.estimator = hw
+            .sensors
+            .as_ref()
+            .map(|s| s.estimator(&design.continuous, &design.discrete, study.model.dofs()))
+            .transpose()?;
+        design.input_limits = hw.actuators.input_limits(&actuator_force_factors(&study.model));
+        design.hardware = hw.clone();
+        Ok(design)
+    }
+
+    /// The gains of each algorithm with its weights, for a plant already discretised.
+    ///
+    /// # Errors
+    /// [`SuiteError`] if a Riccati equation fails.
+    pub fn with_weights(
+        continuous: StateSpace,
+        discrete: Discrete,
+        algorithms: &[(Algorithm, crate::study::config::Weights)],
+    ) -> Result<Self, SuiteError> {
+        // The algorithms' Riccati equations are independent: solved in parallel, then taken
+        // in order as a loop would (the first error; a repeated algorithm's last gains).
+        type Solved = Result<(Option<OlcGains>, Option<MolcGains>), GainError>;
+        let solved: Vec<Solved> = algorithms
+            .par_iter()
+            .map(|(alg, w)| match alg {
+                Algorithm::Olc => olc_gains(&discrete.a, &discrete.b, &w.q, &w.r).map(|g| (Some(g), None)),
+                Algorithm::Molc => molc_gains(&discrete.a, &discrete.b, &w.q, &w.r).map(|g| (None, Some(g))),
+            })
+            .collect();
+        let (mut olc, mut molc) = (None, None);
+        for gains in solved {
+            match gains? {
+                (Some(g), _) => olc = Some(g),
+                (None, g) => molc = g,
+            }
+        }
+        let actuators = discrete.b.ncols();
+        Ok(Self {
+            continuous,
+            discrete,
+            olc,
+            molc,
+            hardware: Hardware::ideal(actuators),
+            estimator: None,
+            input_limits: None,
+        })
+    }
+
+    /// A controller for `law`.
+    ///
+    /// # Errors
+    /// [`SuiteError`] if the design has no gains for the law's algorithm or the predictor
+    /// cannot be built.
+    pub fn controller(&self, law: Law) -> Result<Controller, SuiteError> {
+        let gains = match law.algorithm {
+            Algorithm::Olc => self.olc.as_ref().map(Gains::Olc),
+            Algorithm::Molc => self.molc.as_ref().map(Gains::Molc),
+        };
+        let gains = gains.ok_or(ControllerError::AlgorithmMismatch { law: law.algorithm.as_str(), gains: "no" })?;
+        Ok(Controller::new(&self.continuous, &self.discrete, gains, law)?)
+    }
+
+    /// The controller for `law` as the loop runs it: with the actuators' force limits, and
+    /// fed by the Kalman filter when there are sensors.
+    ///
+    /// # Errors
+    /// As [`Design::controller`].
+    pub fn loop_controller(&self, law: Law) -> Result<LoopController, SuiteError> {
+        let mut c = self.controller(law)?;
+        if let Some(l) = &self.input_limits {
+            c = c.with_input_limits(l);
+        }
+        Ok(match &self.estimator {
+            Some(e) => LoopController::Estimated(EstimatedController::new(c, e.clone())),
+            None => LoopController::FullState(c),
+        })
+    }
+}
+
+/// Natural frequencies and damping of the structure.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ModelSummary {
+    /// Hz, ascending.
+    pub frequencies_hz: Vec<f64>,
+    /// Damping ratios (fraction, not percent).
+    pub damping_ratios: Vec<f64>,
+}
+
+/// One run of one record. Metric fields are `None` when the run diverged.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RunResult {
+    /// Record name.
+    pub record: String,
+    /// `"none"` (uncontrolled), `"olc"` or `"molc"`.
+    pub algorithm: &'static str,
+    /// L (steps): the delay the controller is designed for.
+    pub delay_steps: usize,
+    /// The delay of the true loop (steps); differs from L only with `[plant] delay-offset`.
+    pub actual_delay_steps: usize,
+    /// True K / design K.
+    pub stiffness_scale: f64,
+    /// True C / design C.
+    pub damping_scale: f64,
+    /// `"none"` or `"predictive"`.
+    pub compensation: &'static str,
+    /// Predictor used, if any.
+    pub predictor: Option<&'static str>,
+    /// Whether the loop is stable: spectral radius below 1 and the run stayed bounded.
+    pub stable: bool,
+    /// First step whose state left the bound ([`DIVERGENCE_FACTOR`] × the uncontrolled
+    /// peak); `None` if the run stayed within it (an unstable loop can grow slowly).
+    pub unstable_step: Option<usize>,
+    /// Spectral radius of the closed loop (plant, delay line and predictor as one LTI
+    /// system; the plant's A for the uncontrolled run).
+    pub spectral_radius: f64,
+    /// K_d of Eq. (46) against the uncontrolled run (%); `None` also when the uncontrolled
+    /// top floor does not move.
+    pub kd_percent: Option<f64>,
+    /// K_u of Eq. (47) per actuator (%).
+    pub ku_percent: Option<Vec<f64>>,
+    /// RMS top-floor displacement (m).
+    pub rms_top_displacement_m: Option<f64>,
+    /// Peak |top-floor displacement| (m).
+    pub peak_top_displacement_m: Option<f64>,
+    /// RMS actuator force (N).
+    pub rms_control_force_n: Option<Vec<f64>>,
+    /// Every floor's peaks and RMS.
+    pub metrics: Option<Metrics>,
+    /// Per actuator, % of the steps spent at its force limit (runs with a force limit).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub saturation_percent: Option<Vec<f64>>,
+    /// Steps simulated (all of the record when stable).
+    #[serde(skip)]
+    pub steps: usize,
+    /// Time histories, kept on request.
+    #[serde(skip)]
+    pub simulation: Option<Simulation>,
+}
+
+/// Everything a study produced.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Report {
+    /// The structure.
+    pub model: ModelSummary,
+    /// Runs: per record the uncontrolled run first, then the laws in config order.
+    pub results: Vec<RunResult>,
+    /// Record files skipped as unreadable (`--keep-going`); absent from JSON when none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub skipped_records: Vec<SkippedRecord>,
+}
+
+/// The laws a study asks for, in output order: per algorithm and delay, the ideal law for
+/// L = 0, else each compensation (and each predictor for predictive compensation).
+pub fn laws(study: &Study) -> Vec<Law> {
+    laws_with_delays(study, &study.delays)
+}
+
+/// [`laws`] for other delays than the study's.
+pub fn laws_with_delays(study: &Study, delays: &[usize]) -> Vec<Law> {
+    let algorithms: Vec<Algorithm> = study.algorithms.iter().map(|(a, _)| *a).collect();
+    law_grid(&algorithms, delays, &study.compensation, &study.predictors)
+}
+
+/// Every law of algorithms × delays × compensations (× predictors for predictive
+/// compensation), in that order; L = 0 gives the ideal law once.
+pub fn law_grid(
+    algorithms: &[Algorithm],
+    delays: &[usize],
+    compensation: &[Compensation],
+    predictors: &[Predictor],
+) -> Vec<Law> {
+    let mut out = Vec::new();
+    for &algorithm in algorithms {
+        for &delay_steps in delays {
+            let law = |compensation, predictor| Law { algorithm, delay_steps, compensation, predictor };
+            if delay_steps == 0 {
+                out.push(law(Compensation::None, Predictor::Trapezoid));
+                continue;
+            }
+            for &c in compensation {
+                match c {
+                    Compensation::None => out.push(law(c, Predictor::Trapezoid)),
+                    Compensation::Predictive => out.extend(predictors.iter().map(|&p| law(c, p))),
+                }
+            }
+        }
+    }
+    out
+}
+
+/// What the runs of one record on one true plant share, and how a finished simulation
+/// becomes a [`RunResult`]: stable means bounded and a closed-loop spectral radius below 1,
+/// and only a stable run has metrics (of the true plant, accumulated in the run).
+pub struct RunContext<'a> {
+    /// Record name.
+    pub record: &'a str,
+    /// True K / design K.
+    pub stiffness_scale: f64,
+    /// True C / design C.
+    pub damping_scale: f64,
+}
+
+impl RunContext<'_> {
+    /// The result of a run of `law` (`None`: uncontrolled) whose true delay is
+    /// `actual_delay_steps`, with loop spectral radius `spectral_radius`, K_d against
+    /// `rms_uncontrolled` (m).
+    pub fn result(
+        &self,
+        law: Option<Law>,
+        actual_delay_steps: usize,
+        spectral_radius: f64,
+        run: Run,
+        rms_uncontrolled: f64,
+    ) -> RunResult {
+        let unstable_step = match run.outcome {
+            Outcome::Stable => None,
+            Outcome::Unstable { step } => Some(step),
+        };
+        let stable = unstable_step.is_none() && spectral_radius < 1.0;
+        let metrics = run.metrics.filter(|_| stable);
+        RunResult {
+            record: self.record.to_owned(),
+            algorithm: law.map_or("none", |l| l.algorithm.as_str()),
+            delay_steps: law.map_or(0, |l| l.delay_steps),
+            actual_delay_steps: law.map_or(0, |_| actual_delay_steps),
+            stiffness_scale: self.stiffness_scale,
+            damping_scale: self.damping_scale,
+            compensation: law.map_or("none", |l| l.compensation.as_str()),
+            predictor: law.and_then(|l| l.effective_predictor()).map(Predictor::as_str),
+            stable,
+            unstable_step,
+            spectral_radius,
+            kd_percent: metrics
+                .as_ref()
+                .filter(|_| rms_uncontrolled > 0.0)
+                .map(|m| kd_percent(rms_uncontrolled, m.rms_top_displacement_m())),
+            ku_percent: metrics.as_ref().map(|m| m.ku_percent.clone()),
+            rms_top_displacement_m: metrics.as_ref().map(Metrics::rms_top_displacement_m),
+            peak_top_displacement_m: metrics.as_ref().map(Metrics::peak_top_displacement_m),
+            rms_control_force_n: metrics.as_ref().map(|m| m.rms_control_force_n.clone()),
+            metrics,
+            saturation_percent: None,
+            steps: run.steps,
+            simulation: run.history,
+        }
+    }
+}
+
+/// A true plant of the study, discretised.
+struct TruePlant {
+    variant: PlantVariant,
+    responses: ResponseModel,
+    discrete: Discrete,
+    /// With the actuator lags and the sensors, unless the loop is the paper's.
+    hardware: Option<HardwarePlant>,
+}
+
+/// The design delay plus the plant's offset, `None` if negative.
+fn actual_delay(law: &Law, variant: &PlantVariant) -> Option<usize> {
+    usize::try_from(law.delay_steps as i64 + variant.delay_offset).ok()
+}
+
+/// Runs every law of the study on every record and every true plant. With
+/// `keep_histories` the time histories are kept in [`RunResult::simulation`].
+///
+/// # Errors
+/// [`SuiteError`] if the design fails (before any run).
+pub fn run(study: &Study, keep_histories: bool) -> Result<Report, SuiteError> {
+    let design = Design::new(study)?;
+    let modes = study.model.modes();
+    let laws = laws(study);
+    // Built in parallel (each predictor is a chain of products), kept in law order.
+    let controllers: Vec<Result<LoopController, SuiteError>> =
+        laws.par_iter().map(|&l| design.loop_controller(l)).collect();
+    let controllers = controllers.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let ideal = study.hardware.is_ideal();
+    let mut plants = Vec::new();
+    for (variant, model) in &study.plants {
+        let continuous = model.state_space();
+        let discrete = discretize(&continuous, study.dt)?;
+        let built = if ideal { None } else { Some(HardwarePlant::new(model, &study.hardware, study.dt)?) };
+        plants.push(TruePlant {
+            variant: *variant,
+            responses: ResponseModel::new(model, &continuous),
+            discrete,
+            hardware: built,
+        });
+    }
+    // ρ of every (plant, law) loop; `None` where the true delay would be negative. The
+    // loops are independent, so they are solved in parallel (collected in law order).
+    let radii: Vec<Vec<Option<f64>>> = plants
+        .iter()
+        .map(|p| {
+            laws.par_iter()
+                .zip(&controllers)
+                .map(|(law, c)| {
+                    let actual = actual_delay(law, &p.variant)?;
+                    let flight = (p.variant.delay_offset != 0).then_some(actual);
+                    let phi = match &p.hardware {
+                        Some(hp) => c.closed_loop(hp).0,
+                        None => c.controller().closed_loop_with_delay(&p.discrete, flight).0,
+                    };
+                    Some(spectral_radius(&phi))
+                })
+                .collect()
+        })
+        .collect();
+    let mut results = Vec::new();
+    for rec in &study.records {
+        let ground =
+            resample(&rec.record.acceleration, rec.record.dt, study.dt, rec.scale).map_err(|e| e.at("control.dt"))?;
+        for (plant, radii) in plants.iter().zip(&radii) {
+            let ctx = RunContext {
+                record: &rec.name,
+                stiffness_scale: plant.variant.stiffness_scale,
+                damping_scale: plant.variant.damping_scale,
+            };
+            let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history: keep_histories };
+            let free = simulate::run(&plant.discrete, &plant.responses, &ground, None, &options)?;
+            let rms_free = free.metrics.as_ref().map_or(f64::NAN, Metrics::rms_top_displacement_m);
+            let bound = DIVERGENCE_FACTOR * free.peak_state;
+            let plant_radius = spectral_radius(&plant.discrete.a);
+            results.push(ctx.result(None, 0, plant_radius, free, rms_free));
+            // The controlled runs are independent: run them in parallel, keep them in law
+            // order (and the first error in that order).
+            let runs: Vec<Option<Result<RunResult, SuiteError>>> = laws
+                .par_iter()
+                .zip(&controllers)
+                .zip(radii)
+                .map(|((law, controller), rho)| {
+                    let (Some(rho), Some(actual)) = (*rho, actual_delay(law, &plant.variant)) else { return None };
+                    let actual_delay = (plant.variant.delay_offset != 0).then_some(actual);
+                    let options = RunOptions { bound, actual_delay, ..options };
+                    Some(match (&plant.hardware, controller) {
+                        (Some(hp), _) => {
+                            let hw =
+                                hardware_run::run(hp, &study.hardware, &plant.responses, &ground, controller, &options);
+                            let mut r = ctx.result(Some(*law), actual, rho, hw.run, rms_free);
+                            r.saturation_percent = hw.saturation_percent;
+                            Ok(r)
+                        }
+                        (None, c) => {
+                            simulate::run(&plant.discrete, &plant.responses, &ground, Some(c.controller()), &options)
+                                .map(|run| ctx.result(Some(*law), actual, rho, run, rms_free))
+                                .map_err(SuiteError::from)
+                        }
+                    })
+                })
+                .collect();
+            for run in runs.into_iter().flatten() {
+                results.push(run?);
+            }
+        }
+    }
+    Ok(Report {
+        model: ModelSummary {
+            frequencies_hz: modes.iter().map(|m| m.frequency_hz).collect(),
+            damping_ratios: modes.iter().map(|m| m.damping_ratio).collect(),
+        },
+        results,
+        skipped_records: study.skipped_records.clone(),
+    })
+}
