@@ -2,17 +2,18 @@
 
 use std::fmt::Write as _;
 use std::io::Write;
-use std::path::Path;
 
 use anyhow::Result;
 use mpolc_core::config::{PlantVariant, Study};
 use mpolc_core::controller::{Compensation, Law};
 use mpolc_core::frequency::{Curve, linear_grid, responses, scan_delays};
 use mpolc_core::hardware::TruePlant;
+use mpolc_core::limits::number;
 use mpolc_core::predictor::Predictor;
 use mpolc_core::suite::{self, Design};
 
-use crate::TableFormat;
+use crate::output::Target;
+use crate::{FrfFormat, StabilityFormat, UsageError};
 
 /// Label of a configuration, as in the tables of `mpolc run`.
 pub(crate) fn label(algorithm: &str, delay: usize, predictor: Option<&str>) -> String {
@@ -37,14 +38,40 @@ fn loop_note(study: &Study) -> Option<String> {
     Some(format!("Loop: {text}{unsaturated}"))
 }
 
+/// Default top of the `frf` grid (Hz): above the model's modes (2.2–11.5 Hz).
+const DEFAULT_MAX_HZ: f64 = 25.0;
+
+/// The top of the `frf` grid (Hz) for `--max-hz` (`None`: [`DEFAULT_MAX_HZ`], or the
+/// Nyquist frequency 1/(2Δt) if lower) and the loop's step `dt` (s). A sampled loop's
+/// response above the Nyquist frequency only mirrors the response below it, so a grid that
+/// reaches beyond it is refused.
+///
+/// # Errors
+/// A [`UsageError`] naming `--max-hz` and the Nyquist frequency.
+pub fn grid_top(max_hz: Option<f64>, dt: f64) -> Result<f64, UsageError> {
+    let nyquist = 0.5 / dt;
+    match max_hz {
+        None => Ok(DEFAULT_MAX_HZ.min(nyquist)),
+        // A relative margin of a few ulps, so that `--max-hz 50` at dt = 0.01 s is accepted.
+        Some(f) if f > nyquist * (1.0 + 4.0 * f64::EPSILON) => Err(UsageError(format!(
+            "--max-hz: {} Hz is above the Nyquist frequency 1/(2·dt) = {} Hz of control.dt = {} s; a sampled \
+             loop's response above it only mirrors the response below",
+            number(f),
+            number(nyquist),
+            number(dt)
+        ))),
+        Some(f) => Ok(f),
+    }
+}
+
 /// Frequency responses of every law of the study on a 0…`max_hz` grid.
 /// With `out_dir`, also writes `frf.json` and `figures/frf_L*.svg` there (atomically).
 pub fn frf(
     study: &Study,
-    format: TableFormat,
+    format: FrfFormat,
     points: usize,
     max_hz: f64,
-    out_dir: Option<(&Path, bool)>,
+    out_dir: Option<&Target>,
     out: &mut impl Write,
 ) -> Result<()> {
     let design = Design::new(study)?;
@@ -75,7 +102,7 @@ pub fn frf(
         }
         j
     };
-    if let Some((dir, force)) = out_dir {
+    if let Some(target) = out_dir {
         let figure_groups: Vec<(String, Vec<&Curve>)> = groups
             .iter()
             .map(|(v, cs)| {
@@ -83,17 +110,17 @@ pub fn frf(
                 (tag, cs.iter().collect())
             })
             .collect();
-        crate::output::atomic_dir(dir, force, |tmp| {
-            std::fs::write(tmp.join("frf.json"), serde_json::to_vec_pretty(&json())?)?;
-            crate::plot::frf_figures(&tmp.join("figures"), &grid, &figure_groups)
+        target.write_dir("frf", |dir| {
+            std::fs::write(dir.join("frf.json"), serde_json::to_vec_pretty(&json())?)?;
+            crate::plot::frf_figures(&dir.join("figures"), &grid, &figure_groups)
         })?;
     }
     match format {
-        TableFormat::Json => {
+        FrfFormat::Json => {
             serde_json::to_writer_pretty(&mut *out, &json())?;
             writeln!(out)?;
         }
-        TableFormat::Csv => {
+        FrfFormat::Csv => {
             let mut s = String::from("frequency_hz");
             for (v, c) in &curves {
                 write!(s, ",{}{}", label(c.algorithm, c.delay_steps, c.predictor).replace(' ', "_"), variant_tag(v))?;
@@ -108,7 +135,7 @@ pub fn frf(
             }
             out.write_all(s.as_bytes())?;
         }
-        TableFormat::Table => {
+        FrfFormat::Table => {
             if let Some(note) = loop_note(study) {
                 writeln!(out, "{note}")?;
             }
@@ -187,8 +214,8 @@ fn write_frf_table(curves: &[Curve], modes: &[f64], out: &mut impl Write) -> Res
 pub fn stability(
     study: &Study,
     max_delay: usize,
-    format: TableFormat,
-    out_dir: Option<(&Path, bool)>,
+    format: StabilityFormat,
+    out_dir: Option<&Target>,
     out: &mut impl Write,
 ) -> Result<()> {
     let design = Design::new(study)?;
@@ -211,7 +238,7 @@ pub fn stability(
     }
     // Only the JSON (printed or in --out) shows the implementation's radii; the table needs
     // the law's alone, which cost a third as much.
-    let realized = matches!(format, TableFormat::Json) || out_dir.is_some();
+    let realized = format == StabilityFormat::Json || out_dir.is_some();
     let mut scans = Vec::new();
     for (variant, model) in &study.plants {
         let plant = TruePlant::new(model, &study.hardware, study.dt)?;
@@ -251,9 +278,9 @@ pub fn stability(
         }
         j
     };
-    if let Some((dir, force)) = out_dir {
-        crate::output::atomic_dir(dir, force, |tmp| {
-            std::fs::write(tmp.join("stability.json"), serde_json::to_vec_pretty(&json())?)?;
+    if let Some(target) = out_dir {
+        target.write_dir("stability", |dir| {
+            std::fs::write(dir.join("stability.json"), serde_json::to_vec_pretty(&json())?)?;
             for (variant, _) in &study.plants {
                 let series: Vec<(String, Vec<Option<f64>>)> = scans
                     .iter()
@@ -263,17 +290,17 @@ pub fn stability(
                 let title =
                     format!("Spectral radius of each law's closed loop against the delay{}", variant_tag(variant));
                 let name = format!("spectral_radius{}.svg", variant_tag(variant));
-                crate::plot::stability_figure(&tmp.join(name), &title, &series)?;
+                crate::plot::stability_figure(&dir.join(name), &title, &series)?;
             }
             Ok(())
         })?;
     }
     match format {
-        TableFormat::Json => {
+        StabilityFormat::Json => {
             serde_json::to_writer_pretty(&mut *out, &json())?;
             writeln!(out)?;
         }
-        TableFormat::Table | TableFormat::Csv => {
+        StabilityFormat::Table => {
             let mut s = format!(
                 "Critical delay: smallest design delay L (steps of {} s) whose closed loop has spectral radius ρ ≥ 1\n",
                 study.dt

@@ -2,17 +2,21 @@
 //! calls [`main_with_args`].
 //!
 //! Exit codes: [`EXIT_OK`] 0, [`EXIT_FAILURE`] 1 (a computation or output failed),
-//! [`EXIT_USAGE`] 2 (bad arguments or a bad config/record: nothing was run or written).
+//! [`EXIT_USAGE`] 2 (bad arguments or a bad config/record: nothing was run or written),
+//! [`EXIT_INTERRUPTED`] 130 (Ctrl-C, SIGTERM or SIGHUP: nothing was written).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Mutex, PoisonError};
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use mpolc_core::config::{ConfigError, LoadOptions, Study};
 use mpolc_core::linalg::to_rows;
 use mpolc_core::suite::{self, Design, Report};
+use output::{Kind, Target};
 
 mod criteria;
 mod frequency;
@@ -27,16 +31,35 @@ pub const EXIT_OK: u8 = 0;
 pub const EXIT_FAILURE: u8 = 1;
 /// Bad arguments, config or record: nothing was run or written.
 pub const EXIT_USAGE: u8 = 2;
-/// Interrupted (Ctrl-C): nothing was written.
+/// Interrupted (Ctrl-C, SIGTERM or SIGHUP): nothing was written.
 pub const EXIT_INTERRUPTED: u8 = 130;
 
-/// Set by the Ctrl-C handler; long work polls it and output is not moved into place.
-pub static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+/// Set by the signal handler; long work polls it and output is not moved into place.
+pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
-/// The user pressed Ctrl-C.
+/// Whether the interruption was reported on stderr, by the handler or by `main_with_args`,
+/// whichever comes first. A lock, not a flag: the handler must not end the process while
+/// the main thread is writing the line.
+static REPORTED: Mutex<bool> = Mutex::new(false);
+
+/// The user pressed Ctrl-C, or the process got SIGTERM or SIGHUP.
 #[derive(Debug, thiserror::Error)]
 #[error("interrupted; nothing was written")]
 pub struct Interrupted;
+
+/// Writes one line on stderr, in one write so that lines of two threads do not mix.
+/// `eprintln!` would panic if stderr were a closed pipe.
+pub(crate) fn say(line: std::fmt::Arguments) {
+    let _ = std::io::stderr().write_all(format!("{line}\n").as_bytes());
+}
+
+fn report_interrupted() {
+    let mut reported = REPORTED.lock().unwrap_or_else(PoisonError::into_inner);
+    if !*reported {
+        say(format_args!("mpolc: error: {Interrupted}"));
+        *reported = true;
+    }
+}
 
 /// Active control of buildings under earthquakes with a delayed control loop
 /// (OLC, MOLC, POLC, MPOLC).
@@ -77,14 +100,15 @@ enum Command {
         /// Study file (TOML).
         config: PathBuf,
         /// Output format on stdout.
-        #[arg(long, value_enum, default_value_t = TableFormat::Table)]
-        format: TableFormat,
+        #[arg(long, value_enum, default_value_t = FrfFormat::Table)]
+        format: FrfFormat,
         /// Number of grid frequencies from 0 to --max-hz.
         #[arg(long, default_value_t = 2001, value_parser = clap::value_parser!(u32).range(2..=1_000_000))]
         points: u32,
-        /// Highest grid frequency (Hz).
-        #[arg(long, default_value_t = 25.0)]
-        max_hz: f64,
+        /// Highest grid frequency (Hz), at most the Nyquist frequency 1/(2·dt) [default: 25,
+        /// or the Nyquist frequency if lower].
+        #[arg(long)]
+        max_hz: Option<f64>,
         /// Also write frf.json and figures (SVG) to this new directory.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -100,8 +124,8 @@ enum Command {
         #[arg(long, default_value_t = 60, allow_negative_numbers = true)]
         max_delay: i64,
         /// Output format on stdout.
-        #[arg(long, value_enum, default_value_t = TableFormat::Table)]
-        format: TableFormat,
+        #[arg(long, value_enum, default_value_t = StabilityFormat::Table)]
+        format: StabilityFormat,
         /// Also write stability.json and spectral_radius.svg to this new directory.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -164,15 +188,24 @@ pub enum RunFormat {
     Csv,
 }
 
-/// Formats of `mpolc frf` and `mpolc stability`.
+/// Formats of `mpolc frf`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum TableFormat {
+pub enum FrfFormat {
     /// Aligned text.
     Table,
     /// One JSON object.
     Json,
-    /// CSV (`frf` only: one column per curve).
+    /// One column per curve.
     Csv,
+}
+
+/// Formats of `mpolc stability`: the one list behind both `--help` and the parser.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum StabilityFormat {
+    /// Aligned text.
+    Table,
+    /// One JSON object.
+    Json,
 }
 
 /// Formats of `mpolc sweep`.
@@ -210,29 +243,49 @@ where
             return ExitCode::from(if e.use_stderr() { EXIT_USAGE } else { EXIT_OK });
         }
     };
-    // Ctrl-C only raises a flag: runs stop at the next check and leave nothing half-written.
-    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst));
-    let mut stdout = std::io::stdout().lock();
-    match run(cli, &mut stdout) {
+    // Ctrl-C, SIGTERM and SIGHUP raise a flag, which the sweep's workers and every writer
+    // of an output poll (a writer then removes its temporary directory). The handler waits
+    // for any writer to finish that, and ends the process: a computation that does not poll
+    // the flag stops at once too, with nothing written.
+    let _ = ctrlc::set_handler(|| {
+        INTERRUPTED.store(true, Ordering::SeqCst);
+        let _writing = output::WRITING.lock().unwrap_or_else(PoisonError::into_inner);
+        report_interrupted();
+        std::process::exit(EXIT_INTERRUPTED.into());
+    });
+    // Buffered: stdout alone is line-buffered, one system call per line of a JSON report.
+    let mut stdout = std::io::BufWriter::new(std::io::stdout().lock());
+    match run(cli, &mut stdout).and_then(|()| Ok(stdout.flush()?)) {
         Ok(()) => ExitCode::from(EXIT_OK),
+        // `mpolc … | head`: a reader that stopped reading is not an error.
         Err(e) if is_broken_pipe(&e) => ExitCode::from(EXIT_OK),
         Err(e) => {
-            eprintln!("mpolc: error: {e:#}");
-            ExitCode::from(exit_code(&e))
+            let code = exit_code(&e);
+            if code == EXIT_INTERRUPTED {
+                report_interrupted();
+            } else {
+                say(format_args!("mpolc: error: {e:#}"));
+            }
+            ExitCode::from(code)
         }
     }
 }
 
+/// Whether `e` comes from writing to a closed pipe, directly or through serde_json (whose
+/// error wraps the I/O error rather than being one).
 fn is_broken_pipe(e: &anyhow::Error) -> bool {
-    e.chain().any(|c| c.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe))
+    let broken = |kind: Option<std::io::ErrorKind>| kind == Some(std::io::ErrorKind::BrokenPipe);
+    e.chain().any(|c| {
+        broken(c.downcast_ref::<std::io::Error>().map(std::io::Error::kind))
+            || broken(c.downcast_ref::<serde_json::Error>().and_then(serde_json::Error::io_error_kind))
+    })
 }
 
 /// Exit code for an error: [`EXIT_USAGE`] when the input was at fault.
 pub fn exit_code(e: &anyhow::Error) -> u8 {
-    if e.chain().any(|c| {
-        c.is::<Interrupted>()
-            || c.is::<mpolc_core::sweep::SweepError>() && INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst)
-    }) {
+    if e.chain()
+        .any(|c| c.is::<Interrupted>() || c.is::<mpolc_core::sweep::SweepError>() && INTERRUPTED.load(Ordering::SeqCst))
+    {
         EXIT_INTERRUPTED
     } else if e.chain().any(|c| c.is::<ConfigError>() || c.is::<UsageError>()) {
         EXIT_USAGE
@@ -256,49 +309,41 @@ pub fn run(cli: Cli, stdout: &mut impl Write) -> Result<()> {
             if criteria && format == RunFormat::Csv {
                 bail!(UsageError("--criteria: needs --format table or json".into()));
             }
-            if let Some(dir) = &out {
-                check_out_dir(dir, force)?;
-            }
             let study = load(&config, keep_going)?;
-            let report = suite::run(&study, out.is_some()).with_context(|| format!("{}", config.display()))?;
-            if let Some(dir) = &out {
-                output::atomic_dir(dir, force, |tmp| output::write_run_dir(tmp, &study, &report))?;
+            if out.is_some() {
+                output::check_file_stems(&study).with_context(|| format!("{}", config.display()))?;
+            }
+            let target = out_target(out.as_deref(), Kind::Dir, force, &study)?;
+            let report = suite::run(&study, target.is_some()).with_context(|| format!("{}", config.display()))?;
+            if let Some(target) = &target {
+                target.write_dir("run", |dir| output::write_run_dir(dir, &study, &report))?;
             }
             print_report(&study, &report, format, criteria, stdout)
         }
         Command::Frf { config, format, points, max_hz, out, force } => {
-            if !(max_hz.is_finite() && max_hz > 0.0) {
-                bail!(UsageError(format!("--max-hz: must be a positive number of Hz, got {max_hz}")));
-            }
-            if let Some(dir) = &out {
-                check_out_dir(dir, force)?;
+            if let Some(f) = max_hz
+                && !(f.is_finite() && f > 0.0)
+            {
+                bail!(UsageError(format!("--max-hz: must be a positive number of Hz, got {f}")));
             }
             let study = Study::load(&config)?;
-            let out_dir = out.as_deref().map(|d| (d, force));
-            frequency::frf(&study, format, points as usize, max_hz, out_dir, stdout)
+            let max_hz = frequency::grid_top(max_hz, study.dt)?;
+            let target = out_target(out.as_deref(), Kind::Dir, force, &study)?;
+            frequency::frf(&study, format, points as usize, max_hz, target.as_ref(), stdout)
                 .with_context(|| format!("{}", config.display()))
         }
         Command::Stability { config, max_delay, format, out, force } => {
-            if format == TableFormat::Csv {
-                bail!(UsageError("stability: --format csv is not offered; use table or json".into()));
-            }
-            if let Some(dir) = &out {
-                check_out_dir(dir, force)?;
-            }
             let max_delay =
                 mpolc_core::limits::delay(max_delay).map_err(|e| UsageError(e.at("--max-delay").to_string()))?;
             let study = Study::load(&config)?;
-            let out_dir = out.as_deref().map(|d| (d, force));
-            frequency::stability(&study, max_delay, format, out_dir, stdout)
+            let target = out_target(out.as_deref(), Kind::Dir, force, &study)?;
+            frequency::stability(&study, max_delay, format, target.as_ref(), stdout)
                 .with_context(|| format!("{}", config.display()))
         }
         Command::Sweep { config, format, out, force, keep_going } => {
-            if let Some(file) = &out {
-                check_out_dir(file, force)?;
-            }
             let study = load(&config, keep_going)?;
-            sweep::sweep(&study, format, out.as_deref().map(|f| (f, force)), stdout)
-                .with_context(|| format!("{}", config.display()))
+            let target = out_target(out.as_deref(), Kind::File, force, &study)?;
+            sweep::sweep(&study, format, target.as_ref(), stdout).with_context(|| format!("{}", config.display()))
         }
         Command::Rms { config, format, criteria } => {
             let study = Study::load(&config)?;
@@ -320,17 +365,18 @@ pub fn run(cli: Cli, stdout: &mut impl Write) -> Result<()> {
 fn load(config: &Path, keep_going: bool) -> Result<Study> {
     let study = Study::load_with(config, &LoadOptions { keep_going, records: None })?;
     for s in &study.skipped_records {
-        eprintln!("mpolc: warning: skipped record {}: {}", s.path.display(), s.reason);
+        say(format_args!("mpolc: warning: skipped record {}: {}", s.path.display(), s.reason));
     }
     Ok(study)
 }
 
-/// `--out` must not exist, unless `--force`.
-fn check_out_dir(path: &Path, force: bool) -> Result<()> {
-    if path.exists() && !force {
-        bail!(UsageError(format!("--out {}: already exists; pass --force to replace it", path.display())));
-    }
-    Ok(())
+/// The `--out` of a command on `study`, checked before any work ([`Target::check`]); the
+/// study file and its record files are its inputs.
+fn out_target(out: Option<&Path>, kind: Kind, force: bool, study: &Study) -> Result<Option<Target>, UsageError> {
+    let Some(path) = out else { return Ok(None) };
+    let mut inputs = vec![study.source.as_path()];
+    inputs.extend(study.records.iter().map(|r| r.path.as_path()));
+    Target::check(path, kind, force, &inputs).map(Some)
 }
 
 fn print_report(

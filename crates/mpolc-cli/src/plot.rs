@@ -2,6 +2,7 @@
 //! control force per delay (Figs. 3–8), frequency responses (Fig. 9) and spectral radius
 //! against the delay.
 
+use std::collections::HashMap;
 use std::path::Path;
 
 use anyhow::{Context, Result, anyhow};
@@ -9,6 +10,8 @@ use mpolc_core::config::Study;
 use mpolc_core::metrics::actuator_force_factors;
 use mpolc_core::suite::{Report, RunResult};
 use plotters::prelude::*;
+
+use crate::output::file_stem;
 
 /// A named curve of (x, y) points.
 pub struct Series {
@@ -42,8 +45,9 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     }
 }
 
-/// Writes a line chart of `series` to `path` (SVG).
+/// Writes a line chart of `series` to `path` (SVG); first stops if a signal asked mpolc to.
 pub fn line_chart(path: &Path, axes: &Axes, series: &[Series]) -> Result<()> {
+    crate::output::interrupted()?;
     let draw = || -> Result<(), Box<dyn std::error::Error>> {
         let root = SVGBackend::new(path, (960, 540)).into_drawing_area();
         root.fill(&WHITE)?;
@@ -113,11 +117,16 @@ pub fn run_figures(dir: &Path, study: &Study, report: &Report) -> Result<()> {
     let factor = actuator_force_factors(&study.model)[0];
     let nominal =
         |r: &&RunResult| r.stiffness_scale == 1.0 && r.damping_scale == 1.0 && r.actual_delay_steps == r.delay_steps;
+    // Grouped once: a search of every run per record is 10⁹ comparisons for 7000 records.
+    let mut by_record: HashMap<&str, Vec<&RunResult>> = HashMap::new();
+    for r in report.results.iter().filter(nominal) {
+        by_record.entry(r.record.as_str()).or_default().push(r);
+    }
     for rec in &study.records {
-        let runs: Vec<&RunResult> = report.results.iter().filter(|r| r.record == rec.name).filter(nominal).collect();
-        let Some(free) = runs.iter().find(|r| r.algorithm == "none").and_then(|r| r.simulation.as_ref()) else {
-            continue;
-        };
+        let Some(runs) = by_record.get(rec.name.as_str()) else { continue };
+        let stem = file_stem(&rec.name);
+        let Some(uncontrolled) = runs.iter().find(|r| r.algorithm == "none") else { continue };
+        let Some(free) = uncontrolled.simulation.as_ref() else { continue };
         let t = |k: usize| k as f64 * free.dt;
         let ground = Series {
             name: rec.name.clone(),
@@ -125,7 +134,7 @@ pub fn run_figures(dir: &Path, study: &Study, report: &Report) -> Result<()> {
         };
         let title = format!("Ground acceleration: {} (× {})", rec.name, rec.scale);
         let axes = Axes { title: &title, x: "time (s)", y: "acceleration (m/s²)", log_y: false };
-        line_chart(&dir.join(format!("{}_record.svg", rec.name)), &axes, &[ground])?;
+        line_chart(&dir.join(format!("{stem}_record.svg")), &axes, &[ground])?;
         for &delay in &study.delays {
             let at_delay: Vec<&&RunResult> =
                 runs.iter().filter(|r| r.algorithm != "none" && r.delay_steps == delay && r.stable).collect();
@@ -133,8 +142,7 @@ pub fn run_figures(dir: &Path, study: &Study, report: &Report) -> Result<()> {
                 name: law_name(r),
                 points: (0..r.simulation.as_ref().map_or(0, |s| s.steps())).map(|k| (t(k), value(k))).collect(),
             };
-            let mut displacement =
-                vec![history(runs.iter().find(|r| r.algorithm == "none").unwrap(), &|k| free.state(k)[n - 1])];
+            let mut displacement = vec![history(uncontrolled, &|k| free.state(k)[n - 1])];
             let mut force = Vec::new();
             for r in &at_delay {
                 let sim = r.simulation.as_ref().context("time history was not kept")?;
@@ -143,11 +151,11 @@ pub fn run_figures(dir: &Path, study: &Study, report: &Report) -> Result<()> {
             }
             let title = format!("Top-floor displacement: {}, L = {delay}", rec.name);
             let axes = Axes { title: &title, x: "time (s)", y: "displacement (m)", log_y: false };
-            line_chart(&dir.join(format!("{}_displacement_L{delay}.svg", rec.name)), &axes, &displacement)?;
+            line_chart(&dir.join(format!("{stem}_displacement_L{delay}.svg")), &axes, &displacement)?;
             if !force.is_empty() {
                 let title = format!("Control force (actuator 1): {}, L = {delay}", rec.name);
                 let axes = Axes { title: &title, x: "time (s)", y: "force (N)", log_y: false };
-                line_chart(&dir.join(format!("{}_force_L{delay}.svg", rec.name)), &axes, &force)?;
+                line_chart(&dir.join(format!("{stem}_force_L{delay}.svg")), &axes, &force)?;
             }
         }
     }

@@ -2,10 +2,10 @@
 //! `mpolc synth` (synthetic Kanai–Tajimi records).
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 use mpolc_core::config::Study;
 use mpolc_core::excitation::{
@@ -13,7 +13,8 @@ use mpolc_core::excitation::{
 };
 use mpolc_core::stationary::{Response, StationaryReport, analyse};
 
-use crate::{INTERRUPTED, Interrupted, UsageError};
+use crate::UsageError;
+use crate::output::{Kind, Target};
 
 /// Formats of `mpolc rms`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -125,37 +126,15 @@ pub fn synth(args: SynthArgs, stdout: &mut impl Write) -> Result<()> {
     };
     let spec = SynthSpec { duration: args.duration, dt: args.dt, seed: args.seed, envelope, amplitude };
     spec.samples().map_err(usage)?;
-    if let Some(path) = &args.out
-        && path.exists()
-        && !args.force
-    {
-        bail!(UsageError(format!("--out {}: already exists; pass --force to replace it", path.display())));
-    }
+    // A record has no inputs that --out could overwrite.
+    let target = args.out.as_deref().map(|p| Target::check(p, Kind::File, args.force, &[])).transpose()?;
     let acc = synthesize(&model, &spec).map_err(usage)?;
     let mut text = Vec::new();
     write_record(&mut text, &model, &spec, &acc)?;
-    match &args.out {
-        Some(path) => atomic_file(path, args.force, &text),
+    match &target {
+        Some(target) => target.write_file(&text),
         None => Ok(stdout.write_all(&text)?),
     }
-}
-
-/// Writes `bytes` to a temporary file beside `path` and renames it into place.
-fn atomic_file(path: &Path, force: bool, bytes: &[u8]) -> Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".mpolc-synth-")
-        .tempfile_in(dir)
-        .with_context(|| format!("--out {}: cannot create a temporary file beside it", path.display()))?;
-    tmp.write_all(bytes)?;
-    if INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) {
-        return Err(Interrupted.into());
-    }
-    let placed = if force { tmp.persist(path).map(drop) } else { tmp.persist_noclobber(path).map(drop) };
-    placed.map_err(|e| e.error).with_context(|| format!("--out {}: cannot move the record into place", path.display()))
 }
 
 /// `mpolc rms`: the stationary response of every law of the study under its
@@ -187,7 +166,7 @@ pub fn rms(study: &Study, format: RmsFormat, with_criteria: bool, stdout: &mut i
             }
         }
     }
-    eprintln!("{} stationary analyses in {seconds:.3} s", report.results.len());
+    crate::say(format_args!("{} stationary analyses in {seconds:.3} s", report.results.len()));
     Ok(())
 }
 

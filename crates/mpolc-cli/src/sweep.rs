@@ -1,13 +1,13 @@
 //! `mpolc sweep`: the [sweep] grid in parallel, with a progress bar on a terminal.
 
 use std::io::{IsTerminal, Write};
-use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mpolc_core::config::Study;
 use mpolc_core::sweep::{SweepError, SweepReport, planned_runs, run_sweep};
 
+use crate::output::Target;
 use crate::{INTERRUPTED, Interrupted, SweepFormat};
 
 fn csv(report: &SweepReport) -> String {
@@ -39,9 +39,9 @@ fn csv(report: &SweepReport) -> String {
     s
 }
 
-/// Runs the sweep, prints it in `format`, and with `out` also writes it to a new file
-/// (through a temporary file renamed into place).
-pub fn sweep(study: &Study, format: SweepFormat, out: Option<(&Path, bool)>, stdout: &mut impl Write) -> Result<()> {
+/// Runs the sweep, prints it in `format`, and with `out` also writes it there (through a
+/// temporary file renamed into place).
+pub fn sweep(study: &Study, format: SweepFormat, out: Option<&Target>, stdout: &mut impl Write) -> Result<()> {
     study.require_paper_loop("mpolc sweep")?;
     let sweep = study.sweep.as_ref().ok_or(SweepError::NoSweep)?;
     let total = planned_runs(study, sweep);
@@ -60,32 +60,17 @@ pub fn sweep(study: &Study, format: SweepFormat, out: Option<(&Path, bool)>, std
         SweepFormat::Csv => csv(&report),
         SweepFormat::Json => serde_json::to_string_pretty(&report)? + "\n",
     };
-    if let Some((path, force)) = out {
-        let dir = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
-        let mut tmp = tempfile::Builder::new()
-            .prefix(".mpolc-sweep-")
-            .tempfile_in(dir)
-            .with_context(|| format!("--out {}: cannot create a temporary file beside it", path.display()))?;
-        tmp.write_all(text.as_bytes())?;
-        if INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) {
-            return Err(Interrupted.into());
-        }
-        let placed = if force { tmp.persist(path).map(drop) } else { tmp.persist_noclobber(path).map(drop) };
-        placed
-            .map_err(|e| e.error)
-            .with_context(|| format!("--out {}: cannot move the summary into place", path.display()))?;
+    if let Some(target) = out {
+        target.write_file(text.as_bytes())?;
     }
     stdout.write_all(text.as_bytes())?;
-    eprintln!(
+    crate::say(format_args!(
         "{} runs, {} plant steps in {:.3} s on {} threads: {:.3e} steps/s",
         report.rows.len(),
         report.simulated_steps,
         report.seconds,
         report.threads,
         report.simulated_steps as f64 / report.seconds
-    );
+    ));
     Ok(())
 }
