@@ -2,4 +2,5 @@
 //! place of two, issue 13). Filter by module, e.g. `cargo test -p mpolc-cli --test all cli::`.
 
 mod cli;
+mod outputs;
 mod stochastic;
