@@ -47,11 +47,15 @@ const DEFAULT_MAX_HZ: f64 = 25.0;
 /// reaches beyond it is refused.
 ///
 /// # Errors
-/// A [`UsageError`] naming `--max-hz` and the Nyquist frequency.
+/// A [`UsageError`] naming `--max-hz`: not a positive number, or above the Nyquist
+/// frequency (named).
 pub fn grid_top(max_hz: Option<f64>, dt: f64) -> Result<f64, UsageError> {
     let nyquist = 0.5 / dt;
     match max_hz {
         None => Ok(DEFAULT_MAX_HZ.min(nyquist)),
+        Some(f) if !(f.is_finite() && f > 0.0) => {
+            Err(UsageError(format!("--max-hz: must be a positive number of Hz, got {f}")))
+        }
         // A relative margin of a few ulps, so that `--max-hz 50` at dt = 0.01 s is accepted.
         Some(f) if f > nyquist * (1.0 + 4.0 * f64::EPSILON) => Err(UsageError(format!(
             "--max-hz: {} Hz is above the Nyquist frequency 1/(2·dt) = {} Hz of control.dt = {} s; a sampled \

@@ -321,11 +321,6 @@ pub fn run(cli: Cli, stdout: &mut impl Write) -> Result<()> {
             print_report(&study, &report, format, criteria, stdout)
         }
         Command::Frf { config, format, points, max_hz, out, force } => {
-            if let Some(f) = max_hz
-                && !(f.is_finite() && f > 0.0)
-            {
-                bail!(UsageError(format!("--max-hz: must be a positive number of Hz, got {f}")));
-            }
             let study = Study::load(&config)?;
             let max_hz = frequency::grid_top(max_hz, study.dt)?;
             let target = out_target(out.as_deref(), Kind::Dir, force, &study)?;

@@ -248,6 +248,16 @@ pub fn describe_hardware(hw: &Hardware) -> Option<String> {
     Some(parts.join("; "))
 }
 
+/// `field` as one CSV field (RFC 4180): quoted, with its quotes doubled, if it holds a
+/// comma, a quote or a line break (a record's name may).
+pub fn csv_field(field: &str) -> std::borrow::Cow<'_, str> {
+    if field.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", field.replace('"', "\"\"")).into()
+    } else {
+        field.into()
+    }
+}
+
 /// One CSV row per run (lists joined with `;`, absent values empty).
 pub fn write_csv(report: &Report, out: &mut impl Write) -> Result<()> {
     writeln!(
@@ -260,7 +270,7 @@ pub fn write_csv(report: &Report, out: &mut impl Write) -> Result<()> {
         writeln!(
             out,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            r.record,
+            csv_field(&r.record),
             r.algorithm,
             r.delay_steps,
             r.actual_delay_steps,

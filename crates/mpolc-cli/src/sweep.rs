@@ -19,7 +19,7 @@ fn csv(report: &SweepReport) -> String {
     for r in &report.rows {
         s.push_str(&format!(
             "{},{},{},{},{},{},{},{},{},{},{}\n",
-            r.record,
+            crate::output::csv_field(&r.record),
             r.algorithm,
             r.delay_steps,
             r.compensation,

@@ -460,3 +460,18 @@ fn frf_above_the_nyquist_frequency_is_refused() {
     let o = mpolc_in(dir.path(), &["frf", coarse.to_str().unwrap(), "--points", "3", "--format", "json"]);
     assert_eq!(grid(&o), [0.0, 5.0, 10.0]);
 }
+
+#[test]
+fn a_record_name_with_a_comma_or_quote_is_one_csv_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = tiny_study(dir.path(), |rec| format!("[[record]]\npath = \"{rec}\"\nname = 'El Centro, \"1940\"'\n"));
+    let o = mpolc_in(dir.path(), &["run", study.to_str().unwrap(), "--format", "csv"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let rows: Vec<&str> = text.lines().skip(1).collect();
+    assert_eq!(rows.len(), 1 + 2 * (1 + 2), "uncontrolled + 2 algorithms × (L = 0, L = 1 × 2)");
+    for row in rows {
+        let rest = row.strip_prefix("\"El Centro, \"\"1940\"\"\",").unwrap_or_else(|| panic!("{row}"));
+        assert_eq!(rest.split(',').count(), 16, "{row}");
+    }
+}
