@@ -352,7 +352,8 @@ pub const MARKER: &str = ".mpolc-output";
 /// Start of the first line of [`MARKER`].
 const MARKER_SIGNATURE: &str = "mpolc output directory:";
 
-/// A [`MARKER`] longer than this (bytes) is not mpolc's: 7000 records' list is 2 MB.
+/// A [`MARKER`] longer than this (bytes) is not mpolc's: a run of 7000 records lists 84 000
+/// entries in 2.9 MB.
 const MARKER_MAX_BYTES: u64 = 256 << 20;
 
 /// Most entries that mpolc writes into one output directory (the cap of the walk that lists
