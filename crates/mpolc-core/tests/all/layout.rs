@@ -62,7 +62,9 @@ fn code_only(text: &str) -> String {
             }
             let close: Vec<u8> = std::iter::once(b'"').chain(std::iter::repeat_n(b'#', hashes)).collect();
             let body = 2 + hashes;
-            i + body + rest[body..].windows(close.len()).position(|w| w == close).expect("closed raw string") + close.len()
+            i + body
+                + rest[body..].windows(close.len()).position(|w| w == close).expect("closed raw string")
+                + close.len()
         } else if rest[0] == b'"' {
             let mut j = 1;
             while rest[j] != b'"' {
