@@ -129,6 +129,27 @@ fn one_or_many<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Vec<Predict
     deserializer.deserialize_any(V)
 }
 
+/// A struct given as a TOML table only. Serde would also fill a struct from an array, by
+/// position (`[0.1, 10.0, 5]` as from, to, count), which then fails with a message about a
+/// field the file never named, or silently succeeds.
+fn table<'de, D: Deserializer<'de>, T: Deserialize<'de>>(deserializer: D) -> Result<T, D::Error> {
+    struct V<T>(std::marker::PhantomData<T>);
+    impl<'de, T: Deserialize<'de>> Visitor<'de> for V<T> {
+        type Value = T;
+        fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+            f.write_str("a table such as { from = …, to = … }")
+        }
+        fn visit_map<A: de::MapAccess<'de>>(self, map: A) -> Result<T, A::Error> {
+            T::deserialize(de::value::MapAccessDeserializer::new(map))
+        }
+    }
+    deserializer.deserialize_any(V(std::marker::PhantomData))
+}
+
+fn optional_table<'de, D: Deserializer<'de>, T: Deserialize<'de>>(deserializer: D) -> Result<Option<T>, D::Error> {
+    table(deserializer).map(Some)
+}
+
 /// `[model]`: either the five matrices of Eq. (1), or `[model.shear-building]` with
 /// `[[model.actuator]]` entries (see [`crate::building`]); never both.
 #[derive(Debug, Clone, Deserialize)]
@@ -354,8 +375,8 @@ pub struct PlantConfig {
     /// True C = factor × design C (default `[1.0]`).
     #[serde(default = "one")]
     pub damping_scale: Vec<f64>,
-    /// True delay = design delay + offset, in steps (default `[0]`); combinations with a
-    /// negative true delay are not run.
+    /// True delay = design delay + offset, in steps (default `[0]`); every design delay of
+    /// `control.delays` plus every offset must be a delay of 0…[`limits::MAX_DELAY_STEPS`].
     #[serde(default = "zero")]
     pub delay_offset: Vec<i64>,
 }
@@ -415,8 +436,10 @@ fn one_step() -> usize {
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
 pub struct SweepConfig {
     /// Factors multiplying each algorithm's control weight R.
+    #[serde(deserialize_with = "table")]
     pub control_weight_factor: FactorRange,
     /// Delays; default `control.delays`.
+    #[serde(default, deserialize_with = "optional_table")]
     pub delays: Option<DelayRange>,
 }
 
@@ -668,8 +691,10 @@ impl Study {
     /// # Errors
     /// [`ConfigError`] naming the file, the key path and the problem.
     pub fn load_with(path: &Path, options: &LoadOptions) -> Result<Self, ConfigError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|source| ConfigError::Io { path: path.to_owned(), error: source })?;
+        let io = |error| ConfigError::Io { path: path.to_owned(), error };
+        let bytes = limits::read_regular_file(path, limits::MAX_STUDY_BYTES).map_err(io)?;
+        let text = String::from_utf8(bytes)
+            .map_err(|e| io(std::io::Error::new(std::io::ErrorKind::InvalidData, format!("not UTF-8 text: {e}"))))?;
         Self::from_toml_with(&text, path, options)
     }
 
@@ -789,6 +814,12 @@ impl Study {
         }
         if p.delay_offset.is_empty() {
             return Err(invalid("plant.delay-offset", "lists no value".into()));
+        }
+        // Checked here, before any delay line or closed loop of the true delay's size exists.
+        for (j, &offset) in p.delay_offset.iter().enumerate() {
+            for &l in &delays {
+                limits::true_delay(l, offset).map_err(|e| invalid(&format!("plant.delay-offset[{j}]"), e.to_string()))?;
+            }
         }
         for &stiffness_scale in &p.stiffness_scale {
             for &damping_scale in &p.damping_scale {

@@ -100,6 +100,17 @@ pub enum ControllerError {
     Predictor(#[from] PredictorError),
 }
 
+/// Why [`Controller::try_step`] refused a step.
+#[derive(Debug, Error, Clone, Copy, PartialEq, Eq)]
+pub enum StepError {
+    /// The prediction or the force computed from this state and ground acceleration is not
+    /// finite: the inputs are so large that the law overflows f64 (|z| ≈ 1e308).
+    #[error(
+        "the force computed from this state and ground acceleration overflows (not finite); the step was not taken"
+    )]
+    Overflow,
+}
+
 /// A closed loop x_{k+1} = Φ x_k + Γ d_k as (Φ, Γ).
 pub type ClosedLoop = (DMatrix<f64>, DMatrix<f64>);
 
@@ -762,6 +773,28 @@ where
     pub fn step(&mut self, z: &[f64], ground_acc: f64) -> &[f64] {
         self.compute(z, ground_acc);
         self.commit(true)
+    }
+
+    /// [`Controller::step`] that refuses a step whose prediction ẑ or computed force is not
+    /// finite, instead of letting ±∞ or NaN into the delay line, the running sum and the
+    /// previous prediction, from where they would come out of every later step. A refused
+    /// step leaves the controller as it was (the force is computed first and committed only
+    /// when finite), so it can go on with other inputs; no allocation, and the check is one
+    /// pass over 2n + n_c numbers.
+    ///
+    /// # Errors
+    /// [`StepError::Overflow`] when ẑ or the force is not finite.
+    ///
+    /// # Panics
+    /// If `z.len()` is not 2n.
+    #[inline(always)]
+    pub fn try_step(&mut self, z: &[f64], ground_acc: f64) -> Result<&[f64], StepError> {
+        self.compute(z, ground_acc);
+        let finite = |v: &[f64]| v.iter().fold(true, |ok, x| ok & x.is_finite());
+        if !(finite(self.u_new.as_slice()) && finite(self.zhat.as_slice())) {
+            return Err(StepError::Overflow);
+        }
+        Ok(self.commit(true))
     }
 
     /// [`Controller::step`] without the refresh: a linear time-invariant map of the state

@@ -47,6 +47,18 @@ pub enum ExcitationError {
         /// Value given.
         value: f64,
     },
+    /// A value that is acceptable on its own but makes a number of the model or of the
+    /// record overflow or vanish in f64 (e.g. `omega-g = 1e300`, whose ω_g² is infinite, or
+    /// `rms = 1e-300`, whose s₀ is 0).
+    #[error("{key}: {value:e} cannot be represented: {what}")]
+    Unrepresentable {
+        /// Parameter name.
+        key: &'static str,
+        /// Value given.
+        value: f64,
+        /// What overflowed or vanished.
+        what: &'static str,
+    },
     /// Both `rms` and `s0` were given.
     #[error("s0: give either rms or s0, not both")]
     BothIntensities,
@@ -85,7 +97,10 @@ impl ExcitationError {
     /// `kanai-tajimi` for a failed covariance).
     pub fn key(&self) -> &'static str {
         match self {
-            Self::NotPositive { key, .. } | Self::Negative { key, .. } | Self::Damping { key, .. } => key,
+            Self::NotPositive { key, .. }
+            | Self::Negative { key, .. }
+            | Self::Damping { key, .. }
+            | Self::Unrepresentable { key, .. } => key,
             Self::BothIntensities => "s0",
             Self::NoIntensity => "rms",
             Self::EnvelopeTooLong { .. } => "envelope",
@@ -103,6 +118,25 @@ impl ExcitationError {
 
 fn positive(key: &'static str, value: f64) -> Result<f64, ExcitationError> {
     if value.is_finite() && value > 0.0 { Ok(value) } else { Err(ExcitationError::NotPositive { key, value }) }
+}
+
+/// The range of s₀ (m²/s³) accepted. Every covariance of the stationary analysis is s₀ times
+/// a covariance of unit intensity; keeping s₀ within 10^±100 keeps those products (and their
+/// square roots, the RMS responses) normal f64 numbers for any structure whose unit-intensity
+/// covariances are within 10^±100 too, and real ground motions have s₀ of order 10⁻⁴…1.
+pub const S0_RANGE: std::ops::RangeInclusive<f64> = 1e-100..=1e100;
+
+/// Largest frequency (ω_g, ω_f, rad/s) accepted: the filter holds ω² and the sampled filter
+/// e^{FΔt}, which overflow long before ω = 1e150; 10⁶ rad/s is 160 kHz, far above any
+/// ground motion.
+pub const MAX_OMEGA: f64 = 1e6;
+
+fn frequency(key: &'static str, value: f64) -> Result<f64, ExcitationError> {
+    let value = positive(key, value)?;
+    if value > MAX_OMEGA {
+        return Err(ExcitationError::Unrepresentable { key, value, what: "frequencies above 1e6 rad/s are not modelled" });
+    }
+    Ok(value)
 }
 
 fn damping(key: &'static str, value: f64) -> Result<f64, ExcitationError> {
@@ -170,10 +204,10 @@ impl KanaiTajimi {
         s0: Option<f64>,
         clough_penzien: Option<CloughPenzien>,
     ) -> Result<Self, ExcitationError> {
-        let omega_g = positive("omega-g", omega_g)?;
+        let omega_g = frequency("omega-g", omega_g)?;
         let zeta_g = damping("zeta-g", zeta_g)?;
         if let Some(cp) = clough_penzien {
-            positive("clough-penzien.omega-f", cp.omega_f)?;
+            frequency("clough-penzien.omega-f", cp.omega_f)?;
             damping("clough-penzien.zeta-f", cp.zeta_f)?;
         }
         let unit = Self { omega_g, zeta_g, s0: 1.0, clough_penzien };
@@ -181,9 +215,21 @@ impl KanaiTajimi {
             (Some(_), Some(_)) => return Err(ExcitationError::BothIntensities),
             (None, None) => return Err(ExcitationError::NoIntensity),
             (None, Some(s0)) => positive("s0", s0)?,
-            // The variance is proportional to s₀.
-            (Some(rms), None) => positive("rms", rms)?.powi(2) / unit.stationary_variance()?,
+            // The variance is proportional to s₀; (rms/σ₁)² rather than rms²/σ₁², whose
+            // rms² alone overflows for rms > 1e154.
+            (Some(rms), None) => (positive("rms", rms)? / unit.stationary_variance()?.sqrt()).powi(2),
         };
+        if !S0_RANGE.contains(&s0) {
+            let (key, value) = match rms {
+                Some(r) => ("rms", r),
+                None => ("s0", s0),
+            };
+            return Err(ExcitationError::Unrepresentable {
+                key,
+                value,
+                what: "the white noise's PSD s0 must be within 1e-100 to 1e100 m^2/s^3",
+            });
+        }
         Ok(Self { s0, ..unit })
     }
 
@@ -418,13 +464,37 @@ pub fn synthesize(model: &KanaiTajimi, spec: &SynthSpec) -> Result<Vec<f64>, Exc
         normals(&mut xi);
         x = &phi * x + &step_factor * &xi;
     }
-    let scale = match spec.amplitude {
-        Amplitude::Model => 1.0,
-        Amplitude::Pga(p) => p / acc.iter().fold(0.0f64, |m, a| m.max(a.abs())),
-        Amplitude::Rms(r) => r / (acc.iter().map(|a| a * a).sum::<f64>() / samples as f64).sqrt(),
+    let (scale, key, value) = match spec.amplitude {
+        Amplitude::Model => (1.0, "s0", model.s0),
+        Amplitude::Pga(p) => (p / peak(&acc), "pga", p),
+        Amplitude::Rms(r) => (r / rms(&acc), "target-rms", r),
     };
     acc.iter_mut().for_each(|a| *a *= scale);
+    // A target near f64::MAX gives ±∞ samples, and the record's RMS and PGA must be numbers
+    // too (its header states them).
+    if !(scale.is_finite() && peak(&acc).is_finite() && rms(&acc).is_finite()) {
+        return Err(ExcitationError::Unrepresentable {
+            key,
+            value,
+            what: "the record's samples, PGA or RMS would be beyond the largest f64",
+        });
+    }
     Ok(acc)
+}
+
+/// Largest |a| of `acc` (0 for none).
+fn peak(acc: &[f64]) -> f64 {
+    acc.iter().fold(0.0f64, |m, a| m.max(a.abs()))
+}
+
+/// √(mean a²) of `acc` (0 for none), as peak·√(mean (a/peak)²) so that it is finite
+/// whenever the peak is (a² alone overflows for |a| > 1e154).
+fn rms(acc: &[f64]) -> f64 {
+    let p = peak(acc);
+    if p == 0.0 || !p.is_finite() {
+        return p;
+    }
+    p * (acc.iter().map(|a| (a / p).powi(2)).sum::<f64>() / acc.len() as f64).sqrt()
 }
 
 /// Writes `acc` in the plain record format of `data/earthquakes/README.md` (read back by
@@ -434,8 +504,7 @@ pub fn synthesize(model: &KanaiTajimi, spec: &SynthSpec) -> Result<Vec<f64>, Exc
 /// # Errors
 /// Any I/O error of `out`.
 pub fn write_record(out: &mut impl Write, model: &KanaiTajimi, spec: &SynthSpec, acc: &[f64]) -> std::io::Result<()> {
-    let pga = acc.iter().fold(0.0f64, |m, a| m.max(a.abs()));
-    let rms = (acc.iter().map(|a| a * a).sum::<f64>() / acc.len().max(1) as f64).sqrt();
+    let (pga, rms) = (peak(acc), rms(acc));
     writeln!(out, "# record: synthetic")?;
     writeln!(out, "# model: {}", model.describe())?;
     writeln!(out, "# generator: mpolc {} synth, SplitMix64 + Box-Muller, exact sampling", env!("CARGO_PKG_VERSION"))?;

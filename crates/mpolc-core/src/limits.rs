@@ -12,6 +12,15 @@ use thiserror::Error;
 /// before the first step; 1000 steps is 10 s at the paper's Δt = 0.01 s.
 pub const MAX_DELAY_STEPS: usize = 1_000;
 
+/// Largest record file read, in bytes (256 MiB: about 2·10⁷ samples of the plain format,
+/// far beyond any recorded earthquake). The file is read whole before it is parsed, so the
+/// cap bounds the memory of one read; a file that grows past it while read is refused too.
+pub const MAX_RECORD_BYTES: u64 = 256 << 20;
+
+/// Largest study file read, in bytes (16 MiB: a 500-DOF model written out as five dense
+/// matrices is about 10 MiB of TOML).
+pub const MAX_STUDY_BYTES: u64 = 16 << 20;
+
 /// Why an input value was refused. The message does not name the value; see
 /// [`Invalid`] for the message with the name in front.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -21,6 +30,18 @@ pub enum InputError {
     Delay {
         /// The value given (steps).
         value: i64,
+    },
+    /// A design delay plus a `[plant]` delay offset that is not a delay of 0…[`MAX_DELAY_STEPS`]
+    /// steps (the true delay of the loop the controller runs on).
+    #[error(
+        "design delay {design} + offset {offset} gives a true delay of {} steps; it must be from 0 to {MAX_DELAY_STEPS}",
+        i128::from(*.offset) + *.design as i128
+    )]
+    TrueDelay {
+        /// The design delay L (steps).
+        design: usize,
+        /// The offset given (steps).
+        offset: i64,
     },
     /// A time step (Δt of the control loop or of a record) that is not positive and finite.
     #[error("must be a positive finite number of seconds, got {}", number(*.value))]
@@ -92,6 +113,55 @@ pub fn number(x: f64) -> String {
 /// [`InputError::Delay`] outside that range.
 pub fn delay(value: i64) -> Result<usize, InputError> {
     usize::try_from(value).ok().filter(|&l| l <= MAX_DELAY_STEPS).ok_or(InputError::Delay { value })
+}
+
+/// The true delay L + `offset` (steps) of a loop designed for `design` steps, checked
+/// against 0…[`MAX_DELAY_STEPS`] like a design delay, so that it is refused before the delay
+/// line or the closed loop of that size is allocated.
+///
+/// # Errors
+/// [`InputError::TrueDelay`] outside that range (also for offsets near ±2⁶³, without
+/// overflow).
+pub fn true_delay(design: usize, offset: i64) -> Result<usize, InputError> {
+    i64::try_from(design)
+        .ok()
+        .and_then(|l| l.checked_add(offset))
+        .and_then(|l| delay(l).ok())
+        .ok_or(InputError::TrueDelay { design, offset })
+}
+
+/// Opens `path` for reading if it is a regular file of at most `max_bytes` bytes, and reads
+/// it whole. A device (`/dev/zero` never ends), a FIFO (opening it waits for a writer) or a
+/// socket is refused before it is opened; a file larger than the cap is refused with its
+/// size and the cap, also if it grows past the cap while it is read.
+///
+/// # Errors
+/// The I/O error of the file, or an [`std::io::ErrorKind::InvalidInput`] /
+/// [`std::io::ErrorKind::FileTooLarge`] error saying which rule it breaks.
+pub fn read_regular_file(path: &std::path::Path, max_bytes: u64) -> std::io::Result<Vec<u8>> {
+    use std::io::{Error, ErrorKind, Read};
+    let too_large =
+        |size: String| Error::new(ErrorKind::FileTooLarge, format!("is {size}; at most {max_bytes} bytes are read"));
+    let meta = std::fs::metadata(path)?;
+    if meta.is_dir() {
+        return Err(Error::new(ErrorKind::IsADirectory, "is a directory, expected a file"));
+    }
+    if !meta.is_file() {
+        return Err(Error::new(ErrorKind::InvalidInput, "is not a regular file (a device, FIFO or socket)"));
+    }
+    if meta.len() > max_bytes {
+        return Err(too_large(format!("{} bytes", meta.len())));
+    }
+    let file = std::fs::File::open(path)?;
+    let mut bytes = Vec::new();
+    // `meta.len()` ≤ the cap, so this reservation is bounded; one byte more than the cap is
+    // read to see a file that grew.
+    bytes.try_reserve_exact(meta.len() as usize).map_err(|e| Error::new(ErrorKind::OutOfMemory, e.to_string()))?;
+    file.take(max_bytes + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(too_large("larger than that (it grew while read)".into()));
+    }
+    Ok(bytes)
 }
 
 /// A time step Δt (s): positive and finite.

@@ -1,8 +1,7 @@
 //! Ground-acceleration records: the plain text format and PEER NGA `.AT2` files, and
 //! resampling to the control step.
 
-use std::fs::File;
-use std::io::{BufRead, BufReader};
+use std::io::BufRead;
 use std::path::{Path, PathBuf};
 
 use thiserror::Error;
@@ -33,35 +32,43 @@ pub enum RecordError {
         /// The file.
         path: PathBuf,
     },
-    /// The time step is not a positive finite number.
-    #[error("{}: line {line}: time step must be a positive number of seconds, got `{text}`", path.display())]
+    /// The time step is not a positive finite number. The messages of this enum name the
+    /// line but never quote it: a file that is not a record at all (a study path pointing at
+    /// the wrong file) must not have its content copied into logs.
+    #[error("{}: line {line}: time step must be a positive finite number of seconds", path.display())]
     BadDt {
         /// The file.
         path: PathBuf,
         /// 1-based line number.
         line: usize,
-        /// What was there.
-        text: String,
     },
     /// A sample is not a number.
-    #[error("{}: line {line}: expected one acceleration value, found `{text}`", path.display())]
+    #[error("{}: line {line}: expected one acceleration value (a decimal number)", path.display())]
     BadValue {
         /// The file.
         path: PathBuf,
         /// 1-based line number.
         line: usize,
-        /// What was there.
-        text: String,
     },
     /// A sample is NaN or infinite.
-    #[error("{}: line {line}: acceleration `{text}` is not finite", path.display())]
+    #[error("{}: line {line}: acceleration is not finite (NaN or infinite)", path.display())]
     NonFinite {
         /// The file.
         path: PathBuf,
         /// 1-based line number.
         line: usize,
-        /// What was there.
-        text: String,
+    },
+    /// A header (`# dt_s:` or `# npts:`) given twice: which one is meant is not clear.
+    #[error("{}: line {line}: second `# {key}:` header (the first is on line {first})", path.display())]
+    DuplicateHeader {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line of the second one.
+        line: usize,
+        /// 1-based line of the first one.
+        first: usize,
+        /// The header key.
+        key: &'static str,
     },
     /// The file holds no samples.
     #[error("{}: no acceleration samples", path.display())]
@@ -94,20 +101,16 @@ pub struct Record {
 
 /// Reads a record: a PEER NGA `.AT2` file (by extension, any case; values in g) or the
 /// plain format (`# key: value` header lines with `dt_s`, then one value in m/s² per line;
-/// an optional `npts` header is checked). CRLF line ends and a UTF-8 BOM are accepted.
+/// an optional `npts` header is checked; each header at most once). CRLF line ends and a
+/// UTF-8 BOM are accepted. Only a regular file of at most [`crate::limits::MAX_RECORD_BYTES`]
+/// is read ([`crate::limits::read_regular_file`]).
 ///
 /// # Errors
 /// [`RecordError`] naming the file (and line) for every malformed input.
 pub fn read_record(path: &Path) -> Result<Record, RecordError> {
-    let io = |source| RecordError::Io { path: path.to_owned(), error: source };
-    let file = File::open(path).map_err(io)?;
-    if file.metadata().map_err(io)?.is_dir() {
-        return Err(io(std::io::Error::new(
-            std::io::ErrorKind::IsADirectory,
-            "is a directory, expected a record file",
-        )));
-    }
-    let reader = BufReader::new(file);
+    let bytes = crate::limits::read_regular_file(path, crate::limits::MAX_RECORD_BYTES)
+        .map_err(|error| RecordError::Io { path: path.to_owned(), error })?;
+    let reader = bytes.as_slice();
     let is_at2 = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("at2"));
     let (dt, acceleration) = if is_at2 { parse_at2(path, reader)? } else { parse_plain(path, reader)? };
     let name = path.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
@@ -139,10 +142,9 @@ fn for_each_line(
 }
 
 fn parse_value(path: &Path, line: usize, text: &str) -> Result<f64, RecordError> {
-    let bad = || RecordError::BadValue { path: path.to_owned(), line, text: text.to_owned() };
-    let v: f64 = text.parse().map_err(|_| bad())?;
+    let v: f64 = text.parse().map_err(|_| RecordError::BadValue { path: path.to_owned(), line })?;
     if !v.is_finite() {
-        return Err(RecordError::NonFinite { path: path.to_owned(), line, text: text.to_owned() });
+        return Err(RecordError::NonFinite { path: path.to_owned(), line });
     }
     Ok(v)
 }
@@ -150,8 +152,24 @@ fn parse_value(path: &Path, line: usize, text: &str) -> Result<f64, RecordError>
 fn parse_dt(path: &Path, line: usize, text: &str) -> Result<f64, RecordError> {
     match text.trim().parse::<f64>() {
         Ok(dt) if dt.is_finite() && dt > 0.0 => Ok(dt),
-        _ => Err(RecordError::BadDt { path: path.to_owned(), line, text: text.trim().to_owned() }),
+        _ => Err(RecordError::BadDt { path: path.to_owned(), line }),
     }
+}
+
+/// Sets a header seen on line `number` that must appear once (`slot` holds the line of the
+/// first one and its value).
+fn once<T>(
+    path: &Path,
+    key: &'static str,
+    number: usize,
+    slot: &mut Option<(usize, T)>,
+    value: T,
+) -> Result<(), RecordError> {
+    if let Some((first, _)) = slot {
+        return Err(RecordError::DuplicateHeader { path: path.to_owned(), line: number, first: *first, key });
+    }
+    *slot = Some((number, value));
+    Ok(())
 }
 
 fn parse_plain(path: &Path, reader: impl BufRead) -> Result<(f64, Vec<f64>), RecordError> {
@@ -163,8 +181,8 @@ fn parse_plain(path: &Path, reader: impl BufRead) -> Result<(f64, Vec<f64>), Rec
         if let Some(header) = text.strip_prefix('#') {
             if let Some((key, value)) = header.split_once(':') {
                 match key.trim() {
-                    "dt_s" => dt = Some(parse_dt(path, number, value)?),
-                    "npts" => npts = value.trim().parse::<usize>().ok(),
+                    "dt_s" => once(path, "dt_s", number, &mut dt, parse_dt(path, number, value)?)?,
+                    "npts" => once(path, "npts", number, &mut npts, value.trim().parse::<usize>().ok())?,
                     _ => {}
                 }
             }
@@ -173,8 +191,8 @@ fn parse_plain(path: &Path, reader: impl BufRead) -> Result<(f64, Vec<f64>), Rec
         }
         Ok(())
     })?;
-    let dt = dt.ok_or_else(|| RecordError::MissingDt { path: path.to_owned() })?;
-    finish(path, dt, npts, values)
+    let (_, dt) = dt.ok_or_else(|| RecordError::MissingDt { path: path.to_owned() })?;
+    finish(path, dt, npts.and_then(|(_, n)| n), values)
 }
 
 fn finish(path: &Path, dt: f64, declared: Option<usize>, values: Vec<f64>) -> Result<(f64, Vec<f64>), RecordError> {
@@ -313,9 +331,13 @@ pub fn glob(base: &Path, pattern: &str) -> std::io::Result<Vec<PathBuf>> {
     let full = base.join(pattern);
     let dir = full.parent().map_or_else(|| base.to_owned(), Path::to_owned);
     let name_pattern = full.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)?
+    // A study given as `study.toml` has the empty path as its folder, which `read_dir`
+    // refuses: list `.` then, and keep the matches relative (`top_1.txt`, not `./top_1.txt`)
+    // as a `path` would be.
+    let listed = if dir.as_os_str().is_empty() { Path::new(".") } else { dir.as_path() };
+    let mut files: Vec<PathBuf> = std::fs::read_dir(listed)?
         .filter_map(Result::ok)
-        .map(|e| e.path())
+        .map(|e| dir.join(e.file_name()))
         .filter(|p| p.is_file())
         .filter(|p| p.file_name().is_some_and(|n| wildcard_match(&name_pattern, &n.to_string_lossy())))
         .collect();

@@ -147,7 +147,8 @@ pub struct Run {
     pub outcome: Outcome,
     /// Steps simulated (all of the record when stable).
     pub steps: usize,
-    /// Largest |z_k| entry over the simulated steps (m or m/s).
+    /// Largest |z_k| entry over the simulated steps and, for a stable run, the state after
+    /// the last step (m or m/s).
     pub peak_state: f64,
     /// Metrics of a stable, non-empty run.
     pub metrics: Option<Metrics>,
@@ -393,6 +394,12 @@ where
         }
         if let Some(acc) = acc {
             acc.flush();
+        }
+        // The state the last ground sample leads to counts too: a record of one sample, or
+        // one that is zero until its last sample, moves the structure only there, and a
+        // peak of 0 would make any controlled motion look like a divergence.
+        if outcome.0 == Outcome::Stable {
+            largest.zip_apply(&z, |l, x| *l = larger(*l, x.abs()));
         }
         (outcome.0, outcome.1, largest.iter().fold(0.0, |peak, &x| larger(peak, x)))
     }

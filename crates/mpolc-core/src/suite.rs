@@ -21,6 +21,15 @@ use crate::simulate::{self, Outcome, Run, RunOptions, SimulateError, Simulation}
 /// |state| of the uncontrolled run of the same record.
 pub const DIVERGENCE_FACTOR: f64 = 1e6;
 
+/// The bound of a controlled run (m or m/s, [`RunOptions::bound`]): [`DIVERGENCE_FACTOR`] ×
+/// `free_peak`, the largest |state| of the uncontrolled run. An uncontrolled run that never
+/// moved (a record of zeros) gives no scale to diverge from — 10⁶ × 0 would call any motion
+/// of the controlled run, sensor noise say, a divergence at step 1 — so there is no bound
+/// then and stability is the spectral radius's alone.
+pub fn divergence_bound(free_peak: f64) -> f64 {
+    if free_peak > 0.0 { DIVERGENCE_FACTOR * free_peak } else { f64::INFINITY }
+}
+
 /// Why a study could not be run.
 #[derive(Debug, Error)]
 pub enum SuiteError {
@@ -408,7 +417,7 @@ pub fn run(study: &Study, keep_histories: bool) -> Result<Report, SuiteError> {
             let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history: keep_histories };
             let free = simulate::run(&plant.discrete, &plant.responses, &ground, None, &options)?;
             let rms_free = free.metrics.as_ref().map_or(f64::NAN, Metrics::rms_top_displacement_m);
-            let bound = DIVERGENCE_FACTOR * free.peak_state;
+            let bound = divergence_bound(free.peak_state);
             let plant_radius = spectral_radius(&plant.discrete.a);
             results.push(ctx.result(None, 0, plant_radius, free, rms_free));
             // The controlled runs are independent: run them in parallel, keep them in law

@@ -1,7 +1,7 @@
 //! Riccati solutions, gains and the real-time `mpolc.Controller`.
 
 use mpolc_core::config::energy_weight;
-use mpolc_core::controller::{Algorithm, ClosedLoop, Compensation, Controller, Gains, Law};
+use mpolc_core::controller::{Algorithm, ClosedLoop, Compensation, Controller, Gains, Law, StepError};
 use mpolc_core::discretize::Discrete;
 use mpolc_core::estimator::EstimatedController;
 use mpolc_core::gains::{MolcGains, OlcGains, molc_gains as core_molc_gains, olc_gains};
@@ -360,7 +360,9 @@ impl PyController {
     ///
     /// Raises:
     ///     ShapeError: z does not hold 2n values (p with an estimator).
-    ///     MpolcError: a non-finite value; ground_acc missing, or given with an estimator.
+    ///     MpolcError: a non-finite value; ground_acc missing, or given with an estimator; a
+    ///         state so large that the force overflows (the step is not taken; with an
+    ///         estimator, call reset() before the next step).
     #[pyo3(signature = (z, ground_acc = None))]
     fn step<'py>(
         &mut self,
@@ -380,7 +382,16 @@ impl PyController {
             if z.len() != p {
                 return Err(Error::shape(format!("z: expected {p} measurements (one per sensor), got {}", z.len())));
             }
-            return Ok(to_numpy1(py, e.step(&z)));
+            let u = e.step(&z);
+            // The filter and the law have run on these measurements already: their state
+            // holds the overflow, so the caller is told to start again.
+            if !(u.iter().chain(e.estimate()).all(|x| x.is_finite())) {
+                return Err(Error::value(format!(
+                    "z: {}; the estimate holds it now: call reset() before the next step",
+                    StepError::Overflow
+                )));
+            }
+            return Ok(to_numpy1(py, u));
         }
         let ground_acc =
             ground_acc.ok_or_else(|| Error::value("ground_acc: required without an estimator (m/s²)".into()))?;
@@ -392,7 +403,8 @@ impl PyController {
             )));
         }
         limits::finite(ground_acc).map_err(|e| e.at("ground_acc"))?;
-        Ok(to_numpy1(py, self.inner.step(&z, ground_acc)))
+        let u = self.inner.try_step(&z, ground_acc).map_err(|e| Error::value(format!("z, ground_acc: {e}")))?;
+        Ok(to_numpy1(py, u))
     }
 
     /// The state estimate x̂_{m|m} of the last step (2n values), None without an estimator.

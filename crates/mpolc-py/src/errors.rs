@@ -293,7 +293,8 @@ impl Classify for RecordError {
             | Self::BadValue { .. }
             | Self::NonFinite { .. }
             | Self::Empty { .. }
-            | Self::CountMismatch { .. } => Kind::Record,
+            | Self::CountMismatch { .. }
+            | Self::DuplicateHeader { .. } => Kind::Record,
         }
     }
 }

@@ -8,7 +8,7 @@ use mpolc_core::metrics::{Metrics, ResponseModel, actuator_force_factors};
 use mpolc_core::model::Model;
 use mpolc_core::record::{read_record as core_read_record, resample as core_resample};
 use mpolc_core::simulate::{RunOptions, check_fits, run as core_run};
-use mpolc_core::suite::{DIVERGENCE_FACTOR, RunContext, RunResult};
+use mpolc_core::suite::{RunContext, RunResult, divergence_bound};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -121,7 +121,7 @@ fn runs(
     let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history };
     let free = core_run(&plant, &responses, ground, None, &options)?;
     let rms_free = free.metrics.as_ref().map_or(f64::NAN, Metrics::rms_top_displacement_m);
-    let bound = DIVERGENCE_FACTOR * free.peak_state;
+    let bound = divergence_bound(free.peak_state);
     let free_result = ctx.result(None, 0, spectral_radius(&plant.a), free, rms_free);
     let controlled = match controller {
         None => None,
