@@ -779,18 +779,10 @@ impl Study {
             })?;
             algorithms.push((alg, Weights { q, r }));
         }
-        let mut delays = Vec::new();
-        for (i, &l) in c.delays.iter().enumerate() {
-            let key = format!("control.delays[{i}]");
-            let l = limits::delay(l).map_err(|e| invalid(&key, e.to_string()))?;
-            if delays.contains(&l) {
-                return Err(invalid(&key, format!("delay {l} is listed twice")));
-            }
-            delays.push(l);
-        }
-        if delays.is_empty() {
-            return Err(invalid("control.delays", "lists no delay".into()));
-        }
+        let delays = limits::delays(&c.delays).map_err(|e| {
+            let e = e.at("control.delays");
+            invalid(&e.key, e.error.to_string())
+        })?;
         if c.compensation.is_empty() && delays.iter().any(|&l| l > 0) {
             return Err(invalid("control.compensation", "lists no compensation but there are delays ≥ 1".into()));
         }
@@ -818,7 +810,8 @@ impl Study {
         // Checked here, before any delay line or closed loop of the true delay's size exists.
         for (j, &offset) in p.delay_offset.iter().enumerate() {
             for &l in &delays {
-                limits::true_delay(l, offset).map_err(|e| invalid(&format!("plant.delay-offset[{j}]"), e.to_string()))?;
+                limits::true_delay(l, offset)
+                    .map_err(|e| invalid(&format!("plant.delay-offset[{j}]"), e.to_string()))?;
             }
         }
         for &stiffness_scale in &p.stiffness_scale {
@@ -937,6 +930,9 @@ impl Study {
                 let name_key = key.replace(".path", ".name");
                 return Err(invalid(&name_key, format!("two records are named `{name}`; give one a `name`")));
             }
+            limits::ground_within_cap(&record.acceleration, scale).map_err(|e| {
+                invalid(&key, format!("record `{name}` times its scale {}: {e}", limits::number(scale)))
+            })?;
             let steps = limits::resampled_steps(record.acceleration.len(), record.dt, c.dt)
                 .map_err(|e| invalid("control.dt", format!("record `{name}`: {e}")))?;
             let longest = sweep.iter().flat_map(|s| s.delays.iter()).max().copied().unwrap_or(0);

@@ -134,7 +134,11 @@ pub const MAX_OMEGA: f64 = 1e6;
 fn frequency(key: &'static str, value: f64) -> Result<f64, ExcitationError> {
     let value = positive(key, value)?;
     if value > MAX_OMEGA {
-        return Err(ExcitationError::Unrepresentable { key, value, what: "frequencies above 1e6 rad/s are not modelled" });
+        return Err(ExcitationError::Unrepresentable {
+            key,
+            value,
+            what: "frequencies above 1e6 rad/s are not modelled",
+        });
     }
     Ok(value)
 }

@@ -12,6 +12,12 @@ use thiserror::Error;
 /// before the first step; 1000 steps is 10 s at the paper's Δt = 0.01 s.
 pub const MAX_DELAY_STEPS: usize = 1_000;
 
+/// Largest |ground acceleration| accepted (m/s², after a record's scale): 10¹⁰⁰, some 10⁹⁸
+/// times any recorded earthquake. The responses are linear in it, and their RMS values are
+/// sums of squares: with inputs up to 10¹⁰⁰ those squares stay within f64 for any structure
+/// whose gains from ground to response are below 10⁵⁰, where 10³⁰⁰ gave ±∞ and NaN metrics.
+pub const MAX_GROUND_ACCELERATION: f64 = 1e100;
+
 /// Largest record file read, in bytes (256 MiB: about 2·10⁷ samples of the plain format,
 /// far beyond any recorded earthquake). The file is read whole before it is parsed, so the
 /// cap bounds the memory of one read; a file that grows past it while read is refused too.
@@ -63,6 +69,29 @@ pub enum InputError {
         /// The entry.
         value: f64,
     },
+    /// A ground acceleration above [`MAX_GROUND_ACCELERATION`] in magnitude.
+    #[error("entry {index} is {}, above the {} m/s² that can be simulated", number(*.value), number(MAX_GROUND_ACCELERATION))]
+    GroundTooLarge {
+        /// 0-based position.
+        index: usize,
+        /// The entry (m/s²).
+        value: f64,
+    },
+    /// A list (of delays, factors, names) that must hold at least one value.
+    #[error("lists no value")]
+    EmptyList,
+    /// A list entry equal to an earlier one.
+    #[error("repeats entry {first}")]
+    Repeated {
+        /// 0-based position of the first one.
+        first: usize,
+    },
+    /// A factor (a control-weight factor) that is not a positive finite number.
+    #[error("must be a positive finite number, got {}", number(*.value))]
+    NotPositive {
+        /// The value given.
+        value: f64,
+    },
     /// A record with no samples.
     #[error("no acceleration samples")]
     NoSamples,
@@ -99,6 +128,70 @@ impl InputError {
     pub fn at(self, key: impl Into<String>) -> Invalid {
         Invalid { key: key.into(), error: self }
     }
+}
+
+/// An [`InputError`] about a list or one of its entries.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ListError {
+    /// 0-based entry, `None` for the list as a whole (an empty one).
+    pub index: Option<usize>,
+    /// What is wrong.
+    pub error: InputError,
+}
+
+impl ListError {
+    /// This error about the list named `key`: `key[i]: …` for an entry, `key: …` for the list.
+    pub fn at(self, key: &str) -> Invalid {
+        match self.index {
+            Some(i) => self.error.at(format!("{key}[{i}]")),
+            None => self.error.at(key),
+        }
+    }
+}
+
+/// A non-empty list of distinct entries, each checked by `check`: the one rule for the
+/// delays and factors of a study, a sweep and Python's grids, and for record names.
+fn distinct_list<T: Copy, U: PartialEq>(
+    values: &[T],
+    check: impl Fn(T) -> Result<U, InputError>,
+) -> Result<Vec<U>, ListError> {
+    if values.is_empty() {
+        return Err(ListError { index: None, error: InputError::EmptyList });
+    }
+    let mut checked: Vec<U> = Vec::with_capacity(values.len());
+    for (index, &v) in values.iter().enumerate() {
+        let u = check(v).map_err(|error| ListError { index: Some(index), error })?;
+        if let Some(first) = checked.iter().position(|c| *c == u) {
+            return Err(ListError { index: Some(index), error: InputError::Repeated { first } });
+        }
+        checked.push(u);
+    }
+    Ok(checked)
+}
+
+/// Design delays L (steps): at least one, each [`delay`], none twice.
+///
+/// # Errors
+/// [`ListError`] naming the entry (or the empty list).
+pub fn delays(values: &[i64]) -> Result<Vec<usize>, ListError> {
+    distinct_list(values, delay)
+}
+
+/// Factors on a weight (dimensionless): at least one, each positive and finite, none twice.
+///
+/// # Errors
+/// [`ListError`] naming the entry (or the empty list).
+pub fn factors(values: &[f64]) -> Result<Vec<f64>, ListError> {
+    distinct_list(values, |v| if v.is_finite() && v > 0.0 { Ok(v) } else { Err(InputError::NotPositive { value: v }) })
+}
+
+/// Names of records in outputs: at least one, none twice (rows of two records of one
+/// name could not be told apart).
+///
+/// # Errors
+/// [`ListError`] naming the second of two equal names (or the empty list).
+pub fn record_names(names: &[&str]) -> Result<(), ListError> {
+    distinct_list(names, Ok).map(drop)
 }
 
 /// A number for a message the way Python prints it: exponent notation when very large or
@@ -198,15 +291,31 @@ pub fn finite_entries(values: &[f64]) -> Result<(), InputError> {
     Ok(())
 }
 
-/// Ground-acceleration samples: at least one, all finite.
+/// Ground-acceleration samples (m/s²): at least one, all finite, none above
+/// [`MAX_GROUND_ACCELERATION`] in magnitude.
 ///
 /// # Errors
-/// [`InputError::NoSamples`], or [`InputError::NonFiniteEntry`] naming the first bad entry.
+/// [`InputError::NoSamples`], or [`InputError::NonFiniteEntry`] /
+/// [`InputError::GroundTooLarge`] naming the first bad entry.
 pub fn samples(values: &[f64]) -> Result<(), InputError> {
     if values.is_empty() {
         return Err(InputError::NoSamples);
     }
-    finite_entries(values)
+    finite_entries(values)?;
+    ground_within_cap(values, 1.0)
+}
+
+/// Every `scale · values[i]` (m/s²) within ±[`MAX_GROUND_ACCELERATION`]; `values` finite.
+///
+/// # Errors
+/// [`InputError::GroundTooLarge`] naming the first entry beyond it (its scaled value).
+pub fn ground_within_cap(values: &[f64], scale: f64) -> Result<(), InputError> {
+    // |a| ≤ cap/|scale| rather than |scale·a| ≤ cap: the product may overflow.
+    let cap = MAX_GROUND_ACCELERATION / scale.abs();
+    match values.iter().position(|a| a.abs() > cap) {
+        Some(index) => Err(InputError::GroundTooLarge { index, value: values[index] * scale }),
+        None => Ok(()),
+    }
 }
 
 /// Number of control steps of `samples` record samples at `dt_record` (s) resampled to `dt`

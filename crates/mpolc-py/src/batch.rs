@@ -71,7 +71,12 @@ fn ground_motions(sources: Vec<(Option<String>, Source)>, dt: f64, scale: f64) -
             let acceleration = resample(&acc, dt_record, dt, scale).map_err(|e| e.at("dt"))?;
             Ok(GroundMotion { name: name.unwrap_or(stem), acceleration })
         })
-        .collect()
+        .collect::<Result<Vec<_>>>()
+        .and_then(|motions| {
+            let names: Vec<&str> = motions.iter().map(|m| m.name.as_str()).collect();
+            limits::record_names(&names).map_err(|e| e.at("records"))?;
+            Ok(motions)
+        })
 }
 
 /// A list of names parsed as the config spells them.
@@ -115,24 +120,14 @@ fn grid_spec(model: &PyModel, grid: &Bound<'_, PyDict>) -> Result<GridSpec> {
     let compensation: Vec<Compensation> = names(grid, "compensations", &["none", "predictive"])?;
     let predictors: Vec<Predictor> = names(grid, "predictors", &["trapezoid"])?;
     let delays: Vec<i64> = required("delays")?.extract()?;
-    let delays = delays
-        .iter()
-        .enumerate()
-        .map(|(i, &l)| limits::delay(l).map_err(|e| e.at(format!("grid[\"delays\"][{i}]"))))
-        .collect::<std::result::Result<Vec<_>, _>>()?;
+    let delays = limits::delays(&delays).map_err(|e| e.at("grid[\"delays\"]"))?;
     let q = state_weight(&model.inner, grid.get_item("state_weight")?.as_ref())?;
     let r = matrix_or_scalar(&required("control_weight")?, "grid[\"control_weight\"]")?;
     let factors: Vec<f64> = match grid.get_item("control_weight_factors")? {
         Some(f) => f.extract()?,
         None => vec![1.0],
     };
-    for (i, &f) in factors.iter().enumerate() {
-        if !(f.is_finite() && f > 0.0) {
-            return Err(Error::value(format!(
-                "grid[\"control_weight_factors\"][{i}]: must be a positive number, got {f}"
-            )));
-        }
-    }
+    let factors = limits::factors(&factors).map_err(|e| e.at("grid[\"control_weight_factors\"]"))?;
     let laws = law_grid(&algorithms, &delays, &compensation, &predictors);
     let algorithms = algorithms.into_iter().map(|a| (a, Weights { q: q.clone(), r: r.clone() })).collect();
     Ok(GridSpec { dt, algorithms, laws, factors })

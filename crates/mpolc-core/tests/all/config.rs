@@ -84,7 +84,7 @@ fn bad_inputs_name_the_key() {
             "control.delays[1]",
             "not shorter than record",
         ),
-        (replaced("delays = [0, 10, 20, 30]", "delays = [10, 10]"), "control.delays[1]", "listed twice"),
+        (replaced("delays = [0, 10, 20, 30]", "delays = [10, 10]"), "control.delays[1]", "repeats entry 0"),
         (
             replaced("algorithms = [\"olc\", \"molc\"]", "algorithms = [\"lqr\"]"),
             "control.algorithms[0]",
@@ -240,7 +240,11 @@ fn syntax_errors_give_the_line() {
 
 #[test]
 fn plant_variants_are_the_cartesian_product() {
-    let text = format!("{}\n[plant]\nstiffness-scale = [0.9, 1.1]\ndelay-offset = [0, 2, -1]\n", base());
+    // Every design delay is ≥ 10, so an offset of −1 leaves every true delay ≥ 0.
+    let text = format!(
+        "{}\n[plant]\nstiffness-scale = [0.9, 1.1]\ndelay-offset = [0, 2, -1]\n",
+        replaced("delays = [0, 10, 20, 30]", "delays = [10, 20, 30]")
+    );
     let study = Study::from_toml(&text, &configs().join("t.toml")).unwrap();
     assert_eq!(study.plants.len(), 6);
     let (v, model) = &study.plants[5];

@@ -11,6 +11,7 @@ mod config;
 mod criteria;
 mod darex;
 mod drift;
+mod edges;
 mod excitation;
 mod frequency;
 mod fuzz_replay;
