@@ -10,6 +10,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use mpolc_core::config::Study;
+use mpolc_core::limits;
 use mpolc_core::record::read_record;
 
 /// A per-process scratch file with the given extension (`txt`, `AT2`), rewritten for each input.
@@ -48,13 +49,36 @@ pub fn at2_record(data: &[u8]) {
 
 /// Bytes (if UTF-8) → `Study::from_toml(text, "/nonexistent/fuzz.toml")`. Record paths
 /// are resolved against `/nonexistent` (and `$MPOLC_RECORDS_DIR`, unset when fuzzing), so
-/// relative record paths are never found; absolute ones are read.
+/// relative record paths are never found; absolute ones are read (`/dev/zero` among the
+/// seeds: refused at once). An accepted study is checked against the limits of its
+/// sections: `[plant]` true delays, `[sweep]`, `[excitation]` and the records.
 pub fn config(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else { return };
     match Study::from_toml(text, Path::new("/nonexistent/fuzz.toml")) {
         Ok(study) => {
             assert!(study.dt.is_finite() && study.dt > 0.0);
             assert!(!study.records.is_empty());
+            // [plant]: every true delay is a delay the loop can be built for.
+            for (variant, _) in &study.plants {
+                for &l in &study.delays {
+                    let true_delay = l as i128 + i128::from(variant.delay_offset);
+                    assert!((0..=limits::MAX_DELAY_STEPS as i128).contains(&true_delay), "true delay {true_delay}");
+                }
+            }
+            // [sweep]: factors positive and finite, delays within the limit.
+            if let Some(sweep) = &study.sweep {
+                assert!(sweep.control_weight_factors.iter().all(|f| f.is_finite() && *f > 0.0));
+                assert!(sweep.delays.iter().all(|&l| l <= limits::MAX_DELAY_STEPS));
+            }
+            // [excitation]: an intensity whose covariances are representable.
+            if let Some(e) = &study.excitation {
+                assert!(mpolc_core::excitation::S0_RANGE.contains(&e.s0), "s0 {}", e.s0);
+            }
+            // Records: what the simulation takes, within the ground-acceleration cap.
+            for r in &study.records {
+                let cap = limits::MAX_GROUND_ACCELERATION / r.scale.abs();
+                assert!(r.record.acceleration.iter().all(|a| a.abs() <= cap));
+            }
         }
         Err(e) => {
             let message = e.to_string();

@@ -30,7 +30,7 @@ def test_read_record_errors(tmp_path: Path) -> None:
         mpolc.read_record(tmp_path / "missing.txt")
     bad = tmp_path / "bad.txt"
     bad.write_text("# dt_s: 0.01\n0.1\nabc\n")
-    with pytest.raises(mpolc.RecordError, match=r"bad\.txt: line 3: expected one acceleration value, found `abc`"):
+    with pytest.raises(mpolc.RecordError, match=r"bad\.txt: line 3: expected one acceleration value \(a decimal number\)"):
         mpolc.read_record(bad)
     no_dt = tmp_path / "nodt.txt"
     no_dt.write_text("0.1\n0.2\n")
