@@ -382,16 +382,17 @@ impl PyController {
             if z.len() != p {
                 return Err(Error::shape(format!("z: expected {p} measurements (one per sensor), got {}", z.len())));
             }
-            let u = e.step(&z);
+            let u = e.step(&z).to_vec();
             // The filter and the law have run on these measurements already: their state
             // holds the overflow, so the caller is told to start again.
-            if !(u.iter().chain(e.estimate()).all(|x| x.is_finite())) {
+            let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+            if !(finite(&u) && finite(e.estimate())) {
                 return Err(Error::value(format!(
                     "z: {}; the estimate holds it now: call reset() before the next step",
                     StepError::Overflow
                 )));
             }
-            return Ok(to_numpy1(py, u));
+            return Ok(to_numpy1(py, &u));
         }
         let ground_acc =
             ground_acc.ok_or_else(|| Error::value("ground_acc: required without an estimator (m/s²)".into()))?;

@@ -270,7 +270,12 @@ impl Classify for Invalid {
             | InputError::NotFinite { .. }
             | InputError::NonFiniteEntry { .. }
             | InputError::NoSamples
-            | InputError::TooManySteps { .. } => Kind::Base,
+            | InputError::TooManySteps { .. }
+            | InputError::TrueDelay { .. }
+            | InputError::GroundTooLarge { .. }
+            | InputError::EmptyList
+            | InputError::Repeated { .. }
+            | InputError::NotPositive { .. } => Kind::Base,
         }
     }
 }
@@ -316,6 +321,7 @@ impl Classify for ExcitationError {
             Self::NotPositive { .. }
             | Self::Negative { .. }
             | Self::Damping { .. }
+            | Self::Unrepresentable { .. }
             | Self::BothIntensities
             | Self::NoIntensity
             | Self::EnvelopeTooLong { .. }

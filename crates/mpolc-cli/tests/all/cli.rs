@@ -144,7 +144,11 @@ fn bad_inputs_exit_2_with_one_line() {
     std::fs::write(&bad, base.replace(absolute.to_str().unwrap(), rec.to_str().unwrap())).unwrap();
     let o = mpolc(&["run", bad.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("rec.txt: line 3: expected one acceleration value (a decimal number)"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("rec.txt: line 3: expected one acceleration value (a decimal number)"),
+        "{}",
+        stderr(&o)
+    );
 
     let o = mpolc(&["run", "configs/absent.toml"]);
     assert_eq!(o.status.code(), Some(2));
