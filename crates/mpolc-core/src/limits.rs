@@ -12,6 +12,21 @@ use thiserror::Error;
 /// before the first step; 1000 steps is 10 s at the paper's Δt = 0.01 s.
 pub const MAX_DELAY_STEPS: usize = 1_000;
 
+/// Largest |ground acceleration| accepted (m/s², after a record's scale): 10¹⁰⁰, some 10⁹⁸
+/// times any recorded earthquake. The responses are linear in it, and their RMS values are
+/// sums of squares: with inputs up to 10¹⁰⁰ those squares stay within f64 for any structure
+/// whose gains from ground to response are below 10⁵⁰, where 10³⁰⁰ gave ±∞ and NaN metrics.
+pub const MAX_GROUND_ACCELERATION: f64 = 1e100;
+
+/// Largest record file read, in bytes (256 MiB: about 2·10⁷ samples of the plain format,
+/// far beyond any recorded earthquake). The file is read whole before it is parsed, so the
+/// cap bounds the memory of one read; a file that grows past it while read is refused too.
+pub const MAX_RECORD_BYTES: u64 = 256 << 20;
+
+/// Largest study file read, in bytes (16 MiB: a 500-DOF model written out as five dense
+/// matrices is about 10 MiB of TOML).
+pub const MAX_STUDY_BYTES: u64 = 16 << 20;
+
 /// Why an input value was refused. The message does not name the value; see
 /// [`Invalid`] for the message with the name in front.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -21,6 +36,18 @@ pub enum InputError {
     Delay {
         /// The value given (steps).
         value: i64,
+    },
+    /// A design delay plus a `[plant]` delay offset that is not a delay of 0…[`MAX_DELAY_STEPS`]
+    /// steps (the true delay of the loop the controller runs on).
+    #[error(
+        "design delay {design} + offset {offset} gives a true delay of {} steps; it must be from 0 to {MAX_DELAY_STEPS}",
+        i128::from(*.offset) + *.design as i128
+    )]
+    TrueDelay {
+        /// The design delay L (steps).
+        design: usize,
+        /// The offset given (steps).
+        offset: i64,
     },
     /// A time step (Δt of the control loop or of a record) that is not positive and finite.
     #[error("must be a positive finite number of seconds, got {}", number(*.value))]
@@ -40,6 +67,29 @@ pub enum InputError {
         /// 0-based position.
         index: usize,
         /// The entry.
+        value: f64,
+    },
+    /// A ground acceleration above [`MAX_GROUND_ACCELERATION`] in magnitude.
+    #[error("entry {index} is {}, above the {} m/s² that can be simulated", number(*.value), number(MAX_GROUND_ACCELERATION))]
+    GroundTooLarge {
+        /// 0-based position.
+        index: usize,
+        /// The entry (m/s²).
+        value: f64,
+    },
+    /// A list (of delays, factors, names) that must hold at least one value.
+    #[error("lists no value")]
+    EmptyList,
+    /// A list entry equal to an earlier one.
+    #[error("repeats entry {first}")]
+    Repeated {
+        /// 0-based position of the first one.
+        first: usize,
+    },
+    /// A factor (a control-weight factor) that is not a positive finite number.
+    #[error("must be a positive finite number, got {}", number(*.value))]
+    NotPositive {
+        /// The value given.
         value: f64,
     },
     /// A record with no samples.
@@ -80,6 +130,70 @@ impl InputError {
     }
 }
 
+/// An [`InputError`] about a list or one of its entries.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ListError {
+    /// 0-based entry, `None` for the list as a whole (an empty one).
+    pub index: Option<usize>,
+    /// What is wrong.
+    pub error: InputError,
+}
+
+impl ListError {
+    /// This error about the list named `key`: `key[i]: …` for an entry, `key: …` for the list.
+    pub fn at(self, key: &str) -> Invalid {
+        match self.index {
+            Some(i) => self.error.at(format!("{key}[{i}]")),
+            None => self.error.at(key),
+        }
+    }
+}
+
+/// A non-empty list of distinct entries, each checked by `check`: the one rule for the
+/// delays and factors of a study, a sweep and Python's grids, and for record names.
+fn distinct_list<T: Copy, U: PartialEq>(
+    values: &[T],
+    check: impl Fn(T) -> Result<U, InputError>,
+) -> Result<Vec<U>, ListError> {
+    if values.is_empty() {
+        return Err(ListError { index: None, error: InputError::EmptyList });
+    }
+    let mut checked: Vec<U> = Vec::with_capacity(values.len());
+    for (index, &v) in values.iter().enumerate() {
+        let u = check(v).map_err(|error| ListError { index: Some(index), error })?;
+        if let Some(first) = checked.iter().position(|c| *c == u) {
+            return Err(ListError { index: Some(index), error: InputError::Repeated { first } });
+        }
+        checked.push(u);
+    }
+    Ok(checked)
+}
+
+/// Design delays L (steps): at least one, each [`delay`], none twice.
+///
+/// # Errors
+/// [`ListError`] naming the entry (or the empty list).
+pub fn delays(values: &[i64]) -> Result<Vec<usize>, ListError> {
+    distinct_list(values, delay)
+}
+
+/// Factors on a weight (dimensionless): at least one, each positive and finite, none twice.
+///
+/// # Errors
+/// [`ListError`] naming the entry (or the empty list).
+pub fn factors(values: &[f64]) -> Result<Vec<f64>, ListError> {
+    distinct_list(values, |v| if v.is_finite() && v > 0.0 { Ok(v) } else { Err(InputError::NotPositive { value: v }) })
+}
+
+/// Names of records in outputs: at least one, none twice (rows of two records of one
+/// name could not be told apart).
+///
+/// # Errors
+/// [`ListError`] naming the second of two equal names (or the empty list).
+pub fn record_names(names: &[&str]) -> Result<(), ListError> {
+    distinct_list(names, Ok).map(drop)
+}
+
 /// A number for a message the way Python prints it: exponent notation when very large or
 /// very small (Rust's `{}` would write out all 300 digits of 1e300).
 pub fn number(x: f64) -> String {
@@ -92,6 +206,55 @@ pub fn number(x: f64) -> String {
 /// [`InputError::Delay`] outside that range.
 pub fn delay(value: i64) -> Result<usize, InputError> {
     usize::try_from(value).ok().filter(|&l| l <= MAX_DELAY_STEPS).ok_or(InputError::Delay { value })
+}
+
+/// The true delay L + `offset` (steps) of a loop designed for `design` steps, checked
+/// against 0…[`MAX_DELAY_STEPS`] like a design delay, so that it is refused before the delay
+/// line or the closed loop of that size is allocated.
+///
+/// # Errors
+/// [`InputError::TrueDelay`] outside that range (also for offsets near ±2⁶³, without
+/// overflow).
+pub fn true_delay(design: usize, offset: i64) -> Result<usize, InputError> {
+    i64::try_from(design)
+        .ok()
+        .and_then(|l| l.checked_add(offset))
+        .and_then(|l| delay(l).ok())
+        .ok_or(InputError::TrueDelay { design, offset })
+}
+
+/// Opens `path` for reading if it is a regular file of at most `max_bytes` bytes, and reads
+/// it whole. A device (`/dev/zero` never ends), a FIFO (opening it waits for a writer) or a
+/// socket is refused before it is opened; a file larger than the cap is refused with its
+/// size and the cap, also if it grows past the cap while it is read.
+///
+/// # Errors
+/// The I/O error of the file, or an [`std::io::ErrorKind::InvalidInput`] /
+/// [`std::io::ErrorKind::FileTooLarge`] error saying which rule it breaks.
+pub fn read_regular_file(path: &std::path::Path, max_bytes: u64) -> std::io::Result<Vec<u8>> {
+    use std::io::{Error, ErrorKind, Read};
+    let too_large =
+        |size: String| Error::new(ErrorKind::FileTooLarge, format!("is {size}; at most {max_bytes} bytes are read"));
+    let meta = std::fs::metadata(path)?;
+    if meta.is_dir() {
+        return Err(Error::new(ErrorKind::IsADirectory, "is a directory, expected a file"));
+    }
+    if !meta.is_file() {
+        return Err(Error::new(ErrorKind::InvalidInput, "is not a regular file (a device, FIFO or socket)"));
+    }
+    if meta.len() > max_bytes {
+        return Err(too_large(format!("{} bytes", meta.len())));
+    }
+    let file = std::fs::File::open(path)?;
+    let mut bytes = Vec::new();
+    // `meta.len()` ≤ the cap, so this reservation is bounded; one byte more than the cap is
+    // read to see a file that grew.
+    bytes.try_reserve_exact(meta.len() as usize).map_err(|e| Error::new(ErrorKind::OutOfMemory, e.to_string()))?;
+    file.take(max_bytes + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(too_large("larger than that (it grew while read)".into()));
+    }
+    Ok(bytes)
 }
 
 /// A time step Δt (s): positive and finite.
@@ -128,15 +291,31 @@ pub fn finite_entries(values: &[f64]) -> Result<(), InputError> {
     Ok(())
 }
 
-/// Ground-acceleration samples: at least one, all finite.
+/// Ground-acceleration samples (m/s²): at least one, all finite, none above
+/// [`MAX_GROUND_ACCELERATION`] in magnitude.
 ///
 /// # Errors
-/// [`InputError::NoSamples`], or [`InputError::NonFiniteEntry`] naming the first bad entry.
+/// [`InputError::NoSamples`], or [`InputError::NonFiniteEntry`] /
+/// [`InputError::GroundTooLarge`] naming the first bad entry.
 pub fn samples(values: &[f64]) -> Result<(), InputError> {
     if values.is_empty() {
         return Err(InputError::NoSamples);
     }
-    finite_entries(values)
+    finite_entries(values)?;
+    ground_within_cap(values, 1.0)
+}
+
+/// Every `scale · values[i]` (m/s²) within ±[`MAX_GROUND_ACCELERATION`]; `values` finite.
+///
+/// # Errors
+/// [`InputError::GroundTooLarge`] naming the first entry beyond it (its scaled value).
+pub fn ground_within_cap(values: &[f64], scale: f64) -> Result<(), InputError> {
+    // |a| ≤ cap/|scale| rather than |scale·a| ≤ cap: the product may overflow.
+    let cap = MAX_GROUND_ACCELERATION / scale.abs();
+    match values.iter().position(|a| a.abs() > cap) {
+        Some(index) => Err(InputError::GroundTooLarge { index, value: values[index] * scale }),
+        None => Ok(()),
+    }
 }
 
 /// Number of control steps of `samples` record samples at `dt_record` (s) resampled to `dt`

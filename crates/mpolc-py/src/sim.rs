@@ -7,7 +7,7 @@ use mpolc_core::analysis::simulate::{RunOptions, check_fits, run as core_run};
 use mpolc_core::ground::record::{read_record as core_read_record, resample as core_resample};
 use mpolc_core::numerics::eigen::spectral_radius;
 use mpolc_core::structure::model::Model;
-use mpolc_core::study::suite::{DIVERGENCE_FACTOR, RunContext, RunResult};
+use mpolc_core::study::suite::{RunContext, RunResult, divergence_bound};
 use mpolc_core::{
     analysis::hardware_run::run as hardware_run,
     devices::assembly::{Hardware, LoopController, TruePlant},
@@ -124,7 +124,7 @@ fn runs(
     let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history };
     let free = core_run(&plant, &responses, ground, None, &options)?;
     let rms_free = free.metrics.as_ref().map_or(f64::NAN, Metrics::rms_top_displacement_m);
-    let bound = DIVERGENCE_FACTOR * free.peak_state;
+    let bound = divergence_bound(free.peak_state);
     let free_result = ctx.result(None, 0, spectral_radius(&plant.a), free, rms_free);
     let controlled = match controller {
         None => None,
