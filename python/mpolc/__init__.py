@@ -58,6 +58,7 @@ from ._mpolc import (
     stationary_rms,
 )
 from ._mpolc import MAX_STEPS
+from ._mpolc import DEFAULT_MAX_RUNS, MAX_SCAN_DELAY, MAX_STOREYS
 from ._mpolc import simulate_many as _simulate_many
 
 __all__ = [
@@ -95,6 +96,9 @@ __all__ = [
     "simulate_many",
     "Columns",
     "MAX_STEPS",
+    "MAX_SCAN_DELAY",
+    "MAX_STOREYS",
+    "DEFAULT_MAX_RUNS",
     "stationary_rms",
 ]
 
@@ -116,14 +120,14 @@ class Columns(dict):
         return pandas.DataFrame(flat)
 
 
-def simulate_many(model, records, controllers, *, dt_record=None, scale=1.0):
+def simulate_many(model, records, controllers, *, dt_record=None, scale=1.0, max_runs=None):
     """Runs many records under many controllers (a list of ``Controller``) or a grid of
     laws (a dict) in parallel with the GIL released, and returns :class:`Columns`; every
     run equals the controlled run of :func:`simulate` exactly. See
     ``mpolc._mpolc.simulate_many`` for the arguments and the columns."""
     import numpy
 
-    raw = _simulate_many(model, records, controllers, dt_record=dt_record, scale=scale)
+    raw = _simulate_many(model, records, controllers, dt_record=dt_record, scale=scale, max_runs=max_runs)
     return Columns({k: numpy.asarray(v, dtype=object) if isinstance(v, list) else v for k, v in raw.items()})
 
 

@@ -52,6 +52,9 @@ STANDARD_GRAVITY: float
 DIVERGENCE_FACTOR: float
 MAX_DELAY_STEPS: int
 MAX_STEPS: int
+MAX_SCAN_DELAY: int
+MAX_STOREYS: int
+DEFAULT_MAX_RUNS: int
 
 class MpolcError(ValueError):
     """Base class of every error raised by mpolc (a ValueError)."""
@@ -403,6 +406,7 @@ def simulate_many(
     *,
     dt_record: Optional[float] = None,
     scale: float = 1.0,
+    max_runs: Optional[int] = None,
 ) -> Dict[str, Any]:
     """Many records × controllers (or a grid of laws) in parallel: columns of the rows of
     ``mpolc sweep``."""

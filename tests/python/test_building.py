@@ -86,3 +86,24 @@ def test_closed_loop_matrices_reproduce_the_frequency_response() -> None:
     np.testing.assert_allclose(rho, max(abs(np.linalg.eigvals(phi))), rtol=1e-9)
     with pytest.raises(mpolc.ShapeError):
         c.closed_loop(mpolc.chung_tendon_3())
+
+
+def test_too_many_storeys_raise_instead_of_aborting() -> None:
+    # In a child process: before the cap, 100 000 storeys aborted the interpreter (an 80 GB
+    # matrix). The child must raise ModelError naming the argument and exit normally.
+    import subprocess
+    import sys
+
+    code = (
+        "import mpolc\n"
+        "try:\n"
+        "    mpolc.Model.shear_building(1.0e5, [2.0e8] * 100000, damping_ratio=0.02, actuators=[(1, 1.0e6)])\n"
+        "except mpolc.ModelError as e:\n"
+        "    print(e)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == f"storey_stiffness: 100000 storeys is more than the {mpolc.MAX_STOREYS} supported"
+    with pytest.raises(mpolc.ModelError, match=r"^storeys: 201 storeys is more than the 200 supported$"):
+        mpolc.Model.shear_building(1.0e5, 2.0e8, damping_ratio=0.02, actuators=[(1, GAIN)], storeys=201)
+    assert mpolc.Model.shear_building(1.0e5, 2.0e8, damping_ratio=0.02, actuators=[(1, GAIN)], storeys=200).dofs == 200

@@ -38,7 +38,6 @@ def test_delay_limit_is_shared(tmp_path: Path) -> None:
     for call in (
         lambda: mpolc.simulate(model, ELCENTRO, controller=mpolc.Controller(model, 0.01, control_weight=R_PAPER),
                                actual_delay_steps=1001),
-        lambda: mpolc.critical_delay(model, 0.01, control_weight=R_PAPER, max_delay=1001),
     ):
         with pytest.raises(mpolc.MpolcError, match=r": must be a whole number of steps from 0 to 1000, got 1001$"):
             call()
@@ -66,3 +65,17 @@ def test_step_limit_is_the_core_one() -> None:
         mpolc.resample([1.0, 2.0], 10.0, 1e-300)
     assert str(err.value).startswith("dt: 1e-300 s would resample 2 samples of 10 s to ")
     assert str(err.value).endswith(" steps; at most 100000000 are simulated")
+
+
+def test_scan_delay_cap_is_the_cli_one() -> None:
+    # critical_delay scans L = 0…max_delay, an eigenvalue problem of order about L each: the
+    # same cap as `mpolc stability --max-delay` (crates/mpolc-cli/tests/all/bounded.rs).
+    model = mpolc.chung_tendon_3()
+    assert mpolc.MAX_SCAN_DELAY == 300
+    for bad in (301, 1000, -1):
+        with pytest.raises(mpolc.MpolcError) as err:
+            mpolc.critical_delay(model, 0.01, control_weight=R_PAPER, max_delay=bad)
+        assert str(err.value) == (
+            "max_delay: must be from 0 to 300 steps for a stability scan (its cost grows as the fourth power of the "
+            f"delay), got {bad}"
+        )

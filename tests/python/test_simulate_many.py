@@ -120,3 +120,34 @@ def test_to_pandas_and_errors(model: mpolc.Model) -> None:
     other = mpolc.Controller(model, 0.02, control_weight=R_PAPER)
     with pytest.raises(mpolc.MpolcError, match="one dt per call"):
         mpolc.simulate_many(model, [ELCENTRO], [c, other])
+
+
+def test_max_runs_refuses_a_grid_before_any_work(model: mpolc.Model) -> None:
+    # 2 algorithms × delays 0…1000 × 2 compensations × 2000 factors: 8 004 000 runs per
+    # record, refused by the default cap of 1 000 000 at once (as `mpolc sweep`).
+    grid = {
+        "dt": 0.01,
+        "algorithms": ["olc", "molc"],
+        "delays": list(range(0, 1001)),
+        "compensations": ["none", "predictive"],
+        "predictors": ["trapezoid"],
+        "control_weight": R_PAPER,
+        "control_weight_factors": [1.0 + i / 2000 for i in range(2000)],
+    }
+    with pytest.raises(mpolc.MpolcError) as err:
+        mpolc.simulate_many(model, [np.ones(50)], grid, dt_record=0.01)
+    assert str(err.value) == (
+        "max_runs: the sweep would make 8002000 runs, more than the cap of 1000000; raise the cap to run it"
+    )
+    small = dict(grid, delays=[0], control_weight_factors=[1.0, 2.0])
+    # 2 records × 2 factors × 2 algorithms = 8 runs: one over a cap of 7, then run.
+    records = [np.ones(50), np.ones(60)]
+    with pytest.raises(mpolc.MpolcError, match=r"^max_runs: the sweep would make 8 runs, more than the cap of 7;"):
+        mpolc.simulate_many(model, records, small, dt_record=0.01, max_runs=7)
+    assert len(mpolc.simulate_many(model, records, small, dt_record=0.01, max_runs=8)["record"]) == 8
+    controllers = [mpolc.Controller(model, 0.01, control_weight=R_PAPER)] * 3
+    with pytest.raises(mpolc.MpolcError, match=r"^max_runs: the sweep would make 6 runs, more than the cap of 5;"):
+        mpolc.simulate_many(model, records, controllers, dt_record=0.01, max_runs=5)
+    for bad in (0, -1, 10**7 + 1):
+        with pytest.raises(mpolc.MpolcError, match=rf"^max_runs: must be from 1 to 10000000 runs, got {bad}$"):
+            mpolc.simulate_many(model, records, controllers, dt_record=0.01, max_runs=bad)

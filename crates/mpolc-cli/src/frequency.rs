@@ -7,7 +7,7 @@ use std::path::Path;
 use anyhow::Result;
 use mpolc_core::config::{PlantVariant, Study};
 use mpolc_core::controller::{Compensation, Law};
-use mpolc_core::frequency::{Curve, linear_grid, responses, scan_delays};
+use mpolc_core::frequency::{Curve, linear_grid, responses, scan_delays_with_progress, scan_work};
 use mpolc_core::hardware::TruePlant;
 use mpolc_core::predictor::Predictor;
 use mpolc_core::suite::{self, Design};
@@ -212,13 +212,27 @@ pub fn stability(
     // Only the JSON (printed or in --out) shows the implementation's radii; the table needs
     // the law's alone, which cost a third as much.
     let realized = matches!(format, TableFormat::Json) || out_dir.is_some();
-    let mut scans = Vec::new();
-    for (variant, model) in &study.plants {
-        let plant = TruePlant::new(model, &study.hardware, study.dt)?;
-        for &f in &families {
-            scans.push((*variant, scan_delays(&design, f, max_delay, &plant, variant.delay_offset, realized)?));
+    // The bar counts work in proportion to each delay's eigenvalue problem (∝ (L + 1)³), so
+    // that its time left holds although the last delays cost the most.
+    let total = scan_work(max_delay).saturating_mul((study.plants.len() * families.len()) as u64);
+    let bar = crate::sweep::progress_bar(total, "{bar:40} {percent}% of the delay scan, {eta} left");
+    let progress = |work: u64| bar.inc(work);
+    let scanned = (|| -> Result<Vec<_>> {
+        let mut scans = Vec::new();
+        for (variant, model) in &study.plants {
+            let plant = TruePlant::new(model, &study.hardware, study.dt)?;
+            for &f in &families {
+                let offset = variant.delay_offset;
+                scans.push((
+                    *variant,
+                    scan_delays_with_progress(&design, f, max_delay, &plant, offset, realized, &progress)?,
+                ));
+            }
         }
-    }
+        Ok(scans)
+    })();
+    bar.finish_and_clear();
+    let scans = scanned?;
     let json = || {
         let rows: Vec<_> = scans
             .iter()

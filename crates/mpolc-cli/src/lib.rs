@@ -96,7 +96,7 @@ enum Command {
     Stability {
         /// Study file (TOML).
         config: PathBuf,
-        /// Largest delay (steps) to check.
+        /// Largest delay (steps) to check, at most 300 (the scan costs about max⁴).
         #[arg(long, default_value_t = 60, allow_negative_numbers = true)]
         max_delay: i64,
         /// Output format on stdout.
@@ -126,6 +126,9 @@ enum Command {
         /// Skip record files that cannot be read (with a warning; listed in the JSON output).
         #[arg(long)]
         keep_going: bool,
+        /// Refuse a grid of more than N runs (default 1000000, at most 10000000).
+        #[arg(long, value_name = "N", allow_negative_numbers = true)]
+        max_runs: Option<i64>,
     },
     /// Exact stationary RMS response (covariance analysis) of the structure and every law of
     /// a study under its [excitation.kanai-tajimi] random ground motion.
@@ -286,18 +289,20 @@ pub fn run(cli: Cli, stdout: &mut impl Write) -> Result<()> {
                 check_out_dir(dir, force)?;
             }
             let max_delay =
-                mpolc_core::limits::delay(max_delay).map_err(|e| UsageError(e.at("--max-delay").to_string()))?;
+                mpolc_core::limits::scan_delay(max_delay).map_err(|e| UsageError(e.at("--max-delay").to_string()))?;
             let study = Study::load(&config)?;
             let out_dir = out.as_deref().map(|d| (d, force));
             frequency::stability(&study, max_delay, format, out_dir, stdout)
                 .with_context(|| format!("{}", config.display()))
         }
-        Command::Sweep { config, format, out, force, keep_going } => {
+        Command::Sweep { config, format, out, force, keep_going, max_runs } => {
+            let max_runs =
+                mpolc_core::limits::runs_cap(max_runs).map_err(|e| UsageError(e.at("--max-runs").to_string()))?;
             if let Some(file) = &out {
                 check_out_dir(file, force)?;
             }
             let study = load(&config, keep_going)?;
-            sweep::sweep(&study, format, out.as_deref().map(|f| (f, force)), stdout)
+            sweep::sweep(&study, format, max_runs, out.as_deref().map(|f| (f, force)), stdout)
                 .with_context(|| format!("{}", config.display()))
         }
         Command::Rms { config, format, criteria } => {

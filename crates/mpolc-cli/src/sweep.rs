@@ -8,7 +8,17 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mpolc_core::config::Study;
 use mpolc_core::sweep::{SweepError, SweepReport, planned_runs, run_sweep};
 
-use crate::{INTERRUPTED, Interrupted, SweepFormat};
+use crate::{INTERRUPTED, Interrupted, SweepFormat, UsageError};
+
+/// A progress bar of `len` units drawn on stderr with `template`, only when stderr is a
+/// terminal and not in CI (a log or a pipe gets no bar).
+pub(crate) fn progress_bar(len: u64, template: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    let visible = std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
+    bar.set_draw_target(if visible { ProgressDrawTarget::stderr() } else { ProgressDrawTarget::hidden() });
+    bar.set_style(ProgressStyle::with_template(template).expect("valid template"));
+    bar
+}
 
 fn csv(report: &SweepReport) -> String {
     let mut s = String::from(
@@ -39,21 +49,26 @@ fn csv(report: &SweepReport) -> String {
     s
 }
 
-/// Runs the sweep, prints it in `format`, and with `out` also writes it to a new file
-/// (through a temporary file renamed into place).
-pub fn sweep(study: &Study, format: SweepFormat, out: Option<(&Path, bool)>, stdout: &mut impl Write) -> Result<()> {
+/// Runs the sweep if it has at most `max_runs` runs (else refuses before any work, exit 2),
+/// prints it in `format`, and with `out` also writes it to a new file (through a temporary
+/// file renamed into place).
+pub fn sweep(
+    study: &Study,
+    format: SweepFormat,
+    max_runs: u64,
+    out: Option<(&Path, bool)>,
+    stdout: &mut impl Write,
+) -> Result<()> {
     study.require_paper_loop("mpolc sweep")?;
     let sweep = study.sweep.as_ref().ok_or(SweepError::NoSweep)?;
     let total = planned_runs(study, sweep);
-    let bar = ProgressBar::new(total);
-    let visible = std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
-    bar.set_draw_target(if visible { ProgressDrawTarget::stderr() } else { ProgressDrawTarget::hidden() });
-    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {eta} left").expect("valid template"));
+    let bar = progress_bar(total, "{bar:40} {pos}/{len} runs, {eta} left");
     let progress = |done: u64| bar.set_position(done);
-    let report = run_sweep(study, &progress, &INTERRUPTED);
+    let report = run_sweep(study, max_runs, &progress, &INTERRUPTED);
     bar.finish_and_clear();
     let report = match report {
         Err(SweepError::Interrupted { .. }) => return Err(Interrupted.into()),
+        Err(SweepError::TooManyRuns(e)) => return Err(UsageError(e.at("--max-runs").to_string()).into()),
         r => r?,
     };
     let text = match format {

@@ -11,6 +11,7 @@ use std::fmt;
 use nalgebra::DMatrix;
 use thiserror::Error;
 
+use crate::limits::{self, WorkError};
 use crate::linalg::try_symmetric_eigenvalues;
 use crate::model::{Model, ModelError};
 
@@ -175,6 +176,14 @@ pub enum BuildingError {
         /// The gain.
         gain: f64,
     },
+    /// More storeys than [`crate::limits::MAX_STOREYS`], refused before any matrix is made.
+    #[error("{error}")]
+    TooManyStoreys {
+        /// Where the number of storeys comes from (`storeys` or the first list longer than one).
+        key: Key,
+        /// The refusal, with the number and the cap.
+        error: WorkError,
+    },
     /// The assembled matrices were refused by [`Model::new`] (not expected for valid
     /// storeys; kept so that nothing can panic).
     #[error(transparent)]
@@ -185,7 +194,10 @@ impl BuildingError {
     /// The key the error is about.
     pub fn key(&self) -> Key {
         match self {
-            Self::Length { key, .. } | Self::EmptyList { key } | Self::NotPositive { key, .. } => *key,
+            Self::Length { key, .. }
+            | Self::EmptyList { key }
+            | Self::NotPositive { key, .. }
+            | Self::TooManyStoreys { key, .. } => *key,
             Self::StoreysUnknown | Self::NoStoreys => Key::Storeys,
             Self::NegativeDamping { .. } => Key::StoreyDamping,
             Self::DampingRatio { .. } => Key::DampingRatio,
@@ -268,7 +280,8 @@ impl ShearBuilding {
     ///
     /// # Errors
     /// [`BuildingError::EmptyList`], [`BuildingError::Length`], [`BuildingError::StoreysUnknown`],
-    /// [`BuildingError::NoStoreys`].
+    /// [`BuildingError::NoStoreys`], [`BuildingError::TooManyStoreys`] above
+    /// [`limits::MAX_STOREYS`].
     pub fn storeys(&self) -> Result<usize, BuildingError> {
         let mut lists = vec![(Key::Mass, self.mass.len()), (Key::StoreyStiffness, self.storey_stiffness.len())];
         if let Damping::Storey(c) = &self.damping {
@@ -286,6 +299,8 @@ impl ShearBuilding {
                 .map(|&(key, len)| (len, key))
                 .ok_or(BuildingError::StoreysUnknown)?,
         };
+        // Before any list is expanded or matrix allocated (n² entries each).
+        limits::storeys(n).map_err(|error| BuildingError::TooManyStoreys { key: from, error })?;
         match lists.iter().find(|(_, len)| *len != 1 && *len != n) {
             Some(&(key, found)) => Err(BuildingError::Length { key, found, expected: n, from }),
             None => Ok(n),

@@ -814,6 +814,8 @@ impl Study {
                 if f.count == 0 || !(f.from.is_finite() && f.to.is_finite() && f.from > 0.0 && f.to > 0.0) {
                     return Err(invalid(key, format!("needs count ≥ 1 and positive finite from/to, got {f:?}")));
                 }
+                // Before the list of factors is made.
+                limits::sweep_factors(f.count).map_err(|e| invalid(&format!("{key}.count"), e.to_string()))?;
                 let t = |i: usize| if f.count == 1 { 0.0 } else { i as f64 / (f.count - 1) as f64 };
                 let control_weight_factors = (0..f.count)
                     .map(|i| match (i, f.spacing) {

@@ -221,11 +221,33 @@ pub fn scan_delays(
     offset: i64,
     realized: bool,
 ) -> Result<DelayScan, SuiteError> {
+    scan_delays_with_progress(design, template, max_delay, plant, offset, realized, &|_| {})
+}
+
+/// [`scan_delays`], calling `progress` with the work of each delay as it is done: (L + 1)³,
+/// in proportion to the cost of its eigenvalue problem (order about L·n_c for large L), so
+/// that [`scan_work`] is the total and a progress bar's estimate of the time left holds.
+///
+/// # Errors
+/// [`SuiteError`] if a controller cannot be built.
+pub fn scan_delays_with_progress(
+    design: &Design,
+    template: Law,
+    max_delay: usize,
+    plant: &TruePlant,
+    offset: i64,
+    realized: bool,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<DelayScan, SuiteError> {
     // Each delay is its own controller and eigenvalue problems: solved in parallel, the
     // results (and the first error) kept in delay order.
     let per_delay: Vec<Result<Radii, SuiteError>> = (0..=max_delay)
         .into_par_iter()
-        .map(|delay_steps| radii_at(design, Law { delay_steps, ..template }, plant, offset, realized))
+        .map(|delay_steps| {
+            let radii = radii_at(design, Law { delay_steps, ..template }, plant, offset, realized);
+            progress(delay_work(delay_steps));
+            radii
+        })
         .collect();
     let (radii, realized): (Vec<_>, Vec<_>) = per_delay.into_iter().collect::<Result<Vec<_>, _>>()?.into_iter().unzip();
     Ok(DelayScan {
@@ -237,6 +259,17 @@ pub fn scan_delays(
         realized_spectral_radius: realized,
         max_delay_checked: max_delay,
     })
+}
+
+/// The work of one delay of a scan, in the units of [`scan_work`].
+fn delay_work(delay_steps: usize) -> u64 {
+    (delay_steps as u64).saturating_add(1).saturating_pow(3)
+}
+
+/// The work of a scan over L = 0…`max_delay` in the units of
+/// [`scan_delays_with_progress`]'s `progress`: Σ (L + 1)³.
+pub fn scan_work(max_delay: usize) -> u64 {
+    (0..=max_delay).map(delay_work).fold(0, u64::saturating_add)
 }
 
 /// ρ of a law's loop and of the loop as implemented ([`radii_at`]).

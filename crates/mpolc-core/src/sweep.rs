@@ -13,6 +13,7 @@ use thiserror::Error;
 use crate::config::{SkippedRecord, Study, Sweep, Weights};
 use crate::controller::{Algorithm, Controller, Law};
 use crate::discretize::{Discrete, discretize};
+use crate::limits::{WorkError, sweep_runs};
 use crate::linalg::spectral_radius;
 use crate::metrics::{Metrics, ResponseModel, kd_percent};
 use crate::model::Model;
@@ -30,6 +31,10 @@ pub enum SweepError {
     /// A design or controller failed.
     #[error(transparent)]
     Suite(#[from] SuiteError),
+    /// More runs than the cap in force ([`crate::limits::runs_cap`]); nothing was started.
+    /// The front end names its flag or argument in front ([`WorkError::at`]).
+    #[error(transparent)]
+    TooManyRuns(WorkError),
     /// The caller asked to stop.
     #[error("sweep interrupted after {done} of {total} runs; nothing was written")]
     Interrupted {
@@ -100,7 +105,17 @@ impl SweepReport {
 /// Number of controlled runs `run_sweep` will make.
 pub fn planned_runs(study: &Study, sweep: &Sweep) -> u64 {
     let laws = laws_with_delays(study, &sweep.delays);
-    (study.records.len() * sweep.control_weight_factors.len() * laws.len()) as u64
+    runs_of(study.records.len(), sweep.control_weight_factors.len() * laws.len())
+}
+
+/// records × configurations, saturating (a count above any cap is refused all the same).
+fn runs_of(records: usize, configurations: usize) -> u64 {
+    (records as u64).saturating_mul(configurations as u64)
+}
+
+/// `runs` planned runs against the cap `max_runs` ([`crate::limits::runs_cap`]).
+fn check_runs(runs: u64, max_runs: u64) -> Result<(), SweepError> {
+    sweep_runs(runs, max_runs).map(drop).map_err(SweepError::TooManyRuns)
 }
 
 /// A grid of laws on one structure: every law × every factor on the control weights.
@@ -156,20 +171,24 @@ pub fn ground_motions(study: &Study) -> Result<Vec<GroundMotion>, SuiteError> {
         .collect()
 }
 
-/// Runs the sweep of `study`. `progress` is called with the number of runs finished so far;
-/// `cancel` is polled between runs.
+/// Runs the sweep of `study`, if its [`planned_runs`] are at most `max_runs` (the cap of
+/// [`crate::limits::runs_cap`]). `progress` is called with the number of runs finished so
+/// far; `cancel` is polled between runs.
 ///
 /// # Errors
-/// [`SweepError`] if the study has no sweep, a design fails, or `cancel` was set.
+/// [`SweepError`] if the study has no sweep, it has more runs than `max_runs` (before any
+/// work), a design fails, or `cancel` was set.
 pub fn run_sweep(
     study: &Study,
+    max_runs: u64,
     progress: &(dyn Fn(u64) + Sync),
     cancel: &AtomicBool,
 ) -> Result<SweepReport, SweepError> {
     let start = Instant::now();
     let sweep = study.sweep.as_ref().ok_or(SweepError::NoSweep)?;
+    check_runs(planned_runs(study, sweep), max_runs)?;
     let grounds = ground_motions(study)?;
-    let mut report = run_grid(&Grid::of_study(study, sweep), &grounds, progress, cancel)?;
+    let mut report = run_grid(&Grid::of_study(study, sweep), &grounds, max_runs, progress, cancel)?;
     report.seconds = start.elapsed().as_secs_f64();
     report.skipped_records = study.skipped_records.clone();
     Ok(report)
@@ -241,17 +260,20 @@ fn parallel_rows(
     Ok((rows, steps.into_inner()))
 }
 
-/// Runs every law and factor of `grid` on every record, in parallel; rows in the order
-/// record, factor, law.
+/// Runs every law and factor of `grid` on every record, in parallel, if that is at most
+/// `max_runs` runs ([`crate::limits::runs_cap`]); rows in the order record, factor, law.
 ///
 /// # Errors
-/// [`SweepError`] if a design fails or `cancel` was set.
+/// [`SweepError`] if there are more runs than `max_runs` (before any work), a design fails
+/// or `cancel` was set.
 pub fn run_grid(
     grid: &Grid<'_>,
     records: &[GroundMotion],
+    max_runs: u64,
     progress: &(dyn Fn(u64) + Sync),
     cancel: &AtomicBool,
 ) -> Result<SweepReport, SweepError> {
+    check_runs(runs_of(records.len(), grid.control_weight_factors.len() * grid.laws.len()), max_runs)?;
     let start = Instant::now();
     let laws = &grid.laws;
     let continuous = grid.model.state_space();
@@ -303,20 +325,23 @@ pub fn run_grid(
 
 /// Runs each of `controllers` on `model` (the plant, discretised with `dt`, s; a controller
 /// may have been designed for another model of the same size) under every record, in
-/// parallel, as [`simulate::run`] after the shared uncontrolled run; rows in the order
-/// record, controller, with `control_weight_factor` NaN.
+/// parallel, as [`simulate::run`] after the shared uncontrolled run, if that is at most
+/// `max_runs` runs ([`crate::limits::runs_cap`]); rows in the order record, controller,
+/// with `control_weight_factor` NaN.
 ///
 /// # Errors
-/// [`SweepError`] if the plant cannot be discretised, a controller does not fit it, or
-/// `cancel` was set.
+/// [`SweepError`] if there are more runs than `max_runs` (before any work), the plant
+/// cannot be discretised, a controller does not fit it, or `cancel` was set.
 pub fn run_controllers(
     model: &Model,
     dt: f64,
     controllers: &[&Controller],
     records: &[GroundMotion],
+    max_runs: u64,
     progress: &(dyn Fn(u64) + Sync),
     cancel: &AtomicBool,
 ) -> Result<SweepReport, SweepError> {
+    check_runs(runs_of(records.len(), controllers.len()), max_runs)?;
     let start = Instant::now();
     let continuous = model.state_space();
     let discrete = discretize(&continuous, dt).map_err(SuiteError::from)?;

@@ -10,7 +10,7 @@ use mpolc_core::limits;
 use mpolc_core::predictor::Predictor;
 use mpolc_core::record::{read_record, resample};
 use mpolc_core::suite::law_grid;
-use mpolc_core::sweep::{Grid, GroundMotion, SweepReport, run_controllers, run_grid, run_sweep};
+use mpolc_core::sweep::{Grid, GroundMotion, SweepError, SweepReport, run_controllers, run_grid, run_sweep};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
@@ -20,6 +20,14 @@ use crate::control::{PyController, parse_name, state_weight};
 use crate::convert::{matrix_or_scalar, rows_to_numpy2, to_numpy1, vector};
 use crate::errors::{Error, Result};
 use crate::model::PyModel;
+
+/// A sweep's error for Python, naming `max_runs` when the runs were over its cap.
+fn sweep_error(e: SweepError) -> Error {
+    match e {
+        SweepError::TooManyRuns(refused) => refused.at("max_runs").into(),
+        e => e.into(),
+    }
+}
 
 /// A record as given: a file, or samples with their interval.
 enum Source {
@@ -188,6 +196,8 @@ fn columns<'py>(py: Python<'py>, report: &SweepReport, actuators: usize) -> Resu
 ///         `[sweep]` of a study).
 ///     dt_record: sample interval (s) of the records given as arrays.
 ///     scale: factor applied to every record (dimensionless).
+///     max_runs: refuse more than this many runs (records × controllers or grid
+///         configurations) before any work; default 1000000, at most 10000000.
 ///
 /// Returns:
 ///     A dict of columns, one entry per run (record-major, then factor, then law; or
@@ -197,9 +207,10 @@ fn columns<'py>(py: Python<'py>, report: &SweepReport, actuators: usize) -> Resu
 ///     peak_top_displacement_m, and controller (index into the list, list form only).
 ///
 /// Raises:
-///     MpolcError and subclasses, RecordError: as `simulate`, `Controller`.
+///     MpolcError and subclasses, RecordError: as `simulate`, `Controller`; MpolcError
+///     naming max_runs when there are more runs than it allows.
 #[pyfunction]
-#[pyo3(signature = (model, records, controllers, *, dt_record = None, scale = 1.0))]
+#[pyo3(signature = (model, records, controllers, *, dt_record = None, scale = 1.0, max_runs = None))]
 pub(crate) fn simulate_many<'py>(
     py: Python<'py>,
     model: PyRef<'py, PyModel>,
@@ -207,8 +218,10 @@ pub(crate) fn simulate_many<'py>(
     controllers: &Bound<'py, PyAny>,
     dt_record: Option<f64>,
     scale: f64,
+    max_runs: Option<i64>,
 ) -> Result<Bound<'py, PyDict>> {
     limits::finite(scale).map_err(|e| e.at("scale"))?;
+    let max_runs = limits::runs_cap(max_runs).map_err(|e| e.at("max_runs"))?;
     let sources = sources(records, dt_record)?;
     let never = AtomicBool::new(false);
     let progress = |_: u64| {};
@@ -225,7 +238,7 @@ pub(crate) fn simulate_many<'py>(
                 laws: spec.laws.clone(),
                 control_weight_factors: &spec.factors,
             };
-            Ok(run_grid(&grid, &grounds, &progress, &never)?)
+            run_grid(&grid, &grounds, max_runs, &progress, &never).map_err(sweep_error)
         })?;
         return columns(py, &report, actuators);
     }
@@ -254,7 +267,7 @@ pub(crate) fn simulate_many<'py>(
     let refs: Vec<&Controller> = list.iter().map(|c| &c.inner).collect();
     let report = py.detach(|| -> Result<SweepReport> {
         let grounds = ground_motions(sources, dt, scale)?;
-        Ok(run_controllers(inner, dt, &refs, &grounds, &progress, &never)?)
+        run_controllers(inner, dt, &refs, &grounds, max_runs, &progress, &never).map_err(sweep_error)
     })?;
     let d = columns(py, &report, actuators)?;
     let n = refs.len();
@@ -290,16 +303,19 @@ pub(crate) fn count_records(py: Python<'_>, path: PathBuf) -> Result<usize> {
 ///
 /// Raises:
 ///     ConfigError: the file is unreadable or invalid. MpolcError: the study has no
-///     [sweep] table, or a design failed.
+///     [sweep] table, it has more runs than `max_runs` (default 1000000, as `mpolc sweep
+///     --max-runs`), or a design failed.
 #[pyfunction]
-#[pyo3(signature = (path, start = None, stop = None, *, keep_going = false))]
+#[pyo3(signature = (path, start = None, stop = None, *, keep_going = false, max_runs = None))]
 pub(crate) fn sweep_config<'py>(
     py: Python<'py>,
     path: PathBuf,
     start: Option<usize>,
     stop: Option<usize>,
     keep_going: bool,
+    max_runs: Option<i64>,
 ) -> Result<Bound<'py, PyDict>> {
+    let max_runs = limits::runs_cap(max_runs).map_err(|e| e.at("max_runs"))?;
     let range = match (start, stop) {
         (None, None) => None,
         (s, e) => Some(s.unwrap_or(0)..e.unwrap_or(usize::MAX)),
@@ -308,6 +324,9 @@ pub(crate) fn sweep_config<'py>(
     study.require_paper_loop("sweep_config")?;
     let context = study.source.display().to_string();
     let never = AtomicBool::new(false);
-    let report = py.detach(|| run_sweep(&study, &|_| {}, &never)).map_err(|e| Error::with_context(&context, e))?;
+    let report = py.detach(|| run_sweep(&study, max_runs, &|_| {}, &never)).map_err(|e| match e {
+        SweepError::TooManyRuns(refused) => Error::with_context(&context, refused.at("max_runs")),
+        e => Error::with_context(&context, e),
+    })?;
     columns(py, &report, study.model.actuators())
 }

@@ -611,7 +611,9 @@ pub(crate) fn frequency_response<'py>(
 ///
 /// Args:
 ///     model: the structure. dt: control step (s). algorithm, compensation, predictor,
-///     state_weight, control_weight: as for `Controller`. max_delay: largest L checked.
+///     state_weight, control_weight: as for `Controller`. max_delay: largest L checked,
+///     0…300 (each L is an eigenvalue problem of order about L, so the scan costs about
+///     max_delay⁴).
 ///
 /// Returns:
 ///     (critical_delay or None if stable up to max_delay, spectral radii for L = 0…max_delay).
@@ -633,7 +635,7 @@ pub(crate) fn critical_delay<'py>(
     max_delay: i64,
 ) -> Result<(Option<usize>, Bound<'py, PyArray1<f64>>)> {
     let template = law(algorithm, 0, compensation, predictor)?;
-    let max_delay = limits::delay(max_delay).map_err(|e| e.at("max_delay"))?;
+    let max_delay = limits::scan_delay(max_delay).map_err(|e| e.at("max_delay"))?;
     let q = self::state_weight(&model.inner, state_weight)?;
     let r = matrix_or_scalar(control_weight, "control_weight")?;
     let c = PyController::design(py, model.inner.clone(), dt, template, q, r)?;

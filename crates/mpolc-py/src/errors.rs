@@ -15,7 +15,7 @@ use mpolc_core::discretize::DiscretizeError;
 use mpolc_core::estimator::EstimatorError;
 use mpolc_core::excitation::ExcitationError;
 use mpolc_core::gains::GainError;
-use mpolc_core::limits::{InputError, Invalid};
+use mpolc_core::limits::{InputError, Invalid, Refused, WorkError};
 use mpolc_core::lyapunov::LyapunovError;
 use mpolc_core::model::ModelError;
 use mpolc_core::predictor::PredictorError;
@@ -141,7 +141,8 @@ impl Classify for BuildingError {
             | Self::ModesEqual { .. }
             | Self::NoActuator
             | Self::ActuatorStorey { .. }
-            | Self::ActuatorGain { .. } => Kind::Model,
+            | Self::ActuatorGain { .. }
+            | Self::TooManyStoreys { .. } => Kind::Model,
             Self::Model(e) => e.kind(),
         }
     }
@@ -256,7 +257,7 @@ impl Classify for SimulateError {
 impl Classify for SweepError {
     fn kind(&self) -> Kind {
         match self {
-            Self::NoSweep | Self::Interrupted { .. } => Kind::Base,
+            Self::NoSweep | Self::Interrupted { .. } | Self::TooManyRuns(_) => Kind::Base,
             Self::Suite(e) => e.kind(),
         }
     }
@@ -271,6 +272,18 @@ impl Classify for Invalid {
             | InputError::NonFiniteEntry { .. }
             | InputError::NoSamples
             | InputError::TooManySteps { .. } => Kind::Base,
+        }
+    }
+}
+
+impl Classify for Refused {
+    fn kind(&self) -> Kind {
+        match self.error {
+            WorkError::Storeys { .. }
+            | WorkError::Factors { .. }
+            | WorkError::Runs { .. }
+            | WorkError::RunsCap { .. }
+            | WorkError::ScanDelay { .. } => Kind::Base,
         }
     }
 }

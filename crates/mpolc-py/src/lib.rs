@@ -28,6 +28,9 @@ fn _mpolc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DIVERGENCE_FACTOR", mpolc_core::suite::DIVERGENCE_FACTOR)?;
     m.add("MAX_DELAY_STEPS", mpolc_core::limits::MAX_DELAY_STEPS)?;
     m.add("MAX_STEPS", mpolc_core::record::MAX_STEPS)?;
+    m.add("MAX_SCAN_DELAY", mpolc_core::limits::MAX_SCAN_DELAY)?;
+    m.add("MAX_STOREYS", mpolc_core::limits::MAX_STOREYS)?;
+    m.add("DEFAULT_MAX_RUNS", mpolc_core::limits::DEFAULT_MAX_RUNS)?;
 
     m.add("MpolcError", py.get_type::<errors::py::MpolcError>())?;
     m.add("ShapeError", py.get_type::<errors::py::ShapeError>())?;

@@ -6,6 +6,7 @@
 
 mod common;
 
+mod bounded;
 mod building;
 mod config;
 mod criteria;
