@@ -7,7 +7,7 @@ use std::path::Path;
 use anyhow::Result;
 use mpolc_core::config::{PlantVariant, Study};
 use mpolc_core::controller::{Compensation, Law};
-use mpolc_core::frequency::{Curve, linear_grid, responses, scan_delays_with_progress, scan_work};
+use mpolc_core::frequency::{Curve, linear_grid, responses_with_progress, scan_delays_with_progress, scan_work};
 use mpolc_core::hardware::TruePlant;
 use mpolc_core::predictor::Predictor;
 use mpolc_core::suite::{self, Design};
@@ -51,11 +51,23 @@ pub fn frf(
     let modes: Vec<f64> = study.model.modes().iter().map(|m| m.frequency_hz).collect();
     let grid = linear_grid(0.0, max_hz, points);
     let laws = suite::laws(study);
-    let mut groups = Vec::new();
-    for (variant, model) in &study.plants {
-        let plant = TruePlant::new(model, &study.hardware, study.dt)?;
-        groups.push((*variant, responses(&design, &laws, &plant, variant.delay_offset, &grid, &modes)?));
-    }
+    // One step per curve: a loop's Schur reduction, O(N³), is most of the work.
+    let bar = crate::sweep::progress_bar(
+        ((laws.len() + 1) * study.plants.len()) as u64,
+        "{bar:40} {pos}/{len} frequency responses, {eta} left",
+    );
+    let computed = (|| -> Result<Vec<_>> {
+        let mut groups = Vec::new();
+        for (variant, model) in &study.plants {
+            let plant = TruePlant::new(model, &study.hardware, study.dt)?;
+            let offset = variant.delay_offset;
+            let curves = responses_with_progress(&design, &laws, &plant, offset, &grid, &modes, &|| bar.inc(1))?;
+            groups.push((*variant, curves));
+        }
+        Ok(groups)
+    })();
+    bar.finish_and_clear();
+    let groups = computed?;
     let curves: Vec<(PlantVariant, &Curve)> =
         groups.iter().flat_map(|(v, cs)| cs.iter().map(move |c| (*v, c))).collect();
     let json = || {

@@ -172,12 +172,31 @@ pub fn responses(
     grid: &[f64],
     modes_hz: &[f64],
 ) -> Result<Vec<Curve>, SuiteError> {
+    responses_with_progress(design, laws, plant, offset, grid, modes_hz, &|| {})
+}
+
+/// [`responses`], calling `progress` after each of its `laws.len() + 1` curves (the
+/// uncontrolled one first, then one per law, whether or not the law is left out).
+///
+/// # Errors
+/// As [`responses`].
+pub fn responses_with_progress(
+    design: &Design,
+    laws: &[Law],
+    plant: &TruePlant,
+    offset: i64,
+    grid: &[f64],
+    modes_hz: &[f64],
+    progress: &dyn Fn(),
+) -> Result<Vec<Curve>, SuiteError> {
     let (top, d) = (plant.floors - 1, &plant.discrete);
     let mut curves = vec![curve(None, (d.a.clone(), d.e.clone()), top, d.dt, grid, modes_hz)?];
+    progress();
     for &law in laws {
         if let Some(lp) = true_loop(design, law, plant, offset)? {
             curves.push(curve(Some(law), lp, top, d.dt, grid, modes_hz)?);
         }
+        progress();
     }
     Ok(curves)
 }

@@ -137,3 +137,11 @@ fn too_many_storeys_are_refused_before_allocating() {
         assert!(stderr(&o).contains("tall50.toml"), "names the file");
     }
 }
+
+#[test]
+fn frf_shows_no_progress_bar_when_not_a_terminal() {
+    let o = mpolc_within(120, &["frf", "configs/elcentro.toml", "--points", "50"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(o.stderr.is_empty(), "stderr is not a terminal: no bar, got {:?}", stderr(&o));
+    assert!(String::from_utf8(o.stdout).unwrap().contains("uncontrolled"));
+}

@@ -179,3 +179,27 @@ fn the_scan_with_progress_gives_one_loop_per_delay_and_all_its_work() {
     // Σ (L + 1)³ for L = 0…3 = 1 + 8 + 27 + 64.
     assert_eq!(scan_work(3), 100);
 }
+
+#[test]
+fn the_responses_with_progress_count_every_curve() {
+    let study = Study::load(&configs().join("elcentro.toml")).unwrap();
+    let design = Design::new(&study).unwrap();
+    let plant = TruePlant::ideal(design.discrete.clone());
+    let laws = mpolc_core::suite::laws(&study);
+    let grid = mpolc_core::frequency::linear_grid(0.0, 25.0, 40);
+    let modes: Vec<f64> = study.model.modes().iter().map(|m| m.frequency_hz).collect();
+    let steps = AtomicU64::new(0);
+    // A delay offset of −15 leaves out the laws with L < 15: they still count as done.
+    for offset in [0, -15] {
+        steps.store(0, Ordering::Relaxed);
+        let with =
+            mpolc_core::frequency::responses_with_progress(&design, &laws, &plant, offset, &grid, &modes, &|| {
+                steps.fetch_add(1, Ordering::Relaxed);
+            })
+            .unwrap();
+        assert_eq!(steps.load(Ordering::Relaxed), laws.len() as u64 + 1);
+        let without = mpolc_core::frequency::responses(&design, &laws, &plant, offset, &grid, &modes).unwrap();
+        assert_eq!(with, without);
+        assert_eq!(with.len() < laws.len() + 1, offset != 0);
+    }
+}
