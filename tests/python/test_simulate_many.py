@@ -137,7 +137,7 @@ def test_max_runs_refuses_a_grid_before_any_work(model: mpolc.Model) -> None:
     with pytest.raises(mpolc.MpolcError) as err:
         mpolc.simulate_many(model, [np.ones(50)], grid, dt_record=0.01)
     assert str(err.value) == (
-        "max_runs: the sweep would make 8002000 runs, more than the cap of 1000000; raise the cap to run it"
+        "max_runs: the sweep would make 8004000 runs, more than the cap of 1000000; raise the cap to run it"
     )
     small = dict(grid, delays=[0], control_weight_factors=[1.0, 2.0])
     # 2 records × 2 factors × 2 algorithms = 8 runs: one over a cap of 7, then run.
