@@ -4,7 +4,9 @@ use std::fmt::Write as _;
 use std::io::Write;
 
 use anyhow::Result;
-use mpolc_core::analysis::frequency::{Curve, linear_grid, responses, scan_delays};
+use mpolc_core::analysis::frequency::{
+    Curve, linear_grid, responses_with_progress, scan_delays_with_progress, scan_work,
+};
 use mpolc_core::control::controller::{Compensation, Law};
 use mpolc_core::control::predictor::Predictor;
 use mpolc_core::devices::assembly::TruePlant;
@@ -82,11 +84,23 @@ pub fn frf(
     let modes: Vec<f64> = study.model.modes().iter().map(|m| m.frequency_hz).collect();
     let grid = linear_grid(0.0, max_hz, points);
     let laws = suite::laws(study);
-    let mut groups = Vec::new();
-    for (variant, model) in &study.plants {
-        let plant = TruePlant::new(model, &study.hardware, study.dt)?;
-        groups.push((*variant, responses(&design, &laws, &plant, variant.delay_offset, &grid, &modes)?));
-    }
+    // One step per curve: a loop's Schur reduction, O(N³), is most of the work.
+    let bar = crate::sweep::progress_bar(
+        ((laws.len() + 1) * study.plants.len()) as u64,
+        "{bar:40} {pos}/{len} frequency responses, {eta} left",
+    );
+    let computed = (|| -> Result<Vec<_>> {
+        let mut groups = Vec::new();
+        for (variant, model) in &study.plants {
+            let plant = TruePlant::new(model, &study.hardware, study.dt)?;
+            let offset = variant.delay_offset;
+            let curves = responses_with_progress(&design, &laws, &plant, offset, &grid, &modes, &|| bar.inc(1))?;
+            groups.push((*variant, curves));
+        }
+        Ok(groups)
+    })();
+    bar.finish_and_clear();
+    let groups = computed?;
     let curves: Vec<(PlantVariant, &Curve)> =
         groups.iter().flat_map(|(v, cs)| cs.iter().map(move |c| (*v, c))).collect();
     let json = || {
@@ -243,13 +257,27 @@ pub fn stability(
     // Only the JSON (printed or in --out) shows the implementation's radii; the table needs
     // the law's alone, which cost a third as much.
     let realized = format == StabilityFormat::Json || out_dir.is_some();
-    let mut scans = Vec::new();
-    for (variant, model) in &study.plants {
-        let plant = TruePlant::new(model, &study.hardware, study.dt)?;
-        for &f in &families {
-            scans.push((*variant, scan_delays(&design, f, max_delay, &plant, variant.delay_offset, realized)?));
+    // The bar counts work in proportion to each delay's eigenvalue problem (∝ (L + 1)³), so
+    // that its time left holds although the last delays cost the most.
+    let total = scan_work(max_delay).saturating_mul((study.plants.len() * families.len()) as u64);
+    let bar = crate::sweep::progress_bar(total, "{bar:40} {percent}% of the delay scan, {eta} left");
+    let progress = |work: u64| bar.inc(work);
+    let scanned = (|| -> Result<Vec<_>> {
+        let mut scans = Vec::new();
+        for (variant, model) in &study.plants {
+            let plant = TruePlant::new(model, &study.hardware, study.dt)?;
+            for &f in &families {
+                let offset = variant.delay_offset;
+                scans.push((
+                    *variant,
+                    scan_delays_with_progress(&design, f, max_delay, &plant, offset, realized, &progress)?,
+                ));
+            }
         }
-    }
+        Ok(scans)
+    })();
+    bar.finish_and_clear();
+    let scans = scanned?;
     let json = || {
         let rows: Vec<_> = scans
             .iter()

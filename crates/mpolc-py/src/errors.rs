@@ -17,7 +17,7 @@ use mpolc_core::devices::estimator::EstimatorError;
 use mpolc_core::devices::sensors::SensorError;
 use mpolc_core::ground::excitation::ExcitationError;
 use mpolc_core::ground::record::RecordError;
-use mpolc_core::limits::{InputError, Invalid};
+use mpolc_core::limits::{InputError, Invalid, Refused, WorkError};
 use mpolc_core::numerics::expm::DiscretizeError;
 use mpolc_core::numerics::lyapunov::LyapunovError;
 use mpolc_core::numerics::riccati::DareError;
@@ -141,7 +141,8 @@ impl Classify for BuildingError {
             | Self::ModesEqual { .. }
             | Self::NoActuator
             | Self::ActuatorStorey { .. }
-            | Self::ActuatorGain { .. } => Kind::Model,
+            | Self::ActuatorGain { .. }
+            | Self::TooManyStoreys { .. } => Kind::Model,
             Self::Model(e) => e.kind(),
         }
     }
@@ -256,7 +257,7 @@ impl Classify for SimulateError {
 impl Classify for SweepError {
     fn kind(&self) -> Kind {
         match self {
-            Self::NoSweep | Self::Interrupted { .. } => Kind::Base,
+            Self::NoSweep | Self::Interrupted { .. } | Self::TooManyRuns(_) => Kind::Base,
             Self::Suite(e) => e.kind(),
         }
     }
@@ -276,6 +277,18 @@ impl Classify for Invalid {
             | InputError::EmptyList
             | InputError::Repeated { .. }
             | InputError::NotPositive { .. } => Kind::Base,
+        }
+    }
+}
+
+impl Classify for Refused {
+    fn kind(&self) -> Kind {
+        match self.error {
+            WorkError::Storeys { .. }
+            | WorkError::Factors { .. }
+            | WorkError::Runs { .. }
+            | WorkError::RunsCap { .. }
+            | WorkError::ScanDelay { .. } => Kind::Base,
         }
     }
 }

@@ -172,12 +172,31 @@ pub fn responses(
     grid: &[f64],
     modes_hz: &[f64],
 ) -> Result<Vec<Curve>, SuiteError> {
+    responses_with_progress(design, laws, plant, offset, grid, modes_hz, &|| {})
+}
+
+/// [`responses`], calling `progress` after each of its `laws.len() + 1` curves (the
+/// uncontrolled one first, then one per law, whether or not the law is left out).
+///
+/// # Errors
+/// As [`responses`].
+pub fn responses_with_progress(
+    design: &Design,
+    laws: &[Law],
+    plant: &TruePlant,
+    offset: i64,
+    grid: &[f64],
+    modes_hz: &[f64],
+    progress: &dyn Fn(),
+) -> Result<Vec<Curve>, SuiteError> {
     let (top, d) = (plant.floors - 1, &plant.discrete);
     let mut curves = vec![curve(None, (d.a.clone(), d.e.clone()), top, d.dt, grid, modes_hz)?];
+    progress();
     for &law in laws {
         if let Some(lp) = true_loop(design, law, plant, offset)? {
             curves.push(curve(Some(law), lp, top, d.dt, grid, modes_hz)?);
         }
+        progress();
     }
     Ok(curves)
 }
@@ -221,11 +240,33 @@ pub fn scan_delays(
     offset: i64,
     realized: bool,
 ) -> Result<DelayScan, SuiteError> {
+    scan_delays_with_progress(design, template, max_delay, plant, offset, realized, &|_| {})
+}
+
+/// [`scan_delays`], calling `progress` with the work of each delay as it is done: (L + 1)³,
+/// in proportion to the cost of its eigenvalue problem (order about L·n_c for large L), so
+/// that [`scan_work`] is the total and a progress bar's estimate of the time left holds.
+///
+/// # Errors
+/// [`SuiteError`] if a controller cannot be built.
+pub fn scan_delays_with_progress(
+    design: &Design,
+    template: Law,
+    max_delay: usize,
+    plant: &TruePlant,
+    offset: i64,
+    realized: bool,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<DelayScan, SuiteError> {
     // Each delay is its own controller and eigenvalue problems: solved in parallel, the
     // results (and the first error) kept in delay order.
     let per_delay: Vec<Result<Radii, SuiteError>> = (0..=max_delay)
         .into_par_iter()
-        .map(|delay_steps| radii_at(design, Law { delay_steps, ..template }, plant, offset, realized))
+        .map(|delay_steps| {
+            let radii = radii_at(design, Law { delay_steps, ..template }, plant, offset, realized);
+            progress(delay_work(delay_steps));
+            radii
+        })
         .collect();
     let (radii, realized): (Vec<_>, Vec<_>) = per_delay.into_iter().collect::<Result<Vec<_>, _>>()?.into_iter().unzip();
     Ok(DelayScan {
@@ -237,6 +278,17 @@ pub fn scan_delays(
         realized_spectral_radius: realized,
         max_delay_checked: max_delay,
     })
+}
+
+/// The work of one delay of a scan, in the units of [`scan_work`].
+fn delay_work(delay_steps: usize) -> u64 {
+    (delay_steps as u64).saturating_add(1).saturating_pow(3)
+}
+
+/// The work of a scan over L = 0…`max_delay` in the units of
+/// [`scan_delays_with_progress`]'s `progress`: Σ (L + 1)³.
+pub fn scan_work(max_delay: usize) -> u64 {
+    (0..=max_delay).map(delay_work).fold(0, u64::saturating_add)
 }
 
 /// ρ of a law's loop and of the loop as implemented ([`radii_at`]).
