@@ -72,7 +72,7 @@ moved! {
     hardware => crate::devices::assembly, crate::analysis::hardware_run;
     simulate => crate::analysis::simulate, crate::analysis::history;
     metrics => crate::analysis::metrics;
-    frequency => crate::analysis::frequency;
+    frequency => crate::analysis::frequency, crate::study::scans;
     stationary => crate::analysis::stationary, crate::study::rms;
     config => crate::study::config;
     suite => crate::study::suite;

@@ -9,13 +9,9 @@
 
 use nalgebra::DMatrix;
 use num_complex::Complex64;
-use rayon::prelude::*;
 
-use crate::control::controller::{ClosedLoop, Compensation, Law, Realization};
-use crate::devices::assembly::TruePlant;
-use crate::numerics::eigen::spectral_radius;
+use crate::control::controller::Law;
 use crate::numerics::schur::{SchurError, SchurSystem, Workspace};
-use crate::study::suite::{Design, SuiteError};
 
 /// The frequency response of one loop and its stability, from one reduction.
 #[derive(Debug, Clone, PartialEq)]
@@ -105,7 +101,12 @@ pub struct Curve {
     pub magnitude_at_modes: Vec<f64>,
 }
 
-fn curve(
+/// The frequency response of one closed loop (Φ, Γ) at `output` (a state index) on `grid`
+/// and at `modes_hz` (Hz), labelled by its `law` (`None`: uncontrolled).
+///
+/// # Errors
+/// [`SchurError`] if the loop cannot be put in real Schur form.
+pub fn curve(
     law: Option<Law>,
     (phi, gamma): (DMatrix<f64>, DMatrix<f64>),
     output: usize,
@@ -132,180 +133,4 @@ fn curve(
         magnitude_at_modes: evaluate(&system, dt, modes_hz),
         magnitude,
     })
-}
-
-/// The delay of the true loop for a `law` whose plant delays forces by L + `offset` steps:
-/// `None` if that is negative, `Some(None)` for the design delay, `Some(Some(a))` otherwise
-/// (as [`crate::control::controller::Controller::closed_loop_with_delay`] takes it).
-fn true_delay(law: Law, offset: i64) -> Option<Option<usize>> {
-    let actual = usize::try_from(law.delay_steps as i64 + offset).ok()?;
-    Some((offset != 0).then_some(actual))
-}
-
-/// The true loop: the law's closed loop of the design's controller for `law` on `plant`,
-/// whose delay is L + `offset` steps; `None` if that delay is negative. With sensors or
-/// actuator dynamics ([`Design::hardware`]) it is the loop as built, filter and lag states
-/// included (the unsaturated loop with a force limit; only the design delay).
-///
-/// # Errors
-/// [`SuiteError`] if the controller cannot be built.
-pub fn true_loop(design: &Design, law: Law, plant: &TruePlant, offset: i64) -> Result<Option<ClosedLoop>, SuiteError> {
-    let Some(actual) = true_delay(law, offset) else { return Ok(None) };
-    if design.hardware.is_ideal() {
-        return Ok(Some(design.controller(law)?.closed_loop_with_delay(&plant.discrete, actual)));
-    }
-    assert_eq!(offset, 0, "a delay offset is not supported with sensors or actuator dynamics");
-    Ok(Some(design.loop_controller(law)?.closed_loop(plant)))
-}
-
-/// Top-floor displacement responses of the uncontrolled `plant` and of each law on it (true
-/// delay L + `offset`), on `grid` (Hz). `modes_hz` are the natural frequencies at which |H|
-/// is also reported. Laws whose true delay would be negative are left out.
-///
-/// # Errors
-/// [`SuiteError`] if a controller cannot be built or a loop cannot be put in Schur form.
-pub fn responses(
-    design: &Design,
-    laws: &[Law],
-    plant: &TruePlant,
-    offset: i64,
-    grid: &[f64],
-    modes_hz: &[f64],
-) -> Result<Vec<Curve>, SuiteError> {
-    responses_with_progress(design, laws, plant, offset, grid, modes_hz, &|| {})
-}
-
-/// [`responses`], calling `progress` after each of its `laws.len() + 1` curves (the
-/// uncontrolled one first, then one per law, whether or not the law is left out).
-///
-/// # Errors
-/// As [`responses`].
-pub fn responses_with_progress(
-    design: &Design,
-    laws: &[Law],
-    plant: &TruePlant,
-    offset: i64,
-    grid: &[f64],
-    modes_hz: &[f64],
-    progress: &dyn Fn(),
-) -> Result<Vec<Curve>, SuiteError> {
-    let (top, d) = (plant.floors - 1, &plant.discrete);
-    let mut curves = vec![curve(None, (d.a.clone(), d.e.clone()), top, d.dt, grid, modes_hz)?];
-    progress();
-    for &law in laws {
-        if let Some(lp) = true_loop(design, law, plant, offset)? {
-            curves.push(curve(Some(law), lp, top, d.dt, grid, modes_hz)?);
-        }
-        progress();
-    }
-    Ok(curves)
-}
-
-/// Stability of one law family over L = 0…max.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct DelayScan {
-    /// `"olc"` or `"molc"`.
-    pub algorithm: &'static str,
-    /// `"none"` or `"predictive"`.
-    pub compensation: &'static str,
-    /// Predictor, if predictive.
-    pub predictor: Option<&'static str>,
-    /// ρ of the law's loop for design delays L = 0, 1, …, `max_delay_checked` (`None` where
-    /// the true delay L + offset would be negative).
-    pub spectral_radius: Vec<Option<f64>>,
-    /// ρ of the loop as implemented, running sum included, where it has modes the law does
-    /// not (predictive laws with L ≥ 1; `None` elsewhere). It is at least ρ(A) of the design
-    /// plant; those modes cancel and are invisible from outside.
-    pub realized_spectral_radius: Vec<Option<f64>>,
-    /// Smallest L whose law's loop is unstable (ρ ≥ 1), `None` if stable up to the maximum.
-    pub critical_delay: Option<usize>,
-    /// The largest L checked.
-    pub max_delay_checked: usize,
-}
-
-/// ρ for design delays L = 0…`max_delay` of the family of `template` (its algorithm,
-/// compensation and predictor; L = 0 is the ideal law) on `plant` with true delay
-/// L + `offset`, and the critical delay. With `realized`, also the radii of the loops as
-/// implemented ([`DelayScan::realized_spectral_radius`]; else all `None`): those larger
-/// loops cost about twice as much as the law's own, so leave them out when only the law's
-/// stability is wanted.
-///
-/// # Errors
-/// [`SuiteError`] if a controller cannot be built.
-pub fn scan_delays(
-    design: &Design,
-    template: Law,
-    max_delay: usize,
-    plant: &TruePlant,
-    offset: i64,
-    realized: bool,
-) -> Result<DelayScan, SuiteError> {
-    scan_delays_with_progress(design, template, max_delay, plant, offset, realized, &|_| {})
-}
-
-/// [`scan_delays`], calling `progress` with the work of each delay as it is done: (L + 1)³,
-/// in proportion to the cost of its eigenvalue problem (order about L·n_c for large L), so
-/// that [`scan_work`] is the total and a progress bar's estimate of the time left holds.
-///
-/// # Errors
-/// [`SuiteError`] if a controller cannot be built.
-pub fn scan_delays_with_progress(
-    design: &Design,
-    template: Law,
-    max_delay: usize,
-    plant: &TruePlant,
-    offset: i64,
-    realized: bool,
-    progress: &(dyn Fn(u64) + Sync),
-) -> Result<DelayScan, SuiteError> {
-    // Each delay is its own controller and eigenvalue problems: solved in parallel, the
-    // results (and the first error) kept in delay order.
-    let per_delay: Vec<Result<Radii, SuiteError>> = (0..=max_delay)
-        .into_par_iter()
-        .map(|delay_steps| {
-            let radii = radii_at(design, Law { delay_steps, ..template }, plant, offset, realized);
-            progress(delay_work(delay_steps));
-            radii
-        })
-        .collect();
-    let (radii, realized): (Vec<_>, Vec<_>) = per_delay.into_iter().collect::<Result<Vec<_>, _>>()?.into_iter().unzip();
-    Ok(DelayScan {
-        algorithm: template.algorithm.as_str(),
-        compensation: template.compensation.as_str(),
-        predictor: (template.compensation == Compensation::Predictive).then(|| template.predictor.as_str()),
-        critical_delay: radii.iter().position(|rho| rho.is_some_and(|r| r >= 1.0)),
-        spectral_radius: radii,
-        realized_spectral_radius: realized,
-        max_delay_checked: max_delay,
-    })
-}
-
-/// The work of one delay of a scan, in the units of [`scan_work`].
-fn delay_work(delay_steps: usize) -> u64 {
-    (delay_steps as u64).saturating_add(1).saturating_pow(3)
-}
-
-/// The work of a scan over L = 0…`max_delay` in the units of
-/// [`scan_delays_with_progress`]'s `progress`: Σ (L + 1)³.
-pub fn scan_work(max_delay: usize) -> u64 {
-    (0..=max_delay).map(delay_work).fold(0, u64::saturating_add)
-}
-
-/// ρ of a law's loop and of the loop as implemented ([`radii_at`]).
-type Radii = (Option<f64>, Option<f64>);
-
-/// ρ of `law`'s true loop (`None` where its true delay would be negative) and, with
-/// `realized`, of that loop as implemented where the running sum adds modes.
-fn radii_at(design: &Design, law: Law, plant: &TruePlant, offset: i64, realized: bool) -> Result<Radii, SuiteError> {
-    let Some(actual) = true_delay(law, offset) else { return Ok((None, None)) };
-    if !design.hardware.is_ideal() {
-        // The built loop reports the law's radius only.
-        let Some((phi, _)) = true_loop(design, law, plant, offset)? else { unreachable!("delay checked") };
-        return Ok((Some(spectral_radius(&phi)), None));
-    }
-    // The paper's loop ([`true_loop`]), with one controller for both realizations.
-    let c = design.controller(law)?;
-    let radius = |r: Realization| spectral_radius(&r.close(&plant.discrete, actual).0);
-    let implemented = (realized && law.effective_predictor().is_some()).then(|| radius(c.implementation_realization()));
-    Ok((Some(radius(c.realization())), implemented))
 }

@@ -5,9 +5,12 @@
 //! - [`sweep`]: grids of runs in parallel.
 //! - [`criteria`]: the benchmark evaluation criteria over a study's records.
 //! - [`rms`]: the stationary RMS analysis of a study's laws (`mpolc rms`).
+//! - [`scans`]: the frequency responses of a design's laws and their stability over the
+//!   delay (`mpolc frf`, `mpolc stability`).
 
 pub mod config;
 pub mod criteria;
 pub mod rms;
+pub mod scans;
 pub mod suite;
 pub mod sweep;

@@ -5,7 +5,6 @@
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
-use mpolc_core::analysis::frequency::{scan_delays_with_progress, scan_work};
 use mpolc_core::control::controller::{Algorithm, Compensation, Law};
 use mpolc_core::control::predictor::Predictor;
 use mpolc_core::devices::assembly::TruePlant;
@@ -13,6 +12,7 @@ use mpolc_core::limits::{self, DEFAULT_MAX_RUNS, MAX_RUNS_CEILING, MAX_SCAN_DELA
 use mpolc_core::numerics::eigen::spectral_radius;
 use mpolc_core::structure::building::{Actuator, BuildingError, Damping, Key, ShearBuilding};
 use mpolc_core::study::config::Study;
+use mpolc_core::study::scans::{scan_delays_with_progress, scan_work};
 use mpolc_core::study::suite::Design;
 use mpolc_core::study::sweep::{Grid, GroundMotion, SweepError, run_grid, run_sweep};
 
@@ -192,21 +192,13 @@ fn the_responses_with_progress_count_every_curve() {
     // A delay offset of −15 leaves out the laws with L < 15: they still count as done.
     for offset in [0, -15] {
         steps.store(0, Ordering::Relaxed);
-        let with = mpolc_core::analysis::frequency::responses_with_progress(
-            &design,
-            &laws,
-            &plant,
-            offset,
-            &grid,
-            &modes,
-            &|| {
+        let with =
+            mpolc_core::study::scans::responses_with_progress(&design, &laws, &plant, offset, &grid, &modes, &|| {
                 steps.fetch_add(1, Ordering::Relaxed);
-            },
-        )
-        .unwrap();
+            })
+            .unwrap();
         assert_eq!(steps.load(Ordering::Relaxed), laws.len() as u64 + 1);
-        let without =
-            mpolc_core::analysis::frequency::responses(&design, &laws, &plant, offset, &grid, &modes).unwrap();
+        let without = mpolc_core::study::scans::responses(&design, &laws, &plant, offset, &grid, &modes).unwrap();
         assert_eq!(with, without);
         assert_eq!(with.len() < laws.len() + 1, offset != 0);
     }
