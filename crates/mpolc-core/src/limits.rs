@@ -110,6 +110,41 @@ pub enum InputError {
         /// Steps it would take.
         steps: usize,
     },
+    /// A shear building with more than [`MAX_STOREYS`] storeys.
+    #[error("{storeys} storeys is more than the {MAX_STOREYS} supported")]
+    Storeys {
+        /// The number of storeys asked for.
+        storeys: usize,
+    },
+    /// A `[sweep]` with more than [`MAX_SWEEP_FACTORS`] control-weight factors.
+    #[error("{count} factors is more than the {MAX_SWEEP_FACTORS} supported")]
+    Factors {
+        /// The count asked for.
+        count: usize,
+    },
+    /// A sweep with more runs than its cap.
+    #[error("the sweep would make {runs} runs, more than the cap of {cap}; raise the cap to run it")]
+    Runs {
+        /// Runs planned.
+        runs: u64,
+        /// The cap in force.
+        cap: u64,
+    },
+    /// A cap on the runs above [`MAX_RUNS_CEILING`], or zero.
+    #[error("must be from 1 to {MAX_RUNS_CEILING} runs, got {cap}")]
+    RunsCap {
+        /// The cap asked for.
+        cap: i64,
+    },
+    /// A stability scan beyond [`MAX_SCAN_DELAY`].
+    #[error(
+        "must be from 0 to {MAX_SCAN_DELAY} steps for a stability scan (its cost grows as the fourth power of the \
+         delay), got {value}"
+    )]
+    ScanDelay {
+        /// The largest delay asked for (steps).
+        value: i64,
+    },
 }
 
 /// An [`InputError`] with the name of the value it is about (a config key path or a Python
@@ -358,6 +393,10 @@ pub fn resampled_len(len: usize, dt_record: f64, dt: f64) -> usize {
 /// 80 GB for one matrix.
 pub const MAX_STOREYS: usize = 200;
 
+/// Most degrees of freedom of a model given by its matrices (`[model]`, Python `Model`): the
+/// same work as a shear building of as many storeys, for the same reason.
+pub const MAX_DOFS: usize = MAX_STOREYS;
+
 /// Most control-weight factors of a `[sweep]` (`count`): each factor is a Riccati design per
 /// algorithm, all held at once, so the list is refused before it is made.
 pub const MAX_SWEEP_FACTORS: usize = 1_000;
@@ -380,92 +419,33 @@ pub const MAX_RUNS_CEILING: u64 = 10_000_000;
 /// and 38 up to 300, and the four laws up to 400 took 40 (up to 1000: 791 s).
 pub const MAX_SCAN_DELAY: usize = 300;
 
-/// Why an amount of work was refused before it started. The message does not name the
-/// value; see [`WorkError::at`] for the message with the name in front.
-#[derive(Debug, Error, Clone, PartialEq)]
-pub enum WorkError {
-    /// A shear building with more than [`MAX_STOREYS`] storeys.
-    #[error("{storeys} storeys is more than the {MAX_STOREYS} supported")]
-    Storeys {
-        /// The number of storeys asked for.
-        storeys: usize,
-    },
-    /// A `[sweep]` with more than [`MAX_SWEEP_FACTORS`] control-weight factors.
-    #[error("{count} factors is more than the {MAX_SWEEP_FACTORS} supported")]
-    Factors {
-        /// The count asked for.
-        count: usize,
-    },
-    /// A sweep with more runs than its cap.
-    #[error("the sweep would make {runs} runs, more than the cap of {cap}; raise the cap to run it")]
-    Runs {
-        /// Runs planned.
-        runs: u64,
-        /// The cap in force.
-        cap: u64,
-    },
-    /// A cap on the runs above [`MAX_RUNS_CEILING`], or zero.
-    #[error("must be from 1 to {MAX_RUNS_CEILING} runs, got {cap}")]
-    RunsCap {
-        /// The cap asked for.
-        cap: i64,
-    },
-    /// A stability scan beyond [`MAX_SCAN_DELAY`].
-    #[error(
-        "must be from 0 to {MAX_SCAN_DELAY} steps for a stability scan (its cost grows as the fourth power of the \
-         delay), got {value}"
-    )]
-    ScanDelay {
-        /// The largest delay asked for (steps).
-        value: i64,
-    },
-}
-
-/// A [`WorkError`] with the name of the value it is about (a config key, a flag or a Python
-/// argument).
-#[derive(Debug, Error, Clone, PartialEq)]
-#[error("{key}: {error}")]
-pub struct Refused {
-    /// The value's name, e.g. `sweep.control-weight-factor.count` or `--max-runs`.
-    pub key: String,
-    /// Why.
-    pub error: WorkError,
-}
-
-impl WorkError {
-    /// This refusal about the value named `key`.
-    pub fn at(self, key: impl Into<String>) -> Refused {
-        Refused { key: key.into(), error: self }
-    }
-}
-
 /// A number of storeys n, checked against 1…[`MAX_STOREYS`] (0 is the building module's
 /// own error).
 ///
 /// # Errors
-/// [`WorkError::Storeys`] above the cap.
-pub fn storeys(storeys: usize) -> Result<usize, WorkError> {
-    if storeys > MAX_STOREYS { Err(WorkError::Storeys { storeys }) } else { Ok(storeys) }
+/// [`InputError::Storeys`] above the cap.
+pub fn storeys(storeys: usize) -> Result<usize, InputError> {
+    if storeys > MAX_STOREYS { Err(InputError::Storeys { storeys }) } else { Ok(storeys) }
 }
 
 /// The `count` of a sweep's control-weight factors, checked against [`MAX_SWEEP_FACTORS`].
 ///
 /// # Errors
-/// [`WorkError::Factors`] above the cap.
-pub fn sweep_factors(count: usize) -> Result<usize, WorkError> {
-    if count > MAX_SWEEP_FACTORS { Err(WorkError::Factors { count }) } else { Ok(count) }
+/// [`InputError::Factors`] above the cap.
+pub fn sweep_factors(count: usize) -> Result<usize, InputError> {
+    if count > MAX_SWEEP_FACTORS { Err(InputError::Factors { count }) } else { Ok(count) }
 }
 
 /// The cap on a sweep's runs: `requested` (`--max-runs` / `max_runs`) or
 /// [`DEFAULT_MAX_RUNS`].
 ///
 /// # Errors
-/// [`WorkError::RunsCap`] for 0 or above [`MAX_RUNS_CEILING`].
-pub fn runs_cap(requested: Option<i64>) -> Result<u64, WorkError> {
+/// [`InputError::RunsCap`] for 0 or above [`MAX_RUNS_CEILING`].
+pub fn runs_cap(requested: Option<i64>) -> Result<u64, InputError> {
     match requested {
         None => Ok(DEFAULT_MAX_RUNS),
         Some(cap) => {
-            u64::try_from(cap).ok().filter(|c| (1..=MAX_RUNS_CEILING).contains(c)).ok_or(WorkError::RunsCap { cap })
+            u64::try_from(cap).ok().filter(|c| (1..=MAX_RUNS_CEILING).contains(c)).ok_or(InputError::RunsCap { cap })
         }
     }
 }
@@ -473,15 +453,15 @@ pub fn runs_cap(requested: Option<i64>) -> Result<u64, WorkError> {
 /// `runs` planned runs of a sweep against `cap` (from [`runs_cap`]), before any of them starts.
 ///
 /// # Errors
-/// [`WorkError::Runs`] above the cap.
-pub fn sweep_runs(runs: u64, cap: u64) -> Result<u64, WorkError> {
-    if runs > cap { Err(WorkError::Runs { runs, cap }) } else { Ok(runs) }
+/// [`InputError::Runs`] above the cap.
+pub fn sweep_runs(runs: u64, cap: u64) -> Result<u64, InputError> {
+    if runs > cap { Err(InputError::Runs { runs, cap }) } else { Ok(runs) }
 }
 
 /// The largest delay L (steps) of a stability scan, checked against 0…[`MAX_SCAN_DELAY`].
 ///
 /// # Errors
-/// [`WorkError::ScanDelay`] outside that range.
-pub fn scan_delay(value: i64) -> Result<usize, WorkError> {
-    usize::try_from(value).ok().filter(|&l| l <= MAX_SCAN_DELAY).ok_or(WorkError::ScanDelay { value })
+/// [`InputError::ScanDelay`] outside that range.
+pub fn scan_delay(value: i64) -> Result<usize, InputError> {
+    usize::try_from(value).ok().filter(|&l| l <= MAX_SCAN_DELAY).ok_or(InputError::ScanDelay { value })
 }

@@ -17,7 +17,7 @@ use mpolc_core::devices::estimator::EstimatorError;
 use mpolc_core::devices::sensors::SensorError;
 use mpolc_core::ground::excitation::ExcitationError;
 use mpolc_core::ground::record::RecordError;
-use mpolc_core::limits::{InputError, Invalid, Refused, WorkError};
+use mpolc_core::limits::{InputError, Invalid};
 use mpolc_core::numerics::expm::DiscretizeError;
 use mpolc_core::numerics::lyapunov::LyapunovError;
 use mpolc_core::numerics::riccati::DareError;
@@ -119,7 +119,8 @@ impl Classify for ModelError {
     fn kind(&self) -> Kind {
         match self {
             Self::Empty | Self::Shape { .. } => Kind::Shape,
-            Self::NonFinite { .. }
+            Self::TooManyDofs { .. }
+            | Self::NonFinite { .. }
             | Self::NotSymmetric { .. }
             | Self::MassNotPositiveDefinite { .. }
             | Self::StiffnessNotPositiveSemidefinite { .. } => Kind::Model,
@@ -276,19 +277,12 @@ impl Classify for Invalid {
             | InputError::GroundTooLarge { .. }
             | InputError::EmptyList
             | InputError::Repeated { .. }
-            | InputError::NotPositive { .. } => Kind::Base,
-        }
-    }
-}
-
-impl Classify for Refused {
-    fn kind(&self) -> Kind {
-        match self.error {
-            WorkError::Storeys { .. }
-            | WorkError::Factors { .. }
-            | WorkError::Runs { .. }
-            | WorkError::RunsCap { .. }
-            | WorkError::ScanDelay { .. } => Kind::Base,
+            | InputError::NotPositive { .. }
+            | InputError::Storeys { .. }
+            | InputError::Factors { .. }
+            | InputError::Runs { .. }
+            | InputError::RunsCap { .. }
+            | InputError::ScanDelay { .. } => Kind::Base,
         }
     }
 }

@@ -11,7 +11,7 @@ use std::fmt;
 use nalgebra::DMatrix;
 use thiserror::Error;
 
-use crate::limits::{self, WorkError};
+use crate::limits::{self, InputError};
 use crate::numerics::linalg::try_symmetric_eigenvalues;
 use crate::structure::model::{Model, ModelError};
 
@@ -182,7 +182,7 @@ pub enum BuildingError {
         /// Where the number of storeys comes from (`storeys` or the first list longer than one).
         key: Key,
         /// The refusal, with the number and the cap.
-        error: WorkError,
+        error: InputError,
     },
     /// The assembled matrices were refused by [`Model::new`] (not expected for valid
     /// storeys; kept so that nothing can panic).

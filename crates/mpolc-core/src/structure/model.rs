@@ -15,6 +15,12 @@ pub enum ModelError {
     /// The mass matrix is empty.
     #[error("mass: the model needs at least one degree of freedom")]
     Empty,
+    /// More degrees of freedom than [`crate::limits::MAX_DOFS`].
+    #[error("mass: {dofs} degrees of freedom is more than the {} supported", crate::limits::MAX_DOFS)]
+    TooManyDofs {
+        /// n.
+        dofs: usize,
+    },
     /// A matrix has the wrong shape.
     #[error("{matrix}: expected a {expected_rows}×{expected_cols} matrix, found {rows}×{cols}")]
     Shape {
@@ -73,7 +79,7 @@ impl ModelError {
     /// The matrix the error is about, as named in configs.
     pub fn matrix(&self) -> &'static str {
         match self {
-            Self::Empty | Self::MassNotPositiveDefinite { .. } => "mass",
+            Self::Empty | Self::TooManyDofs { .. } | Self::MassNotPositiveDefinite { .. } => "mass",
             Self::StiffnessNotPositiveSemidefinite { .. } => "stiffness",
             Self::Shape { matrix, .. }
             | Self::NonFinite { matrix, .. }
@@ -158,6 +164,9 @@ impl Model {
         let n = mass.nrows();
         if n == 0 {
             return Err(ModelError::Empty);
+        }
+        if n > crate::limits::MAX_DOFS {
+            return Err(ModelError::TooManyDofs { dofs: n });
         }
         let nc = control_location.ncols().max(1);
         for (matrix, m, cols) in [

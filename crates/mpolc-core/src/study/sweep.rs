@@ -16,7 +16,7 @@ use crate::analysis::simulate::{self, Run, RunOptions};
 use crate::control::controller::{Algorithm, Controller, Law};
 use crate::control::predictor::Predictor;
 use crate::ground::record::resample;
-use crate::limits::{WorkError, sweep_runs};
+use crate::limits::{InputError, sweep_runs};
 use crate::numerics::eigen::spectral_radius;
 use crate::structure::discretize::{Discrete, discretize};
 use crate::structure::model::Model;
@@ -33,9 +33,9 @@ pub enum SweepError {
     #[error(transparent)]
     Suite(#[from] SuiteError),
     /// More runs than the cap in force ([`crate::limits::runs_cap`]); nothing was started.
-    /// The front end names its flag or argument in front ([`WorkError::at`]).
+    /// The front end names its flag or argument in front ([`InputError::at`]).
     #[error(transparent)]
-    TooManyRuns(WorkError),
+    TooManyRuns(InputError),
     /// The caller asked to stop.
     #[error("sweep interrupted after {done} of {total} runs; nothing was written")]
     Interrupted {

@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use mpolc_core::control::controller::{Algorithm, Compensation, Law};
 use mpolc_core::control::predictor::Predictor;
 use mpolc_core::devices::assembly::TruePlant;
-use mpolc_core::limits::{self, DEFAULT_MAX_RUNS, MAX_RUNS_CEILING, MAX_SCAN_DELAY, MAX_STOREYS, WorkError};
+use mpolc_core::limits::{self, DEFAULT_MAX_RUNS, InputError, MAX_RUNS_CEILING, MAX_SCAN_DELAY, MAX_STOREYS};
 use mpolc_core::numerics::eigen::spectral_radius;
 use mpolc_core::structure::building::{Actuator, BuildingError, Damping, Key, ShearBuilding};
 use mpolc_core::study::config::Study;
@@ -83,7 +83,7 @@ fn the_runs_cap_and_its_bounds() {
     assert_eq!(limits::runs_cap(Some(7)), Ok(7));
     assert_eq!(limits::runs_cap(Some(MAX_RUNS_CEILING as i64)), Ok(MAX_RUNS_CEILING));
     for bad in [0, -3, MAX_RUNS_CEILING as i64 + 1] {
-        assert_eq!(limits::runs_cap(Some(bad)), Err(WorkError::RunsCap { cap: bad }));
+        assert_eq!(limits::runs_cap(Some(bad)), Err(InputError::RunsCap { cap: bad }));
     }
     assert_eq!(
         limits::sweep_runs(11, 10).unwrap_err().at("--max-runs").to_string(),
@@ -104,7 +104,7 @@ fn a_sweep_over_its_cap_does_no_work() {
     let never = AtomicBool::new(false);
     let err = run_sweep(&study, planned - 1, &progress, &never).unwrap_err();
     assert!(
-        matches!(err, SweepError::TooManyRuns(WorkError::Runs { runs, cap }) if runs == planned && cap == planned - 1)
+        matches!(err, SweepError::TooManyRuns(InputError::Runs { runs, cap }) if runs == planned && cap == planned - 1)
     );
     assert_eq!(started.load(Ordering::Relaxed), 0, "no run may start");
 
@@ -123,7 +123,7 @@ fn a_sweep_over_its_cap_does_no_work() {
     };
     let ground = vec![GroundMotion { name: "pulse".into(), acceleration: vec![1.0; 50] }; 2];
     let err = run_grid(&grid, &ground, 3, &progress, &never).unwrap_err();
-    assert!(matches!(err, SweepError::TooManyRuns(WorkError::Runs { runs: 4, cap: 3 })), "{err:?}");
+    assert!(matches!(err, SweepError::TooManyRuns(InputError::Runs { runs: 4, cap: 3 })), "{err:?}");
     let report = run_grid(&grid, &ground, 4, &progress, &never).unwrap();
     assert_eq!(report.rows.len(), 4);
     assert_eq!(started.load(Ordering::Relaxed), 4);
@@ -202,4 +202,32 @@ fn the_responses_with_progress_count_every_curve() {
         assert_eq!(with, without);
         assert_eq!(with.len() < laws.len() + 1, offset != 0);
     }
+}
+
+#[test]
+fn a_model_of_more_degrees_of_freedom_than_the_cap_is_refused() {
+    use mpolc_core::structure::model::{Model, ModelError};
+    use nalgebra::DMatrix;
+    let model = |n: usize| {
+        let k = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                2.0e6
+            } else if i.abs_diff(j) == 1 {
+                -1.0e6
+            } else {
+                0.0
+            }
+        });
+        Model::new(
+            DMatrix::identity(n, n) * 1.0e3,
+            &k * 1e-3,
+            k,
+            DMatrix::from_element(n, 1, 1.0),
+            DMatrix::from_element(n, 1, -1.0e3),
+        )
+    };
+    assert!(model(limits::MAX_DOFS).is_ok());
+    let err = model(limits::MAX_DOFS + 1).unwrap_err();
+    assert_eq!(err, ModelError::TooManyDofs { dofs: limits::MAX_DOFS + 1 });
+    assert!(err.to_string().contains(&format!("more than the {} supported", limits::MAX_DOFS)), "{err}");
 }

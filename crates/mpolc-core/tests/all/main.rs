@@ -20,6 +20,7 @@ mod gains;
 mod hardware;
 mod law_stability;
 mod layout;
+mod limits_table;
 mod lyapunov;
 mod metrics;
 mod paper;
