@@ -3,9 +3,13 @@
 //! - [`gains`]: the OLC gain (Eq. 10–12) and the MOLC gains of the augmented problem
 //!   (Eq. 18–31).
 //! - [`predictor`]: the prediction of the state across the delay (Eq. 41–45).
-//! - [`controller`]: the six laws as one allocation-free step (Eq. 11, 31–35, 41–45), their
-//!   realisation and closed loop.
+//! - [`law`]: what a law is — algorithm, delay, compensation, predictor — and the gains it
+//!   is built from.
+//! - [`controller`]: the six laws as one allocation-free step (Eq. 11, 31–35, 41–45); its
+//!   child `controller::realization` gives the controller as an LTI system and its closed
+//!   loop. `controller` re-exports the items of [`law`].
 
 pub mod controller;
 pub mod gains;
+pub mod law;
 pub mod predictor;

@@ -1,0 +1,75 @@
+//! What a control law is: the algorithm (OLC Eq. 11–12 or MOLC Eq. 31), how the delay L is
+//! handled (delayed as is, Eq. 32–35, or predicted, Eq. 36–45) and the gains it is built
+//! from. [`crate::control::controller::Controller`] runs a [`Law`].
+
+use crate::control::gains::{MolcGains, OlcGains};
+use crate::control::predictor::Predictor;
+
+/// The control algorithm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Algorithm {
+    /// Optimal linear control, u_k = −K_ss z_k.
+    Olc,
+    /// Modified optimal linear control, u_k = u_{k−1} − G₂ z_k − G₁ z_{k−1}.
+    Molc,
+}
+
+impl Algorithm {
+    /// Name used in configs and outputs.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Olc => "olc",
+            Self::Molc => "molc",
+        }
+    }
+}
+
+/// How the delay is handled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Compensation {
+    /// Apply the delayed law as is (Eq. 32–35).
+    None,
+    /// Predict the state L steps ahead (Eq. 36–45).
+    Predictive,
+}
+
+impl Compensation {
+    /// Name used in configs and outputs.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Predictive => "predictive",
+        }
+    }
+}
+
+/// A control law: what the controller does at every step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+pub struct Law {
+    /// OLC or MOLC.
+    pub algorithm: Algorithm,
+    /// Delay L in control steps (τ = LΔt).
+    pub delay_steps: usize,
+    /// Compensation; with L = 0 there is nothing to compensate and the law is ideal.
+    pub compensation: Compensation,
+    /// Predictor, used only with predictive compensation and L ≥ 1.
+    pub predictor: Predictor,
+}
+
+impl Law {
+    /// The predictor in effect, `None` when the law makes no prediction.
+    pub fn effective_predictor(&self) -> Option<Predictor> {
+        (self.compensation == Compensation::Predictive && self.delay_steps > 0).then_some(self.predictor)
+    }
+}
+
+/// Gains a controller is built from.
+#[derive(Debug, Clone, Copy)]
+pub enum Gains<'a> {
+    /// K_ss of Eq. (12).
+    Olc(&'a OlcGains),
+    /// G₁, G₂ of Eq. (31).
+    Molc(&'a MolcGains),
+}
