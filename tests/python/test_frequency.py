@@ -5,6 +5,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
+import pytest
 
 import mpolc
 
@@ -43,3 +44,27 @@ def test_critical_delay_equals_cli_stability(model: mpolc.Model, cli: Callable[.
             assert got == critical[(algorithm, compensation)]
             assert radii.shape == (16,)
     assert critical[("olc", "none")] == 2 and critical[("molc", "none")] == 1
+
+
+def test_frequencies_above_the_nyquist_frequency_are_refused(model: mpolc.Model) -> None:
+    # dt = 0.01 s: the Nyquist frequency 1/(2·dt) is 50 Hz, and 50 Hz itself is accepted.
+    f, h, _ = mpolc.frequency_response(model, 0.01, [0.0, 25.0, 50.0])
+    assert f.tolist() == [0.0, 25.0, 50.0] and np.all(np.isfinite(h))
+    expected = (
+        "frequencies_hz: 60 Hz is above the Nyquist frequency 1/(2·dt) = 50 Hz of dt = 0.01 s; "
+        "a sampled loop's response above it only mirrors the response below"
+    )
+    c = mpolc.Controller(model, 0.01, algorithm="molc", delay_steps=2, compensation="predictive", control_weight=R_PAPER)
+    for controller in (None, c):
+        with pytest.raises(mpolc.MpolcError) as info:
+            mpolc.frequency_response(model, 0.01, [10.0, 60.0, 55.0], controller=controller)
+        assert str(info.value) == expected
+    # |H| is even in f: -60 Hz aliases as 60 Hz does.
+    with pytest.raises(mpolc.MpolcError, match="^frequencies_hz: 60 Hz is above the Nyquist"):
+        mpolc.frequency_response(model, 0.01, np.array([-60.0]))
+    # The default grid (to 25 Hz) stops at the Nyquist frequency when that is lower, as `mpolc frf` does.
+    f, h, _ = mpolc.frequency_response(model, 0.05)
+    assert f.shape == (2001,) and f[0] == 0.0 and f[-1] == 10.0 and np.all(np.isfinite(h))
+    f, _, _ = mpolc.frequency_response(model, 0.01)
+    assert f[-1] == 25.0
+

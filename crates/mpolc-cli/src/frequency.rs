@@ -8,12 +8,11 @@ use mpolc_core::analysis::frequency::{Curve, linear_grid, responses, scan_delays
 use mpolc_core::control::controller::{Compensation, Law};
 use mpolc_core::control::predictor::Predictor;
 use mpolc_core::devices::assembly::TruePlant;
-use mpolc_core::limits::number;
 use mpolc_core::study::config::{PlantVariant, Study};
 use mpolc_core::study::suite::{self, Design};
 
 use crate::output::Target;
-use crate::{FrfFormat, StabilityFormat, UsageError};
+use crate::{FrfFormat, StabilityFormat};
 
 /// Label of a configuration, as in the tables of `mpolc run`.
 pub(crate) fn label(algorithm: &str, delay: usize, predictor: Option<&str>) -> String {
@@ -36,36 +35,6 @@ fn loop_note(study: &Study) -> Option<String> {
         ""
     };
     Some(format!("Loop: {text}{unsaturated}"))
-}
-
-/// Default top of the `frf` grid (Hz): above the model's modes (2.2–11.5 Hz).
-const DEFAULT_MAX_HZ: f64 = 25.0;
-
-/// The top of the `frf` grid (Hz) for `--max-hz` (`None`: [`DEFAULT_MAX_HZ`], or the
-/// Nyquist frequency 1/(2Δt) if lower) and the loop's step `dt` (s). A sampled loop's
-/// response above the Nyquist frequency only mirrors the response below it, so a grid that
-/// reaches beyond it is refused.
-///
-/// # Errors
-/// A [`UsageError`] naming `--max-hz`: not a positive number, or above the Nyquist
-/// frequency (named).
-pub fn grid_top(max_hz: Option<f64>, dt: f64) -> Result<f64, UsageError> {
-    let nyquist = 0.5 / dt;
-    match max_hz {
-        None => Ok(DEFAULT_MAX_HZ.min(nyquist)),
-        Some(f) if !(f.is_finite() && f > 0.0) => {
-            Err(UsageError(format!("--max-hz: must be a positive number of Hz, got {f}")))
-        }
-        // A relative margin of a few ulps, so that `--max-hz 50` at dt = 0.01 s is accepted.
-        Some(f) if f > nyquist * (1.0 + 4.0 * f64::EPSILON) => Err(UsageError(format!(
-            "--max-hz: {} Hz is above the Nyquist frequency 1/(2·dt) = {} Hz of control.dt = {} s; a sampled \
-             loop's response above it only mirrors the response below",
-            number(f),
-            number(nyquist),
-            number(dt)
-        ))),
-        Some(f) => Ok(f),
-    }
 }
 
 /// Frequency responses of every law of the study on a 0…`max_hz` grid.

@@ -322,7 +322,8 @@ pub fn run(cli: Cli, stdout: &mut impl Write) -> Result<()> {
         }
         Command::Frf { config, format, points, max_hz, out, force } => {
             let study = Study::load(&config)?;
-            let max_hz = frequency::grid_top(max_hz, study.dt)?;
+            let max_hz = mpolc_core::limits::grid_top(max_hz, study.dt, "control.dt")
+                .map_err(|e| UsageError(e.at("--max-hz").to_string()))?;
             let target = out_target(out.as_deref(), Kind::Dir, force, &study)?;
             frequency::frf(&study, format, points as usize, max_hz, target.as_ref(), stdout)
                 .with_context(|| format!("{}", config.display()))

@@ -566,7 +566,9 @@ type Response<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, f64)
 /// Args:
 ///     model: the true structure.
 ///     dt: control step (s); with a controller it must be the controller's.
-///     frequencies_hz: the frequencies (Hz, 1-D); default 2001 points from 0 to 25 Hz.
+///     frequencies_hz: the frequencies (Hz, 1-D), none above the Nyquist frequency 1/(2·dt)
+///         in magnitude (above it a sampled loop's response only mirrors the response
+///         below); default 2001 points from 0 to 25 Hz, or to 1/(2·dt) if that is lower.
 ///     controller: a `Controller`, or None.
 ///
 /// Returns:
@@ -574,7 +576,8 @@ type Response<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, f64)
 ///     the loop is unstable and |H| is not a steady state).
 ///
 /// Raises:
-///     MpolcError: bad dt, non-finite frequencies, a controller of another dt.
+///     MpolcError: bad dt, non-finite frequencies or one above the Nyquist frequency, a
+///         controller of another dt.
 ///     ShapeError: a controller of another size than the model.
 #[pyfunction]
 #[pyo3(signature = (model, dt, frequencies_hz = None, controller = None))]
@@ -585,11 +588,16 @@ pub(crate) fn frequency_response<'py>(
     frequencies_hz: Option<&Bound<'py, PyAny>>,
     controller: Option<PyRef<'py, PyController>>,
 ) -> Result<Response<'py>> {
+    let dt = limits::time_step(dt).map_err(|e| e.at("dt"))?;
     let grid = match frequencies_hz {
         Some(f) => vector(f, "frequencies_hz")?,
-        None => mpolc_core::analysis::frequency::linear_grid(0.0, 25.0, 2001),
+        None => {
+            let top = limits::grid_top(None, dt, "dt").map_err(|e| e.at("frequencies_hz"))?;
+            mpolc_core::analysis::frequency::linear_grid(0.0, top, 2001)
+        }
     };
     limits::finite_entries(&grid).map_err(|e| e.at("frequencies_hz"))?;
+    limits::below_nyquist(&grid, dt, "dt").map_err(|e| e.at("frequencies_hz"))?;
     if let Some(c) = &controller {
         c.check_fits(&model.inner, dt)?;
     }

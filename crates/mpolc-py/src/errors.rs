@@ -265,7 +265,9 @@ impl Classify for SweepError {
 impl Classify for Invalid {
     fn kind(&self) -> Kind {
         match self.error {
-            InputError::Delay { .. }
+            InputError::NotPositiveFrequency { .. }
+            | InputError::AboveNyquist { .. }
+            | InputError::Delay { .. }
             | InputError::TimeStep { .. }
             | InputError::NotFinite { .. }
             | InputError::NonFiniteEntry { .. }

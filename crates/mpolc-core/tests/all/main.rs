@@ -20,6 +20,7 @@ mod law_stability;
 mod layout;
 mod lyapunov;
 mod metrics;
+mod nyquist;
 mod paper;
 mod predictor;
 mod properties;
