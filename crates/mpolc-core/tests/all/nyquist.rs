@@ -45,7 +45,10 @@ fn a_top_that_is_not_a_positive_number_is_refused() {
         );
     }
     assert_eq!(grid_top(Some(-1.0), 0.01, "dt").unwrap_err().to_string(), "must be a positive number of Hz, got -1");
-    assert_eq!(grid_top(Some(f64::NAN), 0.01, "dt").unwrap_err().to_string(), "must be a positive number of Hz, got NaN");
+    assert_eq!(
+        grid_top(Some(f64::NAN), 0.01, "dt").unwrap_err().to_string(),
+        "must be a positive number of Hz, got NaN"
+    );
 }
 
 #[test]
