@@ -23,6 +23,7 @@ mod layout;
 mod limits_table;
 mod lyapunov;
 mod metrics;
+mod nyquist;
 mod paper;
 mod predictor;
 mod properties;
