@@ -27,6 +27,13 @@ pub const MAX_RECORD_BYTES: u64 = 256 << 20;
 /// matrices is about 10 MiB of TOML).
 pub const MAX_STUDY_BYTES: u64 = 16 << 20;
 
+/// Smallest and largest noise RMS accepted (a sensor's, in its output's SI unit, or the
+/// ground acceleration's of the estimator, m/s²). The Kalman filter is designed with the
+/// variances (squares) divided by the smallest sensor variance: with every RMS within
+/// 10^±75 every variance lies within 10^±150 and every ratio of two within 10^±300, finite
+/// and nonzero, where 1e300 made R or A of the filter's Riccati equation infinite.
+pub const NOISE_RMS_RANGE: (f64, f64) = (1e-75, 1e75);
+
 /// Why an input value was refused. The message does not name the value; see
 /// [`Invalid`] for the message with the name in front.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -89,6 +96,15 @@ pub enum InputError {
     /// A factor (a control-weight factor) that is not a positive finite number.
     #[error("must be a positive finite number, got {}", number(*.value))]
     NotPositive {
+        /// The value given.
+        value: f64,
+    },
+    /// A noise RMS outside [`NOISE_RMS_RANGE`].
+    #[error(
+        "is {}, outside {}…{}: the Kalman filter is designed with the variances (squares) and their ratios",
+        number(*.value), number(NOISE_RMS_RANGE.0), number(NOISE_RMS_RANGE.1)
+    )]
+    NoiseRms {
         /// The value given.
         value: f64,
     },
@@ -263,6 +279,15 @@ pub fn read_regular_file(path: &std::path::Path, max_bytes: u64) -> std::io::Res
 /// [`InputError::TimeStep`] otherwise.
 pub fn time_step(value: f64) -> Result<f64, InputError> {
     if value.is_finite() && value > 0.0 { Ok(value) } else { Err(InputError::TimeStep { value }) }
+}
+
+/// A noise RMS within [`NOISE_RMS_RANGE`] (the unit of the output it is added to).
+///
+/// # Errors
+/// [`InputError::NoiseRms`] otherwise.
+pub fn noise_rms(value: f64) -> Result<f64, InputError> {
+    let (min, max) = NOISE_RMS_RANGE;
+    if (min..=max).contains(&value) { Ok(value) } else { Err(InputError::NoiseRms { value }) }
 }
 
 /// A finite factor (a record's scale).

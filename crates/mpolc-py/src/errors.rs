@@ -221,7 +221,9 @@ impl Classify for EstimatorError {
     fn kind(&self) -> Kind {
         match self {
             Self::NoSensors | Self::NoiseLength { .. } => Kind::Shape,
-            Self::Noise { .. } | Self::GroundNoise { .. } | Self::Unobservable { .. } => Kind::Base,
+            Self::Noise { .. } | Self::GroundNoise { .. } | Self::NoiseRange { .. } | Self::Unobservable { .. } => {
+                Kind::Base
+            }
             Self::Riccati(e) => e.kind(),
             Self::Convergence(_) => Kind::Convergence,
         }

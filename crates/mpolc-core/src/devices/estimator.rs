@@ -19,6 +19,7 @@ use thiserror::Error;
 
 use crate::control::controller::{Controller, Realization};
 use crate::devices::sensors::{Output, OutputMatrices};
+use crate::limits;
 use crate::numerics::riccati::{DareError, dare};
 use crate::structure::discretize::Discrete;
 use crate::{
@@ -63,6 +64,14 @@ pub enum EstimatorError {
         /// The value given.
         value: f64,
     },
+    /// A positive noise RMS outside [`crate::limits::NOISE_RMS_RANGE`].
+    #[error("{error}")]
+    NoiseRange {
+        /// 0-based output; `None` for the ground noise.
+        index: Option<usize>,
+        /// What is wrong with it.
+        error: crate::limits::InputError,
+    },
     /// A mode of the plant the sensors do not see (the lowest in frequency, if several).
     #[error(
         "the sensors do not observe the mode at {frequency_hz:.4} Hz (damping {:.3} %); \
@@ -75,8 +84,9 @@ pub enum EstimatorError {
         /// Its damping ratio (fraction).
         damping_ratio: f64,
     },
-    /// The filter's Riccati equation failed.
-    #[error("the Kalman filter's Riccati equation: {0}")]
+    /// The filter's Riccati equation failed: the filter DARE, the dual of the regulator's
+    /// (on Āᵀ, Cᵀ with the scaled noise covariances), not the OLC's Eq. (10).
+    #[error("the Kalman filter's Riccati equation (the filter DARE, dual of the regulator's): {}", .0.failure())]
     Riccati(#[from] DareError),
     /// An eigenvalue computation failed.
     #[error(transparent)]
@@ -90,7 +100,8 @@ impl EstimatorError {
         match self {
             Self::NoiseLength { .. } => "noise-rms".into(),
             Self::Noise { index, .. } => format!("noise-rms[{index}]"),
-            Self::GroundNoise { .. } => "ground-noise-rms".into(),
+            Self::GroundNoise { .. } | Self::NoiseRange { index: None, .. } => "ground-noise-rms".into(),
+            Self::NoiseRange { index: Some(index), .. } => format!("noise-rms[{index}]"),
             Self::NoSensors | Self::Unobservable { .. } | Self::Riccati(_) | Self::Convergence(_) => "outputs".into(),
         }
     }
@@ -154,6 +165,10 @@ impl Estimator {
         if !(ground_noise_rms.is_finite() && ground_noise_rms > 0.0) {
             return Err(EstimatorError::GroundNoise { value: ground_noise_rms });
         }
+        for (index, &value) in noise_rms.iter().enumerate() {
+            limits::noise_rms(value).map_err(|error| EstimatorError::NoiseRange { index: Some(index), error })?;
+        }
+        limits::noise_rms(ground_noise_rms).map_err(|error| EstimatorError::NoiseRange { index: None, error })?;
         let (a, e, c, f) = (&plant.a, &plant.e, &matrices.c, &matrices.f);
         let eigenvalues = try_eigenvalues(a)?;
         // The lowest-frequency mode the sensors miss, if any, is named.

@@ -103,11 +103,7 @@ pub enum DareError {
     #[error("Riccati equation (Eq. 10)")]
     Convergence(#[from] ConvergenceError),
     /// The iterations settled, but not on the stabilizing solution.
-    #[error(
-        "Riccati equation (Eq. 10): the doubling settled after {iterations} steps on a matrix that is not the \
-         stabilizing solution (relative residual {residual:.3e}, at most 1e-8 accepted; closed-loop spectral \
-         radius {spectral_radius:.9})"
-    )]
+    #[error("Riccati equation (Eq. 10): {}", not_stabilizing(*.iterations, *.residual, *.spectral_radius))]
     NotStabilizing {
         /// Doubling steps done.
         iterations: usize,
@@ -116,6 +112,30 @@ pub enum DareError {
         /// ρ(A − BK) of the last iterate.
         spectral_radius: f64,
     },
+}
+
+impl DareError {
+    /// What went wrong, in words that fit any DARE: the message without the OLC's equation
+    /// (Eq. 10) that [`DareError::Convergence`] and [`DareError::NotStabilizing`] name, and
+    /// with the iteration that stopped, for a caller that solves another DARE (the Kalman
+    /// filter's) and names it itself.
+    pub fn failure(&self) -> String {
+        match self {
+            Self::Convergence(e) => e.to_string(),
+            Self::NotStabilizing { iterations, residual, spectral_radius } => {
+                not_stabilizing(*iterations, *residual, *spectral_radius)
+            }
+            other => other.to_string(),
+        }
+    }
+}
+
+/// The message of [`DareError::NotStabilizing`] after the equation's name.
+fn not_stabilizing(iterations: usize, residual: f64, spectral_radius: f64) -> String {
+    format!(
+        "the doubling settled after {iterations} steps on a matrix that is not the stabilizing solution \
+         (relative residual {residual:.3e}, at most 1e-8 accepted; closed-loop spectral radius {spectral_radius:.9})"
+    )
 }
 
 /// The stabilizing solution of the DARE with its quality measures.

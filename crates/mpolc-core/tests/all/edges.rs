@@ -269,3 +269,65 @@ fn a_controller_step_that_overflows_is_an_error_and_changes_nothing() {
         assert_eq!(c.try_step(&z, d).unwrap(), twin.step(&z, d));
     }
 }
+
+/// `[sensors]` of the three floors' absolute accelerations and the ground's, with sensor
+/// noise `noise` (m/s²) and ground noise `ground` (m/s²) for the estimator.
+fn sensor_sections(noise: [f64; 4], ground: f64) -> String {
+    let noise: Vec<String> = noise.iter().map(|v| format!("{v:e}")).collect();
+    format!(
+        "[sensors]\noutputs = [\"absolute-acceleration:1\", \"absolute-acceleration:2\", \
+         \"absolute-acceleration:3\", \"ground-acceleration\"]\nnoise-rms = [{}]\n\
+         [estimator]\nground-noise-rms = {ground:e}\n",
+        noise.join(", ")
+    )
+}
+
+#[test]
+fn noise_beyond_what_the_filter_design_can_square_names_its_key() {
+    let dir = scratch("noise");
+    write_record(&dir, "r.txt", &wave());
+    for (noise, ground, expect) in [
+        ([0.05, 1e300, 0.05, 0.05], 1.0, "sensors.noise-rms[1]: is 1e300, outside 1e-75…1e75"),
+        ([0.05, 0.05, 0.05, 1e-200], 1.0, "sensors.noise-rms[3]: is 1e-200, outside 1e-75…1e75"),
+        ([0.05; 4], 1e300, "estimator.ground-noise-rms: is 1e300, outside 1e-75…1e75"),
+        ([0.05; 4], 1e-300, "estimator.ground-noise-rms: is 1e-300, outside 1e-75…1e75"),
+    ] {
+        let e = load_error(&dir, &study(&dir, &sensor_sections(noise, ground), "r.txt"));
+        assert!(e.contains(expect), "{noise:?} {ground}: {e}");
+        assert!(e.contains("the Kalman filter is designed with the variances"), "{e}");
+    }
+    // At the ends of the range the filter's Riccati equation gets finite matrices: it may
+    // still fail for so wide a spread of noises, but not on an overflow. Inside, it works.
+    let path = dir.join("ends.toml");
+    std::fs::write(&path, study(&dir, &sensor_sections([0.05, 1e-75, 0.05, 0.05], 1e75), "r.txt")).unwrap();
+    if let Err(e) = Study::load(&path) {
+        assert!(!e.to_string().contains("not finite"), "{e}");
+    }
+    let path = dir.join("ok.toml");
+    std::fs::write(&path, study(&dir, &sensor_sections([0.05, 1e-3, 0.05, 0.05], 10.0), "r.txt")).unwrap();
+    assert!(Study::load(&path).unwrap().hardware.sensors.is_some());
+}
+
+#[test]
+fn a_failed_filter_dare_is_named_as_the_filter_s_not_as_eq_10() {
+    let dir = scratch("filter-dare");
+    write_record(&dir, "r.txt", &wave());
+    // Every displacement and velocity measured nearly exactly: the filter DARE of this
+    // sensor set fails (configs/kobe-sensors.toml with these outputs, as in the README).
+    let outputs = (1..=3).flat_map(|i| [format!("\"displacement:{i}\""), format!("\"velocity:{i}\"")]);
+    let sensors = format!(
+        "[sensors]\noutputs = [{}]\nnoise-rms = [1e-12, 1e-12, 1e-12, 1e-12, 1e-12, 1e-12]\n\
+         [estimator]\nground-noise-rms = 1.0\n",
+        outputs.collect::<Vec<_>>().join(", ")
+    );
+    let e = load_error(&dir, &study(&dir, &sensors, "r.txt"));
+    assert!(
+        e.contains(
+            "sensors.outputs: the Kalman filter's Riccati equation (the filter DARE, dual of the regulator's): "
+        ),
+        "{e}"
+    );
+    assert!(!e.contains("Eq. 10"), "the OLC's equation is not the filter's: {e}");
+    // What failed is said, not cut off after the equation's name.
+    assert!(e.contains("did not converge") || e.contains("not the stabilizing solution"), "{e}");
+}

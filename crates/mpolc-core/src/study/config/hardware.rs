@@ -131,7 +131,9 @@ pub(crate) fn hardware(
         let continuous = hardware.design_space(&model.state_space());
         let discrete = discretize(&continuous, dt).map_err(|e| invalid("control.dt", e.to_string()))?;
         s.estimator(&continuous, &discrete, model.dofs()).map_err(|e| {
-            let section = if matches!(e, EstimatorError::GroundNoise { .. }) { "estimator" } else { "sensors" };
+            let ground =
+                matches!(e, EstimatorError::GroundNoise { .. } | EstimatorError::NoiseRange { index: None, .. });
+            let section = if ground { "estimator" } else { "sensors" };
             invalid(&format!("{section}.{}", e.key()), e.to_string())
         })?;
     }
