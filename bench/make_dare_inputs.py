@@ -15,7 +15,7 @@ The systems are random but stabilizable and detectable, with a few unstable mode
 Generated with numpy's PCG64 generator, seed 20240605 + n; values are written with
 repr() (17 significant digits, round-trip exact), so the JSON is the input, not numpy.
 
-Run: python3 bench/make_dare_inputs.py   (numpy only; committed files stay below 2 MB)
+Run: python3 bench/make_dare_inputs.py [SIZE ...]   (numpy only; committed files stay below 2 MB)
 """
 import json
 import os
@@ -48,7 +48,10 @@ def system(n: int, m: int):
 
 
 def main() -> int:
-    for n, (m, out) in SIZES.items():
+    # Sizes given on the command line (`bench/make_dare_inputs.py 400`, as bench/run.sh does)
+    # write only those inputs; none writes all four.
+    wanted = [int(arg) for arg in sys.argv[1:]] or list(SIZES)
+    for n, (m, out) in ((n, SIZES[n]) for n in wanted):
         out.mkdir(parents=True, exist_ok=True)
         a, b, q, r = system(n, m)
         unstable = int(np.sum(np.abs(np.linalg.eigvals(a)) >= 1.0))

@@ -27,8 +27,10 @@ top-floor displacement must agree to 1e-9 relative, so all sides compute the sam
 Run:  bench/run.sh  (builds, runs criterion, then this), or alone, in a venv with
 numpy scipy control threadpoolctl:
     env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE /work/venvs/bench/bin/python bench/peers.py
-Options: --quick (fewer repetitions), --cli-runs N. MPOLC_WHEEL_PYTHON=/path/to/python
-times the wheel with that interpreter when `mpolc` does not import here.
+Options: --quick (fewer repetitions), --cli-runs N, --throughput (only the throughput of the
+user paths, with the wheel; written to target/mpolc-bench/throughput.json).
+MPOLC_WHEEL_PYTHON=/path/to/python times the wheel with that interpreter when `mpolc` does
+not import here.
 """
 
 from __future__ import annotations
@@ -376,6 +378,15 @@ def throughput_bench(runs: int) -> dict:
 # --------------------------------------------------------------------------- main
 
 
+def slycot_version() -> str | None:
+    """Slycot's version (python-control's FRF backend in bench/scaling.py), or None."""
+    try:
+        import slycot  # noqa: PLC0415
+    except ImportError:
+        return None
+    return getattr(slycot, "__version__", "?")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer repetitions")
@@ -386,7 +397,16 @@ def main() -> int:
     reps = 2 if args.quick else 5
 
     if args.throughput:
-        print(json.dumps(throughput_bench(reps), indent=1))
+        try:
+            import mpolc  # noqa: F401, PLC0415
+        except ImportError as err:
+            print(f"note: the `mpolc` wheel is not importable here ({err}); no throughput numbers")
+            return 0
+        numbers = throughput_bench(reps)
+        print(json.dumps(numbers, indent=1))
+        OUT.mkdir(parents=True, exist_ok=True)
+        (OUT / "throughput.json").write_text(json.dumps(numbers, indent=1) + "\n")
+        print(f"all numbers: {OUT / 'throughput.json'}")
         return 0
 
     if args.wheel_only:  # child mode for MPOLC_WHEEL_PYTHON
@@ -396,7 +416,7 @@ def main() -> int:
         print("peers.py needs scipy (pip install numpy scipy control threadpoolctl)", file=sys.stderr)
         return 2
 
-    results: dict = {}
+    results: dict = {"repetitions": reps, "quick": args.quick}
     section("machine and versions")
     import control  # noqa: PLC0415
     import threadpoolctl  # noqa: PLC0415
@@ -414,6 +434,7 @@ def main() -> int:
         "scipy": scipy.__version__,
         "control": control.__version__,
         "threadpoolctl": threadpoolctl.__version__,
+        "slycot": slycot_version(),
         "cpu": cpu,
         "cores": os.cpu_count(),
         "platform": platform.platform(),
@@ -452,7 +473,7 @@ def main() -> int:
     print(f"setup (state space, expm, 2× solve_discrete_are, K2): {fmt_time(t_setup)}")
 
     reference = {}
-    mpolc_bin = ROOT / "target/release/mpolc"
+    mpolc_bin = TARGET / "release/mpolc"
     if mpolc_bin.exists():
         gains = json.loads(subprocess.run([mpolc_bin, "gains", ROOT / "configs/elcentro.toml", "--format", "json"],
                                           check=True, capture_output=True, text=True).stdout)

@@ -1,24 +1,26 @@
 #!/usr/bin/env bash
-# All benchmarks of issue 5 in one command, printing everything:
+# Every benchmark in one command, which then rewrites BENCHMARKS.md from this run's results:
 #
-#   bench/run.sh            # full criterion runs (≈ 6 min on the 2-core machine)
-#   bench/run.sh --quick    # criterion --measurement-time 2 --warm-up-time 1, fewer peer repetitions (≈ 2 min)
+#   bash bench/run.sh            # full runs; writes BENCHMARKS.md (the figures to quote)
+#   bash bench/run.sh --quick    # criterion --measurement-time 2 --warm-up-time 1, fewer peer
+#                                # repetitions; also writes BENCHMARKS.md, marked as a quick run
+#   bash bench/run.sh --no-scaling   # without step 6 (its table then says so)
 #
-# 1. machine, load and versions; 2. `cargo build --release` (the CLI timed by the peers);
-# 3. criterion: `cargo bench -p mpolc-bench --bench step --bench dare` (crates/mpolc-bench/benches/);
-# 4. bench/peers.py in the venv $MPOLC_BENCH_VENV (default /work/venvs/bench, created with
-#    numpy scipy control slycot threadpoolctl if missing), with OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE
-#    unset for that command only, so SciPy runs the BLAS kernel OpenBLAS picks for this CPU
-#    (peers.py prints it, via threadpoolctl).
-# 5. bench/scaling.py (issue 10): `mpolc run`/`frf`/`stability --max-delay 60` wall time and peak
-#    memory on shear buildings of 3, 10, 25, 50, 100 storeys, and one MPOLC L = 30 loop's FRF in
-#    mpolc against python-control + Slycot on the exported matrices (when `mpolc` imports in
-#    $MPOLC_SCALING_PYTHON, default the peer venv's python). Skip it with --no-scaling.
-# Extra criterion arguments: CRITERION_ARGS="--measurement-time 10" bench/run.sh
-# The Python wheel is timed when `mpolc` imports in that venv (pip install . there), or with
-# another interpreter that has it: MPOLC_WHEEL_PYTHON=/path/to/venv/bin/python bench/run.sh
-# Results: target/criterion/ (criterion), target/mpolc-bench/peers.json (every number printed).
-# Other processes on the machine inflate the numbers: the load average is printed before and after.
+# 1. the peer venv $MPOLC_BENCH_VENV (default /work/venvs/bench), created with numpy scipy
+#    control slycot threadpoolctl maturin if missing; machine, load and versions printed;
+# 2. `cargo build --release` (the CLI that the peers and scaling.py time), and the wheel of
+#    these sources (maturin build --release) installed into the venv;
+# 3. target/mpolc-bench/dare_n400.json (bench/make_dare_inputs.py 400) if missing;
+# 4. criterion: `cargo bench -p mpolc-bench --bench step --bench dare` (crates/mpolc-bench/benches/);
+# 5. bench/peers.py and bench/peers.py --throughput in the venv, with OPENBLAS_CORETYPE and
+#    OPENBLAS_L2_SIZE unset for those commands only, so SciPy runs the BLAS kernel OpenBLAS
+#    picks for this CPU;
+# 6. bench/scaling.py: `mpolc run`/`frf`/`stability` on 3–100-storey buildings, and one
+#    loop's FRF against python-control + Slycot;
+# 7. bench/report.py (Python stdlib) writes BENCHMARKS.md from steps 4–6 (a temporary file,
+#    then a rename): tables, the machine, the load average before and after.
+# Extra criterion arguments: CRITERION_ARGS="--measurement-time 10" bash bench/run.sh
+# Results: target/criterion/ and target/mpolc-bench/{run,peers,throughput,scaling}.json.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -33,11 +35,35 @@ for arg in "$@"; do
   esac
 done
 
+target=${CARGO_TARGET_DIR:-target}
+out=${MPOLC_BENCH_OUT:-$target/mpolc-bench}
+export MPOLC_BENCH_OUT=$out  # where the dare bench, peers.py and scaling.py meet
+criterion_args=()
+peer_args=()
+scaling_args=()
+if [ "$quick" = 1 ]; then
+  criterion_args=(--measurement-time 2 --warm-up-time 1)
+  peer_args=(--quick)
+  scaling_args=(--runs 3)
+fi
+# shellcheck disable=SC2206
+criterion_args+=(${CRITERION_ARGS:-})
+
+# The report takes only what this run writes: older results are removed, and criterion's
+# files older than the start time are ignored.
+mkdir -p "$out"
+rm -f "$out/peers.json" "$out/throughput.json" "$out/scaling.json"
+read -r load1 load5 load15 _ < /proc/loadavg
+cat > "$out/run.json" <<EOF
+{"started": $(date +%s), "quick": $([ "$quick" = 1 ] && echo true || echo false), "scaling": $([ "$scaling" = 1 ] && echo true || echo false),
+ "criterion_args": "${criterion_args[*]}", "load_before": [$load1, $load5, $load15]}
+EOF
+
 venv=${MPOLC_BENCH_VENV:-/work/venvs/bench}
-if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c 'import numpy, scipy, control, slycot, threadpoolctl' 2>/dev/null; then
-  echo "== creating the peer venv $venv (numpy scipy control slycot threadpoolctl)"
+if [ ! -x "$venv/bin/maturin" ] || ! "$venv/bin/python" -c 'import numpy, scipy, control, slycot, threadpoolctl' 2>/dev/null; then
+  echo "== creating the peer venv $venv (numpy scipy control slycot threadpoolctl maturin)"
   python3 -m venv "$venv"
-  "$venv/bin/pip" install --quiet numpy scipy control slycot threadpoolctl
+  "$venv/bin/pip" install --quiet numpy scipy control slycot threadpoolctl maturin
 fi
 
 echo "== machine"
@@ -47,38 +73,42 @@ echo
 echo "== versions"
 rustc --version
 cargo --version
-for crate in criterion nalgebra; do
-  printf '%s %s\n' "$crate" "$(awk -v c="$crate" '$0 == "name = \"" c "\"" {getline; gsub(/version = |"/, ""); print; exit}' Cargo.lock)"
-done
 "$venv/bin/python" --version
-echo "commit $(git rev-parse --short HEAD 2>/dev/null || echo '?'); engine sources changed since: $(git diff --stat -- crates/mpolc-core/src 2>/dev/null | tail -1)"
-echo "OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE-<unset>} OPENBLAS_L2_SIZE=${OPENBLAS_L2_SIZE-<unset>} (unset for peers.py only)"
+echo "commit $(git rev-parse --short HEAD 2>/dev/null || echo '?')"
+echo "OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE-<unset>} OPENBLAS_L2_SIZE=${OPENBLAS_L2_SIZE-<unset>} (unset for the peers only)"
 
 echo
-echo "== cargo build --release"
+echo "== cargo build --release, and the wheel into $venv"
 cargo build --release
+rm -rf "$target/wheels"
+"$venv/bin/maturin" build --release --quiet --out "$target/wheels"
+"$venv/bin/pip" install --quiet --force-reinstall --no-deps "$target"/wheels/mpolc-*.whl
 
-criterion_args=()
-peer_args=()
-if [ "$quick" = 1 ]; then
-  criterion_args=(--measurement-time 2 --warm-up-time 1)
-  peer_args=(--quick)
+if [ ! -e "$out/dare_n400.json" ]; then
+  echo
+  echo "== bench/make_dare_inputs.py 400 (the dare bench's largest input, not committed)"
+  "$venv/bin/python" bench/make_dare_inputs.py 400
 fi
-# shellcheck disable=SC2206
-criterion_args+=(${CRITERION_ARGS:-})
 
 echo
 echo "== criterion: cargo bench -p mpolc-bench --bench step --bench dare -- ${criterion_args[*]}"
 cargo bench -p mpolc-bench --bench step --bench dare -- "${criterion_args[@]}"
 
+peers_env=(env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE
+  MPOLC_BENCH_PARENT_OPENBLAS="OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE-<unset>} OPENBLAS_L2_SIZE=${OPENBLAS_L2_SIZE-<unset>}")
 echo
 echo "== peers: bench/peers.py ${peer_args[*]}"
-env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE \
-  MPOLC_BENCH_PARENT_OPENBLAS="OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE-<unset>} OPENBLAS_L2_SIZE=${OPENBLAS_L2_SIZE-<unset>}" \
-  "$venv/bin/python" bench/peers.py "${peer_args[@]}"
+"${peers_env[@]}" "$venv/bin/python" bench/peers.py "${peer_args[@]}"
+echo
+echo "== throughput of the user paths: bench/peers.py --throughput ${peer_args[*]}"
+"${peers_env[@]}" "$venv/bin/python" bench/peers.py --throughput "${peer_args[@]}"
 
 if [ "$scaling" = 1 ]; then
   echo
-  echo "== scaling with the number of storeys: bench/scaling.py"
-  env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "${MPOLC_SCALING_PYTHON:-$venv/bin/python}" bench/scaling.py
+  echo "== scaling with the number of storeys: bench/scaling.py ${scaling_args[*]}"
+  env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "${MPOLC_SCALING_PYTHON:-$venv/bin/python}" bench/scaling.py "${scaling_args[@]}"
 fi
+
+echo
+echo "== BENCHMARKS.md: bench/report.py"
+python3 bench/report.py

@@ -215,7 +215,8 @@ def main() -> int:
     print(f"load average after: {load_after[0]:.2f} {load_after[1]:.2f} {load_after[2]:.2f}")
     OUT.mkdir(parents=True, exist_ok=True)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
-    report = {"commit": commit, "load_average": {"before": load_before, "after": load_after}, "rows": rows}
+    report = {"commit": commit, "load_average": {"before": load_before, "after": load_after},
+              "max_delay": args.max_delay, "runs": args.runs, "rows": rows}
     (OUT / "scaling.json").write_text(json.dumps(report, indent=1) + "\n")
     print(f"all numbers: {OUT / 'scaling.json'}")
     return 0
