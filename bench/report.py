@@ -217,7 +217,7 @@ def header(run: dict, peers: dict | None, info: dict, load_after: tuple, finishe
         ["load average (1, 5, 15 min)", "before " + " ".join(f"{x:.2f}" for x in load)
          + ", after " + " ".join(f"{x:.2f}" for x in load_after)],
     ]
-    lines += table(["", ""], rows)
+    lines += table(["", "this run"], rows)
     lines += [
         "How to read the tables:",
         "",
@@ -327,8 +327,10 @@ def setup_section(crit: dict, peers: dict | None) -> list[str]:
     ]
     ours = crit.get("setup_table1/state_space_discretize_olc_molc")
     peer = (peers or {}).get("numpy_mpolc", {}).get("setup_s")
-    rows = [["Table 1 (6 states, 1 actuator)", t(ours), t(peer), ratio(peer, ours)]]
     big = crit.get("setup_shear100/discretize_olc_molc")
+    if ours is None and peer is None and big is None:
+        return lines + ["Not measured in this run.", ""]
+    rows = [["Table 1 (6 states, 1 actuator)", t(ours), t(peer), ratio(peer, ours)]]
     if big is not None:
         rows.append(["100-storey shear building of the `dare` bench (200 states, 2 actuators)", t(big), "—", "—"])
     return lines + table(["structure", "mpolc", "SciPy", "ratio"], rows)
