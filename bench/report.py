@@ -108,7 +108,10 @@ def t(seconds: float | None) -> str:
 
 
 def ratio(peer: float | None, ours: float | None) -> str:
-    return "—" if not peer or not ours else f"{peer / ours:.3g}×"
+    if not peer or not ours:
+        return "—"
+    r = peer / ours
+    return f"{r:.0f}×" if r >= 100 else f"{r:.3g}×"
 
 
 def sci(x: float | None) -> str:
@@ -121,7 +124,7 @@ def rate(x: float | None) -> str:
         return "—"
     exponent = len(str(int(x))) - 1
     sup = str(exponent).translate(str.maketrans("0123456789", "⁰¹²³⁴⁵⁶⁷⁸⁹"))
-    return f"{x / 10**exponent:.3g}·10{sup} steps/s"
+    return f"{x / 10**exponent:.2f}·10{sup} steps/s"
 
 
 def table(header: list[str], rows: list[list[str]]) -> list[str]:
@@ -164,8 +167,8 @@ def header(run: dict, peers: dict | None, info: dict, load_after: tuple, finishe
     started = datetime.datetime.fromtimestamp(run["started"], datetime.timezone.utc)
     ended = datetime.datetime.fromtimestamp(finished, datetime.timezone.utc)
     minutes = (finished - run["started"]) / 60
-    commit = command("git", "rev-parse", "--short", "HEAD") or "?"
-    dirty = command("git", "status", "--porcelain", "--untracked-files=no", "--", "crates", "bench", "Cargo.lock")
+    commit = run.get("commit") or command("git", "rev-parse", "--short", "HEAD") or "?"
+    dirty = run["dirty"] if "dirty" in run else command("git", "status", "--porcelain", "--untracked-files=no", "--", "crates", "Cargo.lock")
     lines = [
         "# Benchmarks",
         "",
@@ -379,8 +382,11 @@ def jobs_section(peers: dict | None, throughput: dict | None) -> list[str]:
     if throughput:
         for threads in (1, 2):
             best = throughput.get(f"sweep_steps_per_s_{threads}_threads_best")
+            # the sweep's own stderr line: "<runs> runs, <steps> plant steps in … s on … threads: …"
+            size = throughput.get(f"sweep_stderr_{threads}_threads", "").split(" in ")[0]
             if best is not None:
-                rows.append([f"`mpolc sweep configs/sweep.toml`, `RAYON_NUM_THREADS={threads}` (best run)", rate(best)])
+                rows.append([f"`mpolc sweep configs/sweep.toml` ({size}), `RAYON_NUM_THREADS={threads}` (best run)",
+                             rate(best)])
     if not rows:
         return lines + ["Not measured in this run.", ""]
     return lines + table(["job", "mpolc"], rows)

@@ -54,9 +54,12 @@ criterion_args+=(${CRITERION_ARGS:-})
 mkdir -p "$out"
 rm -f "$out/peers.json" "$out/throughput.json" "$out/scaling.json"
 read -r load1 load5 load15 _ < /proc/loadavg
+commit=$(git rev-parse --short HEAD 2>/dev/null || echo '?')
+dirty=$([ -n "$(git status --porcelain --untracked-files=no -- crates Cargo.lock 2>/dev/null)" ] && echo true || echo false)
 cat > "$out/run.json" <<EOF
 {"started": $(date +%s), "quick": $([ "$quick" = 1 ] && echo true || echo false), "scaling": $([ "$scaling" = 1 ] && echo true || echo false),
- "criterion_args": "${criterion_args[*]}", "load_before": [$load1, $load5, $load15]}
+ "criterion_args": "${criterion_args[*]}", "load_before": [$load1, $load5, $load15],
+ "commit": "$commit", "dirty": $dirty}
 EOF
 
 venv=${MPOLC_BENCH_VENV:-/work/venvs/bench}
@@ -74,7 +77,7 @@ echo "== versions"
 rustc --version
 cargo --version
 "$venv/bin/python" --version
-echo "commit $(git rev-parse --short HEAD 2>/dev/null || echo '?')"
+echo "commit $commit (uncommitted changes to crates/: $dirty)"
 echo "OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE-<unset>} OPENBLAS_L2_SIZE=${OPENBLAS_L2_SIZE-<unset>} (unset for the peers only)"
 
 echo

@@ -223,7 +223,7 @@ where
 /// The steps are kept in blocks of [`BLOCK`], each response's samples side by side, and
 /// added to the sums a block at a time: a step then costs the loop a few stores, and the
 /// block's products and sums run across steps in full vector registers. (Summed step by
-/// step, an uncontrolled Table 1 step took up to 1.6× as long; BENCHMARKS section 13.)
+/// step, an uncontrolled Table 1 step took up to 1.6× as long; BENCHMARKS.md, in its git history.)
 #[derive(Clone)]
 pub struct Accumulator<N: Dim, S: Dim, C: Dim>
 where

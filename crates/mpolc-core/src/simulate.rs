@@ -322,7 +322,7 @@ where
 /// registers then hold a 6-state vector in two instead of SSE2's three. Rust never fuses
 /// a·b + c into an FMA, so the arithmetic, and the results, are the same on every
 /// instruction set. `mpolc sweep configs/sweep.toml` runs a quarter fewer instructions
-/// (callgrind; BENCHMARKS section 10) with byte-identical output.
+/// (callgrind; BENCHMARKS.md, in its git history) with byte-identical output.
 struct Loop<'a, N: Dim, S: Dim, C: Dim>
 where
     DefaultAllocator: ControllerStorage<S, C> + AccumulatorStorage<N, S, C>,
