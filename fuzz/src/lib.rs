@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 use mpolc_core::ground::record::read_record;
 use mpolc_core::limits;
 use mpolc_core::study::config::Study;
+use mpolc_core::study::file_names::{STEM_MAX_BYTES, file_stem};
 
 /// A per-process scratch file with the given extension (`txt`, `AT2`), rewritten for each input.
 fn scratch(extension: &str) -> PathBuf {
@@ -106,4 +107,18 @@ pub fn replay(fuzz_dir: &Path, target: &str, check: fn(&[u8])) {
     }
     assert!(count > 0, "no inputs for {target}");
     eprintln!("{target}: {count} inputs replayed");
+}
+
+/// Bytes (if UTF-8) as a record name → [`file_stem`], the stem of that record's files under
+/// `--out`: it must be a single, visible file name inside the directory — non-empty, at most
+/// [`STEM_MAX_BYTES`], only letters, digits, `-`, `_` and `.`, not starting with a dot — and
+/// the same for the same name.
+pub fn file_name(data: &[u8]) {
+    let Ok(name) = std::str::from_utf8(data) else { return };
+    let stem = file_stem(name);
+    assert!(!stem.is_empty(), "empty stem for {name:?}");
+    assert!(stem.len() <= STEM_MAX_BYTES, "{} bytes for {name:?}", stem.len());
+    assert!(!stem.starts_with('.'), "hidden or parent stem {stem:?}");
+    assert!(stem.chars().all(|c| c.is_alphanumeric() || matches!(c, '-' | '_' | '.')), "stem {stem:?}");
+    assert_eq!(file_stem(name), stem, "not deterministic");
 }

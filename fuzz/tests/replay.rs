@@ -24,3 +24,8 @@ fn at2_record() {
 fn config() {
     replay(here(), "config", mpolc_fuzz::config);
 }
+
+#[test]
+fn file_name() {
+    replay(here(), "file_name", mpolc_fuzz::file_name);
+}

@@ -11,7 +11,7 @@ use mpolc_core::study::config::Study;
 use mpolc_core::study::suite::{Report, RunResult};
 use plotters::prelude::*;
 
-use crate::output::file_stem;
+use mpolc_core::study::file_names::file_stem;
 
 /// A named curve of (x, y) points.
 pub struct Series {

@@ -4,12 +4,14 @@
 //! - [`suite`]: the design of a study's laws and `mpolc run`'s runs.
 //! - [`sweep`]: grids of runs in parallel.
 //! - [`criteria`]: the benchmark evaluation criteria over a study's records.
+//! - [`file_names`]: record names made safe as file names of an output directory.
 //! - [`rms`]: the stationary RMS analysis of a study's laws (`mpolc rms`).
 //! - [`scans`]: the frequency responses of a design's laws and their stability over the
 //!   delay (`mpolc frf`, `mpolc stability`).
 
 pub mod config;
 pub mod criteria;
+pub mod file_names;
 pub mod rms;
 pub mod scans;
 pub mod suite;

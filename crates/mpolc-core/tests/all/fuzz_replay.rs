@@ -25,3 +25,8 @@ fn at2_record() {
 fn config() {
     mpolc_fuzz::replay(&fuzz_dir(), "config", mpolc_fuzz::config);
 }
+
+#[test]
+fn file_name() {
+    mpolc_fuzz::replay(&fuzz_dir(), "file_name", mpolc_fuzz::file_name);
+}
