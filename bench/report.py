@@ -502,6 +502,30 @@ def scaling_section(crit: dict, scaling: dict | None, run: dict) -> list[str]:
     return lines
 
 
+def fresh_clone_section(setup: dict | None) -> list[str]:
+    lines = [
+        "## 9. Set-up of a fresh clone",
+        "",
+        "The README's two commands and `pip install .`, back to back on a new clone (empty `target/`; the"
+        " machine's cargo, uv and pip download caches), each timed by `bench/setup.sh`"
+        " (`bash bench/run.sh --setup`). The three share one cargo profile, so each builds only what the"
+        " one before it did not.",
+        "",
+    ]
+    if not setup:
+        return lines + ["Not measured in this run (`bash bench/run.sh --setup`).", ""]
+    total = setup["main_job_s"] + setup["tests_s"] + setup["pip_install_s"]
+    rows = [
+        ["main job: `cargo run --release -- run configs/paper.toml`", f"{setup['main_job_s']:.0f} s"],
+        ["then the test command: `bash scripts/test.sh`", f"{setup['tests_s']:.0f} s"],
+        ["then `pip install .` (new venv)", f"{setup['pip_install_s']:.0f} s"],
+        ["all three", f"{total:.0f} s"],
+    ]
+    lines += table(["step", "wall time"], rows)
+    lines += ["", f"Commit {setup['commit']}; load average (1 min) {setup['load_before']} before, {setup['load_after']} after.", ""]
+    return lines
+
+
 def kernels_section(crit: dict) -> list[str]:
     lines = [
         "## 8. Dense kernels by library",
@@ -543,6 +567,7 @@ def main() -> int:
     peers = load_json(OUT / "peers.json", since)
     throughput = load_json(OUT / "throughput.json", since)
     scaling = load_json(OUT / "scaling.json", since)
+    setup = load_json(OUT / "setup.json", since)
 
     lines = header(run, peers, machine(), load_after, finished)
     lines += step_section(crit, peers)
@@ -553,6 +578,7 @@ def main() -> int:
     lines += throughput_section(crit, peers, throughput)
     lines += scaling_section(crit, scaling, run)
     lines += kernels_section(crit)
+    lines += fresh_clone_section(setup)
 
     text = "\n".join(lines).rstrip("\n") + "\n"
     tmp = args.out.with_name(args.out.name + ".tmp")

@@ -5,6 +5,8 @@
 #   bash bench/run.sh --quick    # criterion --measurement-time 2 --warm-up-time 1, fewer peer
 #                                # repetitions; also writes BENCHMARKS.md, marked as a quick run
 #   bash bench/run.sh --no-scaling   # without step 6 (its table then says so)
+#   bash bench/run.sh --setup        # first, bench/setup.sh: the set-up of a fresh clone
+#                                    # (main job, test command, pip install ., timed)
 #
 # 1. the peer venv $MPOLC_BENCH_VENV (default /work/venvs/bench), created with numpy scipy
 #    control slycot threadpoolctl maturin if missing; machine, load and versions printed;
@@ -26,11 +28,13 @@ cd "$(dirname "$0")/.."
 
 quick=0
 scaling=1
+setup=0
 for arg in "$@"; do
   case "$arg" in
     --quick) quick=1 ;;
     --no-scaling) scaling=0 ;;
-    -h|--help) sed -n '2,23p' "$0"; exit 0 ;;
+    --setup) setup=1 ;;
+    -h|--help) sed -n '2,25p' "$0"; exit 0 ;;
     *) echo "bench/run.sh: unknown argument $arg (try --help)" >&2; exit 2 ;;
   esac
 done
@@ -52,7 +56,7 @@ criterion_args+=(${CRITERION_ARGS:-})
 # The report takes only what this run writes: older results are removed, and criterion's
 # files older than the start time are ignored.
 mkdir -p "$out"
-rm -f "$out/peers.json" "$out/throughput.json" "$out/scaling.json"
+rm -f "$out/peers.json" "$out/throughput.json" "$out/scaling.json" "$out/setup.json"
 read -r load1 load5 load15 _ < /proc/loadavg
 commit=$(git rev-parse --short HEAD 2>/dev/null || echo '?')
 dirty=$([ -n "$(git status --porcelain --untracked-files=no -- crates Cargo.lock 2>/dev/null)" ] && echo true || echo false)
@@ -61,6 +65,12 @@ cat > "$out/run.json" <<EOF
  "criterion_args": "${criterion_args[*]}", "load_before": [$load1, $load5, $load15],
  "commit": "$commit", "dirty": $dirty}
 EOF
+
+# The fresh clone's builds first, while nothing else of this run has warmed the machine.
+if [ "$setup" = 1 ]; then
+  echo "== set-up of a fresh clone: bench/setup.sh"
+  bash bench/setup.sh
+fi
 
 venv=${MPOLC_BENCH_VENV:-/work/venvs/bench}
 if [ ! -x "$venv/bin/maturin" ] || ! "$venv/bin/python" -c 'import numpy, scipy, control, slycot, threadpoolctl' 2>/dev/null; then
