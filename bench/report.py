@@ -522,7 +522,7 @@ def fresh_clone_section(setup: dict | None) -> list[str]:
         ["all three", f"{total:.0f} s"],
     ]
     lines += table(["step", "wall time"], rows)
-    lines += ["", f"Commit {setup['commit']}; load average (1 min) {setup['load_before']} before, {setup['load_after']} after.", ""]
+    lines += [f"Commit {setup['commit']}; load average (1 min) {setup['load_before']} before, {setup['load_after']} after.", ""]
     return lines
 
 
