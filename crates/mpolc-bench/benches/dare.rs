@@ -26,11 +26,12 @@ use std::path::{Path, PathBuf};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use faer::linalg::solvers::Solve;
 use mpolc_core::control::gains::{molc_gains, olc_gains};
+use mpolc_core::numerics::eigen::spectral_radius;
 use mpolc_core::numerics::faer_adapter::{view, view_mut};
+use mpolc_core::numerics::linalg::{from_rows, to_rows};
 use mpolc_core::numerics::riccati::dare;
 use mpolc_core::structure::discretize::discretize;
 use mpolc_core::structure::model::Model;
-use mpolc_core::{numerics::eigen::spectral_radius, numerics::linalg::{from_rows, to_rows}};
 use nalgebra::DMatrix;
 
 const SIZES: [usize; 4] = [20, 80, 160, 400];

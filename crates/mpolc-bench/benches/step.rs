@@ -163,7 +163,7 @@ impl Loop {
         std::mem::swap(&mut self.z, &mut self.next);
         self.k += 1;
         if self.k == self.ground.len()
-            || (self.k % 64 == 0 && self.z.iter().any(|x| x.is_nan() || x.abs() > RESET_BOUND))
+            || (self.k.is_multiple_of(64) && self.z.iter().any(|x| x.is_nan() || x.abs() > RESET_BOUND))
         {
             self.k = 0;
             self.z.fill(0.0);
@@ -204,7 +204,7 @@ impl FixedLoop {
         self.z = self.a * self.z + self.b * u + self.e * d;
         self.k += 1;
         if self.k == self.ground.len()
-            || (self.k % 64 == 0 && self.z.iter().any(|x| x.is_nan() || x.abs() > RESET_BOUND))
+            || (self.k.is_multiple_of(64) && self.z.iter().any(|x| x.is_nan() || x.abs() > RESET_BOUND))
         {
             self.k = 0;
             self.z.fill(0.0);

@@ -2,13 +2,16 @@
 
 use std::path::PathBuf;
 
+use mpolc_core::analysis::hardware_run::run as hardware_run;
 use mpolc_core::analysis::metrics::{Metrics, ResponseModel, actuator_force_factors};
 use mpolc_core::analysis::simulate::{RunOptions, check_fits, run as core_run};
+use mpolc_core::devices::assembly::{Hardware, LoopController, TruePlant};
 use mpolc_core::ground::record::{read_record as core_read_record, resample as core_resample};
+use mpolc_core::limits::{self, number};
 use mpolc_core::numerics::eigen::spectral_radius;
+use mpolc_core::structure::discretize::discretize;
 use mpolc_core::structure::model::Model;
 use mpolc_core::study::suite::{RunContext, RunResult, divergence_bound};
-use mpolc_core::{analysis::hardware_run::run as hardware_run, devices::assembly::{Hardware, LoopController, TruePlant}};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -17,8 +20,6 @@ use crate::control::PyController;
 use crate::convert::{rows_to_numpy2, to_numpy1, vector, with_slice};
 use crate::errors::{Error, Result};
 use crate::model::PyModel;
-use mpolc_core::limits::{self, number};
-use mpolc_core::structure::discretize::discretize;
 
 /// `json.loads(text)`.
 pub(crate) fn json_loads<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {

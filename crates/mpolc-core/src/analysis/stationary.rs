@@ -18,9 +18,10 @@ use thiserror::Error;
 use crate::analysis::metrics::{actuator_force_factors, kd_percent};
 use crate::control::controller::{Law, Realization};
 use crate::ground::excitation::{ExcitationError, Filter};
+use crate::numerics::expm::DiscretizeError;
 use crate::numerics::lyapunov::{self, LyapunovError};
+use crate::structure::discretize::discretize;
 use crate::structure::model::{Model, StateSpace};
-use crate::{numerics::expm::DiscretizeError, structure::discretize::discretize};
 
 /// Why a stationary analysis failed (an unstable loop is not a failure: it is reported).
 #[derive(Debug, Error)]

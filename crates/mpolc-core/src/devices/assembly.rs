@@ -10,8 +10,9 @@ use crate::control::controller::{ClosedLoop, Controller, Law, Realization};
 use crate::devices::actuator::Actuators;
 use crate::devices::estimator::{EstimatedController, Estimator, EstimatorError};
 use crate::devices::sensors::{Output, OutputMatrices, output_matrices};
+use crate::numerics::expm::DiscretizeError;
+use crate::structure::discretize::{Discrete, discretize};
 use crate::structure::model::{Model, StateSpace};
-use crate::{numerics::expm::DiscretizeError, structure::discretize::{Discrete, discretize}};
 
 /// The sensors and the filter's noise model.
 #[derive(Debug, Clone, PartialEq)]

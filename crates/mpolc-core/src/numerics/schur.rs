@@ -407,9 +407,9 @@ fn active_start(h: &mut [f64], n: usize, hi: usize) -> usize {
 fn shifts(h: &[f64], n: usize, lo: usize, hi: usize, since_deflation: usize) -> (f64, f64) {
     let at = |i: usize, j: usize| h[i * n + j];
     let ad_hoc = |s: f64, diagonal: f64| (0.75 * s + diagonal, -0.4375 * s, s, 0.75 * s + diagonal);
-    let (a, b, c, d) = if since_deflation % (2 * EXCEPTIONAL_EVERY) == 0 {
+    let (a, b, c, d) = if since_deflation.is_multiple_of(2 * EXCEPTIONAL_EVERY) {
         ad_hoc(at(hi - 1, hi - 2).abs() + at(hi - 2, hi - 3).abs(), at(hi - 1, hi - 1))
-    } else if since_deflation % EXCEPTIONAL_EVERY == 0 {
+    } else if since_deflation.is_multiple_of(EXCEPTIONAL_EVERY) {
         ad_hoc(at(lo + 1, lo).abs() + at(lo + 2, lo + 1).abs(), at(lo, lo))
     } else {
         (at(hi - 2, hi - 2), at(hi - 2, hi - 1), at(hi - 1, hi - 2), at(hi - 1, hi - 1))

@@ -5,7 +5,9 @@ use rayon::prelude::*;
 use thiserror::Error;
 
 use crate::analysis::hardware_run;
+use crate::analysis::history::{Outcome, Simulation};
 use crate::analysis::metrics::{Metrics, ResponseModel, actuator_force_factors, kd_percent};
+use crate::analysis::simulate::{self, Run, RunOptions, SimulateError};
 use crate::control::controller::{Algorithm, Compensation, Controller, ControllerError, Gains, Law};
 use crate::control::gains::{GainError, MolcGains, OlcGains, molc_gains, olc_gains};
 use crate::control::predictor::Predictor;
@@ -13,10 +15,10 @@ use crate::devices::assembly::{Hardware, LoopController, TruePlant as HardwarePl
 use crate::devices::estimator::{EstimatedController, Estimator, EstimatorError};
 use crate::ground::record::resample;
 use crate::numerics::eigen::spectral_radius;
+use crate::numerics::expm::DiscretizeError;
+use crate::structure::discretize::{Discrete, discretize};
 use crate::structure::model::StateSpace;
 use crate::study::config::{PlantVariant, SkippedRecord, Study, Weights};
-use crate::{analysis::history::{Outcome, Simulation}, analysis::simulate::{self, Run, RunOptions, SimulateError}};
-use crate::{numerics::expm::DiscretizeError, structure::discretize::{Discrete, discretize}};
 
 /// A controlled run counts as diverged once a state exceeds this multiple of the largest
 /// |state| of the uncontrolled run of the same record.

@@ -5,14 +5,16 @@
 
 use std::path::Path;
 
+use mpolc_core::analysis::frequency::response;
+use mpolc_core::analysis::history::Outcome;
+use mpolc_core::analysis::simulate::simulate;
 use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Gains, Law};
 use mpolc_core::control::gains::OlcGains;
 use mpolc_core::control::predictor::Predictor;
 use mpolc_core::devices::assembly::TruePlant;
 use mpolc_core::study::config::Study;
+use mpolc_core::study::scans::scan_delays;
 use mpolc_core::study::suite::Design;
-use mpolc_core::{analysis::frequency::response, study::scans::scan_delays};
-use mpolc_core::{analysis::history::Outcome, analysis::simulate::simulate};
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 

@@ -4,8 +4,9 @@
 //! `scipy.signal.cont2discrete(method="zoh")` with e = A·Ec·dt, all cross-checked there
 //! against a 60-digit Taylor evaluation) and the paper's Section 6 modal values.
 
+use mpolc_core::numerics::expm::expm;
+use mpolc_core::structure::discretize::discretize;
 use mpolc_core::structure::model::{Model, StateSpace};
-use mpolc_core::{numerics::expm::expm, structure::discretize::discretize};
 use nalgebra::DMatrix;
 use serde_json::Value;
 
