@@ -24,7 +24,7 @@ use crate::numerics::lyapunov::{self, LyapunovError};
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ExcitationError {
     /// A frequency, intensity or time that must be positive is not.
-    #[error("{key}: must be a positive finite number, got {value}")]
+    #[error("{key}: must be a positive finite number, got {}", crate::limits::number(*.value))]
     NotPositive {
         /// Parameter name.
         key: &'static str,
@@ -32,7 +32,7 @@ pub enum ExcitationError {
         value: f64,
     },
     /// A time that must be zero or positive is not.
-    #[error("{key}: must be a finite number ≥ 0, got {value}")]
+    #[error("{key}: must be a finite number ≥ 0, got {}", crate::limits::number(*.value))]
     Negative {
         /// Parameter name.
         key: &'static str,
@@ -40,7 +40,7 @@ pub enum ExcitationError {
         value: f64,
     },
     /// A damping ratio outside (0, 1].
-    #[error("{key}: damping ratio must be in (0, 1], got {value}")]
+    #[error("{key}: damping ratio must be in (0, 1], got {}", crate::limits::number(*.value))]
     Damping {
         /// Parameter name.
         key: &'static str,
