@@ -74,7 +74,10 @@ pub enum ExcitationError {
         duration: f64,
     },
     /// The record would have fewer than 2 or more than [`MAX_STEPS`] samples.
-    #[error("duration: {duration} s at dt = {dt} s gives {samples} samples; between 2 and {} are allowed", MAX_STEPS)]
+    #[error(
+        "duration: {} s at dt = {} s gives {} samples; between 2 and {} are allowed",
+        crate::limits::number(*.duration), crate::limits::number(*.dt), crate::limits::number(*.samples), MAX_STEPS
+    )]
     Samples {
         /// Duration (s).
         duration: f64,
