@@ -247,19 +247,19 @@ pub(crate) fn simulate_many<'py>(
         .collect::<Result<_>>()?;
     let dt = match list.first() {
         None => return Err(Error::value("controllers: no controller given".to_owned())),
-        Some(c) => c.discrete.dt,
+        Some(c) => c.design.discrete.dt,
     };
-    if let Some((i, c)) = list.iter().enumerate().find(|(_, c)| c.discrete.dt != dt) {
+    if let Some((i, c)) = list.iter().enumerate().find(|(_, c)| c.design.discrete.dt != dt) {
         return Err(Error::value(format!(
             "controllers[{i}]: designed for dt = {} s, controllers[0] for dt = {} s; one dt per call",
-            limits::number(c.discrete.dt),
+            limits::number(c.design.discrete.dt),
             limits::number(dt)
         )));
     }
     for (i, c) in list.iter().enumerate() {
         c.require_full_state(&format!("simulate_many: controllers[{i}]"))?;
     }
-    let refs: Vec<&Controller> = list.iter().map(|c| &c.inner).collect();
+    let refs: Vec<&Controller> = list.iter().map(|c| c.running.controller()).collect();
     let report = py.detach(|| -> Result<SweepReport> {
         let grounds = ground_motions(sources, dt, scale)?;
         run_controllers(inner, dt, &refs, &grounds, max_runs, &progress, &never).map_err(sweep_error)

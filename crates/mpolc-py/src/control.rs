@@ -1,15 +1,15 @@
 //! Riccati solutions, gains and the real-time `mpolc.Controller`.
 
-use mpolc_core::analysis::metrics::actuator_force_factors;
-use mpolc_core::control::controller::{Algorithm, ClosedLoop, Compensation, Controller, Gains, Law, StepError};
-use mpolc_core::control::gains::{MolcGains, OlcGains, molc_gains as core_molc_gains, olc_gains};
+use mpolc_core::control::controller::{Algorithm, ClosedLoop, Compensation, Law, StepError};
+use mpolc_core::control::gains::{molc_gains as core_molc_gains, olc_gains};
 use mpolc_core::control::predictor::Predictor;
-use mpolc_core::devices::assembly::{Hardware, LoopController, SensorSet, TruePlant};
-use mpolc_core::devices::estimator::EstimatedController;
+use mpolc_core::devices::assembly::{Hardware, LoopController, TruePlant};
+use mpolc_core::devices::estimator::Estimator;
 use mpolc_core::numerics::riccati;
-use mpolc_core::structure::discretize::Discrete;
-use mpolc_core::structure::model::{Model, StateSpace};
-use mpolc_core::study::config::energy_weight;
+use mpolc_core::structure::model::Model;
+use mpolc_core::study::config::{Weights, energy_weight};
+use mpolc_core::study::scans::scan_delays;
+use mpolc_core::study::suite::Design;
 use nalgebra::DMatrix;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
@@ -119,12 +119,6 @@ pub(crate) fn molc_gains<'py>(
     Ok((to_numpy2(py, &g.k1), to_numpy2(py, &g.k2), to_numpy2(py, &g.g1), to_numpy2(py, &g.g2)))
 }
 
-/// Gains a controller owns.
-pub(crate) enum DesignGains {
-    Olc(OlcGains),
-    Molc(MolcGains),
-}
-
 /// Real-time controller of one control law: ideal OLC (Eq. 11) or MOLC (Eq. 31),
 /// delayed (Eq. 32–35) or predictive POLC / MPOLC (Eq. 41–45). It runs the same Rust
 /// code as `mpolc run`: `step` is `mpolc_core::control::controller::Controller::step`.
@@ -155,29 +149,21 @@ pub(crate) enum DesignGains {
 ///     NotStabilizableError, NotDetectableError, ConvergenceError: no stabilizing gain.
 #[pyclass(module = "mpolc", name = "Controller")]
 pub(crate) struct PyController {
-    /// The law (with the force limits, if any).
-    pub(crate) inner: Controller,
-    /// The law fed by a Kalman filter, when built with one.
-    pub(crate) estimated: Option<EstimatedController>,
-    /// The filter's sensors, when built with one.
-    pub(crate) sensors: Option<SensorSet>,
-    /// Force limits (N per actuator), if any.
-    pub(crate) force_limit: Option<Vec<f64>>,
+    /// The core's design: plant, gains, and the loop's sensors, force limits and filter.
+    pub(crate) design: Design,
+    /// The law as the loop runs it: with the force limits, fed by the filter if any.
+    pub(crate) running: LoopController,
     pub(crate) model: Model,
-    continuous: StateSpace,
-    pub(crate) discrete: Discrete,
-    gains: DesignGains,
-    q: DMatrix<f64>,
-    r: DMatrix<f64>,
+    weights: Weights,
 }
 
 impl PyController {
     /// The controller must have been designed with step `dt` for a model of `model`'s size.
     pub(crate) fn check_fits(&self, model: &Model, dt: f64) -> Result<()> {
-        if self.discrete.dt != dt {
+        if self.design.discrete.dt != dt {
             return Err(Error::value(format!(
                 "dt: the controller was designed for dt = {} s, got {dt} s",
-                self.discrete.dt
+                self.design.discrete.dt
             )));
         }
         if self.model.dofs() != model.dofs() || self.model.actuators() != model.actuators() {
@@ -189,10 +175,11 @@ impl PyController {
     /// For the analyses that take the law as the paper states it (full state, no force
     /// limit): refuses a controller with an estimator or force limits, naming `what`.
     pub(crate) fn require_full_state(&self, what: &str) -> Result<()> {
-        if self.estimated.is_some() || self.force_limit.is_some() {
+        let estimated = self.design.estimator.is_some();
+        if estimated || self.design.input_limits.is_some() {
             return Err(Error::value(format!(
                 "{what}: takes controllers on the measured state without force limits; this one has {}",
-                if self.estimated.is_some() { "an estimator" } else { "force limits" }
+                if estimated { "an estimator" } else { "force limits" }
             )));
         }
         Ok(())
@@ -201,10 +188,11 @@ impl PyController {
     /// The sensors and actuators of this controller's loop, with actuator lags
     /// `time_constant` (s per actuator, not designed for) if given.
     pub(crate) fn hardware(&self, time_constant: Option<Vec<f64>>) -> Result<Hardware> {
-        let nc = self.model.actuators();
+        let hw = &self.design.hardware;
+        let force_limit = hw.actuators.force_limit_n.clone();
         Ok(Hardware {
-            sensors: self.sensors.clone(),
-            actuators: actuators(nc, self.force_limit.clone(), time_constant)?,
+            sensors: hw.sensors.clone(),
+            actuators: actuators(self.model.actuators(), force_limit, time_constant)?,
         })
     }
 
@@ -212,66 +200,47 @@ impl PyController {
     /// the filter's states when there is an estimator (force limits left out). Releases
     /// the GIL.
     pub(crate) fn loop_on(&self, py: Python<'_>, model: &Model, dt: f64) -> Result<ClosedLoop> {
-        let hardware = self.hardware(None)?;
-        let controller = self.loop_controller();
+        let d = &self.design;
         py.detach(|| {
-            let plant = TruePlant::new_or_reuse(model, &hardware, dt, &self.model, &self.discrete)?;
-            Ok(controller.closed_loop(&plant))
+            let plant = TruePlant::new_or_reuse(model, &d.hardware, dt, &self.model, &d.discrete)?;
+            Ok(self.running.closed_loop(&plant))
         })
     }
 
-    /// The controller as the loop runs it.
-    pub(crate) fn loop_controller(&self) -> LoopController {
-        match &self.estimated {
-            Some(e) => LoopController::Estimated(e.clone()),
-            None => LoopController::FullState(self.inner.clone()),
-        }
-    }
-
-    /// Designs a controller exactly as `mpolc_core::study::suite::Design` does for a study:
-    /// the model's continuous state space, its ZOH discretisation with `dt`, the gains of
-    /// the law's algorithm from (A, B, Q, R), then `Controller::new`. Releases the GIL.
+    /// A controller of `law` designed by the core (`mpolc_core::study::suite::Design`, as a
+    /// study does) for `model` sampled with `dt`, with weights Q, R and run by `hardware`
+    /// (its law fed by `estimator` when there are sensors). Releases the GIL.
     pub(crate) fn design(
         py: Python<'_>,
         model: Model,
         dt: f64,
         law: Law,
-        q: DMatrix<f64>,
-        r: DMatrix<f64>,
+        weights: Weights,
+        hardware: Option<(Hardware, Option<Estimator>)>,
     ) -> Result<Self> {
-        let states = 2 * model.dofs();
-        let nc = model.actuators();
-        for (name, w, size) in [("state_weight", &q, states), ("control_weight", &r, nc)] {
-            if w.shape() != (size, size) {
-                return Err(Error::shape(format!("{name}: expected {size}×{size}, found {}×{}", w.nrows(), w.ncols())));
-            }
-        }
-        py.detach(move || {
-            let continuous = model.state_space();
-            let discrete = discretize(&continuous, dt)?;
-            let gains = match law.algorithm {
-                Algorithm::Olc => DesignGains::Olc(olc_gains(&discrete.a, &discrete.b, &q, &r)?),
-                Algorithm::Molc => DesignGains::Molc(core_molc_gains(&discrete.a, &discrete.b, &q, &r)?),
-            };
-            let gains_ref = match &gains {
-                DesignGains::Olc(g) => Gains::Olc(g),
-                DesignGains::Molc(g) => Gains::Molc(g),
-            };
-            let inner = Controller::new(&continuous, &discrete, gains_ref, law)?;
-            Ok(Self {
-                inner,
-                estimated: None,
-                sensors: None,
-                force_limit: None,
-                model,
-                continuous,
-                discrete,
-                gains,
-                q,
-                r,
-            })
-        })
+        let design = design(py, &model, dt, law.algorithm, &weights)?;
+        let (hardware, estimator) = hardware.unwrap_or_else(|| (Hardware::ideal(model.actuators()), None));
+        let design = design.with_hardware(&model, hardware, estimator);
+        let running = design.loop_controller(law)?;
+        Ok(Self { design, running, model, weights })
     }
+}
+
+/// The core's design of `algorithm` for `model` sampled with `dt` (the plant's ZOH
+/// discretisation and the gains from A, B, Q, R). Releases the GIL.
+fn design(py: Python<'_>, model: &Model, dt: f64, algorithm: Algorithm, weights: &Weights) -> Result<Design> {
+    let states = 2 * model.dofs();
+    let nc = model.actuators();
+    for (name, w, size) in [("state_weight", &weights.q, states), ("control_weight", &weights.r, nc)] {
+        if w.shape() != (size, size) {
+            return Err(Error::shape(format!("{name}: expected {size}×{size}, found {}×{}", w.nrows(), w.ncols())));
+        }
+    }
+    py.detach(|| {
+        let continuous = model.state_space();
+        let discrete = discretize(&continuous, dt)?;
+        Ok(Design::with_weights(continuous, discrete, &[(algorithm, weights.clone())])?)
+    })
 }
 
 /// The law named by the Python arguments.
@@ -319,8 +288,7 @@ impl PyController {
         let q = self::state_weight(&model.inner, state_weight)?;
         let r = matrix_or_scalar(control_weight, "control_weight")?;
         let force_limit = force_limit.map(|f| vector(f, "force_limit")).transpose()?;
-        let nc = model.inner.actuators();
-        let limits = actuators(nc, force_limit.clone(), None)?.input_limits(&actuator_force_factors(&model.inner));
+        let actuators = actuators(model.inner.actuators(), force_limit, None)?;
         if let Some(e) = &estimator {
             if e.model != model.inner {
                 return Err(Error::value("estimator: designed for another model".into()));
@@ -329,16 +297,10 @@ impl PyController {
                 return Err(Error::value(format!("estimator: designed for dt = {} s, not {dt} s", e.inner.plant.dt)));
             }
         }
-        let mut c = Self::design(py, model.inner.clone(), dt, law, q, r)?;
-        if let Some(l) = &limits {
-            c.inner = c.inner.with_input_limits(l);
-        }
-        c.force_limit = force_limit;
-        if let Some(e) = estimator {
-            c.estimated = Some(EstimatedController::new(c.inner.clone(), e.inner.clone()));
-            c.sensors = Some(e.sensors.clone());
-        }
-        Ok(c)
+        let sensors = estimator.as_ref().map(|e| e.sensors.clone());
+        let hardware = Hardware { sensors, actuators };
+        let estimator = estimator.map(|e| e.inner.clone());
+        Self::design(py, model.inner.clone(), dt, law, Weights { q, r }, Some((hardware, estimator)))
     }
 
     /// One control step at step m. Without an estimator it takes the measured state z_m
@@ -372,31 +334,38 @@ impl PyController {
     ) -> Result<Bound<'py, PyArray1<f64>>> {
         let z = vector(z, "z")?;
         limits::finite_entries(&z).map_err(|e| e.at("z"))?;
-        if let Some(e) = self.estimated.as_mut() {
-            if ground_acc.is_some() {
-                return Err(Error::value(
-                    "ground_acc: a controller with an estimator reads the ground acceleration from its sensors".into(),
-                ));
+        let c = match &mut self.running {
+            LoopController::FullState(c) => c,
+            LoopController::Estimated(e) => {
+                if ground_acc.is_some() {
+                    return Err(Error::value(
+                        "ground_acc: a controller with an estimator reads the ground acceleration from its sensors"
+                            .into(),
+                    ));
+                }
+                let p = e.estimator().sensors();
+                if z.len() != p {
+                    return Err(Error::shape(format!(
+                        "z: expected {p} measurements (one per sensor), got {}",
+                        z.len()
+                    )));
+                }
+                let u = e.step(&z).to_vec();
+                // The filter and the law have run on these measurements already: their state
+                // holds the overflow, so the caller is told to start again.
+                let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+                if !(finite(&u) && finite(e.estimate())) {
+                    return Err(Error::value(format!(
+                        "z: {}; the estimate holds it now: call reset() before the next step",
+                        StepError::Overflow
+                    )));
+                }
+                return Ok(to_numpy1(py, &u));
             }
-            let p = e.estimator().sensors();
-            if z.len() != p {
-                return Err(Error::shape(format!("z: expected {p} measurements (one per sensor), got {}", z.len())));
-            }
-            let u = e.step(&z).to_vec();
-            // The filter and the law have run on these measurements already: their state
-            // holds the overflow, so the caller is told to start again.
-            let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-            if !(finite(&u) && finite(e.estimate())) {
-                return Err(Error::value(format!(
-                    "z: {}; the estimate holds it now: call reset() before the next step",
-                    StepError::Overflow
-                )));
-            }
-            return Ok(to_numpy1(py, &u));
-        }
+        };
         let ground_acc =
             ground_acc.ok_or_else(|| Error::value("ground_acc: required without an estimator (m/s²)".into()))?;
-        let states = self.inner.states();
+        let states = c.states();
         if z.len() != states {
             return Err(Error::shape(format!(
                 "z: expected {states} states (2n: displacements in m, then velocities in m/s), got {}",
@@ -404,72 +373,75 @@ impl PyController {
             )));
         }
         limits::finite(ground_acc).map_err(|e| e.at("ground_acc"))?;
-        let u = self.inner.try_step(&z, ground_acc).map_err(|e| Error::value(format!("z, ground_acc: {e}")))?;
+        let u = c.try_step(&z, ground_acc).map_err(|e| Error::value(format!("z, ground_acc: {e}")))?;
         Ok(to_numpy1(py, u))
     }
 
     /// The state estimate x̂_{m|m} of the last step (2n values), None without an estimator.
     #[getter]
     fn estimate<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.estimated.as_ref().map(|e| to_numpy1(py, e.estimate()))
+        match &self.running {
+            LoopController::Estimated(e) => Some(to_numpy1(py, e.estimate())),
+            LoopController::FullState(_) => None,
+        }
     }
 
     /// Force limits (N per actuator), or None.
     #[getter]
     fn force_limit(&self) -> Option<Vec<f64>> {
-        self.force_limit.clone()
+        self.design.hardware.actuators.force_limit_n.clone()
     }
 
     /// Back to the state before the first step: empties the delay line and forgets the
     /// previous prediction and force (and the estimate, x̂ = 0).
     fn reset(&mut self) {
-        self.inner.reset();
-        if let Some(e) = self.estimated.as_mut() {
-            e.reset();
+        match &mut self.running {
+            LoopController::FullState(c) => c.reset(),
+            LoopController::Estimated(e) => e.reset(),
         }
     }
 
     /// "olc" or "molc".
     #[getter]
     fn algorithm(&self) -> &'static str {
-        self.inner.law().algorithm.as_str()
+        self.running.law().algorithm.as_str()
     }
 
     /// Delay L (control steps).
     #[getter]
     fn delay_steps(&self) -> usize {
-        self.inner.law().delay_steps
+        self.running.law().delay_steps
     }
 
     /// "none" or "predictive".
     #[getter]
     fn compensation(&self) -> &'static str {
-        self.inner.law().compensation.as_str()
+        self.running.law().compensation.as_str()
     }
 
     /// The predictor in effect ("trapezoid" or "zoh"), None when the law predicts
     /// nothing (no compensation, or L = 0).
     #[getter]
     fn predictor(&self) -> Option<&'static str> {
-        self.inner.law().effective_predictor().map(Predictor::as_str)
+        self.running.law().effective_predictor().map(Predictor::as_str)
     }
 
     /// Control step Δt (s).
     #[getter]
     fn dt(&self) -> f64 {
-        self.discrete.dt
+        self.design.discrete.dt
     }
 
     /// Number of states 2n that `step` expects.
     #[getter]
     fn states(&self) -> usize {
-        self.inner.states()
+        self.running.controller().states()
     }
 
     /// Number of control inputs n_c that `step` returns.
     #[getter]
     fn actuators(&self) -> usize {
-        self.inner.actuators()
+        self.running.controller().actuators()
     }
 
     /// The model the controller was designed for.
@@ -481,13 +453,13 @@ impl PyController {
     /// Q, 2n×2n (a new array).
     #[getter]
     fn state_weight<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        to_numpy2(py, &self.q)
+        to_numpy2(py, &self.weights.q)
     }
 
     /// R, n_c×n_c (a new array).
     #[getter]
     fn control_weight<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        to_numpy2(py, &self.r)
+        to_numpy2(py, &self.weights.r)
     }
 
     /// The closed loop of this controller around `model` (discretised with the
@@ -512,7 +484,7 @@ impl PyController {
         if self.model.dofs() != model.inner.dofs() || self.model.actuators() != model.inner.actuators() {
             return Err(Error::shape("model: not the size of the controller's model".into()));
         }
-        let (phi, gamma) = self.loop_on(py, &model.inner, self.discrete.dt)?;
+        let (phi, gamma) = self.loop_on(py, &model.inner, self.design.discrete.dt)?;
         let top = model.inner.dofs() - 1;
         let c = DMatrix::from_fn(1, phi.nrows(), |_, j| if j == top { 1.0 } else { 0.0 });
         Ok((to_numpy2(py, &phi), to_numpy2(py, &gamma), to_numpy2(py, &c), to_numpy2(py, &DMatrix::zeros(1, 1))))
@@ -521,13 +493,21 @@ impl PyController {
     /// The discrete plant (A, B, E) the controller was designed on (Eq. 5–6).
     #[getter]
     fn plant<'py>(&self, py: Python<'py>) -> Triple<'py> {
-        (to_numpy2(py, &self.discrete.a), to_numpy2(py, &self.discrete.b), to_numpy2(py, &self.discrete.e))
+        (
+            to_numpy2(py, &self.design.discrete.a),
+            to_numpy2(py, &self.design.discrete.b),
+            to_numpy2(py, &self.design.discrete.e),
+        )
     }
 
     /// The continuous plant (Ac, Bc, Ec) of Eq. (3).
     #[getter]
     fn continuous<'py>(&self, py: Python<'py>) -> Triple<'py> {
-        (to_numpy2(py, &self.continuous.a), to_numpy2(py, &self.continuous.b), to_numpy2(py, &self.continuous.e))
+        (
+            to_numpy2(py, &self.design.continuous.a),
+            to_numpy2(py, &self.design.continuous.b),
+            to_numpy2(py, &self.design.continuous.e),
+        )
     }
 
     /// The gains: {"Kss", "P", "dare_residual"} for OLC, {"K1", "K2", "G1", "G2",
@@ -535,26 +515,25 @@ impl PyController {
     #[getter]
     fn gains<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        match &self.gains {
-            DesignGains::Olc(g) => {
-                d.set_item("Kss", to_numpy2(py, &g.kss))?;
-                d.set_item("P", to_numpy2(py, &g.dare.p))?;
-                d.set_item("dare_residual", g.dare.residual)?;
-            }
-            DesignGains::Molc(g) => {
-                d.set_item("K1", to_numpy2(py, &g.k1))?;
-                d.set_item("K2", to_numpy2(py, &g.k2))?;
-                d.set_item("G1", to_numpy2(py, &g.g1))?;
-                d.set_item("G2", to_numpy2(py, &g.g2))?;
-                d.set_item("P_molc_zu", to_numpy2(py, &g.dare.p))?;
-                d.set_item("molc_dare_residual", g.dare.residual)?;
-            }
+        // The design holds the gains of the law's algorithm only.
+        if let Some(g) = &self.design.olc {
+            d.set_item("Kss", to_numpy2(py, &g.kss))?;
+            d.set_item("P", to_numpy2(py, &g.dare.p))?;
+            d.set_item("dare_residual", g.dare.residual)?;
+        }
+        if let Some(g) = &self.design.molc {
+            d.set_item("K1", to_numpy2(py, &g.k1))?;
+            d.set_item("K2", to_numpy2(py, &g.k2))?;
+            d.set_item("G1", to_numpy2(py, &g.g1))?;
+            d.set_item("G2", to_numpy2(py, &g.g2))?;
+            d.set_item("P_molc_zu", to_numpy2(py, &g.dare.p))?;
+            d.set_item("molc_dare_residual", g.dare.residual)?;
         }
         Ok(d)
     }
 
     fn __repr__(&self) -> String {
-        let law = self.inner.law();
+        let law = self.running.law();
         let predictor = law.effective_predictor().map_or_else(|| "None".to_owned(), |p| format!("'{}'", p.as_str()));
         format!(
             "Controller(algorithm='{}', delay_steps={}, compensation='{}', predictor={}, dt={})",
@@ -562,7 +541,7 @@ impl PyController {
             law.delay_steps,
             law.compensation.as_str(),
             predictor,
-            self.discrete.dt
+            self.design.discrete.dt
         )
     }
 }
@@ -659,18 +638,10 @@ pub(crate) fn critical_delay<'py>(
     let max_delay = limits::scan_delay(max_delay).map_err(|e| e.at("max_delay"))?;
     let q = self::state_weight(&model.inner, state_weight)?;
     let r = matrix_or_scalar(control_weight, "control_weight")?;
-    let c = PyController::design(py, model.inner.clone(), dt, template, q, r)?;
-    let radii = py.detach(|| -> Result<Vec<f64>> {
-        let gains = match &c.gains {
-            DesignGains::Olc(g) => Gains::Olc(g),
-            DesignGains::Molc(g) => Gains::Molc(g),
-        };
-        (0..=max_delay)
-            .map(|delay_steps| {
-                let ctrl = Controller::new(&c.continuous, &c.discrete, gains, Law { delay_steps, ..template })?;
-                Ok(mpolc_core::numerics::eigen::spectral_radius(&ctrl.closed_loop(&c.discrete).0))
-            })
-            .collect()
-    })?;
-    Ok((radii.iter().position(|&rho| rho >= 1.0), to_numpy1(py, &radii)))
+    let design = design(py, &model.inner, dt, template.algorithm, &Weights { q, r })?;
+    let scan =
+        py.detach(|| scan_delays(&design, template, max_delay, &TruePlant::ideal(design.discrete.clone()), 0, false))?;
+    // No true delay is negative without an offset: every L has its radius.
+    let radii: Vec<f64> = scan.spectral_radius.into_iter().flatten().collect();
+    Ok((scan.critical_delay, to_numpy1(py, &radii)))
 }

@@ -218,14 +218,14 @@ pub(crate) fn simulate<'py>(
     let resampled = |acc: &[f64], dt_record: f64| -> Result<(Vec<f64>, f64)> {
         check_record(acc, "ground_acc", dt_record, scale)?;
         let dt = match (&controller, dt) {
-            (Some(c), Some(dt)) if dt != c.discrete.dt => {
+            (Some(c), Some(dt)) if dt != c.design.discrete.dt => {
                 return Err(Error::value(format!(
                     "dt: the controller was designed for dt = {} s, simulate got dt = {} s",
-                    number(c.discrete.dt),
+                    number(c.design.discrete.dt),
                     number(dt)
                 )));
             }
-            (Some(c), _) => c.discrete.dt,
+            (Some(c), _) => c.design.discrete.dt,
             (None, Some(dt)) => dt,
             (None, None) => dt_record,
         };
@@ -281,12 +281,12 @@ pub(crate) fn simulate<'py>(
                     s.noise_rms.iter_mut().for_each(|v| *v = 0.0);
                 }
             }
-            if !hardware.is_ideal() && actual_delay.is_some_and(|a| a != c.inner.law().delay_steps) {
+            if !hardware.is_ideal() && actual_delay.is_some_and(|a| a != c.running.law().delay_steps) {
                 return Err(Error::value(
                     "actual_delay_steps: not supported with an estimator, force limits or actuator lags".to_owned(),
                 ));
             }
-            Some((c.loop_controller(), hardware, c.model.clone()))
+            Some((c.running.clone(), hardware, c.model.clone()))
         }
     };
     let (free, controlled) = py.detach(|| {

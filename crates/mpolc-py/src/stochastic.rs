@@ -133,7 +133,7 @@ pub(crate) fn stationary_rms<'py>(
     }
     let structure = &model.inner;
     let kt = excitation.inner;
-    let inner = controller.as_ref().map(|c| &c.inner);
+    let inner = controller.as_ref().map(|c| c.running.controller());
     let json = py.detach(|| -> Result<String> {
         let continuous = structure.state_space();
         let plant = SampledPlant::new(&continuous, &kt.filter(), dt)?;

@@ -188,7 +188,7 @@ impl PyStudy {
     ) -> Result<PyController> {
         let law = law(algorithm, delay_steps, compensation, predictor)?;
         let w = self.find(algorithm)?;
-        PyController::design(py, self.inner.model.clone(), self.inner.dt, law, w.q.clone(), w.r.clone())
+        PyController::design(py, self.inner.model.clone(), self.inner.dt, law, w.clone(), None)
     }
 
     /// Runs the study like `mpolc run --format json` and returns the whole report:

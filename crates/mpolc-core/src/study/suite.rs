@@ -13,7 +13,7 @@ use crate::devices::assembly::{Hardware, LoopController, TruePlant as HardwarePl
 use crate::devices::estimator::{EstimatedController, Estimator, EstimatorError};
 use crate::ground::record::resample;
 use crate::numerics::eigen::spectral_radius;
-use crate::structure::model::StateSpace;
+use crate::structure::model::{Model, StateSpace};
 use crate::study::config::{PlantVariant, SkippedRecord, Study, Weights};
 use crate::{
     analysis::history::{Outcome, Simulation},
@@ -103,15 +103,21 @@ impl Design {
                 (*a, Weights { q, r: w.r.clone() })
             })
             .collect();
-        let mut design = Self::with_weights(continuous, discrete, &algorithms)?;
-        design.estimator = hw
+        let design = Self::with_weights(continuous, discrete, &algorithms)?;
+        let estimator = hw
             .sensors
             .as_ref()
             .map(|s| s.estimator(&design.continuous, &design.discrete, study.model.dofs()))
             .transpose()?;
-        design.input_limits = hw.actuators.input_limits(&actuator_force_factors(&study.model));
-        design.hardware = hw.clone();
-        Ok(design)
+        Ok(design.with_hardware(&study.model, hw.clone(), estimator))
+    }
+
+    /// The design run by `hardware`, its law fed by `estimator` (the Kalman filter of
+    /// `hardware`'s sensors, designed on this plant) when there are sensors: the actuators'
+    /// force limits become [`Design::input_limits`] by `model`'s force factors.
+    pub fn with_hardware(self, model: &Model, hardware: Hardware, estimator: Option<Estimator>) -> Self {
+        let input_limits = hardware.actuators.input_limits(&actuator_force_factors(model));
+        Self { hardware, estimator, input_limits, ..self }
     }
 
     /// The gains of each algorithm with its weights, for a plant already discretised.
