@@ -2,16 +2,12 @@
 
 use std::path::PathBuf;
 
-use mpolc_core::analysis::metrics::{Metrics, ResponseModel, actuator_force_factors};
-use mpolc_core::analysis::simulate::{RunOptions, check_fits, run as core_run};
+use mpolc_core::analysis::metrics::{ResponseModel, actuator_force_factors};
+use mpolc_core::analysis::simulate::check_fits;
+use mpolc_core::devices::assembly::{Hardware, LoopController, TruePlant};
 use mpolc_core::ground::record::{read_record as core_read_record, resample as core_resample};
-use mpolc_core::numerics::eigen::spectral_radius;
 use mpolc_core::structure::model::Model;
-use mpolc_core::study::suite::{RunContext, RunResult, divergence_bound};
-use mpolc_core::{
-    analysis::hardware_run::run as hardware_run,
-    devices::assembly::{Hardware, LoopController, TruePlant},
-};
+use mpolc_core::study::suite::{RunContext, RunResult, loop_radius};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -98,10 +94,11 @@ fn scales(plant: &Model, design: Option<&Model>) -> (f64, f64) {
 }
 
 /// The uncontrolled run and, with a controller, the controlled run of one record on one
-/// true plant, as `mpolc_core::study::suite::run` does them. `actual_delay` is the true loop's
-/// delay when it differs from the controller's design delay (forces in flight that the
-/// predictor does not know of). A loop with sensors, force limits or actuator lags
-/// (`hardware` not ideal) runs through `mpolc_core::analysis::hardware_run::run`.
+/// true plant, by the core's `RunContext::uncontrolled` and `RunContext::controlled` as
+/// `mpolc_core::study::suite::run` does them. `actual_delay` is the true loop's delay when it
+/// differs from the controller's design delay (forces in flight that the predictor does not
+/// know of). A loop with sensors, force limits or actuator lags (`hardware` not ideal) runs
+/// on the plant as built.
 #[allow(clippy::too_many_arguments)]
 fn runs(
     model: &Model,
@@ -121,33 +118,18 @@ fn runs(
     let responses = ResponseModel::new(model, &continuous);
     let (stiffness_scale, damping_scale) = scales(model, design);
     let ctx = RunContext { record, stiffness_scale, damping_scale };
-    let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history };
-    let free = core_run(&plant, &responses, ground, None, &options)?;
-    let rms_free = free.metrics.as_ref().map_or(f64::NAN, Metrics::rms_top_displacement_m);
-    let bound = divergence_bound(free.peak_state);
-    let free_result = ctx.result(None, 0, spectral_radius(&plant.a), free, rms_free);
+    let (free, baseline) = ctx.uncontrolled(&plant, &responses, ground, keep_history)?;
     let controlled = match controller {
         None => None,
-        Some((c, hardware)) if !hardware.is_ideal() => {
-            let law = c.law();
-            let true_plant = TruePlant::new(model, hardware, dt)?;
-            let rho = spectral_radius(&c.closed_loop(&true_plant).0);
-            let options = RunOptions { bound, actual_delay: None, keep_history };
-            let built = hardware_run(&true_plant, hardware, &responses, ground, c, &options);
-            let mut result = ctx.result(Some(law), law.delay_steps, rho, built.run, rms_free);
-            result.saturation_percent = built.saturation_percent;
-            Some(result)
-        }
-        Some((c, _)) => {
-            let (c, law) = (c.controller(), c.law());
-            let flight = actual_delay.filter(|&a| a != law.delay_steps);
-            let rho = spectral_radius(&c.closed_loop_with_delay(&plant, flight).0);
-            let options = RunOptions { bound, actual_delay: flight, keep_history };
-            let run = core_run(&plant, &responses, ground, Some(c), &options)?;
-            Some(ctx.result(Some(law), flight.unwrap_or(law.delay_steps), rho, run, rms_free))
+        Some((c, hardware)) => {
+            let built = if hardware.is_ideal() { None } else { Some(TruePlant::new(model, hardware, dt)?) };
+            let flight = actual_delay.filter(|&a| a != c.law().delay_steps);
+            let rho = loop_radius(c, &plant, built.as_ref(), flight);
+            let built = built.as_ref().map(|b| (b, hardware));
+            Some(ctx.controlled(&plant, built, &responses, ground, c, flight, rho, &baseline)?)
         }
     };
-    Ok((free_result, controlled))
+    Ok((free, controlled))
 }
 
 /// Simulates the structure under a ground acceleration, uncontrolled or with a

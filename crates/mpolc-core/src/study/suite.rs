@@ -356,6 +356,91 @@ impl RunContext<'_> {
             simulation: run.history,
         }
     }
+
+    /// The uncontrolled run of `ground` on `plant` as a result, and what the controlled runs
+    /// of the record on that plant are measured against.
+    ///
+    /// # Errors
+    /// [`SimulateError`] as [`simulate::run`].
+    pub fn uncontrolled(
+        &self,
+        plant: &Discrete,
+        responses: &ResponseModel,
+        ground: &[f64],
+        keep_history: bool,
+    ) -> Result<(RunResult, Baseline), SimulateError> {
+        let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history };
+        let free = simulate::run(plant, responses, ground, None, &options)?;
+        let baseline = Baseline {
+            rms_top_displacement_m: free.metrics.as_ref().map_or(f64::NAN, Metrics::rms_top_displacement_m),
+            bound: divergence_bound(free.peak_state),
+            keep_history,
+        };
+        Ok((self.result(None, 0, spectral_radius(&plant.a), free, baseline.rms_top_displacement_m), baseline))
+    }
+
+    /// The run of `ground` on `plant` controlled by `controller`, whose loop has spectral
+    /// radius `rho` ([`loop_radius`]): on `built` (the plant with its lags and sensors, and
+    /// the hardware) when the loop is not the paper's, else by the paper's kernel, the forces
+    /// reaching the plant `flight` steps after they are computed when that is not L.
+    ///
+    /// # Errors
+    /// [`SimulateError`] as [`simulate::run`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn controlled(
+        &self,
+        plant: &Discrete,
+        built: Option<(&HardwarePlant, &Hardware)>,
+        responses: &ResponseModel,
+        ground: &[f64],
+        controller: &LoopController,
+        flight: Option<usize>,
+        rho: f64,
+        baseline: &Baseline,
+    ) -> Result<RunResult, SimulateError> {
+        let law = controller.law();
+        let actual = flight.unwrap_or(law.delay_steps);
+        let options = RunOptions { bound: baseline.bound, actual_delay: flight, keep_history: baseline.keep_history };
+        Ok(match built {
+            Some((hp, hardware)) => {
+                let hw = hardware_run::run(hp, hardware, responses, ground, controller, &options);
+                let mut r = self.result(Some(law), actual, rho, hw.run, baseline.rms_top_displacement_m);
+                r.saturation_percent = hw.saturation_percent;
+                r
+            }
+            None => {
+                let run = simulate::run(plant, responses, ground, Some(controller.controller()), &options)?;
+                self.result(Some(law), actual, rho, run, baseline.rms_top_displacement_m)
+            }
+        })
+    }
+}
+
+/// What the controlled runs of a record on one true plant are measured against: its
+/// uncontrolled run ([`RunContext::uncontrolled`]).
+pub struct Baseline {
+    /// RMS top-floor displacement of the uncontrolled run (m), for K_d.
+    rms_top_displacement_m: f64,
+    /// The controlled runs diverge past this ([`divergence_bound`]).
+    bound: f64,
+    /// Whether the runs keep their time histories.
+    keep_history: bool,
+}
+
+/// ρ of `controller`'s loop on `plant`: the loop as built on `built` (lags, sensors and
+/// filter) when the loop is not the paper's, else the paper's loop, the forces reaching the
+/// plant `flight` steps after they are computed when that is not L.
+pub fn loop_radius(
+    controller: &LoopController,
+    plant: &Discrete,
+    built: Option<&HardwarePlant>,
+    flight: Option<usize>,
+) -> f64 {
+    let phi = match built {
+        Some(hp) => controller.closed_loop(hp).0,
+        None => controller.controller().closed_loop_with_delay(plant, flight).0,
+    };
+    spectral_radius(&phi)
 }
 
 /// A true plant of the study, discretised.
@@ -408,11 +493,7 @@ pub fn run(study: &Study, keep_histories: bool) -> Result<Report, SuiteError> {
                 .map(|(law, c)| {
                     let actual = actual_delay(law, &p.variant)?;
                     let flight = (p.variant.delay_offset != 0).then_some(actual);
-                    let phi = match &p.hardware {
-                        Some(hp) => c.closed_loop(hp).0,
-                        None => c.controller().closed_loop_with_delay(&p.discrete, flight).0,
-                    };
-                    Some(spectral_radius(&phi))
+                    Some(loop_radius(c, &p.discrete, p.hardware.as_ref(), flight))
                 })
                 .collect()
         })
@@ -427,36 +508,28 @@ pub fn run(study: &Study, keep_histories: bool) -> Result<Report, SuiteError> {
                 stiffness_scale: plant.variant.stiffness_scale,
                 damping_scale: plant.variant.damping_scale,
             };
-            let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history: keep_histories };
-            let free = simulate::run(&plant.discrete, &plant.responses, &ground, None, &options)?;
-            let rms_free = free.metrics.as_ref().map_or(f64::NAN, Metrics::rms_top_displacement_m);
-            let bound = divergence_bound(free.peak_state);
-            let plant_radius = spectral_radius(&plant.discrete.a);
-            results.push(ctx.result(None, 0, plant_radius, free, rms_free));
+            let (free, baseline) = ctx.uncontrolled(&plant.discrete, &plant.responses, &ground, keep_histories)?;
+            results.push(free);
             // The controlled runs are independent: run them in parallel, keep them in law
             // order (and the first error in that order).
-            let runs: Vec<Option<Result<RunResult, SuiteError>>> = laws
+            let runs: Vec<Option<Result<RunResult, SimulateError>>> = laws
                 .par_iter()
                 .zip(&controllers)
                 .zip(radii)
                 .map(|((law, controller), rho)| {
                     let (Some(rho), Some(actual)) = (*rho, actual_delay(law, &plant.variant)) else { return None };
-                    let actual_delay = (plant.variant.delay_offset != 0).then_some(actual);
-                    let options = RunOptions { bound, actual_delay, ..options };
-                    Some(match (&plant.hardware, controller) {
-                        (Some(hp), _) => {
-                            let hw =
-                                hardware_run::run(hp, &study.hardware, &plant.responses, &ground, controller, &options);
-                            let mut r = ctx.result(Some(*law), actual, rho, hw.run, rms_free);
-                            r.saturation_percent = hw.saturation_percent;
-                            Ok(r)
-                        }
-                        (None, c) => {
-                            simulate::run(&plant.discrete, &plant.responses, &ground, Some(c.controller()), &options)
-                                .map(|run| ctx.result(Some(*law), actual, rho, run, rms_free))
-                                .map_err(SuiteError::from)
-                        }
-                    })
+                    let flight = (plant.variant.delay_offset != 0).then_some(actual);
+                    let built = plant.hardware.as_ref().map(|hp| (hp, &study.hardware));
+                    Some(ctx.controlled(
+                        &plant.discrete,
+                        built,
+                        &plant.responses,
+                        &ground,
+                        controller,
+                        flight,
+                        rho,
+                        &baseline,
+                    ))
                 })
                 .collect();
             for run in runs.into_iter().flatten() {
