@@ -11,6 +11,7 @@ mod control;
 mod convert;
 mod errors;
 mod estimator;
+mod frequency;
 mod model;
 mod sim;
 mod stochastic;
@@ -53,8 +54,8 @@ fn _mpolc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(control::dare, m)?)?;
     m.add_function(wrap_pyfunction!(control::olc_gain, m)?)?;
     m.add_function(wrap_pyfunction!(control::molc_gains, m)?)?;
-    m.add_function(wrap_pyfunction!(control::frequency_response, m)?)?;
-    m.add_function(wrap_pyfunction!(control::critical_delay, m)?)?;
+    m.add_function(wrap_pyfunction!(frequency::frequency_response, m)?)?;
+    m.add_function(wrap_pyfunction!(frequency::critical_delay, m)?)?;
     m.add_function(wrap_pyfunction!(sim::read_record, m)?)?;
     m.add_function(wrap_pyfunction!(sim::resample, m)?)?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;

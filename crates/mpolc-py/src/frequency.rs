@@ -1,0 +1,116 @@
+//! Frequency responses and delay scans of closed loops: `mpolc.frequency_response` (as
+//! `mpolc frf`) and `mpolc.critical_delay` (as `mpolc stability`).
+
+use mpolc_core::analysis::frequency::{linear_grid, response};
+use mpolc_core::devices::assembly::TruePlant;
+use mpolc_core::limits;
+use mpolc_core::structure::discretize::discretize;
+use mpolc_core::study::config::Weights;
+use mpolc_core::study::scans::scan_delays;
+use numpy::PyArray1;
+use pyo3::prelude::*;
+
+use crate::control::{PyController, design, law, state_weight};
+use crate::convert::{matrix_or_scalar, to_numpy1, vector};
+use crate::errors::Result;
+use crate::model::PyModel;
+
+/// What `frequency_response` returns: frequencies (Hz), |H| (s²) and the loop's ρ.
+type Response<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, f64);
+
+/// Frequency response of the top-floor displacement to ground acceleration, |H(e^{iωΔt})|
+/// (s² = m per m/s²), of `model` discretised with step `dt`: uncontrolled, or in closed loop
+/// with `controller` (plant, delay line and predictor as one linear system, as in
+/// `mpolc frf`). The controller may have been designed for another model of the same size
+/// (model mismatch). Releases the GIL.
+///
+/// Args:
+///     model: the true structure.
+///     dt: control step (s); with a controller it must be the controller's.
+///     frequencies_hz: the frequencies (Hz, 1-D), none above the Nyquist frequency 1/(2·dt)
+///         in magnitude (above it a sampled loop's response only mirrors the response
+///         below); default 2001 points from 0 to 25 Hz, or to 1/(2·dt) if that is lower.
+///     controller: a `Controller`, or None.
+///
+/// Returns:
+///     (frequencies_hz, magnitude, spectral_radius): new arrays and the loop's ρ (above 1
+///     the loop is unstable and |H| is not a steady state).
+///
+/// Raises:
+///     MpolcError: bad dt, non-finite frequencies or one above the Nyquist frequency, a
+///         controller of another dt.
+///     ShapeError: a controller of another size than the model.
+#[pyfunction]
+#[pyo3(signature = (model, dt, frequencies_hz = None, controller = None))]
+pub(crate) fn frequency_response<'py>(
+    py: Python<'py>,
+    model: PyRef<'py, PyModel>,
+    dt: f64,
+    frequencies_hz: Option<&Bound<'py, PyAny>>,
+    controller: Option<PyRef<'py, PyController>>,
+) -> Result<Response<'py>> {
+    let dt = limits::time_step(dt).map_err(|e| e.at("dt"))?;
+    let grid = match frequencies_hz {
+        Some(f) => vector(f, "frequencies_hz")?,
+        None => {
+            let top = limits::grid_top(None, dt, "dt").map_err(|e| e.at("frequencies_hz"))?;
+            linear_grid(0.0, top, 2001)
+        }
+    };
+    limits::finite_entries(&grid).map_err(|e| e.at("frequencies_hz"))?;
+    limits::below_nyquist(&grid, dt, "dt").map_err(|e| e.at("frequencies_hz"))?;
+    if let Some(c) = &controller {
+        c.check_fits(&model.inner, dt)?;
+    }
+    let (phi, gamma) = match &controller {
+        Some(c) => c.loop_on(py, &model.inner, dt)?,
+        None => {
+            let plant = discretize(&model.inner.state_space(), dt)?;
+            (plant.a, plant.e)
+        }
+    };
+    let top = model.inner.dofs() - 1;
+    let response = py.detach(|| response(&phi, &gamma, top, dt, &grid))?;
+    Ok((to_numpy1(py, &grid), to_numpy1(py, &response.magnitude), response.spectral_radius))
+}
+
+/// Closed-loop spectral radius for delays L = 0…`max_delay` of one law family on its design
+/// model, and the critical delay: the smallest L whose loop is unstable (ρ ≥ 1), as
+/// `mpolc stability`. L = 0 is the ideal law. Releases the GIL.
+///
+/// Args:
+///     model: the structure. dt: control step (s). algorithm, compensation, predictor,
+///     state_weight, control_weight: as for `Controller`. max_delay: largest L checked,
+///     0…300 (each L is an eigenvalue problem of order about L, so the scan costs about
+///     max_delay⁴).
+///
+/// Returns:
+///     (critical_delay or None if stable up to max_delay, spectral radii for L = 0…max_delay).
+///
+/// Raises:
+///     MpolcError and subclasses: as for `Controller`.
+#[pyfunction]
+#[pyo3(signature = (model, dt, *, algorithm = "olc", compensation = "none", predictor = "trapezoid", state_weight = None, control_weight, max_delay = 60))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn critical_delay<'py>(
+    py: Python<'py>,
+    model: PyRef<'py, PyModel>,
+    dt: f64,
+    algorithm: &str,
+    compensation: &str,
+    predictor: &str,
+    state_weight: Option<&Bound<'py, PyAny>>,
+    control_weight: &Bound<'py, PyAny>,
+    max_delay: i64,
+) -> Result<(Option<usize>, Bound<'py, PyArray1<f64>>)> {
+    let template = law(algorithm, 0, compensation, predictor)?;
+    let max_delay = limits::scan_delay(max_delay).map_err(|e| e.at("max_delay"))?;
+    let q = self::state_weight(&model.inner, state_weight)?;
+    let r = matrix_or_scalar(control_weight, "control_weight")?;
+    let design = design(py, &model.inner, dt, template.algorithm, &Weights { q, r })?;
+    let scan =
+        py.detach(|| scan_delays(&design, template, max_delay, &TruePlant::ideal(design.discrete.clone()), 0, false))?;
+    // No true delay is negative without an offset: every L has its radius.
+    let radii: Vec<f64> = scan.spectral_radius.into_iter().flatten().collect();
+    Ok((scan.critical_delay, to_numpy1(py, &radii)))
+}
