@@ -273,3 +273,28 @@ fn the_reader_finds_the_imports_it_must() {
     let found: Vec<String> = uses(&code, &modules).into_iter().collect();
     assert_eq!(found, ["a", "a::b", "c"]);
 }
+
+/// The flat module paths of before the rooms still name the same items (deprecated), also
+/// for items that moved to another file: code written against them still builds.
+#[test]
+#[allow(deprecated)]
+fn the_flat_paths_of_before_still_resolve() {
+    use mpolc_core::{analysis, control, devices, ground, limits, numerics, structure, study};
+    use std::any::type_name_of_val as item;
+    assert_eq!(item(&mpolc_core::linalg::spectral_radius), item(&numerics::eigen::spectral_radius));
+    assert_eq!(item(&mpolc_core::linalg::mul), item(&numerics::linalg::mul));
+    assert_eq!(item(&mpolc_core::discretize::expm), item(&numerics::expm::expm));
+    assert_eq!(item(&mpolc_core::discretize::discretize), item(&structure::discretize::discretize));
+    assert_eq!(item(&mpolc_core::record::read_record), item(&ground::record::read_record));
+    assert_eq!(mpolc_core::record::MAX_STEPS, limits::MAX_STEPS);
+    assert_eq!(item(&mpolc_core::hardware::run), item(&analysis::hardware_run::run));
+    assert_eq!(mpolc_core::simulate::Outcome::Stable, analysis::history::Outcome::Stable);
+    assert_eq!(item(&mpolc_core::stationary::analyse), item(&study::rms::analyse));
+    assert_eq!(item(&mpolc_core::frequency::linear_grid), item(&analysis::frequency::linear_grid));
+    assert_eq!(item(&mpolc_core::gains::olc_gains), item(&control::gains::olc_gains));
+    assert_eq!(item(&mpolc_core::config::energy_weight), item(&study::config::energy_weight));
+    let _: fn(&mpolc_core::config::Study) -> Result<mpolc_core::suite::Design, mpolc_core::suite::SuiteError> =
+        study::suite::Design::new;
+    let _: Option<mpolc_core::sensors::Output> = None::<devices::sensors::Output>;
+    let _: Option<mpolc_core::controller::Law> = None::<control::law::Law>;
+}
