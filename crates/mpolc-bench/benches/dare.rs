@@ -30,7 +30,10 @@ use mpolc_core::numerics::faer_adapter::{view, view_mut};
 use mpolc_core::numerics::riccati::dare;
 use mpolc_core::structure::discretize::discretize;
 use mpolc_core::structure::model::Model;
-use mpolc_core::{numerics::eigen::spectral_radius, numerics::linalg::{from_rows, to_rows}};
+use mpolc_core::{
+    numerics::eigen::spectral_radius,
+    numerics::linalg::{from_rows, to_rows},
+};
 use nalgebra::DMatrix;
 
 const SIZES: [usize; 4] = [20, 80, 160, 400];

@@ -9,7 +9,10 @@ use mpolc_core::control::predictor::Predictor;
 use mpolc_core::devices::assembly::TruePlant;
 use mpolc_core::study::config::{PlantVariant, Study};
 use mpolc_core::study::suite::{self, Design};
-use mpolc_core::{analysis::frequency::{Curve, linear_grid}, study::scans::{responses_with_progress, scan_delays_with_progress, scan_work}};
+use mpolc_core::{
+    analysis::frequency::{Curve, linear_grid},
+    study::scans::{responses_with_progress, scan_delays_with_progress, scan_work},
+};
 
 use crate::output::Target;
 use crate::{FrfFormat, StabilityFormat};

@@ -8,7 +8,9 @@ use std::time::Instant;
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 use mpolc_core::analysis::stationary::Response;
-use mpolc_core::ground::excitation::{Amplitude, CloughPenzien, Envelope, ExcitationError, KanaiTajimi, SynthSpec, synthesize, write_record};
+use mpolc_core::ground::excitation::{
+    Amplitude, CloughPenzien, Envelope, ExcitationError, KanaiTajimi, SynthSpec, synthesize, write_record,
+};
 use mpolc_core::study::config::Study;
 use mpolc_core::study::rms::{StationaryReport, analyse};
 

@@ -34,6 +34,25 @@ pub const MAX_STUDY_BYTES: u64 = 16 << 20;
 /// and nonzero, where 1e300 made R or A of the filter's Riccati equation infinite.
 pub const NOISE_RMS_RANGE: (f64, f64) = (1e-75, 1e75);
 
+/// Largest |entry| of M⁻¹E₁ accepted (dimensionless: m/s² of the floors' ground-driven
+/// acceleration per m/s² of ground acceleration; 1 for the usual E₁ = −M·1): 10⁴⁰. The
+/// responses are linear in it and in the ground acceleration, and their RMS values are sums
+/// of squares over up to [`MAX_STEPS`] steps: at [`MAX_GROUND_ACCELERATION`] this bounds
+/// the ground term at 10¹⁴⁰, so that squares of responses even 10⁵ times larger (a lightly
+/// damped resonance) summed over 10⁸ steps stay below 10³⁰⁰, where a `load-location` of 10³⁰⁰
+/// gave ±∞ and NaN metrics.
+pub const MAX_GROUND_GAIN: f64 = 1e40;
+
+/// Smallest ratio τ/Δt of an actuator lag's time constant to the control step, and the
+/// reciprocal, the largest rate ‖row of A_c‖·Δt of the structure (see [`step_rate`]): 10⁻⁶.
+/// The exponential e^{A_c Δt} of a step is computed by scaling A_c Δt down to norm ≈ 5 and
+/// squaring back, about log₂(‖A_c Δt‖) squarings, and its error is of order ε·‖A_c Δt‖
+/// relative to its largest entry: at 10⁶ that is 2·10⁻¹⁰ of the structure's own response,
+/// beyond it the lag's or the mode's rate swamps the rest (τ = 10⁻³⁰⁰ s took ~990 squarings
+/// and overflowed). A lag with τ < 10⁻⁶ Δt decays by e^{−10⁶} within one step: it is no lag,
+/// and 0 says so.
+pub const MIN_LAG_PER_STEP: f64 = 1e-6;
+
 /// Why an input value was refused. The message does not name the value; see
 /// [`Invalid`] for the message with the name in front.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -182,6 +201,32 @@ pub enum InputError {
         dt: f64,
         /// The name of Δt where the user gave it (`control.dt` in a study file, `dt` in Python).
         dt_key: &'static str,
+    },
+    /// An actuator lag's time constant that is positive but below [`MIN_LAG_PER_STEP`] × Δt.
+    #[error(
+        "{} s is below {} × dt = {} s: the lag is over within a step (e^(−dt/τ) < e^(−10⁶)) and the step's \
+         exponential would lose the structure's own dynamics; write 0 for no lag",
+        number(*.value), number(MIN_LAG_PER_STEP), number(MIN_LAG_PER_STEP * *.dt)
+    )]
+    LagTooShort {
+        /// The time constant given (s).
+        value: f64,
+        /// The control step Δt (s).
+        dt: f64,
+    },
+    /// A structure whose M⁻¹K·Δt² or M⁻¹C·Δt has an entry above 1/[`MIN_LAG_PER_STEP`].
+    #[error(
+        "row {row} of M⁻¹K·dt² or M⁻¹C·dt reaches {} at dt = {} s, above {}: a mass that small against the \
+         stiffness and damping makes the step's exponential inaccurate or overflow",
+        number(*.rate), number(*.dt), number(1.0 / MIN_LAG_PER_STEP)
+    )]
+    StepRate {
+        /// 0-based degree of freedom.
+        row: usize,
+        /// The largest of its entries (dimensionless).
+        rate: f64,
+        /// The control step Δt (s).
+        dt: f64,
     },
 }
 
@@ -336,6 +381,40 @@ pub fn read_regular_file(path: &std::path::Path, max_bytes: u64) -> std::io::Res
 /// [`InputError::TimeStep`] otherwise.
 pub fn time_step(value: f64) -> Result<f64, InputError> {
     if value.is_finite() && value > 0.0 { Ok(value) } else { Err(InputError::TimeStep { value }) }
+}
+
+/// An actuator lag's time constant τ (s; 0: no lag, already checked finite and ≥ 0) for a
+/// loop stepped every `dt` (s): 0, or at least [`MIN_LAG_PER_STEP`] × Δt.
+///
+/// # Errors
+/// [`InputError::LagTooShort`] for 0 < τ < 10⁻⁶ Δt.
+pub fn lag_time_constant(value: f64, dt: f64) -> Result<f64, InputError> {
+    if value == 0.0 || value >= MIN_LAG_PER_STEP * dt { Ok(value) } else { Err(InputError::LagTooShort { value, dt }) }
+}
+
+/// Checks the rates of a structure stepped every `dt` (s): every entry of M⁻¹K·Δt² and of
+/// M⁻¹C·Δt (dimensionless; `stiffness_rate` = M⁻¹K in 1/s², `damping_rate` = M⁻¹C in 1/s,
+/// both n×n) at most 1/[`MIN_LAG_PER_STEP`] in magnitude: (ω·Δt)² and 2ζω·Δt of the fastest
+/// mode, the part of A_c Δt whose norm sets the exponential's squarings and error.
+///
+/// # Errors
+/// [`InputError::StepRate`] naming the first row beyond it.
+pub fn step_rate(
+    stiffness_rate: &nalgebra::DMatrix<f64>,
+    damping_rate: &nalgebra::DMatrix<f64>,
+    dt: f64,
+) -> Result<(), InputError> {
+    let max = 1.0 / MIN_LAG_PER_STEP;
+    for row in 0..stiffness_rate.nrows() {
+        let k = stiffness_rate.row(row).amax() * dt * dt;
+        let c = damping_rate.row(row).amax() * dt;
+        // `!(… ≤ max)` is also true for an overflowed (infinite) or NaN product.
+        let rate = if k.is_nan() || c > k { c } else { k };
+        if !(rate <= max) {
+            return Err(InputError::StepRate { row, rate, dt });
+        }
+    }
+    Ok(())
 }
 
 /// A noise RMS within [`NOISE_RMS_RANGE`] (the unit of the output it is added to).

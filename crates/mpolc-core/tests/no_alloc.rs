@@ -204,7 +204,10 @@ fn the_loop_as_built_does_not_allocate_per_step() {
     use mpolc_core::devices::actuator::Actuators;
     use mpolc_core::devices::estimator::EstimatedController;
     use mpolc_core::devices::sensors::Output;
-    use mpolc_core::{analysis::hardware_run::run, devices::assembly::{Hardware, LoopController, SensorSet, TruePlant}};
+    use mpolc_core::{
+        analysis::hardware_run::run,
+        devices::assembly::{Hardware, LoopController, SensorSet, TruePlant},
+    };
     let model = Model::chung_tendon_3();
     let ss = model.state_space();
     let plant = discretize(&ss, 0.01).unwrap();

@@ -123,7 +123,8 @@ impl Classify for ModelError {
             | Self::NonFinite { .. }
             | Self::NotSymmetric { .. }
             | Self::MassNotPositiveDefinite { .. }
-            | Self::StiffnessNotPositiveSemidefinite { .. } => Kind::Model,
+            | Self::StiffnessNotPositiveSemidefinite { .. }
+            | Self::GroundGain { .. } => Kind::Model,
             Self::Eigenvalues { .. } => Kind::Convergence,
         }
     }
@@ -287,7 +288,9 @@ impl Classify for Invalid {
             | InputError::Runs { .. }
             | InputError::RunsCap { .. }
             | InputError::ScanDelay { .. }
-            | InputError::NoiseRms { .. } => Kind::Base,
+            | InputError::NoiseRms { .. }
+            | InputError::LagTooShort { .. }
+            | InputError::StepRate { .. } => Kind::Base,
         }
     }
 }

@@ -8,7 +8,10 @@ use mpolc_core::ground::record::{read_record as core_read_record, resample as co
 use mpolc_core::numerics::eigen::spectral_radius;
 use mpolc_core::structure::model::Model;
 use mpolc_core::study::suite::{RunContext, RunResult, divergence_bound};
-use mpolc_core::{analysis::hardware_run::run as hardware_run, devices::assembly::{Hardware, LoopController, TruePlant}};
+use mpolc_core::{
+    analysis::hardware_run::run as hardware_run,
+    devices::assembly::{Hardware, LoopController, TruePlant},
+};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};

@@ -2,7 +2,9 @@
 //! exact stationary response of `mpolc rms`) and `mpolc.kanai_tajimi_record` (`mpolc synth`).
 
 use mpolc_core::analysis::stationary::{Response, SampledPlant, response};
-use mpolc_core::ground::excitation::{Amplitude, CloughPenzien, Envelope, ExcitationError, KanaiTajimi, SynthSpec, synthesize};
+use mpolc_core::ground::excitation::{
+    Amplitude, CloughPenzien, Envelope, ExcitationError, KanaiTajimi, SynthSpec, synthesize,
+};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 

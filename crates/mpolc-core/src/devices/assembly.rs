@@ -11,7 +11,10 @@ use crate::devices::actuator::Actuators;
 use crate::devices::estimator::{EstimatedController, Estimator, EstimatorError};
 use crate::devices::sensors::{Output, OutputMatrices, output_matrices};
 use crate::structure::model::{Model, StateSpace};
-use crate::{numerics::expm::DiscretizeError, structure::discretize::{Discrete, discretize}};
+use crate::{
+    numerics::expm::DiscretizeError,
+    structure::discretize::{Discrete, discretize},
+};
 
 /// The sensors and the filter's noise model.
 #[derive(Debug, Clone, PartialEq)]

@@ -22,7 +22,10 @@ use crate::devices::sensors::{Output, OutputMatrices};
 use crate::limits;
 use crate::numerics::riccati::{DareError, dare};
 use crate::structure::discretize::Discrete;
-use crate::{numerics::eigen::{try_eigenvalues, unreachable_among}, numerics::linalg::{mul, solve}};
+use crate::{
+    numerics::eigen::{try_eigenvalues, unreachable_among},
+    numerics::linalg::{mul, solve},
+};
 
 /// Relative rank threshold of the observability (PBH) test of the sensors. Looser than the
 /// Riccati solver's own test: a mode the sensors barely see gives a filter that runs it

@@ -5,7 +5,10 @@ use nalgebra::DMatrix;
 use num_complex::Complex64;
 use thiserror::Error;
 
-use crate::{numerics::eigen::{try_eigenvalues, try_spectral_radius, unreachable_among}, numerics::linalg::{ConvergenceError, mul, mul_nt, mul_tn, relative_asymmetry, solve, try_symmetric_eigenvalues}};
+use crate::{
+    numerics::eigen::{try_eigenvalues, try_spectral_radius, unreachable_among},
+    numerics::linalg::{ConvergenceError, mul, mul_nt, mul_tn, relative_asymmetry, solve, try_symmetric_eigenvalues},
+};
 
 /// Rank threshold of the Hautus tests, relative to ‖[A, B]‖_F.
 const PBH_TOL: f64 = 1e-10;

@@ -65,6 +65,19 @@ pub enum ModelError {
         /// Smallest eigenvalue of K.
         min_eigenvalue: f64,
     },
+    /// An entry of M⁻¹E₁ above [`crate::limits::MAX_GROUND_GAIN`] in magnitude.
+    #[error(
+        "load-location: row {row} of M⁻¹E₁ is {}, above the {} (m/s² per m/s² of ground acceleration) whose \
+         responses to ground accelerations up to {} m/s² stay within f64",
+        crate::limits::number(*.gain), crate::limits::number(crate::limits::MAX_GROUND_GAIN),
+        crate::limits::number(crate::limits::MAX_GROUND_ACCELERATION)
+    )]
+    GroundGain {
+        /// Row (0-based degree of freedom).
+        row: usize,
+        /// (M⁻¹E₁)_row (dimensionless).
+        gain: f64,
+    },
     /// The eigenvalues of M or K (for the checks above) did not converge.
     #[error("{matrix}: {source}")]
     Eigenvalues {
@@ -81,6 +94,7 @@ impl ModelError {
         match self {
             Self::Empty | Self::TooManyDofs { .. } | Self::MassNotPositiveDefinite { .. } => "mass",
             Self::StiffnessNotPositiveSemidefinite { .. } => "stiffness",
+            Self::GroundGain { .. } => "load-location",
             Self::Shape { matrix, .. }
             | Self::NonFinite { matrix, .. }
             | Self::NotSymmetric { matrix, .. }
@@ -153,7 +167,8 @@ impl Model {
     /// # Errors
     /// A [`ModelError`] if a matrix has the wrong shape or a non-finite entry, if M or K is
     /// not symmetric (relative tolerance [`SYMMETRY_TOL`]), if M is not positive definite
-    /// or if K is not positive semidefinite.
+    /// or if K is not positive semidefinite, or if an entry of M⁻¹E₁ exceeds
+    /// [`crate::limits::MAX_GROUND_GAIN`].
     pub fn new(
         mass: DMatrix<f64>,
         damping: DMatrix<f64>,
@@ -205,6 +220,14 @@ impl Model {
         let min_stiffness = min_eig("stiffness", &stiffness)?;
         if min_stiffness < -SYMMETRY_TOL * stiffness.amax() {
             return Err(ModelError::StiffnessNotPositiveSemidefinite { min_eigenvalue: min_stiffness });
+        }
+        // Refused here, with the key, rather than run: the loop of such a model is stable,
+        // only its numbers do not fit f64, so a run could neither be called unstable nor
+        // report metrics (they came out ±∞ and NaN), and every run of the study would be
+        // spent before the user learnt that the model was mistyped.
+        let gain = mass.clone().cholesky().expect("checked positive definite").solve(&load_location);
+        if let Some(row) = gain.iter().position(|g| !(g.abs() <= crate::limits::MAX_GROUND_GAIN)) {
+            return Err(ModelError::GroundGain { row, gain: gain[row] });
         }
         Ok(Self { mass, damping, stiffness, control_location, load_location })
     }

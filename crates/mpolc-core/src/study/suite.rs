@@ -15,8 +15,14 @@ use crate::ground::record::resample;
 use crate::numerics::eigen::spectral_radius;
 use crate::structure::model::StateSpace;
 use crate::study::config::{PlantVariant, SkippedRecord, Study, Weights};
-use crate::{analysis::history::{Outcome, Simulation}, analysis::simulate::{self, Run, RunOptions, SimulateError}};
-use crate::{numerics::expm::DiscretizeError, structure::discretize::{Discrete, discretize}};
+use crate::{
+    analysis::history::{Outcome, Simulation},
+    analysis::simulate::{self, Run, RunOptions, SimulateError},
+};
+use crate::{
+    numerics::expm::DiscretizeError,
+    structure::discretize::{Discrete, discretize},
+};
 
 /// A controlled run counts as diverged once a state exceeds this multiple of the largest
 /// |state| of the uncontrolled run of the same record.

@@ -331,3 +331,51 @@ fn a_failed_filter_dare_is_named_as_the_filter_s_not_as_eq_10() {
     // What failed is said, not cut off after the equation's name.
     assert!(e.contains("did not converge") || e.contains("not the stabilizing solution"), "{e}");
 }
+
+#[test]
+fn a_load_location_whose_responses_overflow_is_refused_and_one_at_the_cap_runs_finite() {
+    let dir = scratch("load-location");
+    write_record(&dir, "r.txt", &wave());
+    let with_load = |load: &str| study(&dir, "", "r.txt").replace("[[-981.0], [-981.0], [-981.0]]", load);
+    let e = load_error(&dir, &with_load("[[-1e300], [-981.0], [-981.0]]"));
+    assert!(e.contains("model.load-location: row 0 of M⁻¹E₁ is -1.019") && e.contains("above the 1e40"), "{e}");
+    // At the cap, M⁻¹E₁ = −10⁴⁰·1, on a record scaled to its largest |a_g| ≈ 10¹⁰⁰: every
+    // metric of every run is finite.
+    let text =
+        with_load("[[-981e40], [-981e40], [-981e40]]").replace("path = \"r.txt\"", "path = \"r.txt\"\nscale = 9e99");
+    let path = dir.join("cap.toml");
+    std::fs::write(&path, text).unwrap();
+    let report = mpolc_core::study::suite::run(&Study::load(&path).unwrap(), false).unwrap();
+    let mut checked = 0;
+    for m in report.results.iter().filter_map(|r| r.metrics.as_ref()) {
+        let all = [&m.rms_displacement_m, &m.peak_displacement_m, &m.rms_drift_m, &m.rms_absolute_acceleration_m_s2];
+        assert!(all.iter().all(|v| v.iter().all(|x| x.is_finite())), "{m:?}");
+        assert!(m.rms_base_shear_n.is_finite() && m.rms_control_force_n.iter().all(|f| f.is_finite()), "{m:?}");
+        assert!(m.peak_top_displacement_m() > 1e90, "the ground moved the structure: {m:?}");
+        checked += 1;
+    }
+    assert!(checked >= 2, "the uncontrolled run and a controlled one have metrics");
+}
+
+#[test]
+fn an_actuator_lag_far_below_the_step_names_its_key() {
+    let dir = scratch("lag");
+    write_record(&dir, "r.txt", &wave());
+    let e = load_error(&dir, &study(&dir, "[actuators]\ntime-constant = [1e-300]\n", "r.txt"));
+    assert!(e.contains("actuators.time-constant[0]: 1e-300 s is below 1e-6 × dt = 1e-8 s"), "{e}");
+    assert!(!e.contains("overflows"), "{e}");
+    assert_eq!(limits::lag_time_constant(1e-8, 0.01), Ok(1e-8));
+    assert_eq!(limits::lag_time_constant(0.0, 0.01), Ok(0.0));
+}
+
+#[test]
+fn a_mass_too_small_for_the_step_names_the_mass() {
+    let dir = scratch("mass");
+    write_record(&dir, "r.txt", &wave());
+    let text = study(&dir, "", "r.txt")
+        .replace("[[981.0, 0.0, 0.0]", "[[1e-300, 0.0, 0.0]")
+        .replace("[[-981.0], [-981.0]", "[[-1e-300], [-981.0]");
+    let e = load_error(&dir, &text);
+    assert!(e.contains("model.mass: row 0 of M⁻¹K·dt² or M⁻¹C·dt reaches 2.7417e302 at dt = 0.01 s"), "{e}");
+    assert!(!e.contains("control.dt") && !e.contains("overflows for dt"), "{e}");
+}

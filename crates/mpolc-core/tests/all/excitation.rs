@@ -2,7 +2,9 @@
 //! form, validation, the generator's published stream, the statistics of long records
 //! against the filter's exact covariance, envelopes, scaling, and the record file format.
 
-use mpolc_core::ground::excitation::{Amplitude, CloughPenzien, Envelope, ExcitationError, KanaiTajimi, SplitMix64, SynthSpec, synthesize, write_record};
+use mpolc_core::ground::excitation::{
+    Amplitude, CloughPenzien, Envelope, ExcitationError, KanaiTajimi, SplitMix64, SynthSpec, synthesize, write_record,
+};
 use mpolc_core::ground::record::read_record;
 use mpolc_core::numerics::lyapunov::sampled_noise;
 

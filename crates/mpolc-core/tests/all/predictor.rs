@@ -15,7 +15,10 @@ use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Gains
 use mpolc_core::control::gains::{MolcGains, OlcGains, molc_gains, olc_gains};
 use mpolc_core::control::predictor::Predictor;
 use mpolc_core::structure::model::{Model, StateSpace};
-use mpolc_core::{numerics::expm::expm, structure::discretize::{Discrete, discretize}};
+use mpolc_core::{
+    numerics::expm::expm,
+    structure::discretize::{Discrete, discretize},
+};
 use nalgebra::{DMatrix, DVector};
 
 const DT: f64 = 0.01;

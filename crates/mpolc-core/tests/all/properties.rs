@@ -33,7 +33,10 @@ use mpolc_core::ground::record::resample;
 use mpolc_core::numerics::riccati::{DareError, dare};
 use mpolc_core::structure::discretize::discretize;
 use mpolc_core::structure::model::Model;
-use mpolc_core::{numerics::eigen::{spectral_radius, unreachable_modes}, numerics::linalg::{relative_asymmetry, try_symmetric_eigen, try_symmetric_eigenvalues}};
+use mpolc_core::{
+    numerics::eigen::{spectral_radius, unreachable_modes},
+    numerics::linalg::{relative_asymmetry, try_symmetric_eigen, try_symmetric_eigenvalues},
+};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, RngSeed};

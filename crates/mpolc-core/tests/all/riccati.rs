@@ -443,7 +443,10 @@ fn dare_refinement_returns_on_nilpotent_and_near_unit_closed_loops() {
 /// circle. Each answers within the watchdog with eigenvalues that pass their own checks.
 #[test]
 fn linalg_iterations_return_on_hard_inputs() {
-    use mpolc_core::{numerics::eigen::{try_eigenvalues, unreachable_modes}, numerics::linalg::try_symmetric_eigenvalues};
+    use mpolc_core::{
+        numerics::eigen::{try_eigenvalues, unreachable_modes},
+        numerics::linalg::try_symmetric_eigenvalues,
+    };
     let mut companion = DMatrix::zeros(11, 11);
     for i in 1..11 {
         companion[(i, i - 1)] = 1.0;

@@ -9,6 +9,7 @@ use crate::devices::actuator::Actuators;
 use crate::devices::assembly::{Hardware, SensorSet};
 use crate::devices::estimator::EstimatorError;
 use crate::devices::sensors::Output;
+use crate::limits;
 use crate::structure::discretize::discretize;
 use crate::structure::model::Model;
 use crate::study::config::error::ConfigError;
@@ -112,6 +113,10 @@ pub(crate) fn hardware(
         None => Actuators::ideal(model.actuators()),
         Some(a) => a.actuators(path, model)?,
     };
+    for (j, &tau) in actuators.time_constant_s.iter().enumerate() {
+        limits::lag_time_constant(tau, dt)
+            .map_err(|e| invalid(&format!("actuators.time-constant[{j}]"), e.to_string()))?;
+    }
     let sensors = match (sensors, estimator) {
         (None, None) => None,
         (None, Some(_)) => return Err(invalid("estimator", "there are no [sensors] to estimate from".into())),
