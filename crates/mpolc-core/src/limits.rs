@@ -34,24 +34,21 @@ pub const MAX_STUDY_BYTES: u64 = 16 << 20;
 /// and nonzero, where 1e300 made R or A of the filter's Riccati equation infinite.
 pub const NOISE_RMS_RANGE: (f64, f64) = (1e-75, 1e75);
 
-/// Largest |entry| of M⁻¹E₁ accepted (dimensionless: m/s² of the floors' ground-driven
-/// acceleration per m/s² of ground acceleration; 1 for the usual E₁ = −M·1): 10⁴⁰. The
-/// responses are linear in it and in the ground acceleration, and their RMS values are sums
-/// of squares over up to [`MAX_STEPS`] steps: at [`MAX_GROUND_ACCELERATION`] this bounds
-/// the ground term at 10¹⁴⁰, so that squares of responses even 10⁵ times larger (a lightly
-/// damped resonance) summed over 10⁸ steps stay below 10³⁰⁰, where a `load-location` of 10³⁰⁰
-/// gave ±∞ and NaN metrics.
-pub const MAX_GROUND_GAIN: f64 = 1e40;
-
-/// Smallest ratio τ/Δt of an actuator lag's time constant to the control step, and the
-/// reciprocal, the largest rate ‖row of A_c‖·Δt of the structure (see [`step_rate`]): 10⁻⁶.
-/// The exponential e^{A_c Δt} of a step is computed by scaling A_c Δt down to norm ≈ 5 and
-/// squaring back, about log₂(‖A_c Δt‖) squarings, and its error is of order ε·‖A_c Δt‖
-/// relative to its largest entry: at 10⁶ that is 2·10⁻¹⁰ of the structure's own response,
-/// beyond it the lag's or the mode's rate swamps the rest (τ = 10⁻³⁰⁰ s took ~990 squarings
-/// and overflowed). A lag with τ < 10⁻⁶ Δt decays by e^{−10⁶} within one step: it is no lag,
-/// and 0 says so.
+/// Smallest τ/Δt of an actuator lag and 1/(largest rate per step, [`step_rate`]): 10⁻⁶. The
+/// error of e^{A_c Δt} (scaled to norm ≈ 5, squared back) is ≈ ε·‖A_c Δt‖: 2·10⁻¹⁰ at 10⁶.
 pub const MIN_LAG_PER_STEP: f64 = 1e-6;
+
+/// A value that makes A_c·Δt of a step exceed 1/[`MIN_LAG_PER_STEP`].
+#[derive(Debug, Error, Clone, PartialEq)]
+#[error("{what} is {} at dt = {} s, above 1e6: e^(Ac·dt) would lose the structure's dynamics", number(*.rate), number(*.dt))]
+pub struct StepRate {
+    /// What reaches it (`dt/τ (write 0 for no lag)`, `row 0 of M⁻¹K·dt²`, …).
+    pub what: String,
+    /// Its value (dimensionless).
+    pub rate: f64,
+    /// Δt (s).
+    pub dt: f64,
+}
 
 /// Why an input value was refused. The message does not name the value; see
 /// [`Invalid`] for the message with the name in front.
@@ -202,32 +199,9 @@ pub enum InputError {
         /// The name of Δt where the user gave it (`control.dt` in a study file, `dt` in Python).
         dt_key: &'static str,
     },
-    /// An actuator lag's time constant that is positive but below [`MIN_LAG_PER_STEP`] × Δt.
-    #[error(
-        "{} s is below {} × dt = {} s: the lag is over within a step (e^(−dt/τ) < e^(−10⁶)) and the step's \
-         exponential would lose the structure's own dynamics; write 0 for no lag",
-        number(*.value), number(MIN_LAG_PER_STEP), number(MIN_LAG_PER_STEP * *.dt)
-    )]
-    LagTooShort {
-        /// The time constant given (s).
-        value: f64,
-        /// The control step Δt (s).
-        dt: f64,
-    },
-    /// A structure whose M⁻¹K·Δt² or M⁻¹C·Δt has an entry above 1/[`MIN_LAG_PER_STEP`].
-    #[error(
-        "row {row} of M⁻¹K·dt² or M⁻¹C·dt reaches {} at dt = {} s, above {}: a mass that small against the \
-         stiffness and damping makes the step's exponential inaccurate or overflow",
-        number(*.rate), number(*.dt), number(1.0 / MIN_LAG_PER_STEP)
-    )]
-    StepRate {
-        /// 0-based degree of freedom.
-        row: usize,
-        /// The largest of its entries (dimensionless).
-        rate: f64,
-        /// The control step Δt (s).
-        dt: f64,
-    },
+    /// A value too fast for the control step.
+    #[error(transparent)]
+    Step(#[from] StepRate),
 }
 
 /// An [`InputError`] with the name of the value it is about (a config key path or a Python
@@ -383,35 +357,23 @@ pub fn time_step(value: f64) -> Result<f64, InputError> {
     if value.is_finite() && value > 0.0 { Ok(value) } else { Err(InputError::TimeStep { value }) }
 }
 
-/// An actuator lag's time constant τ (s; 0: no lag, already checked finite and ≥ 0) for a
-/// loop stepped every `dt` (s): 0, or at least [`MIN_LAG_PER_STEP`] × Δt.
-///
-/// # Errors
-/// [`InputError::LagTooShort`] for 0 < τ < 10⁻⁶ Δt.
+/// An actuator lag τ (s, finite ≥ 0; 0: none) stepped every `dt` (s): 0 or ≥ 10⁻⁶ Δt.
+/// # Errors: [`InputError::Step`] for 0 < τ < [`MIN_LAG_PER_STEP`] × Δt (it ends within a step).
 pub fn lag_time_constant(value: f64, dt: f64) -> Result<f64, InputError> {
-    if value == 0.0 || value >= MIN_LAG_PER_STEP * dt { Ok(value) } else { Err(InputError::LagTooShort { value, dt }) }
+    let (what, rate) = ("dt/τ (write 0 for no lag)".into(), dt / value);
+    if value == 0.0 || value >= MIN_LAG_PER_STEP * dt { Ok(value) } else { Err(StepRate { what, rate, dt }.into()) }
 }
 
-/// Checks the rates of a structure stepped every `dt` (s): every entry of M⁻¹K·Δt² and of
-/// M⁻¹C·Δt (dimensionless; `stiffness_rate` = M⁻¹K in 1/s², `damping_rate` = M⁻¹C in 1/s,
-/// both n×n) at most 1/[`MIN_LAG_PER_STEP`] in magnitude: (ω·Δt)² and 2ζω·Δt of the fastest
-/// mode, the part of A_c Δt whose norm sets the exponential's squarings and error.
-///
+/// Checks every entry of M⁻¹K·Δt² and M⁻¹C·Δt, the lower blocks of `a` = A_c (Eq. 3), ≤ 10⁶.
 /// # Errors
-/// [`InputError::StepRate`] naming the first row beyond it.
-pub fn step_rate(
-    stiffness_rate: &nalgebra::DMatrix<f64>,
-    damping_rate: &nalgebra::DMatrix<f64>,
-    dt: f64,
-) -> Result<(), InputError> {
-    let max = 1.0 / MIN_LAG_PER_STEP;
-    for row in 0..stiffness_rate.nrows() {
-        let k = stiffness_rate.row(row).amax() * dt * dt;
-        let c = damping_rate.row(row).amax() * dt;
-        // `!(… ≤ max)` is also true for an overflowed (infinite) or NaN product.
-        let rate = if k.is_nan() || c > k { c } else { k };
-        if !(rate <= max) {
-            return Err(InputError::StepRate { row, rate, dt });
+/// [`InputError::Step`] at the first entry beyond it (also an overflowed or NaN one).
+pub fn step_rate(a: &nalgebra::DMatrix<f64>, dt: f64) -> Result<(), InputError> {
+    let n = a.nrows() / 2;
+    for row in 0..n {
+        for (block, scale, cols) in [("M⁻¹K·dt²", dt * dt, 0..n), ("M⁻¹C·dt", dt, n..2 * n)] {
+            if let Some(rate) = cols.map(|c| a[(n + row, c)].abs() * scale).find(|r| !(*r <= 1.0 / MIN_LAG_PER_STEP)) {
+                return Err(StepRate { what: format!("row {row} of {block}"), rate, dt }.into());
+            }
         }
     }
     Ok(())

@@ -289,8 +289,7 @@ impl Classify for Invalid {
             | InputError::RunsCap { .. }
             | InputError::ScanDelay { .. }
             | InputError::NoiseRms { .. }
-            | InputError::LagTooShort { .. }
-            | InputError::StepRate { .. } => Kind::Base,
+            | InputError::Step(_) => Kind::Base,
         }
     }
 }

@@ -362,7 +362,10 @@ fn an_actuator_lag_far_below_the_step_names_its_key() {
     let dir = scratch("lag");
     write_record(&dir, "r.txt", &wave());
     let e = load_error(&dir, &study(&dir, "[actuators]\ntime-constant = [1e-300]\n", "r.txt"));
-    assert!(e.contains("actuators.time-constant[0]: 1e-300 s is below 1e-6 × dt = 1e-8 s"), "{e}");
+    assert!(
+        e.contains("actuators.time-constant[0]: dt/τ (write 0 for no lag) is 1e298 at dt = 0.01 s, above 1e6"),
+        "{e}"
+    );
     assert!(!e.contains("overflows"), "{e}");
     assert_eq!(limits::lag_time_constant(1e-8, 0.01), Ok(1e-8));
     assert_eq!(limits::lag_time_constant(0.0, 0.01), Ok(0.0));
@@ -376,6 +379,6 @@ fn a_mass_too_small_for_the_step_names_the_mass() {
         .replace("[[981.0, 0.0, 0.0]", "[[1e-300, 0.0, 0.0]")
         .replace("[[-981.0], [-981.0]", "[[-1e-300], [-981.0]");
     let e = load_error(&dir, &text);
-    assert!(e.contains("model.mass: row 0 of M⁻¹K·dt² or M⁻¹C·dt reaches 2.7417e302 at dt = 0.01 s"), "{e}");
+    assert!(e.contains("model.mass: row 0 of M⁻¹K·dt² is 2.7417"), "{e}");
     assert!(!e.contains("control.dt") && !e.contains("overflows for dt"), "{e}");
 }

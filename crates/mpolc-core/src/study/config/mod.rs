@@ -164,11 +164,8 @@ impl Study {
     fn from_file(file: ConfigFile, path: &Path, options: &LoadOptions) -> Result<Self, ConfigError> {
         let model = file.model.model(path)?;
         let control = file.control.validate(path, &model)?;
-        // M⁻¹K and M⁻¹C are the lower blocks of A_c; refused at the mass (the value that
-        // makes them absurd when it is tiny) before any step's exponential overflows.
-        let (n, a) = (model.dofs(), model.state_space().a);
-        let rates = (a.view((n, 0), (n, n)).into_owned(), a.view((n, n), (n, n)).into_owned());
-        limits::step_rate(&rates.0, &rates.1, control.dt).map_err(|e| {
+        // Refused at the mass, the value that makes M⁻¹K and M⁻¹C absurd when it is tiny.
+        limits::step_rate(&model.state_space().a, control.dt).map_err(|e| {
             let mass = if file.model.shear_building.is_some() { "model.shear-building.mass" } else { "model.mass" };
             ConfigError::invalid(path, mass, e.to_string())
         })?;
