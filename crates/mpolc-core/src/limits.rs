@@ -365,15 +365,15 @@ pub fn lag_time_constant(value: f64, dt: f64) -> Result<f64, InputError> {
 }
 
 /// Checks every entry of M⁻¹K·Δt² and M⁻¹C·Δt, the lower blocks of `a` = A_c (Eq. 3), ≤ 10⁶.
-/// # Errors
-/// [`InputError::Step`] at the first entry beyond it (also an overflowed or NaN one).
+/// # Errors: [`InputError::Step`] at the first entry beyond it (an overflowed or NaN one too).
 pub fn step_rate(a: &nalgebra::DMatrix<f64>, dt: f64) -> Result<(), InputError> {
     let n = a.nrows() / 2;
-    for row in 0..n {
-        for (block, scale, cols) in [("M⁻¹K·dt²", dt * dt, 0..n), ("M⁻¹C·dt", dt, n..2 * n)] {
-            if let Some(rate) = cols.map(|c| a[(n + row, c)].abs() * scale).find(|r| !(*r <= 1.0 / MIN_LAG_PER_STEP)) {
-                return Err(StepRate { what: format!("row {row} of {block}"), rate, dt }.into());
-            }
+    for (row, (block, scale, cols)) in
+        (0..n).flat_map(|r| [("M⁻¹K·dt²", dt * dt, 0..n), ("M⁻¹C·dt", dt, n..2 * n)].map(|b| (r, b)))
+    {
+        let fast = |r: &f64| r.is_nan() || *r > 1.0 / MIN_LAG_PER_STEP;
+        if let Some(rate) = cols.map(|c| a[(n + row, c)].abs() * scale).find(fast) {
+            return Err(StepRate { what: format!("row {row} of {block}"), rate, dt }.into());
         }
     }
     Ok(())

@@ -235,7 +235,7 @@ impl Model {
         // report metrics (they came out ±∞ and NaN), and every run of the study would be
         // spent before the user learnt that the model was mistyped.
         let gain = mass.clone().cholesky().expect("checked positive definite").solve(&load_location);
-        if let Some(row) = gain.iter().position(|g| !(g.abs() <= MAX_GROUND_GAIN)) {
+        if let Some(row) = gain.iter().position(|g| g.is_nan() || g.abs() > MAX_GROUND_GAIN) {
             return Err(ModelError::GroundGain { row, gain: gain[row] });
         }
         Ok(Self { mass, damping, stiffness, control_location, load_location })
