@@ -34,6 +34,22 @@ pub const MAX_STUDY_BYTES: u64 = 16 << 20;
 /// and nonzero, where 1e300 made R or A of the filter's Riccati equation infinite.
 pub const NOISE_RMS_RANGE: (f64, f64) = (1e-75, 1e75);
 
+/// Smallest τ/Δt of an actuator lag and 1/(largest rate per step, [`step_rate`]): 10⁻⁶. The
+/// error of e^{A_c Δt} (scaled to norm ≈ 5, squared back) is ≈ ε·‖A_c Δt‖: 2·10⁻¹⁰ at 10⁶.
+pub const MIN_LAG_PER_STEP: f64 = 1e-6;
+
+/// A value that makes A_c·Δt of a step exceed 1/[`MIN_LAG_PER_STEP`].
+#[derive(Debug, Error, Clone, PartialEq)]
+#[error("{what} is {} at dt = {} s, above 1e6: e^(Ac·dt) would lose the structure's dynamics", number(*.rate), number(*.dt))]
+pub struct StepRate {
+    /// What reaches it (`dt/τ (write 0 for no lag)`, `row 0 of M⁻¹K·dt²`, …).
+    pub what: String,
+    /// Its value (dimensionless).
+    pub rate: f64,
+    /// Δt (s).
+    pub dt: f64,
+}
+
 /// Why an input value was refused. The message does not name the value; see
 /// [`Invalid`] for the message with the name in front.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -183,6 +199,9 @@ pub enum InputError {
         /// The name of Δt where the user gave it (`control.dt` in a study file, `dt` in Python).
         dt_key: &'static str,
     },
+    /// A value too fast for the control step.
+    #[error(transparent)]
+    Step(#[from] StepRate),
 }
 
 /// An [`InputError`] with the name of the value it is about (a config key path or a Python
@@ -336,6 +355,28 @@ pub fn read_regular_file(path: &std::path::Path, max_bytes: u64) -> std::io::Res
 /// [`InputError::TimeStep`] otherwise.
 pub fn time_step(value: f64) -> Result<f64, InputError> {
     if value.is_finite() && value > 0.0 { Ok(value) } else { Err(InputError::TimeStep { value }) }
+}
+
+/// An actuator lag τ (s, finite ≥ 0; 0: none) stepped every `dt` (s): 0 or ≥ 10⁻⁶ Δt.
+/// # Errors: [`InputError::Step`] for 0 < τ < [`MIN_LAG_PER_STEP`] × Δt (it ends within a step).
+pub fn lag_time_constant(value: f64, dt: f64) -> Result<f64, InputError> {
+    let (what, rate) = ("dt/τ (write 0 for no lag)".into(), dt / value);
+    if value == 0.0 || value >= MIN_LAG_PER_STEP * dt { Ok(value) } else { Err(StepRate { what, rate, dt }.into()) }
+}
+
+/// Checks every entry of M⁻¹K·Δt² and M⁻¹C·Δt, the lower blocks of `a` = A_c (Eq. 3), ≤ 10⁶.
+/// # Errors: [`InputError::Step`] at the first entry beyond it (an overflowed or NaN one too).
+pub fn step_rate(a: &nalgebra::DMatrix<f64>, dt: f64) -> Result<(), InputError> {
+    let n = a.nrows() / 2;
+    for (row, (block, scale, cols)) in
+        (0..n).flat_map(|r| [("M⁻¹K·dt²", dt * dt, 0..n), ("M⁻¹C·dt", dt, n..2 * n)].map(|b| (r, b)))
+    {
+        let fast = |r: &f64| r.is_nan() || *r > 1.0 / MIN_LAG_PER_STEP;
+        if let Some(rate) = cols.map(|c| a[(n + row, c)].abs() * scale).find(fast) {
+            return Err(StepRate { what: format!("row {row} of {block}"), rate, dt }.into());
+        }
+    }
+    Ok(())
 }
 
 /// A noise RMS within [`NOISE_RMS_RANGE`] (the unit of the output it is added to).

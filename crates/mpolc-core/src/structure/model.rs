@@ -65,6 +65,19 @@ pub enum ModelError {
         /// Smallest eigenvalue of K.
         min_eigenvalue: f64,
     },
+    /// An entry of M⁻¹E₁ above [`MAX_GROUND_GAIN`] in magnitude.
+    #[error(
+        "load-location: row {row} of M⁻¹E₁ is {}, above the {} (m/s² per m/s² of ground acceleration) whose \
+         responses to ground accelerations up to {} m/s² stay within f64",
+        crate::limits::number(*.gain), crate::limits::number(MAX_GROUND_GAIN),
+        crate::limits::number(crate::limits::MAX_GROUND_ACCELERATION)
+    )]
+    GroundGain {
+        /// Row (0-based degree of freedom).
+        row: usize,
+        /// (M⁻¹E₁)_row (dimensionless).
+        gain: f64,
+    },
     /// The eigenvalues of M or K (for the checks above) did not converge.
     #[error("{matrix}: {source}")]
     Eigenvalues {
@@ -81,6 +94,7 @@ impl ModelError {
         match self {
             Self::Empty | Self::TooManyDofs { .. } | Self::MassNotPositiveDefinite { .. } => "mass",
             Self::StiffnessNotPositiveSemidefinite { .. } => "stiffness",
+            Self::GroundGain { .. } => "load-location",
             Self::Shape { matrix, .. }
             | Self::NonFinite { matrix, .. }
             | Self::NotSymmetric { matrix, .. }
@@ -119,6 +133,15 @@ pub struct Mode {
     pub damping_ratio: f64,
 }
 
+/// Largest |entry| of M⁻¹E₁ accepted (dimensionless: m/s² of the floors' ground-driven
+/// acceleration per m/s² of ground acceleration; 1 for the usual E₁ = −M·1): 10⁴⁰. The
+/// responses are linear in it and in the ground acceleration, and their RMS values are sums
+/// of squares over up to [`crate::limits::MAX_STEPS`] steps: at [`crate::limits::MAX_GROUND_ACCELERATION`] this bounds
+/// the ground term at 10¹⁴⁰, so that squares of responses even 10⁵ times larger (a lightly
+/// damped resonance) summed over 10⁸ steps stay below 10³⁰⁰, where a `load-location` of 10³⁰⁰
+/// gave ±∞ and NaN metrics.
+pub const MAX_GROUND_GAIN: f64 = 1e40;
+
 /// Tendon stiffness k_c of Table 1 (3721 N/cm) in N/m; the paper's control weight is R = 4k_c.
 pub const TABLE1_TENDON_STIFFNESS: f64 = 372_100.0;
 
@@ -153,7 +176,8 @@ impl Model {
     /// # Errors
     /// A [`ModelError`] if a matrix has the wrong shape or a non-finite entry, if M or K is
     /// not symmetric (relative tolerance [`SYMMETRY_TOL`]), if M is not positive definite
-    /// or if K is not positive semidefinite.
+    /// or if K is not positive semidefinite, or if an entry of M⁻¹E₁ exceeds
+    /// [`MAX_GROUND_GAIN`].
     pub fn new(
         mass: DMatrix<f64>,
         damping: DMatrix<f64>,
@@ -205,6 +229,14 @@ impl Model {
         let min_stiffness = min_eig("stiffness", &stiffness)?;
         if min_stiffness < -SYMMETRY_TOL * stiffness.amax() {
             return Err(ModelError::StiffnessNotPositiveSemidefinite { min_eigenvalue: min_stiffness });
+        }
+        // Refused here, with the key, rather than run: the loop of such a model is stable,
+        // only its numbers do not fit f64, so a run could neither be called unstable nor
+        // report metrics (they came out ±∞ and NaN), and every run of the study would be
+        // spent before the user learnt that the model was mistyped.
+        let gain = mass.clone().cholesky().expect("checked positive definite").solve(&load_location);
+        if let Some(row) = gain.iter().position(|g| g.is_nan() || g.abs() > MAX_GROUND_GAIN) {
+            return Err(ModelError::GroundGain { row, gain: gain[row] });
         }
         Ok(Self { mass, damping, stiffness, control_location, load_location })
     }

@@ -164,6 +164,11 @@ impl Study {
     fn from_file(file: ConfigFile, path: &Path, options: &LoadOptions) -> Result<Self, ConfigError> {
         let model = file.model.model(path)?;
         let control = file.control.validate(path, &model)?;
+        // Refused at the mass, the value that makes M⁻¹K and M⁻¹C absurd when it is tiny.
+        limits::step_rate(&model.state_space().a, control.dt).map_err(|e| {
+            let mass = if file.model.shear_building.is_some() { "model.shear-building.mass" } else { "model.mass" };
+            ConfigError::invalid(path, mass, e.to_string())
+        })?;
         let plants = file.plant.plants(path, &model, &control.delays)?;
         let sweep = file.sweep.as_ref().map(|s| s.sweep(path, &control.delays)).transpose()?;
         let excitation = file.excitation.as_ref().map(|e| e.kanai_tajimi(path)).transpose()?;
