@@ -65,11 +65,11 @@ pub enum ModelError {
         /// Smallest eigenvalue of K.
         min_eigenvalue: f64,
     },
-    /// An entry of M⁻¹E₁ above [`MAX_GROUND_GAIN`] in magnitude.
+    /// An entry of M⁻¹E₁ above [`crate::limits::MAX_GROUND_GAIN`] in magnitude.
     #[error(
         "load-location: row {row} of M⁻¹E₁ is {}, above the {} (m/s² per m/s² of ground acceleration) whose \
          responses to ground accelerations up to {} m/s² stay within f64",
-        crate::limits::number(*.gain), crate::limits::number(MAX_GROUND_GAIN),
+        crate::limits::number(*.gain), crate::limits::number(crate::limits::MAX_GROUND_GAIN),
         crate::limits::number(crate::limits::MAX_GROUND_ACCELERATION)
     )]
     GroundGain {
@@ -133,15 +133,6 @@ pub struct Mode {
     pub damping_ratio: f64,
 }
 
-/// Largest |entry| of M⁻¹E₁ accepted (dimensionless: m/s² of the floors' ground-driven
-/// acceleration per m/s² of ground acceleration; 1 for the usual E₁ = −M·1): 10⁴⁰. The
-/// responses are linear in it and in the ground acceleration, and their RMS values are sums
-/// of squares over up to [`crate::limits::MAX_STEPS`] steps: at [`crate::limits::MAX_GROUND_ACCELERATION`] this bounds
-/// the ground term at 10¹⁴⁰, so that squares of responses even 10⁵ times larger (a lightly
-/// damped resonance) summed over 10⁸ steps stay below 10³⁰⁰, where a `load-location` of 10³⁰⁰
-/// gave ±∞ and NaN metrics.
-pub const MAX_GROUND_GAIN: f64 = 1e40;
-
 /// Tendon stiffness k_c of Table 1 (3721 N/cm) in N/m; the paper's control weight is R = 4k_c.
 pub const TABLE1_TENDON_STIFFNESS: f64 = 372_100.0;
 
@@ -177,7 +168,7 @@ impl Model {
     /// A [`ModelError`] if a matrix has the wrong shape or a non-finite entry, if M or K is
     /// not symmetric (relative tolerance [`SYMMETRY_TOL`]), if M is not positive definite
     /// or if K is not positive semidefinite, or if an entry of M⁻¹E₁ exceeds
-    /// [`MAX_GROUND_GAIN`].
+    /// [`crate::limits::MAX_GROUND_GAIN`].
     pub fn new(
         mass: DMatrix<f64>,
         damping: DMatrix<f64>,
@@ -235,7 +226,7 @@ impl Model {
         // report metrics (they came out ±∞ and NaN), and every run of the study would be
         // spent before the user learnt that the model was mistyped.
         let gain = mass.clone().cholesky().expect("checked positive definite").solve(&load_location);
-        if let Some(row) = gain.iter().position(|g| g.is_nan() || g.abs() > MAX_GROUND_GAIN) {
+        if let Some(row) = gain.iter().position(|g| g.is_nan() || g.abs() > crate::limits::MAX_GROUND_GAIN) {
             return Err(ModelError::GroundGain { row, gain: gain[row] });
         }
         Ok(Self { mass, damping, stiffness, control_location, load_location })

@@ -7,7 +7,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// The rooms in pipeline order; a file may use its own room and the rooms before it.
-/// `limits` (the checks of every input value) is a file at the root, below every room.
+/// `limits` (the checks of every input value) is below every room.
 const ROOMS: [&str; 8] = ["limits", "numerics", "structure", "ground", "control", "devices", "analysis", "study"];
 const MAX_FILE_LINES: usize = 600;
 const MAX_ITEM_LINES: usize = 150;

@@ -12,7 +12,7 @@ fn readme() -> String {
 
 #[test]
 fn the_readme_table_of_limits_matches_the_constants() {
-    let caps: [(&str, f64); 11] = [
+    let caps: [(&str, f64); 13] = [
         ("MAX_DELAY_STEPS", limits::MAX_DELAY_STEPS as f64),
         ("MAX_SCAN_DELAY", limits::MAX_SCAN_DELAY as f64),
         ("MAX_STOREYS", limits::MAX_STOREYS as f64),
@@ -21,6 +21,8 @@ fn the_readme_table_of_limits_matches_the_constants() {
         ("MAX_RECORD_BYTES", limits::MAX_RECORD_BYTES as f64),
         ("MAX_STUDY_BYTES", limits::MAX_STUDY_BYTES as f64),
         ("MAX_GROUND_ACCELERATION", limits::MAX_GROUND_ACCELERATION),
+        ("MAX_GROUND_GAIN", limits::MAX_GROUND_GAIN),
+        ("MIN_LAG_PER_STEP", limits::MIN_LAG_PER_STEP),
         ("MAX_SWEEP_FACTORS", limits::MAX_SWEEP_FACTORS as f64),
         ("DEFAULT_MAX_RUNS", limits::DEFAULT_MAX_RUNS as f64),
         ("MAX_RUNS_CEILING", limits::MAX_RUNS_CEILING as f64),

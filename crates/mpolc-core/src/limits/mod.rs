@@ -6,6 +6,12 @@
 
 use thiserror::Error;
 
+mod frequency;
+mod work;
+
+pub use frequency::*;
+pub use work::*;
+
 /// Largest delay accepted, in control steps. The predictor is built from L matrix powers,
 /// the delay line holds L forces, and stability is decided from the eigenvalues of a
 /// closed-loop matrix of size about 4n + L·n_c, so a delay of 10⁶ steps would take hours
@@ -17,6 +23,15 @@ pub const MAX_DELAY_STEPS: usize = 1_000;
 /// sums of squares: with inputs up to 10¹⁰⁰ those squares stay within f64 for any structure
 /// whose gains from ground to response are below 10⁵⁰, where 10³⁰⁰ gave ±∞ and NaN metrics.
 pub const MAX_GROUND_ACCELERATION: f64 = 1e100;
+
+/// Largest |entry| of M⁻¹E₁ accepted (dimensionless: m/s² of the floors' ground-driven
+/// acceleration per m/s² of ground acceleration; 1 for the usual E₁ = −M·1): 10⁴⁰. The
+/// responses are linear in it and in the ground acceleration, and their RMS values are sums
+/// of squares over up to [`MAX_STEPS`] steps: at [`MAX_GROUND_ACCELERATION`] this bounds
+/// the ground term at 10¹⁴⁰, so that squares of responses even 10⁵ times larger (a lightly
+/// damped resonance) summed over 10⁸ steps stay below 10³⁰⁰, where a `load-location` of 10³⁰⁰
+/// gave ±∞ and NaN metrics.
+pub const MAX_GROUND_GAIN: f64 = 1e40;
 
 /// Largest record file read, in bytes (256 MiB: about 2·10⁷ samples of the plain format,
 /// far beyond any recorded earthquake). The file is read whole before it is parsed, so the
@@ -468,133 +483,4 @@ pub fn resampled_len(len: usize, dt_record: f64, dt: f64) -> usize {
     let last_time = (len - 1) as f64 * dt_record;
     // `as` saturates for absurd ratios; callers compare the result with their limits.
     (((last_time / dt) * (1.0 + 1e-12) + 1e-9).floor() as usize).saturating_add(1)
-}
-
-// ---------------------------------------------------------------------------------------
-// Bounded work (issue 31 §3): sizes and amounts of work checked before anything is
-// allocated or started, each with a cap measured on the reference 2-core machine.
-
-/// Most storeys of a shear building ([`crate::structure::building::ShearBuilding`]). The dense n×n
-/// matrices, the 2n-state Riccati designs and the eigenvalue problems of the loops grow as
-/// n² in memory and n³ in time: `mpolc run` of `configs/tall50.toml` with 200 equal storeys
-/// took 8 CPU-seconds (14 laws, El Centro), 100 storeys 1.8; 100 000 storeys would need
-/// 80 GB for one matrix.
-pub const MAX_STOREYS: usize = 200;
-
-/// Most degrees of freedom of a model given by its matrices (`[model]`, Python `Model`): the
-/// same work as a shear building of as many storeys, for the same reason.
-pub const MAX_DOFS: usize = MAX_STOREYS;
-
-/// Most control-weight factors of a `[sweep]` (`count`): each factor is a Riccati design per
-/// algorithm, all held at once, so the list is refused before it is made.
-pub const MAX_SWEEP_FACTORS: usize = 1_000;
-
-/// Default cap on the runs of a sweep (`mpolc sweep`, Python `simulate_many`): a run of the
-/// bundled records (about 2600 steps) at L ≤ 40 took 0.5 CPU-ms in `configs/sweep.toml`
-/// (6318 runs, 3.2 CPU-s), so a million runs is about 10 CPU-minutes, several minutes on 2
-/// cores; longer records and longer delays cost more per run. Raised with `--max-runs N` /
-/// `max_runs=N` up to [`MAX_RUNS_CEILING`].
-pub const DEFAULT_MAX_RUNS: u64 = 1_000_000;
-
-/// Largest cap a caller may set: every run's row is held until the sweep ends (about 200
-/// bytes each, 2 GB at this count).
-pub const MAX_RUNS_CEILING: u64 = 10_000_000;
-
-/// Largest delay of a stability scan (`mpolc stability --max-delay`, Python
-/// `critical_delay(max_delay=…)`). Each delay L is an eigenvalue problem of order about
-/// 2n + L·n_c, so a scan over L = 0…max costs about max⁴: the six laws of Table 1
-/// (`configs/paper.toml` with both predictors, `--format json`) took 18 CPU-s up to 250
-/// and 38 up to 300, and the four laws up to 400 took 40 (up to 1000: 791 s).
-pub const MAX_SCAN_DELAY: usize = 300;
-
-/// A number of storeys n, checked against 1…[`MAX_STOREYS`] (0 is the building module's
-/// own error).
-///
-/// # Errors
-/// [`InputError::Storeys`] above the cap.
-pub fn storeys(storeys: usize) -> Result<usize, InputError> {
-    if storeys > MAX_STOREYS { Err(InputError::Storeys { storeys }) } else { Ok(storeys) }
-}
-
-/// The `count` of a sweep's control-weight factors, checked against [`MAX_SWEEP_FACTORS`].
-///
-/// # Errors
-/// [`InputError::Factors`] above the cap.
-pub fn sweep_factors(count: usize) -> Result<usize, InputError> {
-    if count > MAX_SWEEP_FACTORS { Err(InputError::Factors { count }) } else { Ok(count) }
-}
-
-/// The cap on a sweep's runs: `requested` (`--max-runs` / `max_runs`) or
-/// [`DEFAULT_MAX_RUNS`].
-///
-/// # Errors
-/// [`InputError::RunsCap`] for 0 or above [`MAX_RUNS_CEILING`].
-pub fn runs_cap(requested: Option<i64>) -> Result<u64, InputError> {
-    match requested {
-        None => Ok(DEFAULT_MAX_RUNS),
-        Some(cap) => {
-            u64::try_from(cap).ok().filter(|c| (1..=MAX_RUNS_CEILING).contains(c)).ok_or(InputError::RunsCap { cap })
-        }
-    }
-}
-
-/// `runs` planned runs of a sweep against `cap` (from [`runs_cap`]), before any of them starts.
-///
-/// # Errors
-/// [`InputError::Runs`] above the cap.
-pub fn sweep_runs(runs: u64, cap: u64) -> Result<u64, InputError> {
-    if runs > cap { Err(InputError::Runs { runs, cap }) } else { Ok(runs) }
-}
-
-/// The largest delay L (steps) of a stability scan, checked against 0…[`MAX_SCAN_DELAY`].
-///
-/// # Errors
-/// [`InputError::ScanDelay`] outside that range.
-pub fn scan_delay(value: i64) -> Result<usize, InputError> {
-    usize::try_from(value).ok().filter(|&l| l <= MAX_SCAN_DELAY).ok_or(InputError::ScanDelay { value })
-}
-
-/// Default top of a frequency grid (Hz): above the modes of the paper's structure
-/// (2.2–11.5 Hz).
-pub const DEFAULT_MAX_HZ: f64 = 25.0;
-
-/// The Nyquist frequency 1/(2Δt) (Hz) of a loop sampled every `dt` (s), and the bound the
-/// rule applies: 4 ulps above it, for the rounding of 0.5/Δt, so that a top typed as the
-/// Nyquist frequency (50 Hz at Δt = 0.01 s) is accepted.
-fn nyquist_bound(dt: f64) -> (f64, f64) {
-    let nyquist = 0.5 / dt;
-    (nyquist, nyquist * (1.0 + 4.0 * f64::EPSILON))
-}
-
-/// The top (Hz) of a frequency grid from 0 for a loop sampled every `dt` (s, a valid
-/// [`time_step`]; `dt_key` names it in messages): `max_hz` if given, else [`DEFAULT_MAX_HZ`],
-/// or the Nyquist frequency 1/(2Δt) if that is lower. A sampled loop's response
-/// H(e^{iωΔt}) is periodic in f with period 1/Δt and |H| is even in f, so above the Nyquist
-/// frequency it only mirrors the response below, and a grid that reaches beyond is refused.
-///
-/// # Errors
-/// [`InputError::NotPositiveFrequency`] for a `max_hz` that is not a positive finite number,
-/// [`InputError::AboveNyquist`] for one above 1/(2Δt) (beyond a margin of 4 ulps).
-pub fn grid_top(max_hz: Option<f64>, dt: f64, dt_key: &'static str) -> Result<f64, InputError> {
-    let (nyquist, bound) = nyquist_bound(dt);
-    match max_hz {
-        None => Ok(DEFAULT_MAX_HZ.min(nyquist)),
-        Some(value) if !(value.is_finite() && value > 0.0) => Err(InputError::NotPositiveFrequency { value }),
-        Some(value) if value > bound => Err(InputError::AboveNyquist { value, nyquist, dt, dt_key }),
-        Some(value) => Ok(value),
-    }
-}
-
-/// Checks that every frequency of `grid` (Hz, finite: see [`finite_entries`]) is at most the
-/// Nyquist frequency 1/(2Δt) in magnitude, for a loop sampled every `dt` (s, a valid
-/// [`time_step`]; `dt_key` names it in messages): the rule of [`grid_top`] for a grid given
-/// entry by entry. Negative frequencies are checked by their magnitude (|H| is even in f).
-///
-/// # Errors
-/// [`InputError::AboveNyquist`] with the grid's largest magnitude when that is beyond
-/// 1/(2Δt) (and a margin of 4 ulps).
-pub fn below_nyquist(grid: &[f64], dt: f64, dt_key: &'static str) -> Result<(), InputError> {
-    let (nyquist, bound) = nyquist_bound(dt);
-    let value = grid.iter().fold(0.0_f64, |top, f| top.max(f.abs()));
-    if value > bound { Err(InputError::AboveNyquist { value, nyquist, dt, dt_key }) } else { Ok(()) }
 }
