@@ -36,6 +36,20 @@ def test_the_filter_is_scipy_s_correlated_riccati_solution(model, estimator) -> 
     assert estimator.outputs == ACCELEROMETERS
 
 
+def test_a_noiseless_sensor_gets_scipy_s_filter(model) -> None:
+    # R singular: the third accelerometer has no noise (no ground sensor, so no cross term).
+    outputs, noise = ACCELEROMETERS[:3], [0.05, 0.05, 0.0]
+    estimator = mpolc.Estimator(model, DT, outputs, noise, 1.0)
+    a, _, e = mpolc.Controller(model, DT, control_weight=R_PAPER).plant
+    c, _, _ = estimator.output_matrices()
+    p = solve_discrete_are(a.T, c.T, e @ e.T, np.diag(np.square(noise)))
+    gain = p @ c.T @ np.linalg.inv(c @ p @ c.T + np.diag(np.square(noise)))
+    assert np.linalg.norm(estimator.covariance - p) / np.linalg.norm(p) < 1e-10
+    assert np.linalg.norm(estimator.gain - gain) / np.linalg.norm(gain) < 1e-10
+    with pytest.raises(mpolc.MpolcError, match=re.escape("noise_rms[3]: is 0 for a sensor that reads the ground")):
+        mpolc.Estimator(model, DT, ACCELEROMETERS, [0.05, 0.05, 0.05, 0.0], 1.0)
+
+
 @pytest.mark.parametrize("delay_steps, compensation", [(0, "none"), (10, "predictive")])
 def test_step_on_the_sensors_reading_is_the_engine_s_loop(model, estimator, delay_steps, compensation) -> None:
     """A loop written in Python around Controller.step(y), noiseless, equals simulate(...,
@@ -106,7 +120,7 @@ def test_the_loop_with_an_estimator_is_bigger_and_stable(model, estimator) -> No
         (["speed:1"], [0.1], 1.0, "outputs[0]: `speed:1` is not an output"),
         (["displacement:4"], [0.1], 1.0, "outputs[0]: `displacement:4`: floor 4 is outside 1…3"),
         (ACCELEROMETERS, [0.1, 0.1], 1.0, "noise_rms: needs one value per output (4), got 2"),
-        (ACCELEROMETERS, [0.1, -0.1, 0.1, 0.1], 1.0, "noise_rms[1]: must be a positive finite number"),
+        (ACCELEROMETERS, [0.1, -0.1, 0.1, 0.1], 1.0, "noise_rms[1]: must be a finite number ≥ 0"),
         (ACCELEROMETERS, NOISE, 0.0, "ground_noise_rms: must be a positive finite number"),
     ],
 )

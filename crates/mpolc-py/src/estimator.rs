@@ -47,13 +47,13 @@ pub(crate) fn actuators(
 ///     dt: control step Δt (s).
 ///     outputs: the sensors, e.g. ["absolute-acceleration:1", ..., "ground-acceleration"];
 ///         also "displacement:i", "velocity:i", "drift:i" (floors 1..n).
-///     noise_rms: RMS of each sensor's noise, in its output's SI unit (m, m/s, m/s²); > 0;
-///         one number for every sensor.
+///     noise_rms: RMS of each sensor's noise, in its output's SI unit (m, m/s, m/s²); ≥ 0
+///         (0: a noiseless sensor, except the ground sensor); one number for every sensor.
 ///     ground_noise_rms: σ, the RMS of the ground acceleration as white noise (m/s²).
 ///     seed: seed of the measurement noise `simulate` draws (reproducible runs).
 ///
 /// Raises:
-///     MpolcError: an unknown output, a floor out of range, noise not positive, a mode the
+///     MpolcError: an unknown output, a floor out of range, noise negative (or 0 for the ground sensor), a mode the
 ///         sensors do not observe (named in the message), a bad dt.
 ///     ShapeError: noise_rms of another length than outputs, or no output.
 #[pyclass(module = "mpolc", name = "Estimator")]

@@ -71,16 +71,25 @@ pub enum EstimatorError {
         /// Values given.
         len: usize,
     },
-    /// A measurement-noise RMS that is not positive and finite.
-    #[error(
-        "must be a positive finite number, got {value} (a noiseless sensor makes the \
-         measurement covariance singular: give it a small RMS instead)"
-    )]
+    /// A measurement-noise RMS that is negative or not finite.
+    #[error("must be a finite number ≥ 0, got {value}")]
     Noise {
         /// 0-based output.
         index: usize,
         /// The value given.
         value: f64,
+    },
+    /// A noiseless sensor that reads the ground acceleration itself (F ≠ 0): the filter
+    /// removes the correlation between that reading and the process noise through R_v⁻¹.
+    #[error(
+        "is 0 for a sensor that reads the ground acceleration directly ({output}): the filter needs \
+         its noise to be positive (give it a small RMS)"
+    )]
+    NoiselessGroundReading {
+        /// 0-based output.
+        index: usize,
+        /// The sensor, as named in `outputs`.
+        output: String,
     },
     /// ground-noise-rms that is not positive and finite.
     #[error("must be a positive finite number of m/s², got {value}")]
@@ -126,7 +135,7 @@ impl EstimatorError {
     pub fn key(&self) -> String {
         match self {
             Self::NoiseLength { .. } => "noise-rms".into(),
-            Self::Noise { index, .. } => format!("noise-rms[{index}]"),
+            Self::Noise { index, .. } | Self::NoiselessGroundReading { index, .. } => format!("noise-rms[{index}]"),
             Self::GroundNoise { .. } | Self::NoiseRange { index: None, .. } => "ground-noise-rms".into(),
             Self::NoiseRange { index: Some(index), .. } => format!("noise-rms[{index}]"),
             Self::NoSensors | Self::Unobservable { .. } | Self::Riccati(_) | Self::Convergence(_) => "outputs".into(),
@@ -170,12 +179,14 @@ impl Estimator {
     /// `ground_noise_rms` (module docs). The Riccati equation is the one with the cross
     /// term removed: Ā = A − S R⁻¹ C and E σ̄² Eᵀ with σ̄² = σ² / (1 + σ² Fᵀ R_v⁻¹ F)
     /// (= σ² − σ⁴ Fᵀ R⁻¹ F, R = F σ² Fᵀ + R_v, written without the cancellation),
-    /// everything divided by the smallest noise variance; it is solved for P − σ̄² E Eᵀ
+    /// everything divided by the smallest positive noise variance; it is solved for P − σ̄² E Eᵀ
     /// ([`solve_rank_one`]), started from the crate's [`dare`] where that solves, so that
-    /// sensors 10¹² times quieter than the ground motion keep an exact filter.
+    /// sensors 10¹² times quieter than the ground motion keep an exact filter, and
+    /// noiseless sensors (a zero RMS, R_v singular) get the exact filter too.
     ///
     /// # Errors
-    /// [`EstimatorError`] for no sensor, noise of the wrong length or not positive, a mode
+    /// [`EstimatorError`] for no sensor, noise of the wrong length or negative (or zero on a
+    /// sensor that reads d_k: R_v must be invertible where F is not zero), a mode
     /// on or outside the unit circle that the sensors do not see (stable unseen modes are
     /// accepted and listed in [`Estimator::unobserved_modes`]), or a failed Riccati solve.
     pub fn design(
@@ -192,13 +203,16 @@ impl Estimator {
         if noise_rms.len() != p {
             return Err(EstimatorError::NoiseLength { outputs: p, len: noise_rms.len() });
         }
-        if let Some((index, &value)) = noise_rms.iter().enumerate().find(|(_, v)| !(v.is_finite() && **v > 0.0)) {
+        if let Some((index, &value)) = noise_rms.iter().enumerate().find(|(_, v)| !(v.is_finite() && **v >= 0.0)) {
             return Err(EstimatorError::Noise { index, value });
+        }
+        if let Some(index) = (0..p).find(|&j| noise_rms[j] == 0.0 && matrices.f[(j, 0)] != 0.0) {
+            return Err(EstimatorError::NoiselessGroundReading { index, output: outputs[index].to_string() });
         }
         if !(ground_noise_rms.is_finite() && ground_noise_rms > 0.0) {
             return Err(EstimatorError::GroundNoise { value: ground_noise_rms });
         }
-        for (index, &value) in noise_rms.iter().enumerate() {
+        for (index, &value) in noise_rms.iter().enumerate().filter(|(_, v)| **v > 0.0) {
             limits::noise_rms(value).map_err(|error| EstimatorError::NoiseRange { index: Some(index), error })?;
         }
         limits::noise_rms(ground_noise_rms).map_err(|error| EstimatorError::NoiseRange { index: None, error })?;
@@ -224,9 +238,13 @@ impl Estimator {
 
         let variance = ground_noise_rms * ground_noise_rms;
         let noise_var: Vec<f64> = noise_rms.iter().map(|v| v * v).collect();
-        let scale = noise_var.iter().copied().fold(f64::INFINITY, f64::min);
-        // Fᵀ R_v⁻¹ (1 × p) and Fᵀ R_v⁻¹ F, in the scaled units.
-        let f_rv: DMatrix<f64> = DMatrix::from_fn(1, p, |_, j| f[(j, 0)] * scale / noise_var[j]);
+        // The unit of variance: the quietest noisy sensor's (the ground's when all are
+        // noiseless), so that R is of order one.
+        let quietest = noise_var.iter().copied().filter(|&v| v > 0.0).fold(f64::INFINITY, f64::min);
+        let scale = if quietest.is_finite() { quietest } else { variance };
+        // Fᵀ R_v⁻¹ (1 × p) and Fᵀ R_v⁻¹ F, in the scaled units (F_j = 0 where R_v's is 0).
+        let f_rv: DMatrix<f64> =
+            DMatrix::from_fn(1, p, |_, j| if f[(j, 0)] == 0.0 { 0.0 } else { f[(j, 0)] * scale / noise_var[j] });
         let f_rv_f = (&f_rv * f)[(0, 0)];
         let scaled_var = variance / scale;
         // σ̄² (module docs): Q̄ = σ̄² E Eᵀ, the ground acceleration being the one process noise.

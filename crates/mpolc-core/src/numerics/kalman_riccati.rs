@@ -9,25 +9,35 @@
 //! others, and a solver that holds P as one matrix loses those others to rounding (the
 //! crate's doubling settled there on a matrix whose filter had ρ = 1.009; SciPy's
 //! `solve_discrete_are` returns a gain 17 % off, and refuses 10¹²). Here P is held as
-//! S + q e eᵀ and only S is stored: with N = C S Cᵀ + R, g = C e, u = N⁻¹g, γ = gᵀu and β = q / (1 + qγ), Sherman and
-//! Morrison give
+//! S + q e eᵀ and only S is stored. With N = C S Cᵀ + R and g = C e, the innovation
+//! covariance is Σ = N + q g gᵀ; it is inverted in coordinates where g is the first axis
+//! (a Householder reflection H with H g = α e₁): there only Σ's (1,1) entry holds q, and
+//! with N's blocks a, b, D in those coordinates, c = D⁻¹ b, t = a − bᵀ c ≥ 0 (N's Schur
+//! complement) and s = t + q α²,
 //!
-//! - Σ⁻¹ = (C P Cᵀ + R)⁻¹ = N⁻¹ − β u uᵀ,
-//! - the gain M = P Cᵀ Σ⁻¹ = S Cᵀ Σ⁻¹ + β e uᵀ,
-//! - the filtered covariance, in Joseph's form,
-//!   Y = (I − MC) S (I − MC)ᵀ + β/(1 + qγ) w wᵀ + M R Mᵀ with w = e − S Cᵀ u,
+//! - H Σ⁻¹ H = [[1/s, −cᵀ/s], [−c/s, D⁻¹ + c cᵀ/s]] (block inversion),
+//! - q Σ⁻¹ g = (q α / s) H [1; −c], bounded as q → ∞,
+//! - the gain M = P Cᵀ Σ⁻¹ = S Cᵀ Σ⁻¹ + e (q Σ⁻¹ g)ᵀ,
+//! - the filtered covariance, in Joseph's form, Y = (I − MC) S (I − MC)ᵀ +
+//!   (q/s)(1/s) w wᵀ + M R Mᵀ with w = s (I − MC) e = t e − α S Cᵀ H [1; −c],
 //!
-//! in which q appears only through β and 1/(1 + qγ), both bounded as q → ∞. The equation
-//! is then S = A Y(S) Aᵀ, solved by Newton's method: the derivative of Y at the optimal
-//! gain is Δ ↦ (I − MC) Δ (I − MC)ᵀ, so each step solves the Stein equation
-//! Δ = F Δ Fᵀ + (A Y(S) Aᵀ − S) with F = A (I − MC), the filter's error dynamics
-//! (Hewer 1971, in the dual form).
+//! in which q appears only through q/s and 1/s. R may be singular (noiseless sensors):
+//! only D, N on the directions orthogonal to g, must be invertible, which it is exactly
+//! when Σ is. The equation is then S = A Y(S) Aᵀ, solved by Newton's method: the
+//! derivative of Y at the optimal gain is Δ ↦ (I − MC) Δ (I − MC)ᵀ, so each step solves the
+//! Stein equation Δ = F Δ Fᵀ + (A Y(S) Aᵀ − S) with F = A (I − MC), the filter's error
+//! dynamics (Hewer 1971, in the dual form).
+//!
+//! The residual is measured against the size of the terms that make up A Y Aᵀ
+//! (‖A‖²(‖I − MC‖²‖S‖ + ‖M‖²‖R‖ + (q/s²)‖w‖²), Frobenius norms), not against ‖A Y Aᵀ‖
+//! itself: with a noiseless sensor the filter may know the whole state but the last ground
+//! acceleration (S = 0, P = q e eᵀ), and ‖A Y Aᵀ‖ is then rounding.
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 use thiserror::Error;
 
 use crate::numerics::eigen::try_spectral_radius;
-use crate::numerics::linalg::{ConvergenceError, mul, mul_nt, solve};
+use crate::numerics::linalg::{ConvergenceError, mul, mul_nt};
 use crate::numerics::riccati::stein;
 
 /// Steps of the Riccati recursion from S = 0 before its filter must be stable, at most,
@@ -35,16 +45,24 @@ use crate::numerics::riccati::stein;
 const MAX_RECURSION_STEPS: usize = 4096;
 /// Newton steps, at most (each must lower the residual, or the iteration stops).
 const MAX_NEWTON_STEPS: usize = 60;
-/// Relative residual (4ε) at which Newton's method has nothing left to do.
+/// Newton step, relative to S, at which the method has nothing left to do (4ε).
 const SOLVED: f64 = 4.0 * f64::EPSILON;
+/// A sensor combination whose variance, on the directions the ground acceleration does
+/// not reach, is at most this share of its sensors' is known exactly by other noiseless
+/// sensors: C P Cᵀ + R is then singular.
+const REDUNDANT: f64 = 1e-12;
 /// Largest relative residual accepted as a solution (as [`crate::numerics::riccati::dare`]).
 const MAX_RESIDUAL: f64 = 1e-8;
 
 /// Why the filter's Riccati equation was not solved.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum KalmanRiccatiError {
-    /// C S Cᵀ + R was singular (R is not positive definite).
-    #[error("C S Cᵀ + R is singular after {iterations} steps (the sensor noise must be positive definite)")]
+    /// C P Cᵀ + R was singular: noiseless sensors read a combination of the state that the
+    /// filter already knows exactly.
+    #[error(
+        "the innovation covariance C P Cᵀ + R is singular after {iterations} steps: noiseless sensors read \
+         a combination of the state the filter already knows exactly (give one of them a small noise RMS)"
+    )]
     Singular {
         /// Steps of the recursion done.
         iterations: usize,
@@ -93,13 +111,48 @@ struct Parts {
     next: DMatrix<f64>,
     /// F = A (I − M C).
     error_dynamics: DMatrix<f64>,
+    /// The size of the terms that make up `next` (module docs), the residual's scale.
+    scale: f64,
 }
 
 fn symmetric(m: DMatrix<f64>) -> DMatrix<f64> {
     (&m + m.transpose()) * 0.5
 }
 
-/// The parts at S (module docs); `None` if N = C S Cᵀ + R is singular.
+/// The reflection H = I − 2 v vᵀ with H g = α e₁ (|α| = ‖g‖; H = I and α = 0 for g = 0).
+fn reflection(g: &DVector<f64>) -> (DMatrix<f64>, f64) {
+    let p = g.len();
+    let norm = g.norm();
+    if norm == 0.0 {
+        return (DMatrix::identity(p, p), 0.0);
+    }
+    // α of the opposite sign to g₀, so that forming v = g − α e₁ does not cancel.
+    let alpha = -norm.copysign(g[0]);
+    let mut v = g.clone();
+    v[0] -= alpha;
+    let v = &v / v.norm();
+    (DMatrix::identity(p, p) - &v * v.transpose() * 2.0, alpha)
+}
+
+/// D⁻¹ of a symmetric positive definite D, by Cholesky on D scaled to unit diagonal;
+/// `None` when a pivot of the scaled D is at most [`REDUNDANT`] (the decision is the same
+/// in any units of the sensors).
+fn positive_definite_inverse(d: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let diagonal = d.diagonal();
+    if diagonal.iter().any(|&v| !(v > 0.0 && v.is_finite())) {
+        return None;
+    }
+    let w = diagonal.map(|v| 1.0 / v.sqrt());
+    let scaled = DMatrix::from_fn(d.nrows(), d.ncols(), |i, j| d[(i, j)] * w[i] * w[j]);
+    let cholesky = scaled.cholesky()?;
+    if cholesky.l_dirty().diagonal().iter().any(|&l| l * l <= REDUNDANT) {
+        return None;
+    }
+    let inverse = cholesky.inverse();
+    Some(symmetric(DMatrix::from_fn(d.nrows(), d.ncols(), |i, j| inverse[(i, j)] * w[i] * w[j])))
+}
+
+/// The parts at S (module docs); `None` if Σ = C S Cᵀ + R + q g gᵀ is singular.
 fn parts(
     a: &DMatrix<f64>,
     c: &DMatrix<f64>,
@@ -110,39 +163,62 @@ fn parts(
 ) -> Option<Parts> {
     let (n, p) = (a.nrows(), c.nrows());
     let sct = mul_nt(s, c);
-    let n_inv = symmetric(solve(&symmetric(mul(c, &sct) + r), &DMatrix::identity(p, p))?);
-    let g = c * e;
-    let u = &n_inv * &g;
-    let gamma = (g.transpose() * &u)[(0, 0)];
-    let beta = q / (1.0 + q * gamma);
-    let innovation_inverse = symmetric(&n_inv - &u * u.transpose() * beta);
-    let gain = mul(&sct, &innovation_inverse) + e * u.transpose() * beta;
+    let (h, alpha) = reflection(&(c * e).column(0).into_owned());
+    let rotated = symmetric(mul(&h, &mul(&symmetric(mul(c, &sct) + r), &h)));
+    let (b, d) = (rotated.view((1, 0), (p - 1, 1)), rotated.view((1, 1), (p - 1, p - 1)));
+    let d_inv = positive_definite_inverse(&d.into_owned())?;
+    let cb = &d_inv * b;
+    // N's Schur complement is a variance: rounding may not make it negative.
+    let t = (rotated[(0, 0)] - (b.transpose() * &cb)[(0, 0)]).max(0.0);
+    let sum = t + q * alpha * alpha;
+    if !(sum > 0.0) {
+        return None;
+    }
+    let mut inverse = DMatrix::zeros(p, p);
+    inverse[(0, 0)] = 1.0 / sum;
+    for i in 1..p {
+        inverse[(i, 0)] = -cb[i - 1] / sum;
+        inverse[(0, i)] = -cb[i - 1] / sum;
+        for j in 1..p {
+            inverse[(i, j)] = d_inv[(i - 1, j - 1)] + cb[i - 1] * cb[j - 1] / sum;
+        }
+    }
+    let innovation_inverse = symmetric(mul(&h, &mul(&inverse, &h)));
+    // H [1; −c], and q Σ⁻¹ g = (q α / s) H [1; −c].
+    let mut axis = DMatrix::zeros(p, 1);
+    axis[0] = 1.0;
+    axis.view_mut((1, 0), (p - 1, 1)).copy_from(&(-&cb));
+    let axis = &h * axis;
+    let gain = mul(&sct, &innovation_inverse) + e * axis.transpose() * (q / sum * alpha);
     let i_mc = DMatrix::identity(n, n) - mul(&gain, c);
-    let w = e - &sct * &u;
-    let filtered = symmetric(
-        mul_nt(&mul(&i_mc, s), &i_mc) + &w * w.transpose() * (beta / (1.0 + q * gamma)) + mul_nt(&mul(&gain, r), &gain),
-    );
+    let w = e * t - &sct * &axis * alpha;
+    let weight = q / sum / sum;
+    let filtered =
+        symmetric(mul_nt(&mul(&i_mc, s), &i_mc) + &w * w.transpose() * weight + mul_nt(&mul(&gain, r), &gain));
     let next = symmetric(mul_nt(&mul(a, &filtered), a));
     let error_dynamics = mul(a, &i_mc);
-    Some(Parts { gain, innovation_inverse, filtered, next, error_dynamics })
+    let scale = a.norm_squared()
+        * (i_mc.norm_squared() * s.norm() + gain.norm_squared() * r.norm() + weight * w.norm_squared());
+    Some(Parts { gain, innovation_inverse, filtered, next, error_dynamics, scale })
 }
 
 fn relative_residual(s: &DMatrix<f64>, p: &Parts) -> f64 {
-    (&p.next - s).norm() / p.next.norm().max(f64::MIN_POSITIVE)
+    (&p.next - s).norm() / p.scale.max(f64::MIN_POSITIVE)
 }
 
 /// The stabilizing solution of the filter's Riccati equation with process noise q e eᵀ
-/// (module docs): A n×n, C p×n, e n×1, q ≥ 0, R p×p positive definite, all in one
-/// consistent set of units (the caller scales R to order one). Newton's method starts from
+/// (module docs): A n×n, C p×n, e n×1, q ≥ 0, R p×p positive semidefinite (a zero
+/// variance for a noiseless sensor) with C P Cᵀ + R positive definite at the solution, all
+/// in one consistent set of units (the caller scales R to order one). Newton's method starts from
 /// `start` (an S whose filter is stable, e.g. from [`crate::numerics::riccati::dare`]) or,
 /// without one or when its filter is not stable, from the Riccati recursion run from S = 0
-/// until its filter is stable (at most 4096 steps, and while S stays finite); at most 60 Newton steps, each kept only
-/// if it lowers the residual. Accepted if the relative residual is at most 1e-8 and the
+/// until its filter is stable (at most 4096 steps, and while S stays finite); at most 60 Newton steps, until a step is
+/// rounding of S. Accepted if the relative residual is at most 1e-8 and the
 /// filter is stable.
 ///
 /// # Errors
 /// [`KalmanRiccatiError::NotStabilizing`] when no stable filter is reached or the residual
-/// stays above 1e-8, [`KalmanRiccatiError::Singular`] for a singular C S Cᵀ + R,
+/// stays above 1e-8, [`KalmanRiccatiError::Singular`] for a singular C P Cᵀ + R,
 /// [`KalmanRiccatiError::Convergence`] when eigenvalues do not converge.
 pub fn solve_rank_one(
     a: &DMatrix<f64>,
@@ -182,21 +258,25 @@ pub fn solve_rank_one(
     }
     let mut p = at.expect("the loop above ends with parts");
     let mut residual = relative_residual(&s, &p);
+    let mut last_step = f64::INFINITY;
     for _ in 0..MAX_NEWTON_STEPS {
-        if residual <= SOLVED {
-            break;
-        }
         // stein solves X = Fᵀ X F + W: here F's transpose, for Δ = F Δ Fᵀ + 𝓡.
         let Ok(delta) = stein(&p.error_dynamics.transpose(), &(&p.next - &s)) else { break };
+        // Converged when the step is rounding of S; near the solution (residual below
+        // 1e-10) a step no smaller than the last is rounding too. Far from it a Newton step
+        // may grow on its way. The step, not the residual, decides: with noiseless sensors
+        // the residual's scale overstates S's (module docs).
+        let step = delta.norm();
+        if step <= SOLVED * s.norm() || residual <= 1e-10 && step >= last_step {
+            break;
+        }
         let s_next = symmetric(&s + delta);
         let Some(p_next) = parts(a, c, e, q, r, &s_next) else { break };
         let residual_next = relative_residual(&s_next, &p_next);
-        // Far from the solution a Newton step may raise the residual on its way; near it
-        // (below 1e-10) a step that does not lower it is rounding, and the iteration ends.
-        if !residual_next.is_finite() || residual <= 1e-10 && residual_next >= residual {
+        if !residual_next.is_finite() {
             break;
         }
-        (s, p, residual) = (s_next, p_next, residual_next);
+        (s, p, residual, last_step) = (s_next, p_next, residual_next, step);
     }
     let spectral_radius = try_spectral_radius(&p.error_dynamics)?;
     if !(residual <= MAX_RESIDUAL && spectral_radius < 1.0) {

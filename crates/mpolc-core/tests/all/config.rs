@@ -189,7 +189,12 @@ fn bad_inputs_name_the_key() {
             "sensors.noise-rms",
             "needs one value per output (2), got 1",
         ),
-        (sensors(&["displacement:3"], &[-0.1]), "sensors.noise-rms[0]", "must be a positive finite number"),
+        (sensors(&["displacement:3"], &[-0.1]), "sensors.noise-rms[0]", "must be a finite number ≥ 0, got -0.1"),
+        (
+            sensors(&["displacement:3", "ground-acceleration"], &[0.1, 0.0]),
+            "sensors.noise-rms[1]",
+            "is 0 for a sensor that reads the ground acceleration directly (ground-acceleration)",
+        ),
         (sensors(&[], &[]), "sensors.outputs", "lists no sensor"),
         (
             format!("{}\n[sensors]\noutputs = [\"displacement:3\"]\nnoise-rms = [0.1]\n", base()),

@@ -204,6 +204,83 @@ fn the_filter_of_nearly_exact_sensors_matches_a_100_digit_reference() {
     }
 }
 
+/// Noiseless sensors (R singular, issue 27) against SciPy's `solve_discrete_are`
+/// (`tests/reference/make_exact_sensor_vectors.py`): a noiseless accelerometer; a noiseless
+/// displacement, with which the filter knows all but the last ground acceleration (S = 0);
+/// a noiseless velocity. Two noiseless sensors of one displacement make C P Cᵀ + R
+/// singular: a typed error, and a noiseless ground sensor is refused naming its key.
+#[test]
+fn the_filter_of_noiseless_sensors_matches_scipy() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/reference/exact_sensor_vectors.json");
+    let reference: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let ss = Model::chung_tendon_3().state_space();
+    let discrete = discretize(&ss, reference["dt"].as_f64().unwrap()).unwrap();
+    let sigma = reference["ground_noise_rms"].as_f64().unwrap();
+    let parse = |names: &[&str]| -> Vec<Output> { names.iter().map(|o| Output::parse(o, 3).unwrap()).collect() };
+    let design = |outputs: &[Output], noise: &[f64]| {
+        mpolc_core::devices::estimator::Estimator::design(
+            &discrete,
+            outputs,
+            output_matrices(&ss, 3, outputs),
+            noise,
+            sigma,
+        )
+    };
+    for case in reference["cases"].as_array().unwrap() {
+        let name = case["name"].as_str().unwrap();
+        let names: Vec<&str> = case["outputs"].as_array().unwrap().iter().map(|o| o.as_str().unwrap()).collect();
+        let noise: Vec<f64> = serde_json::from_value(case["noise_rms"].clone()).unwrap();
+        let est = design(&parse(&names), &noise).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let (p, m) = (common::mat(&case["covariance"]), common::mat(&case["gain"]));
+        let p_err = (&est.covariance - &p).norm() / p.norm();
+        let m_err = (&est.gain - &m).norm() / m.norm();
+        let rho = spectral_radius(&est.error_dynamics());
+        let rho_ref = case["error_spectral_radius"].as_f64().unwrap();
+        println!("{name}: P {p_err:.2e}, M {m_err:.2e} relative to SciPy, ρ {rho} ({rho_ref})");
+        assert!(p_err < 1e-10 && m_err < 1e-10, "{name}: P {p_err:.2e}, M {m_err:.2e}");
+        assert!((rho - rho_ref).abs() < 1e-10, "{name}: ρ {rho} vs {rho_ref}");
+    }
+    let twice = parse(&["absolute-acceleration:1", "displacement:1", "displacement:1"]);
+    let error = design(&twice, &[0.05, 0.0, 0.0]).map(|e| e.gain).unwrap_err();
+    assert!(error.to_string().contains("innovation covariance"), "{error}");
+    let ground = parse(&["absolute-acceleration:1", "ground-acceleration"]);
+    let error = design(&ground, &[0.05, 0.0]).unwrap_err();
+    assert_eq!(error.key(), "noise-rms[1]", "{error}");
+    assert!(error.to_string().contains("ground acceleration directly"), "{error}");
+}
+
+/// A study with a noiseless sensor runs every law, and its results are the limit of the
+/// same sensor ever quieter: K_d at a displacement noise of 10⁻⁹ m … 10⁻¹⁵ m approaches the
+/// noiseless loop's (issue 27: the noiseless filter is not a special case that jumps).
+#[test]
+fn a_noiseless_sensor_is_the_limit_of_quieter_ones() {
+    let sensors = |nu: f64| {
+        format!(
+            "[sensors]\noutputs = [\"absolute-acceleration:1\", \"absolute-acceleration:2\", \"absolute-acceleration:3\", \
+             \"displacement:1\", \"ground-acceleration\"]\nnoise-rms = [0.05, 0.05, 0.05, {nu:e}, 0.02]\n\
+             [estimator]\nground-noise-rms = 1.0\n"
+        )
+    };
+    let exact = run(&study("[0, 20]", &sensors(0.0)), false).unwrap();
+    let stable = exact.results.iter().filter(|r| r.stable).count();
+    assert!(stable >= exact.results.len() - 2, "{stable} of {} stable", exact.results.len());
+    let mut previous = f64::INFINITY;
+    for nu in [1e-9, 1e-11, 1e-13, 1e-15] {
+        let quiet = run(&study("[0, 20]", &sensors(nu)), false).unwrap();
+        let mut worst: f64 = 0.0;
+        for (e, q) in exact.results.iter().zip(&quiet.results) {
+            assert_eq!(e.stable, q.stable, "noise {nu:e}: {} L={} {}", e.algorithm, e.delay, e.compensation);
+            if let (Some(a), Some(b)) = (e.kd_percent, q.kd_percent) {
+                worst = worst.max(relative(b, a));
+            }
+        }
+        println!("displacement noise {nu:e} m: K_d within {worst:.2e} of the noiseless sensor's");
+        assert!(worst < previous, "noise {nu:e}: {worst:e}, not below {previous:e}");
+        previous = worst;
+    }
+    assert!(previous < 1e-13, "at 1e-15 m: {previous:e}");
+}
+
 /// Full-state sensors: as their noise vanishes the loop becomes the law on the measured
 /// state (issue 27 §1, down to 10⁻¹² m and m/s). With a ground sensor every law does;
 /// without one, the laws that read the ground acceleration d_k (MOLC's K₂d_k, the

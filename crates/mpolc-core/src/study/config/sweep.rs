@@ -230,7 +230,8 @@ impl SweepConfig {
         // Each noise level's filter must exist (a factor can push a noise out of range).
         for d in devices.iter().filter(|d| d.noise_rms_factor.is_some()) {
             if let Some(s) = &d.apply(hardware).sensors {
-                for (i, &v) in s.noise_rms.iter().enumerate() {
+                // A noiseless sensor stays noiseless at every factor.
+                for (i, &v) in s.noise_rms.iter().enumerate().filter(|(_, v)| **v > 0.0) {
                     limits::noise_rms(v).map_err(|e| invalid("sweep.noise-rms-factor", format!("sensor {i}: {e}")))?;
                 }
             }
