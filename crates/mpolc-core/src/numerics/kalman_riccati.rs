@@ -171,7 +171,7 @@ fn parts(
     // N's Schur complement is a variance: rounding may not make it negative.
     let t = (rotated[(0, 0)] - (b.transpose() * &cb)[(0, 0)]).max(0.0);
     let sum = t + q * alpha * alpha;
-    if !(sum > 0.0) {
+    if sum.is_nan() || sum <= 0.0 {
         return None;
     }
     let mut inverse = DMatrix::zeros(p, p);
