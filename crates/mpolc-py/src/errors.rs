@@ -26,6 +26,7 @@ use mpolc_core::numerics::schur::SchurError;
 use mpolc_core::structure::building::BuildingError;
 use mpolc_core::structure::fe::FeError;
 use mpolc_core::structure::matrix_file::MatrixFileError;
+use mpolc_core::structure::matrix_check::MatrixError;
 use mpolc_core::structure::modal::ModalError;
 use mpolc_core::structure::model::ModelError;
 use mpolc_core::study::config::ConfigError;
@@ -123,10 +124,9 @@ pub(crate) trait Classify: StdError {
 impl Classify for ModelError {
     fn kind(&self) -> Kind {
         match self {
-            Self::Empty | Self::Shape { .. } => Kind::Shape,
+            Self::Empty => Kind::Shape,
+            Self::Matrix(e) => e.kind(),
             Self::TooManyDofs { .. }
-            | Self::NonFinite { .. }
-            | Self::NotSymmetric { .. }
             | Self::MassNotPositiveDefinite { .. }
             | Self::StiffnessNotPositiveSemidefinite { .. }
             | Self::GroundGain { .. } => Kind::Model,
@@ -138,10 +138,9 @@ impl Classify for ModelError {
 impl Classify for FeError {
     fn kind(&self) -> Kind {
         match self {
-            Self::Empty | Self::Shape { .. } => Kind::Shape,
+            Self::Empty => Kind::Shape,
+            Self::Matrix(e) => e.kind(),
             Self::TooManyDofs { .. }
-            | Self::NonFinite { .. }
-            | Self::NotSymmetric { .. }
             | Self::KeepEmpty
             | Self::KeepOutOfRange { .. }
             | Self::KeepRepeated { .. }
@@ -150,6 +149,15 @@ impl Classify for FeError {
             | Self::Ambiguous => Kind::Model,
             Self::Modes(e) => e.kind(),
             Self::Model(e) => e.kind(),
+        }
+    }
+}
+
+impl Classify for MatrixError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::Shape { .. } => Kind::Shape,
+            Self::NonFinite { .. } | Self::NotSymmetric { .. } => Kind::Model,
         }
     }
 }
@@ -298,9 +306,11 @@ impl Classify for EstimatorError {
     fn kind(&self) -> Kind {
         match self {
             Self::NoSensors | Self::NoiseLength { .. } => Kind::Shape,
-            Self::Noise { .. } | Self::GroundNoise { .. } | Self::NoiseRange { .. } | Self::Unobservable { .. } => {
-                Kind::Base
-            }
+            Self::Noise { .. }
+            | Self::NoiselessGroundReading { .. }
+            | Self::GroundNoise { .. }
+            | Self::NoiseRange { .. }
+            | Self::Unobservable { .. } => Kind::Base,
             Self::Riccati(_) | Self::Convergence(_) => Kind::Convergence,
         }
     }

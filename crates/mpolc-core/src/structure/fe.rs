@@ -31,7 +31,8 @@ use thiserror::Error;
 use crate::numerics::factor::{cholesky, solve_lower, solve_lower_transpose, symmetrize};
 use crate::numerics::linalg::{mul, mul_tn, relative_asymmetry};
 use crate::structure::modal::{ModalError, undamped_modes};
-use crate::structure::model::{Model, ModelError, SYMMETRY_TOL};
+use crate::structure::matrix_check::{MatrixError, SYMMETRY_TOL, shaped, symmetric};
+use crate::structure::model::{Model, ModelError};
 
 /// Why a finite-element model or its reduction was refused. `matrix` names the matrix as in
 /// the config (`mass`, `stiffness`, `damping`, `ground-influence`, …).
@@ -49,38 +50,9 @@ pub enum FeError {
         /// n.
         dofs: usize,
     },
-    /// A matrix has the wrong shape.
-    #[error("{matrix}: expected a {expected_rows}×{expected_cols} matrix, found {rows}×{cols}")]
-    Shape {
-        /// Matrix name.
-        matrix: &'static str,
-        /// Rows required.
-        expected_rows: usize,
-        /// Columns required.
-        expected_cols: usize,
-        /// Rows found.
-        rows: usize,
-        /// Columns found.
-        cols: usize,
-    },
-    /// A NaN or infinite entry.
-    #[error("{matrix}: entry ({row}, {col}) is not finite")]
-    NonFinite {
-        /// Matrix name.
-        matrix: &'static str,
-        /// Row (0-based).
-        row: usize,
-        /// Column (0-based).
-        col: usize,
-    },
-    /// M or K is not symmetric.
-    #[error("{matrix}: not symmetric (largest |a_ij − a_ji| is {asymmetry:.3e} of the largest entry)")]
-    NotSymmetric {
-        /// Matrix name.
-        matrix: &'static str,
-        /// max|a − aᵀ| / max|a|.
-        asymmetry: f64,
-    },
+    /// A matrix of the wrong shape, with a non-finite entry, or (M, K) not symmetric.
+    #[error(transparent)]
+    Matrix(#[from] MatrixError),
     /// `keep` lists no DOF.
     #[error("reduce.keep: lists no DOF")]
     KeepEmpty,
@@ -143,9 +115,7 @@ impl FeError {
     pub fn key(&self) -> String {
         match self {
             Self::Empty | Self::TooManyDofs { .. } => "mass".into(),
-            Self::Shape { matrix, .. } | Self::NonFinite { matrix, .. } | Self::NotSymmetric { matrix, .. } => {
-                (*matrix).into()
-            }
+            Self::Matrix(e) => e.matrix().into(),
             Self::KeepEmpty | Self::Mechanism { .. } => "reduce.keep".into(),
             Self::KeepOutOfRange { index, .. } | Self::KeepRepeated { index, .. } => format!("reduce.keep[{index}]"),
             Self::ModesOutOfRange { .. } => "reduce.modes".into(),
@@ -216,14 +186,10 @@ impl FeModel {
             return Err(FeError::TooManyDofs { dofs: n });
         }
         for (matrix, m) in [("mass", &mass), ("damping", &damping), ("stiffness", &stiffness)] {
-            check_matrix(matrix, m, n, n)?;
+            shaped(matrix, m, n, n)?;
         }
-        for (matrix, m) in [("mass", &mass), ("stiffness", &stiffness)] {
-            let asymmetry = relative_asymmetry(m);
-            if asymmetry > SYMMETRY_TOL {
-                return Err(FeError::NotSymmetric { matrix, asymmetry });
-            }
-        }
+        symmetric("mass", &mass)?;
+        symmetric("stiffness", &stiffness)?;
         Ok(Self { mass, damping, stiffness })
     }
 
@@ -253,19 +219,19 @@ impl FeModel {
     /// as Eq. (1) writes it: the load of Table 1's model is −M·1.
     ///
     /// # Errors
-    /// [`FeError::Shape`] / [`FeError::NonFinite`] (as `ground-influence`).
+    /// [`FeError::Matrix`] (as `ground-influence`).
     pub fn ground_load(&self, influence: &DMatrix<f64>) -> Result<DMatrix<f64>, FeError> {
-        check_matrix("ground-influence", influence, self.dofs(), 1)?;
+        shaped("ground-influence", influence, self.dofs(), 1)?;
         Ok(-mul(&self.mass, influence))
     }
 
     /// Checks B₁ (n×n_c) and E₁ (n×1) of the full model: shapes and finite entries.
     ///
     /// # Errors
-    /// [`FeError::Shape`] / [`FeError::NonFinite`] as `control-location` / `load-location`.
+    /// [`FeError::Matrix`] as `control-location` / `load-location`.
     pub fn check_loads(&self, control_location: &DMatrix<f64>, load_location: &DMatrix<f64>) -> Result<(), FeError> {
-        check_matrix("control-location", control_location, self.dofs(), control_location.ncols().max(1))?;
-        check_matrix("load-location", load_location, self.dofs(), 1)
+        shaped("control-location", control_location, self.dofs(), control_location.ncols().max(1))?;
+        Ok(shaped("load-location", load_location, self.dofs(), 1)?)
     }
 
     /// Undamped natural frequencies of the full model, ascending (Hz), Craig & Kurdila
@@ -380,23 +346,6 @@ fn mechanism(k_ss: &DMatrix<f64>, pivot: usize, slave: &[usize]) -> FeError {
     FeError::Mechanism { dof: slave[pivot], mechanism }
 }
 
-/// `m` is rows×cols with finite entries.
-fn check_matrix(matrix: &'static str, m: &DMatrix<f64>, rows: usize, cols: usize) -> Result<(), FeError> {
-    if m.shape() != (rows, cols) {
-        return Err(FeError::Shape {
-            matrix,
-            expected_rows: rows,
-            expected_cols: cols,
-            rows: m.nrows(),
-            cols: m.ncols(),
-        });
-    }
-    match m.iter().position(|x| !x.is_finite()) {
-        Some(idx) => Err(FeError::NonFinite { matrix, row: idx % rows, col: idx / rows }),
-        None => Ok(()),
-    }
-}
-
 impl Reduced {
     /// Number of reduced DOFs r.
     pub fn dofs(&self) -> usize {
@@ -406,10 +355,10 @@ impl Reduced {
     /// Tᵀ·a: a load matrix of the full model (B₁, n×n_c, or E₁, n×1) on the reduced DOFs.
     ///
     /// # Errors
-    /// [`FeError::Shape`] / [`FeError::NonFinite`] when `a` does not have n rows (named
+    /// [`FeError::Matrix`] when `a` does not have n rows (named
     /// `matrix`) or has a non-finite entry.
     pub fn project(&self, matrix: &'static str, a: &DMatrix<f64>) -> Result<DMatrix<f64>, FeError> {
-        check_matrix(matrix, a, self.basis.nrows(), a.ncols())?;
+        shaped(matrix, a, self.basis.nrows(), a.ncols())?;
         Ok(mul_tn(&self.basis, a))
     }
 

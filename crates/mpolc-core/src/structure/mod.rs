@@ -1,5 +1,6 @@
 //! The building: what is controlled.
 //!
+//! - [`matrix_check`]: the shape, finiteness and symmetry every structural matrix is checked for.
 //! - [`model`]: M, K, C and the control and load locations (Eq. 1–3), in SI units.
 //! - [`building`]: the storey-level builder of shear buildings.
 //! - [`matrix_file`]: matrices read from `.npy`, MatrixMarket `.mtx` and text files.
@@ -13,6 +14,7 @@ pub mod building;
 pub mod delay;
 pub mod discretize;
 pub mod fe;
+pub mod matrix_check;
 pub mod matrix_file;
 pub mod modal;
 pub mod model;

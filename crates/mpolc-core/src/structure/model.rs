@@ -3,11 +3,10 @@
 use nalgebra::DMatrix;
 use thiserror::Error;
 
-use crate::numerics::linalg::{ConvergenceError, block2, relative_asymmetry, try_symmetric_eigenvalues};
+use crate::numerics::linalg::{ConvergenceError, block2, try_symmetric_eigenvalues};
+pub use crate::structure::matrix_check::SYMMETRY_TOL;
+use crate::structure::matrix_check::{MatrixError, shaped, symmetric};
 use crate::structure::modal::ModalError;
-
-/// Relative tolerance for the symmetry of M and K and the semidefiniteness of K.
-pub const SYMMETRY_TOL: f64 = 1e-9;
 
 /// Why a model was refused. `matrix` names the matrix as in the config
 /// (`mass`, `stiffness`, `damping`, `control-location`, `load-location`).
@@ -22,38 +21,9 @@ pub enum ModelError {
         /// n.
         dofs: usize,
     },
-    /// A matrix has the wrong shape.
-    #[error("{matrix}: expected a {expected_rows}×{expected_cols} matrix, found {rows}×{cols}")]
-    Shape {
-        /// Matrix name.
-        matrix: &'static str,
-        /// Rows required.
-        expected_rows: usize,
-        /// Columns required (0 = any positive number).
-        expected_cols: usize,
-        /// Rows found.
-        rows: usize,
-        /// Columns found.
-        cols: usize,
-    },
-    /// An entry is NaN or infinite.
-    #[error("{matrix}: entry ({row}, {col}) is not finite")]
-    NonFinite {
-        /// Matrix name.
-        matrix: &'static str,
-        /// Row (0-based).
-        row: usize,
-        /// Column (0-based).
-        col: usize,
-    },
-    /// M or K is not symmetric.
-    #[error("{matrix}: not symmetric (largest |a_ij − a_ji| is {asymmetry:.3e} of the largest entry)")]
-    NotSymmetric {
-        /// Matrix name.
-        matrix: &'static str,
-        /// max|a − aᵀ| / max|a|.
-        asymmetry: f64,
-    },
+    /// A matrix of the wrong shape, with a non-finite entry, or (M, K) not symmetric.
+    #[error(transparent)]
+    Matrix(#[from] MatrixError),
     /// M is not positive definite.
     #[error("mass: not positive definite (smallest eigenvalue {min_eigenvalue:.6e} kg)")]
     MassNotPositiveDefinite {
@@ -104,10 +74,8 @@ impl ModelError {
             Self::Empty | Self::TooManyDofs { .. } | Self::MassNotPositiveDefinite { .. } => "mass",
             Self::StiffnessNotPositiveSemidefinite { .. } => "stiffness",
             Self::GroundGain { .. } => "load-location",
-            Self::Shape { matrix, .. }
-            | Self::NonFinite { matrix, .. }
-            | Self::NotSymmetric { matrix, .. }
-            | Self::Eigenvalues { matrix, .. } => matrix,
+            Self::Matrix(e) => e.matrix(),
+            Self::Eigenvalues { matrix, .. } => matrix,
         }
     }
 }
@@ -200,25 +168,10 @@ impl Model {
             ("control-location", &control_location, nc),
             ("load-location", &load_location, 1),
         ] {
-            if m.shape() != (n, cols) {
-                return Err(ModelError::Shape {
-                    matrix,
-                    expected_rows: n,
-                    expected_cols: cols,
-                    rows: m.nrows(),
-                    cols: m.ncols(),
-                });
-            }
-            if let Some(idx) = m.iter().position(|x| !x.is_finite()) {
-                return Err(ModelError::NonFinite { matrix, row: idx % n, col: idx / n });
-            }
+            shaped(matrix, m, n, cols)?;
         }
-        for (matrix, m) in [("mass", &mass), ("stiffness", &stiffness)] {
-            let asymmetry = relative_asymmetry(m);
-            if asymmetry > SYMMETRY_TOL {
-                return Err(ModelError::NotSymmetric { matrix, asymmetry });
-            }
-        }
+        symmetric("mass", &mass)?;
+        symmetric("stiffness", &stiffness)?;
         let min_eig = |matrix, m: &DMatrix<f64>| {
             try_symmetric_eigenvalues(m).map(|l| l.min()).map_err(|source| ModelError::Eigenvalues { matrix, source })
         };

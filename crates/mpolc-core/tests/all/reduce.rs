@@ -6,6 +6,7 @@
 use std::time::Instant;
 
 use mpolc_core::structure::fe::{FeError, FeModel, Reduction};
+use mpolc_core::structure::matrix_check::MatrixError;
 use mpolc_core::structure::modal::{participation, undamped_modes};
 use nalgebra::DMatrix;
 
@@ -216,7 +217,7 @@ fn asymmetric_stiffness_is_refused() {
     let mut k = DMatrix::identity(3, 3);
     k[(0, 1)] = 0.5;
     let err = FeModel::new(DMatrix::identity(3, 3), DMatrix::zeros(3, 3), k).unwrap_err();
-    assert!(matches!(err, FeError::NotSymmetric { matrix: "stiffness", .. }), "{err}");
+    assert!(matches!(err, FeError::Matrix(MatrixError::NotSymmetric { matrix: "stiffness", .. })), "{err}");
 }
 
 /// §4's sizes, timed here (the test fails if they take 10× longer than asked, so that a
