@@ -84,6 +84,16 @@ printf '%s\n' implementation=CPython version=3.9 abi3=true shared=true > "$pyo3_
 if cmp -s "$pyo3_config.new" "$pyo3_config"; then rm "$pyo3_config.new"; else mv "$pyo3_config.new" "$pyo3_config"; fi
 export PYO3_CONFIG_FILE="$pyo3_config" PYO3_BUILD_EXTENSION_MODULE=1
 cargo build "${targets[@]}" --lib
+# The README's main job builds mpolc-cli alone: it must find every crate compiled by the
+# build above, or the two resolve other features and the main job compiles mpolc-core
+# again (crates/mpolc-workspace-hack/Cargo.toml says how to find the difference).
+stale=$(cargo build --profile "$profile" -p mpolc-cli --message-format=json 2> /dev/null \
+  | grep '"reason":"compiler-artifact"' | grep -c '"fresh":false' || true)
+if [ "$stale" -ne 0 ]; then
+  echo "scripts/test.sh: the main job's build of mpolc-cli compiled $stale crates again after the test build:" \
+    "their features differ (see crates/mpolc-workspace-hack/Cargo.toml)" >&2
+  exit 1
+fi
 # pytest compares against this very CLI binary (built above), rather than letting
 # `cargo run -p mpolc-cli` rebuild it with another feature set.
 MPOLC_CLI="$target_dir/$profile/mpolc"
