@@ -282,7 +282,10 @@ pub fn stability(
     bar.finish_and_clear();
     let scans = scanned?;
     let margins = true_delay
-        .map(|grid| delay_margins(&design, &suite::laws(study), &design.continuous, &design.discrete, grid))
+        .map(|grid| -> Result<_> {
+            let plant = TruePlant::new_or_reuse(&study.model, &study.hardware, study.dt, &study.model, &design.discrete)?;
+            Ok(delay_margins(&design, &suite::laws(study), &plant, grid)?)
+        })
         .transpose()?;
     let lags = true_lag.map(|grid| lag_margins(&design, &suite::laws(study), &study.model, grid)).transpose()?;
     use crate::margins::{DELAY, LAG};

@@ -257,8 +257,10 @@ pub(crate) fn simulate_many<'py>(
         let spec = grid_spec(&model, grid)?;
         let report = py.detach(|| -> Result<SweepReport> {
             let grounds = ground_motions(sources, spec.dt, scale)?;
+            let nominal = Grid::nominal(inner);
             let grid = Grid {
                 model: inner,
+                plants: &nominal,
                 dt: spec.dt,
                 algorithms: &spec.algorithms,
                 laws: spec.laws.clone(),

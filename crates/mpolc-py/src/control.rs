@@ -147,7 +147,7 @@ impl PyController {
     /// As a study file's `control.delays` (mpolc_core::study::config): the filter's and the
     /// lags' sampled models assume whole-step delays.
     fn check_delay(hardware: &Hardware, law: Law) -> Result<()> {
-        if hardware.runs_delay(law.delay) {
+        if hardware.runs_design_delay(law.delay) {
             return Ok(());
         }
         Err(Error::value(format!(

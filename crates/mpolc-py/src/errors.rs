@@ -266,7 +266,7 @@ impl Classify for SuiteError {
             Self::Simulate(e) => e.kind(),
             Self::Estimator(e) => e.kind(),
             Self::Schur(e) => e.kind(),
-            Self::PaperLoopOnly { .. } | Self::LagDesignedFor => Kind::Base,
+            Self::LagDesignedFor => Kind::Base,
         }
     }
 }

@@ -142,8 +142,9 @@ type Margin<'py> = (Vec<(f64, f64)>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArr
 /// `mpolc stability --true-delay`: the law is fixed by its design delay, the plant has the
 /// true delay exactly (fractions of a step included); ρ is evaluated on `true_delays_s`
 /// and each boundary located by bisection to 1 µs. Stability is not monotone in the true
-/// delay, hence several intervals. The paper's loop only (a controller without an
-/// estimator or force limits). Releases the GIL.
+/// delay, hence several intervals. The loop as built: with the controller's estimator (the
+/// sensors read at t_k, the filter fixed by its design), its actuator lags as part of the
+/// plant that is delayed, and force limits left out (the unsaturated loop). Releases the GIL.
 ///
 /// Args:
 ///     model: the true structure (the design model, or another of the same size).
@@ -158,8 +159,8 @@ type Margin<'py> = (Vec<(f64, f64)>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArr
 ///     grid with ρ at each of its points (new arrays).
 ///
 /// Raises:
-///     MpolcError: a controller of another dt, an estimator or force limits, true delays
-///         that are negative, too long, not increasing or too many.
+///     MpolcError: a controller of another dt, true delays that are negative, too long,
+///         not increasing or too many.
 ///     ShapeError: a controller of another size than the model.
 #[pyfunction]
 #[pyo3(signature = (model, dt, controller, true_delays_s = None))]
@@ -183,10 +184,11 @@ pub(crate) fn delay_margin<'py>(
             (0..).map(|i| i as f64 * step).take_while(|&t| t <= span * (1.0 + 1e-12)).collect()
         }
     };
-    let continuous = model.model()?.state_space();
-    let discrete = discretize(&continuous, dt)?;
-    let design = &controller.design;
-    let mut margins = py.detach(|| delay_margins(design, &[law], &continuous, &discrete, &grid))?;
+    let (design, design_model, structure) = (&controller.design, &controller.model, model.model()?);
+    let mut margins = py.detach(|| -> Result<_> {
+        let plant = TruePlant::new_or_reuse(structure, &design.hardware, dt, design_model, &design.discrete)?;
+        Ok(delay_margins(design, &[law], &plant, &grid)?)
+    })?;
     let m = margins.pop().expect("one law, one margin");
     Ok(margin(py, &m))
 }

@@ -100,9 +100,10 @@ fn scales(plant: &Model, design: Option<&Model>) -> (f64, f64) {
 /// true plant, by the core's `RunContext::uncontrolled` and `RunContext::controlled` as
 /// `mpolc_core::study::suite::run` does them: the plant with the input delayed by the
 /// fraction of a step of a delay that is not whole (`Discrete::for_delay`). `actual_delay` is
-/// the true loop's delay when it differs from the controller's design delay by whole steps
-/// (forces in flight that the predictor does not know of). A loop with sensors, force limits
-/// or actuator lags (`hardware` not ideal) runs on the plant as built.
+/// the true loop's delay when it differs from the controller's design delay (forces in
+/// flight that the predictor does not know of, and the true delay's fraction of a step). A
+/// loop with sensors, force limits or actuator lags (`hardware` not ideal) runs on the plant
+/// as built (`TruePlant::with_true_delay`).
 #[allow(clippy::too_many_arguments)]
 fn runs(
     model: &Model,
@@ -126,9 +127,10 @@ fn runs(
     let controlled = match controller {
         None => None,
         Some((c, hardware)) => {
-            let built = if hardware.is_ideal() { None } else { Some(TruePlant::new(model, hardware, dt)?) };
             let law = c.law();
             let actual = actual_delay.unwrap_or(law.delay);
+            let built =
+                if hardware.is_ideal() { None } else { Some(TruePlant::new(model, hardware, dt)?.with_true_delay(actual)?) };
             let own = plant.for_delay(&continuous, actual)?;
             let rho = loop_radius(c, &own, built.as_ref(), actual)?;
             let built = built.as_ref().map(|b| (b, hardware));
@@ -165,10 +167,9 @@ fn runs(
 ///         the controller's design delay L, e.g. an unmodelled delay (the CLI's
 ///         `[plant] delay-offset`); default L. Needs a controller.
 ///     actual_delay: the true loop's delay in seconds instead (give actual_delay_steps or
-///         actual_delay, not both); it may differ from the design delay by whole steps
-///         only (the same fraction of a step, as with `[plant] delay-offset`). It runs on
-///         the loop as built too (estimator, force limits, lags): the computed forces reach
-///         the plant after the true delay, the filter not knowing it.
+///         actual_delay, not both), any fraction of a step (the CLI's `[plant] delay`). It
+///         runs on the loop as built too (estimator, force limits, lags): the computed
+///         forces reach the plant after the true delay, the filter not knowing it.
 ///     keep_history: keep the time histories (8·(2n + n_c + 2) bytes per step, the
 ///         default); False: those attributes are None, the metrics the same.
 ///     noise_seed: seed of the sensors' noise for a controller with an estimator
@@ -264,18 +265,7 @@ pub(crate) fn simulate<'py>(
             return Err(Error::value(format!("{given}: needs a controller")));
         }
         None => None,
-        Some(c) => {
-            let design = c.running.law().delay;
-            let actual = delay_arguments(actual_delay_steps, actual_delay, dt, names)?;
-            if let Some(a) = actual.filter(|a| a.fraction() != design.fraction()) {
-                let given = if actual_delay_steps.is_some() { names.0 } else { names.1 };
-                return Err(Error::value(format!(
-                    "{given}: the true delay ({a} steps) may differ from the controller's design delay ({design} \
-                     steps) by whole steps only"
-                )));
-            }
-            actual
-        }
+        Some(_) => delay_arguments(actual_delay_steps, actual_delay, dt, names)?,
     };
     let nc = model.actuators();
     let time_constant = actuator_time_constant.map(|t| per_item(t, "actuator_time_constant", nc)).transpose()?;
@@ -306,7 +296,7 @@ pub(crate) fn simulate<'py>(
             }
             let design = c.running.law().delay;
             // As for the controller itself (`Controller`'s delay).
-            if !hardware.runs_delay(design) {
+            if !hardware.runs_design_delay(design) {
                 return Err(Error::value(format!(
                     "actuator_time_constant: the controller's delay, {design} steps, is not a whole number of steps, \
                      which runs on the paper's loop only: without actuator lags"

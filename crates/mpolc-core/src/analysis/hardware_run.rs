@@ -24,8 +24,11 @@ pub struct HardwareRun {
 /// rest: at every step the sensors' reading (with seeded noise, read before the actuators
 /// are updated, so an accelerometer feels the force of the previous step) or the state, the
 /// controller's force (clipped to the limits), the forces in flight when
-/// `options.actual_delay` is not the design delay, the lags, and the metrics of `responses`
-/// accumulated in the loop. Dynamic sizes; the loop allocates nothing per step.
+/// `options.actual_delay` is not the design delay, the true delay's fraction of a step held
+/// by `plant` ([`TruePlant::with_true_delay`]: the force of the previous step acts until
+/// t_k + μΔt, and is what the sensors and the metrics see at t_k), the lags, and the
+/// metrics of `responses` accumulated in the loop. Dynamic sizes; the loop allocates
+/// nothing per step.
 pub fn run(
     plant: &TruePlant,
     hardware: &Hardware,
@@ -34,7 +37,8 @@ pub fn run(
     controller: &LoopController,
     options: &RunOptions,
 ) -> HardwareRun {
-    let (states, nc) = plant.discrete.b.shape();
+    let sampled = plant.simulated();
+    let (states, nc) = sampled.b.shape();
     let structure = 2 * plant.floors;
     let mut controller = controller.clone();
     controller.reset();
@@ -44,12 +48,14 @@ pub fn run(
     let mut in_flight = options.actual_delay.map(|a| ActuatorDelay::new(a, nc));
     let (mut x, mut next) = (DVector::zeros(states), DVector::zeros(states));
     let (mut u, mut delivered) = (DVector::zeros(nc), DVector::zeros(nc));
+    // The force applied in the previous step, with a fraction of a step.
+    let mut u_previous = DVector::zeros(nc);
     let mut z = DVector::zeros(structure);
     let mut y = DVector::zeros(p);
     let mut at_limit = vec![0usize; nc];
     let mut acc = Accumulator::dynamic(responses);
     let mut history = options.keep_history.then(|| Simulation {
-        dt: plant.discrete.dt,
+        dt: sampled.dt,
         states: structure,
         actuators: nc,
         z: Vec::with_capacity(ground.len() * structure),
@@ -85,7 +91,8 @@ pub fn run(
                 at_limit[j] += usize::from(u[j].abs() >= l[j] * (1.0 - 1e-12));
             }
         }
-        hardware.actuators.delivered(structure, x.as_slice(), u.as_slice(), delivered.as_mut_slice());
+        let acting = if sampled.b_previous.is_some() { &u_previous } else { &u };
+        hardware.actuators.delivered(structure, x.as_slice(), acting.as_slice(), delivered.as_mut_slice());
         z.copy_from(&x.rows(0, structure));
         peak = peak.max(current);
         acc.add(&z, Some(&delivered), d);
@@ -93,9 +100,13 @@ pub fn run(
             h.z.extend_from_slice(z.as_slice());
             h.u.extend_from_slice(delivered.as_slice());
         }
-        next.gemv(1.0, &plant.discrete.a, &x, 0.0);
-        next.gemv(1.0, &plant.discrete.b, &u, 1.0);
-        next.axpy(d, &plant.discrete.e.column(0), 1.0);
+        next.gemv(1.0, &sampled.a, &x, 0.0);
+        next.gemv(1.0, &sampled.b, &u, 1.0);
+        if let Some(b_previous) = &sampled.b_previous {
+            next.gemv(1.0, b_previous, &u_previous, 1.0);
+            u_previous.copy_from(&u);
+        }
+        next.axpy(d, &sampled.e.column(0), 1.0);
         std::mem::swap(&mut x, &mut next);
         let mut inside = true;
         current = 0.0;

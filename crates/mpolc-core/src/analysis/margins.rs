@@ -2,10 +2,12 @@
 //! law's loop when the plant's delay τ_true differs from the design delay the law was built
 //! for, and the intervals of τ_true over which that loop is stable.
 //!
-//! The law is its own realization ([`Realization`], fixed by the design delay); the plant
-//! with τ_true = (L + μ)Δt is exact: the computed forces reach it L steps later, through
-//! the fractional input of [`crate::structure::delay`]. The loop is then one LTI system
-//! ([`Realization::close`]) whose spectral radius decides stability exactly. Stability is
+//! The law is the loop's controller as built ([`LoopController`]: on the measured state,
+//! or on its Kalman filter's estimate), fixed by the design delay; the plant with
+//! τ_true = (L + μ)Δt is exact (the structure with its actuator lags): the computed forces
+//! reach it L steps later, through the fractional input of [`crate::structure::delay`]. The
+//! loop is then one LTI system ([`LoopController::closed_loop`]) whose spectral radius
+//! decides stability exactly (the unsaturated loop with a force limit). Stability is
 //! not monotone in τ_true (a predictor designed for 30 ms can be unstable at 10 ms and
 //! stable again at 25 ms), so the stable set is a union of intervals: found on a grid, each
 //! boundary then located by bisection on the exact loop to a tolerance in seconds.
@@ -16,14 +18,13 @@
 
 use thiserror::Error;
 
-use crate::control::controller::{Delay, Realization};
+use crate::control::controller::Delay;
 use crate::devices::actuator::Actuators;
 use crate::devices::assembly::{Hardware, LoopController, TruePlant};
 use crate::limits::{DelayError, InputError};
 use crate::numerics::eigen::spectral_radius;
 use crate::numerics::expm::DiscretizeError;
-use crate::structure::discretize::Discrete;
-use crate::structure::model::{Model, StateSpace};
+use crate::structure::model::Model;
 
 /// Why a margin could not be computed.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -49,30 +50,27 @@ pub struct TrueDelayScan {
     pub stable: Vec<[f64; 2]>,
 }
 
-/// A law's loop on one structure as a function of the true delay.
+/// A law's loop as built on one structure as a function of the true delay.
 pub struct TrueDelayLoop<'a> {
-    realization: Realization,
-    continuous: &'a StateSpace,
-    discrete: &'a Discrete,
+    controller: &'a LoopController,
+    plant: &'a TruePlant,
 }
 
 impl<'a> TrueDelayLoop<'a> {
-    /// The law `realization` (in its own coordinates,
-    /// [`crate::control::controller::Controller::realization`]) around the structure
-    /// `continuous` (Eq. 3), sampled as `discrete` (Eq. 5, whole-step input).
-    pub fn new(realization: Realization, continuous: &'a StateSpace, discrete: &'a Discrete) -> Self {
-        Self { realization, continuous, discrete }
+    /// `controller` (its law, and its filter when it reads sensors) on `plant` (the
+    /// structure with its lags and sensors, [`TruePlant::new`]; [`TruePlant::ideal`] for the
+    /// paper's loop).
+    pub fn new(controller: &'a LoopController, plant: &'a TruePlant) -> Self {
+        Self { controller, plant }
     }
 
-    /// ρ of the loop whose computed forces reach the plant `true_delay` after the state
-    /// they are computed from was measured.
+    /// ρ of the loop whose computed forces reach the plant `true_delay` after the sensors
+    /// they are computed from were read ([`LoopController::closed_loop`]).
     ///
     /// # Errors
     /// [`MarginError::Discretize`] if the fractional plant cannot be sampled.
     pub fn spectral_radius(&self, true_delay: Delay) -> Result<f64, MarginError> {
-        let plant = self.discrete.for_delay(self.continuous, true_delay)?;
-        let (phi, _) = self.realization.close(&plant, Some(true_delay.whole_steps()));
-        Ok(spectral_radius(&phi))
+        Ok(spectral_radius(&self.controller.closed_loop(self.plant, true_delay)?.0))
     }
 
     /// ρ at a true delay of `seconds` (s).
@@ -81,7 +79,7 @@ impl<'a> TrueDelayLoop<'a> {
     /// [`MarginError::Delay`] for a delay that is negative or too long, else as
     /// [`TrueDelayLoop::spectral_radius`].
     pub fn spectral_radius_at(&self, seconds: f64) -> Result<f64, MarginError> {
-        self.spectral_radius(Delay::from_seconds(seconds, self.discrete.dt)?)
+        self.spectral_radius(Delay::from_seconds(seconds, self.plant.discrete.dt)?)
     }
 
     /// ρ on `grid_s` and the intervals [lo, hi] (s) of true delay within its span over which

@@ -74,10 +74,11 @@ impl Hardware {
         self.sensors.is_none() && self.actuators.force_limit_n.is_none() && self.actuators.lagged().is_empty()
     }
 
-    /// Whether a loop of this hardware runs a law with `delay`: a delay that is not a whole
-    /// number of steps runs on the paper's loop only, for now (the filter's and the lags'
-    /// sampled models hold whole-step delays).
-    pub fn runs_delay(&self, delay: Delay) -> bool {
+    /// Whether a loop of this hardware runs a law designed for `delay`: a design delay that
+    /// is not a whole number of steps runs on the paper's loop only, for now (the filter's
+    /// and the lags' sampled models hold whole-step delays). A true delay of any fraction
+    /// runs on every loop ([`TruePlant::with_true_delay`]).
+    pub fn runs_design_delay(&self, delay: Delay) -> bool {
         delay.is_whole() || self.is_ideal()
     }
 
@@ -100,6 +101,10 @@ pub struct TruePlant {
     pub floors: usize,
     /// C, D, F of the sensors on this plant, when there are sensors.
     pub outputs: Option<OutputMatrices>,
+    /// The fraction μ of a step of the true delay this plant is simulated with (a delay of
+    /// no whole steps) and `discrete` with the input delayed by it (B₀, B₁,
+    /// [`Discrete::with_input_fraction`]); `None` for whole steps ([`TruePlant::with_true_delay`]).
+    pub fraction: Option<(Delay, Discrete)>,
 }
 
 impl TruePlant {
@@ -107,7 +112,7 @@ impl TruePlant {
     /// sensors).
     pub fn ideal(continuous: StateSpace, discrete: Discrete) -> Self {
         let floors = discrete.a.nrows() / 2;
-        Self { continuous, discrete, floors, outputs: None }
+        Self { continuous, discrete, floors, outputs: None, fraction: None }
     }
 
     /// `model` with `hardware`'s lags, discretised with step `dt` (s).
@@ -122,6 +127,7 @@ impl TruePlant {
             floors,
             outputs: hardware.sensors.as_ref().map(|s| output_matrices(&ss, floors, &s.outputs)),
             continuous: ss,
+            fraction: None,
         })
     }
 
@@ -151,6 +157,53 @@ impl TruePlant {
 }
 
 impl TruePlant {
+    /// This plant simulated with the true delay `delay`: with its fraction of a step μ held
+    /// in [`TruePlant::fraction`] (the loop's plant is then z_{k+1} = A z_k + B₀ v_k +
+    /// B₁ v_{k−1} + E d_k, [`crate::structure::delay`]), the whole steps being the forces in
+    /// flight ([`flight`]). A whole delay leaves the plant as it is.
+    ///
+    /// # Errors
+    /// [`DiscretizeError`] if the fractional plant cannot be sampled.
+    pub fn with_true_delay(self, delay: Delay) -> Result<Self, DiscretizeError> {
+        if self.holds_fraction_of(delay) {
+            return Ok(self);
+        }
+        if delay.is_whole() {
+            return Ok(Self { fraction: None, ..self });
+        }
+        let sampled = self.discrete.with_input_fraction(&self.continuous, delay.fraction())?;
+        Ok(Self { fraction: Some((delay.with_whole_steps(0), sampled)), ..self })
+    }
+
+    /// Whether this plant is simulated with the fraction of a step of `delay`
+    /// ([`TruePlant::with_true_delay`]; none for a whole delay).
+    pub fn holds_fraction_of(&self, delay: Delay) -> bool {
+        match &self.fraction {
+            None => delay.is_whole(),
+            Some((f, _)) => *f == delay.with_whole_steps(0),
+        }
+    }
+
+    /// The discrete plant a simulation steps ([`TruePlant::with_true_delay`]): `discrete`
+    /// with the fraction of a step of the true delay, or `discrete` itself.
+    pub fn simulated(&self) -> &Discrete {
+        self.fraction.as_ref().map_or(&self.discrete, |(_, d)| d)
+    }
+
+    /// `discrete` with the input delayed by the fraction of a step of `delay`
+    /// ([`Discrete::for_delay`]): borrowed for a whole delay or the fraction this plant
+    /// holds ([`TruePlant::with_true_delay`]), else sampled.
+    ///
+    /// # Errors
+    /// [`DiscretizeError`] if the fractional plant cannot be sampled.
+    pub fn sampled(&self, delay: Delay) -> Result<Cow<'_, Discrete>, DiscretizeError> {
+        if self.holds_fraction_of(delay) {
+            Ok(Cow::Borrowed(self.simulated()))
+        } else {
+            self.discrete.for_delay(&self.continuous, delay)
+        }
+    }
+
     /// Whether the sensors feel the force directly (accelerometers, on an actuator without
     /// lag): then the loop's plant holds the input of the previous step, which they read.
     pub fn holds_input(&self) -> bool {
@@ -166,7 +219,7 @@ impl TruePlant {
     /// # Errors
     /// [`DiscretizeError`] if the fractional plant cannot be sampled.
     pub fn loop_plant(&self, delay: Delay) -> Result<(Cow<'_, Discrete>, Option<OutputMatrices>), DiscretizeError> {
-        let discrete = self.discrete.for_delay(&self.continuous, delay)?;
+        let discrete = self.sampled(delay)?;
         if !self.holds_input() {
             return Ok((discrete, self.outputs.clone()));
         }

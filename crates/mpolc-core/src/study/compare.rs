@@ -163,7 +163,7 @@ pub fn compare(study: &Study, options: &CompareOptions) -> Result<Comparison, Co
 /// The delay tolerance of each family of `laws` with a delay.
 fn families(study: &Study, laws: &[Law], options: &CompareOptions) -> Result<Vec<FamilyRow>, CompareError> {
     let design = Design::new(study)?;
-    let plant = TruePlant::ideal(design.continuous.clone(), design.discrete.clone());
+    let plant = TruePlant::new_or_reuse(&study.model, &design.hardware, study.dt, &study.model, &design.discrete).map_err(SuiteError::from)?;
     let margin_delay = Delay::from_seconds(options.margin_design_delay_s, study.dt)?;
     let mut seen: Vec<Law> = Vec::new();
     let mut rows = Vec::new();
@@ -175,7 +175,7 @@ fn families(study: &Study, laws: &[Law], options: &CompareOptions) -> Result<Vec
         seen.push(template);
         let scan = scan_delays(&design, template, options.max_delay, &plant, TrueDelay::Offset(0), false)?;
         let at = Law { delay: margin_delay, ..*law };
-        let margin = delay_margins(&design, &[at], &design.continuous, &design.discrete, &options.true_delay_grid_s)?;
+        let margin = delay_margins(&design, &[at], &plant, &options.true_delay_grid_s)?;
         let t = options.margin_design_delay_s;
         let around = margin[0].stable_s.iter().find(|[lo, hi]| *lo <= t && t <= *hi).copied();
         rows.push(FamilyRow {

@@ -38,13 +38,6 @@ pub enum SuiteError {
     /// The Kalman filter could not be designed.
     #[error(transparent)]
     Estimator(#[from] EstimatorError),
-    /// An analysis that runs on the paper's loop only was asked of a loop with sensors,
-    /// actuator lags or force limits.
-    #[error("{what} runs on the paper's loop only: without [sensors], actuator lags or force limits")]
-    PaperLoopOnly {
-        /// The analysis.
-        what: &'static str,
-    },
     /// A map over an actuator lag the laws do not know, asked of a design that knows it.
     #[error(
         "the actuator-lag map (--true-lag) is over a lag the laws do not know: it needs [actuators] design-for-dynamics = false"

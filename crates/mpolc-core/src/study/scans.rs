@@ -10,8 +10,7 @@ use crate::analysis::margins::{MarginError, TrueDelayLoop, TrueDelayScan, TrueLa
 use crate::control::controller::{ClosedLoop, Compensation, Delay, Law, Realization};
 use crate::devices::assembly::{LoopController, TruePlant, flight};
 use crate::numerics::eigen::spectral_radius;
-use crate::structure::discretize::Discrete;
-use crate::structure::model::{Model, StateSpace};
+use crate::structure::model::Model;
 use crate::study::config::TrueDelay;
 use crate::study::suite::{Design, SuiteError};
 
@@ -254,32 +253,27 @@ impl MarginError {
 /// How closely [`delay_margins`] locates a boundary of stability in the true delay: 1 µs.
 pub const MARGIN_TOLERANCE_S: f64 = 1e-6;
 
-/// ρ of each of `laws` of `design` on the structure `continuous` (Eq. 3; the design model,
-/// or a true one of the same size), sampled as `discrete` at the design's step, over the
+/// ρ of each of `laws` of `design` (its loop as built: sensors and filter, the
+/// unsaturated loop with a force limit) on `plant` (the structure with its lags and
+/// sensors, [`TruePlant::new`]; the design model or a true one of the same size) over the
 /// true delays `grid_s` (s, increasing; [`crate::structure::delay::delay_grid`]) and the
-/// stable intervals, laws in parallel. The paper's loop only: with sensors or actuator
-/// dynamics the loop as built has no fractional plant yet.
+/// stable intervals, laws in parallel.
 ///
 /// # Errors
-/// [`SuiteError::PaperLoopOnly`] if the design's loop is not the paper's,
 /// [`SuiteError::Input`] if a delay is out of range,
-/// [`SuiteError`] if a controller cannot be built.
+/// [`SuiteError`] if a controller cannot be built or a plant sampled.
 pub fn delay_margins(
     design: &Design,
     laws: &[Law],
-    continuous: &StateSpace,
-    discrete: &Discrete,
+    plant: &TruePlant,
     grid_s: &[f64],
 ) -> Result<Vec<Margin>, SuiteError> {
-    if !design.hardware.is_ideal() {
-        return Err(SuiteError::PaperLoopOnly { what: "the true-delay map (--true-delay, delay_margin)" });
-    }
     let dt = design.discrete.dt;
     laws.par_iter()
         .map(|&law| {
-            let c = design.controller(law)?;
-            let lp = TrueDelayLoop::new(c.realization(), continuous, discrete);
-            let scan = lp.scan(grid_s, MARGIN_TOLERANCE_S).map_err(|e| e.into_suite("true delay"))?;
+            let c = design.loop_controller(law)?;
+            let scan =
+                TrueDelayLoop::new(&c, plant).scan(grid_s, MARGIN_TOLERANCE_S).map_err(|e| e.into_suite("true delay"))?;
             Ok(Margin::new(law, dt, grid_s, scan))
         })
         .collect()

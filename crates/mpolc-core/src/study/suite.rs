@@ -14,7 +14,9 @@ pub use crate::devices::assembly::flight;
 use crate::devices::assembly::{Hardware, LoopController, TruePlant as HardwarePlant};
 use crate::ground::record::resample;
 use crate::numerics::eigen::spectral_radius;
+use crate::numerics::expm::DiscretizeError;
 use crate::structure::discretize::{Discrete, discretize};
+use crate::structure::model::Model;
 use crate::study::config::{PlantVariant, SkippedRecord, Study};
 pub use crate::study::design::{Design, SuiteError};
 
@@ -249,6 +251,10 @@ impl RunContext<'_> {
     ///
     /// # Errors
     /// [`SimulateError`] as [`simulate::run`].
+    ///
+    /// # Panics
+    /// If `built` is not simulated with the fraction of a step of `actual`
+    /// ([`HardwarePlant::holds_fraction_of`]).
     #[allow(clippy::too_many_arguments)]
     pub fn controlled(
         &self,
@@ -266,6 +272,7 @@ impl RunContext<'_> {
         let options = RunOptions { bound: baseline.bound, actual_delay: flight, keep_history: baseline.keep_history };
         Ok(match built {
             Some((hp, hardware)) => {
+                assert!(hp.holds_fraction_of(actual), "the plant as built holds the true delay's fraction");
                 let hw = hardware_run::run(hp, hardware, responses, ground, controller, &options);
                 let mut r = self.result(Some(law), actual, rho, hw.run, baseline);
                 r.saturation_percent = hw.saturation_percent;
@@ -324,6 +331,21 @@ struct TruePlant {
     hardware: Option<HardwarePlant>,
 }
 
+/// `model` as built with `hardware` at step `dt` (s), simulated with the fraction of a step
+/// of `variant`'s true delay ([`HardwarePlant::with_true_delay`]): the loops as built have
+/// whole design delays, so every law's true delay on `variant` has that fraction.
+///
+/// # Errors
+/// [`DiscretizeError`] if the plant cannot be sampled.
+pub fn built_plant(
+    model: &Model,
+    hardware: &Hardware,
+    dt: f64,
+    variant: &PlantVariant,
+) -> Result<HardwarePlant, DiscretizeError> {
+    HardwarePlant::new(model, hardware, dt)?.with_true_delay(variant.true_delay.unwrap_or(Delay::ZERO))
+}
+
 /// The true delay of `law` on the plant `variant`, `None` if negative.
 fn actual_delay(law: &Law, variant: &PlantVariant) -> Option<Delay> {
     variant.true_delay().of(law.delay)
@@ -364,7 +386,7 @@ pub fn run_with_progress(
     for (variant, model) in &study.plants {
         let continuous = model.state_space();
         let discrete = discretize(&continuous, study.dt)?;
-        let built = if ideal { None } else { Some(HardwarePlant::new(model, &study.hardware, study.dt)?) };
+        let built = if ideal { None } else { Some(built_plant(model, &study.hardware, study.dt, variant)?) };
         let per_law = laws
             .iter()
             .map(|l| match actual_delay(l, variant).map(|a| discrete.for_delay(&continuous, a)).transpose()? {

@@ -17,14 +17,15 @@ use crate::analysis::history::Outcome;
 use crate::analysis::metrics::{Metrics, ResponseModel, kd_percent};
 use crate::analysis::simulate::{self, Run, RunOptions};
 use crate::control::controller::{Algorithm, Delay, Law};
+use crate::devices::assembly::flight;
 use crate::control::predictor::Predictor;
 use crate::devices::assembly::{Hardware, LoopController, TruePlant as HardwarePlant};
 use crate::ground::record::resample;
 use crate::limits::{InputError, sweep_runs};
 use crate::structure::discretize::{Discrete, discretize};
-use crate::structure::model::Model;
-use crate::study::config::{SkippedRecord, Study, Sweep, SweepDevices, Weights};
-use crate::study::suite::{Design, SuiteError, divergence_bound, laws_with_delays, loop_radius};
+use crate::structure::model::{Model, StateSpace};
+use crate::study::config::{PlantVariant, SkippedRecord, Study, Sweep, SweepDevices, Weights};
+use crate::study::suite::{Design, SuiteError, built_plant, divergence_bound, laws_with_delays, loop_radius};
 
 /// Why a sweep stopped.
 #[derive(Debug, Error)]
@@ -61,6 +62,16 @@ pub struct SweepRow {
     pub delay: Delay,
     /// The design delay τ (s).
     pub delay_s: f64,
+    /// The delay of the true loop (`actual_delay_steps` in outputs, L or null when
+    /// fractional): the design delay, or as the study's `[plant]` makes it.
+    #[serde(rename = "actual_delay_steps", serialize_with = "crate::structure::delay::whole_or_null")]
+    pub actual_delay: Delay,
+    /// The true delay (s).
+    pub actual_delay_s: f64,
+    /// True K / design K (`[plant] stiffness-scale`).
+    pub stiffness_scale: f64,
+    /// True C / design C (`[plant] damping-scale`).
+    pub damping_scale: f64,
     /// `"none"` or `"predictive"`.
     pub compensation: &'static str,
     /// Predictor, if any.
@@ -89,7 +100,7 @@ pub struct SweepRow {
 /// A sweep's rows and its speed.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct SweepReport {
-    /// One row per run, in a fixed order (record, factor, law).
+    /// One row per run, in a fixed order (record, true plant, device point, factor, law).
     pub rows: Vec<SweepRow>,
     /// Plant steps simulated, uncontrolled runs included.
     pub simulated_steps: u64,
@@ -130,11 +141,15 @@ fn check_runs(runs: u64, max_runs: u64) -> Result<(), SweepError> {
     sweep_runs(runs, max_runs).map(drop).map_err(SweepError::TooManyRuns)
 }
 
-/// A grid of laws on one structure: every law × every factor on the control weights.
+/// A grid of laws on one structure: every law × every factor on the control weights, each
+/// on every true plant.
 #[derive(Debug, Clone)]
 pub struct Grid<'a> {
-    /// The structure (design model and plant).
+    /// The design model.
     pub model: &'a Model,
+    /// The true plants the laws run on, each with its model (the study's `[plant]`;
+    /// [`Grid::nominal`] for the design model itself).
+    pub plants: &'a [(PlantVariant, Model)],
     /// Δt (s).
     pub dt: f64,
     /// The algorithms with their weights (R before the factor).
@@ -155,6 +170,7 @@ impl<'a> Grid<'a> {
     pub fn of_study(study: &'a Study, sweep: &'a Sweep) -> Self {
         Self {
             model: &study.model,
+            plants: &study.plants,
             dt: study.dt,
             algorithms: &study.algorithms,
             laws: laws_with_delays(study, &sweep.delays),
@@ -164,9 +180,15 @@ impl<'a> Grid<'a> {
         }
     }
 
-    /// Number of configurations: device points × factors × laws.
+    /// The design model as the only true plant, for [`Grid::plants`].
+    pub fn nominal(model: &Model) -> [(PlantVariant, Model); 1] {
+        [(PlantVariant::NOMINAL, model.clone())]
+    }
+
+    /// Number of configurations: true plants × device points × factors × laws (those whose
+    /// true delay would be negative included).
     fn configurations(&self) -> usize {
-        self.devices.len() * self.control_weight_factors.len() * self.laws.len()
+        self.plants.len() * self.devices.len() * self.control_weight_factors.len() * self.laws.len()
     }
 }
 
@@ -249,9 +271,18 @@ fn baselines(
     Ok((free, records.iter().map(|g| g.acceleration.len() as u64).sum()))
 }
 
+/// Where a run of a sweep stands: its device point and factor on R, and its true plant with
+/// the true delay.
+struct Point {
+    devices: SweepDevices,
+    control_weight_factor: f64,
+    plant: PlantVariant,
+    actual: Delay,
+}
+
 /// The row of a finished run: stable means bounded and ρ < 1; only a stable run has numbers.
-fn row(record: &str, law: Law, dt: f64, point: (SweepDevices, f64), rho: f64, run: Run, free: &Free) -> SweepRow {
-    let (devices, control_weight_factor) = point;
+fn row(record: &str, law: Law, dt: f64, point: Point, rho: f64, run: Run, free: &Free) -> SweepRow {
+    let Point { devices, control_weight_factor, plant, actual } = point;
     let stable = run.outcome == Outcome::Stable && rho < 1.0;
     let m: Option<Metrics> = run.metrics.filter(|_| stable);
     let rms_free = free.rms;
@@ -260,6 +291,10 @@ fn row(record: &str, law: Law, dt: f64, point: (SweepDevices, f64), rho: f64, ru
         algorithm: law.algorithm.as_str(),
         delay: law.delay,
         delay_s: law.delay.seconds(dt),
+        actual_delay: actual,
+        actual_delay_s: actual.seconds(dt),
+        stiffness_scale: plant.stiffness_scale,
+        damping_scale: plant.damping_scale,
         compensation: law.compensation.as_str(),
         predictor: law.effective_predictor().map(Predictor::as_str),
         control_weight_factor,
@@ -273,16 +308,16 @@ fn row(record: &str, law: Law, dt: f64, point: (SweepDevices, f64), rho: f64, ru
     }
 }
 
-/// Runs `job(0..count)` in parallel, each returning its rows (one run each) and the steps
-/// it simulated, polling `cancel` between jobs and reporting progress in runs; the rows of
-/// each job, in job order.
-fn parallel_rows(
+/// Runs `job(0..count)` in parallel, each returning its rows (one planned run each, a row
+/// or its absence) and the steps it simulated, polling `cancel` between jobs and reporting
+/// progress in runs; the rows of each job, in job order.
+fn parallel_rows<T: Send>(
     count: usize,
     runs: u64,
     progress: &(dyn Fn(u64) + Sync),
     cancel: &AtomicBool,
-    job: impl Fn(usize) -> Result<(Vec<SweepRow>, usize), SweepError> + Sync,
-) -> Result<(Vec<Vec<SweepRow>>, u64), SweepError> {
+    job: impl Fn(usize) -> Result<(Vec<T>, usize), SweepError> + Sync,
+) -> Result<(Vec<Vec<T>>, u64), SweepError> {
     let done = AtomicU64::new(0);
     let steps = AtomicU64::new(0);
     let rows = (0..count)
@@ -301,10 +336,45 @@ fn parallel_rows(
     Ok((rows, steps.into_inner()))
 }
 
-/// Runs every law, factor and device point of `grid` on every record, in parallel, if that
-/// is at most `max_runs` runs ([`crate::limits::runs_cap`]); rows in the order record,
-/// device point, factor, law. A device point whose loop is not the paper's runs the loop as
-/// built (sensors, filter, limits, lags: [`hardware_run::run`]) as `mpolc run` does.
+/// A true plant of a grid: its variant, sampled, its responses and uncontrolled runs.
+struct GridPlant {
+    variant: PlantVariant,
+    structure: StateSpace,
+    discrete: Discrete,
+    responses: ResponseModel,
+    free: Vec<Free>,
+    /// As built with each device point's hardware (`None` for the paper's loop), with the
+    /// fraction of a step of the variant's true delay ([`built_plant`]).
+    built: Vec<Option<HardwarePlant>>,
+}
+
+impl GridPlant {
+    /// The true plant `model` of `variant` at `grid`'s step, its uncontrolled runs of
+    /// `records` and the steps they took.
+    fn new(
+        grid: &Grid<'_>,
+        (variant, model): &(PlantVariant, Model),
+        records: &[GroundMotion],
+    ) -> Result<(Self, u64), SuiteError> {
+        let structure = model.state_space();
+        let discrete = discretize(&structure, grid.dt)?;
+        let responses = ResponseModel::new(model, &structure);
+        let (free, steps) = baselines(&discrete, &responses, records)?;
+        let built = grid
+            .devices
+            .iter()
+            .map(|(_, h)| (!h.is_ideal()).then(|| built_plant(model, h, grid.dt, variant)).transpose())
+            .collect::<Result<_, _>>()?;
+        Ok((Self { variant: *variant, structure, discrete, responses, free, built }, steps))
+    }
+}
+
+/// Runs every law, factor and device point of `grid` on every true plant and record, in
+/// parallel, if that is at most `max_runs` runs ([`crate::limits::runs_cap`]); rows in the
+/// order record, true plant, device point, factor, law, each as [`crate::study::suite::run`]
+/// runs it (its true delay, on the plant as built when the loop is not the paper's:
+/// sensors, filter, limits, lags, [`hardware_run::run`]). Laws whose true delay would be
+/// negative are left out.
 ///
 /// # Errors
 /// [`SweepError`] if there are more runs than `max_runs` (before any work), a design fails
@@ -319,8 +389,6 @@ pub fn run_grid(
     check_runs(runs_of(records.len(), grid.configurations()), max_runs)?;
     let start = Instant::now();
     let laws = &grid.laws;
-    let structure = grid.model.state_space();
-    let plant = discretize(&structure, grid.dt).map_err(SuiteError::from)?;
     // Gains per (device point, factor) (each a DARE per algorithm), in parallel.
     let points: Vec<(usize, f64)> =
         (0..grid.devices.len()).flat_map(|p| grid.control_weight_factors.iter().map(move |&f| (p, f))).collect();
@@ -332,48 +400,59 @@ pub fn run_grid(
             Design::built(grid.model, grid.dt, &weights, &grid.devices[p].1, grid.pade_order)
         })
         .collect::<Result<_, _>>()?;
-    let built: Vec<Option<HardwarePlant>> = grid
-        .devices
-        .iter()
-        .map(|(_, h)| (!h.is_ideal()).then(|| HardwarePlant::new(grid.model, h, grid.dt)).transpose())
-        .collect::<Result<_, _>>()
-        .map_err(SuiteError::from)?;
-    let responses = ResponseModel::new(grid.model, &structure);
-    let (free, free_steps) = baselines(&plant, &responses, records)?;
+    let mut plants = Vec::with_capacity(grid.plants.len());
+    let mut free_steps = 0;
+    for plant in grid.plants {
+        let (p, steps) = GridPlant::new(grid, plant, records)?;
+        plants.push(p);
+        free_steps += steps;
+    }
     let (n_designs, n_laws) = (designs.len(), laws.len());
-    // One job per (device point, factor, law): its controller, built once, gives ρ (the closed
-    // loop does not depend on the record) and runs every record.
+    // One job per (device point, factor, law): its controller, built once, gives ρ on each
+    // true plant (the closed loop does not depend on the record) and runs every record there.
     let (jobs, steps) =
-        parallel_rows(n_designs * n_laws, (records.len() * n_designs * n_laws) as u64, progress, cancel, |i| {
+        parallel_rows(n_designs * n_laws, runs_of(records.len(), grid.configurations()), progress, cancel, |i| {
             let (d, law) = (i / n_laws, laws[i % n_laws]);
             let (design, (p, factor)) = (&designs[d], points[d]);
-            let (devices, hardware) = &grid.devices[p];
             let controller = design.loop_controller(law)?;
-            let own = plant.for_delay(&structure, law.delay).map_err(SuiteError::from)?;
-            let rho = loop_radius(&controller, &own, built[p].as_ref(), law.delay)?;
             let mut simulated = 0;
-            let rows = records
-                .iter()
-                .zip(&free)
-                .map(|(record, free)| {
-                    let options = RunOptions { bound: free.bound, actual_delay: None, keep_history: false };
+            // Per true plant, its rows of every record (`None` where the true delay is negative).
+            let mut rows = Vec::with_capacity(plants.len() * records.len());
+            for plant in &plants {
+                let Some(actual) = plant.variant.true_delay().of(law.delay) else {
+                    rows.extend(records.iter().map(|_| None));
+                    continue;
+                };
+                let own = plant.discrete.for_delay(&plant.structure, actual).map_err(SuiteError::from)?;
+                let built = plant.built[p].as_ref();
+                let rho = loop_radius(&controller, &own, built, actual)?;
+                for (record, free) in records.iter().zip(&plant.free) {
+                    let options = RunOptions { bound: free.bound, actual_delay: flight(law, actual), keep_history: false };
                     let ground = &record.acceleration;
-                    let run = match &built[p] {
-                        Some(hp) => hardware_run::run(hp, hardware, &responses, ground, &controller, &options).run,
-                        None => simulate::run(&own, &responses, ground, Some(controller.controller()), &options)
+                    let run = match built {
+                        Some(hp) => {
+                            hardware_run::run(hp, &grid.devices[p].1, &plant.responses, ground, &controller, &options)
+                                .run
+                        }
+                        None => simulate::run(&own, &plant.responses, ground, Some(controller.controller()), &options)
                             .map_err(SuiteError::from)?,
                     };
                     simulated += run.steps;
-                    Ok(row(&record.name, law, grid.dt, (*devices, factor), rho, run, free))
-                })
-                .collect::<Result<Vec<_>, SweepError>>()?;
+                    let point =
+                        Point { devices: grid.devices[p].0, control_weight_factor: factor, plant: plant.variant, actual };
+                    rows.push(Some(row(&record.name, law, grid.dt, point, rho, run, free)));
+                }
+            }
             Ok((rows, simulated))
         })?;
-    // The rows in the order record, point, factor, law: for each record, every job's row of it.
-    let mut rows = Vec::with_capacity(records.len() * jobs.len());
-    let mut per_job: Vec<_> = jobs.into_iter().map(Vec::into_iter).collect();
-    for _ in records {
-        rows.extend(per_job.iter_mut().filter_map(Iterator::next));
+    // The rows in the order record, plant, point, factor, law: for each record and plant,
+    // every job's row of it.
+    let mut jobs = jobs;
+    let mut rows = Vec::with_capacity(records.len() * plants.len() * jobs.len());
+    for r in 0..records.len() {
+        for p in 0..plants.len() {
+            rows.extend(jobs.iter_mut().filter_map(|job| job[p * records.len() + r].take()));
+        }
     }
     Ok(SweepReport::finished(rows, free_steps + steps, start))
 }
@@ -431,8 +510,9 @@ pub fn run_controllers(
                 .map_err(SuiteError::from)?,
         };
         let simulated = run.steps;
-        let point = (SweepDevices::default(), f64::NAN);
-        Ok((vec![row(&records[r].name, controller.law(), dt, point, *rho, run, &free[r])], simulated))
+        let (law, plant) = (controller.law(), PlantVariant::NOMINAL);
+        let point = Point { devices: SweepDevices::default(), control_weight_factor: f64::NAN, plant, actual: law.delay };
+        Ok((vec![row(&records[r].name, law, dt, point, *rho, run, &free[r])], simulated))
     })?;
     Ok(SweepReport::finished(rows.into_iter().flatten().collect(), free_steps + steps, start))
 }

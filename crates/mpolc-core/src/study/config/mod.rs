@@ -205,16 +205,7 @@ impl Study {
             &model,
             control.dt,
         )?;
-        if let Some(j) = plants.iter().filter_map(|(v, _)| v.true_delay).position(|d| !hardware.runs_delay(d)) {
-            return Err(ConfigError::invalid(
-                path,
-                &format!("plant.delay[{j}]"),
-                "a true delay that is not a whole number of steps runs on the paper's loop only: without \
-                 [sensors], actuator lags or force limits"
-                    .into(),
-            ));
-        }
-        if let Some(j) = control.delays.iter().position(|&d| !hardware.runs_delay(d)) {
+        if let Some(j) = control.delays.iter().position(|&d| !hardware.runs_design_delay(d)) {
             return Err(ConfigError::invalid(
                 path,
                 &format!("control.delays[{j}]"),

@@ -185,7 +185,7 @@ impl SweepConfig {
         };
         let devices = self.devices(path, hardware, dt)?;
         let built = devices.iter().map(|d| d.apply(hardware)).find(|h| !h.is_ideal());
-        if let Some(d) = built.and_then(|h| delays.iter().copied().find(|&d| !h.runs_delay(d))) {
+        if let Some(d) = built.and_then(|h| delays.iter().copied().find(|&d| !h.runs_design_delay(d))) {
             let key = if self.force_limit.is_some() { "sweep.force-limit" } else { "sweep.time-constant" };
             return Err(invalid(
                 key,
