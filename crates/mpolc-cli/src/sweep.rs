@@ -22,7 +22,8 @@ pub(crate) fn progress_bar(len: u64, template: &str) -> ProgressBar {
 
 fn csv(report: &SweepReport) -> String {
     let mut s = format!(
-        "record,algorithm,delay_steps,delay_s,compensation,predictor,control_weight_factor,noise_rms_factor,force_limit_n,\
+        "record,algorithm,delay_steps,delay_s,actual_delay_steps,actual_delay_s,stiffness_scale,damping_scale,\
+         compensation,predictor,control_weight_factor,noise_rms_factor,force_limit_n,\
          time_constant_s,spectral_radius,stable,kd_percent,\
          ku_percent,{},peak_top_displacement_m\n",
         mpolc_core::analysis::criteria::RunCriteria::COLUMNS.join(",")
@@ -30,11 +31,15 @@ fn csv(report: &SweepReport) -> String {
     let opt = |x: Option<f64>| x.map_or_else(String::new, |v| v.to_string());
     for r in &report.rows {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             crate::output::csv_field(&r.record),
             r.algorithm,
             crate::output::whole_steps(r.delay),
             r.delay_s,
+            crate::output::whole_steps(r.actual_delay),
+            r.actual_delay_s,
+            r.stiffness_scale,
+            r.damping_scale,
             r.compensation,
             r.predictor.unwrap_or(""),
             r.control_weight_factor,

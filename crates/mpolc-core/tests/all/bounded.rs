@@ -110,8 +110,10 @@ fn a_sweep_over_its_cap_does_no_work() {
     assert_eq!(started.load(Ordering::Relaxed), 0, "no run may start");
 
     // The grid of Python's simulate_many: the same rule, one run over.
+    let nominal = Grid::nominal(&study.model);
     let grid = Grid {
         model: &study.model,
+        plants: &nominal,
         dt: study.dt,
         algorithms: &study.algorithms,
         laws: vec![Law {

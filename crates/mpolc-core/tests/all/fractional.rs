@@ -9,6 +9,7 @@ use mpolc_core::analysis::metrics::ResponseModel;
 use mpolc_core::analysis::simulate::{RunOptions, run, simulate};
 use mpolc_core::control::controller::{Algorithm, Compensation, Delay, Law};
 use mpolc_core::control::predictor::Predictor;
+use mpolc_core::devices::assembly::{LoopController, TruePlant};
 use mpolc_core::limits::{DelayError, InputError};
 use mpolc_core::numerics::eigen::spectral_radius;
 use mpolc_core::numerics::expm::expm;
@@ -276,7 +277,8 @@ fn margins_are_the_stable_intervals_of_the_exact_loop() {
         law(Algorithm::Molc, Delay::steps(3), Compensation::None, Predictor::Zoh),
     ] {
         let c = d.controller(l).unwrap();
-        let lp = TrueDelayLoop::new(c.realization(), &ss, &d.discrete);
+        let (built, plant) = (LoopController::FullState(c.clone()), TruePlant::ideal(ss.clone(), d.discrete.clone()));
+        let lp = TrueDelayLoop::new(&built, &plant);
         let intervals = lp.scan(&grid, 1e-6).unwrap().stable;
         // Independently: ρ straight from the controller's closed loop on the fractional
         // plant, on a 1 µs grid around each boundary.
@@ -344,7 +346,8 @@ fn plant_true_delays_are_the_delays_the_loops_run_with() {
     let (_, d) = design();
     let c = d.controller(law(Algorithm::Olc, Delay::steps(3), Compensation::Predictive, Predictor::Trapezoid)).unwrap();
     let ss = study.model.state_space();
-    let map = mpolc_core::analysis::margins::TrueDelayLoop::new(c.realization(), &ss, &d.discrete);
+    let (built, plant) = (LoopController::FullState(c.clone()), TruePlant::ideal(ss.clone(), d.discrete.clone()));
+    let map = mpolc_core::analysis::margins::TrueDelayLoop::new(&built, &plant);
     let r = report
         .results
         .iter()
@@ -367,7 +370,7 @@ fn plant_true_delays_are_the_delays_the_loops_run_with() {
 fn lag_margins_agree_with_the_loop_as_built() {
     use mpolc_core::analysis::margins::TrueLagLoop;
     use mpolc_core::devices::actuator::Actuators;
-    use mpolc_core::devices::assembly::{Hardware, LoopController, TruePlant};
+    use mpolc_core::devices::assembly::Hardware;
     let (study, d) = design();
     let grid: Vec<f64> = (0..=60).map(|i| i as f64 * 0.0005).collect();
     let mut boundaries = 0;
@@ -403,7 +406,6 @@ fn lag_margins_agree_with_the_loop_as_built() {
 #[test]
 fn the_lag_map_of_the_sensor_study_is_its_loop_as_built() {
     use mpolc_core::analysis::margins::TrueLagLoop;
-    use mpolc_core::devices::assembly::TruePlant;
     use mpolc_core::study::scans::lag_margins;
     use mpolc_core::study::suite::laws;
     // configs/kobe-sensors.toml: accelerometers + Kalman filter, a force limit, a 15 ms lag

@@ -42,4 +42,5 @@ mod riccati;
 mod running_sum;
 mod schur;
 mod stationary;
+mod true_delay;
 mod units;
