@@ -177,3 +177,79 @@ fn stability_maps_an_unknown_actuator_lag_on_the_loop_as_built() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--true-lag") && stderr(&o).contains("three parts"), "{}", stderr(&o));
 }
+
+/// Issue 29 §1: the true-delay map runs on the loop as built (accelerometers, Kalman
+/// filter, the 15 ms lag the design does not know; the unsaturated loop), and at each
+/// design delay its ρ is the spectral radius of `stability`'s own scan of that law.
+#[test]
+fn the_true_delay_map_of_the_sensor_study_is_its_loop_as_built() {
+    let args = ["stability", "configs/kobe-sensors.toml", "--max-delay", "30", "--true-delay", "0ms:400ms:2ms"];
+    let o = mpolc(&[&args[..], &["--format", "json"]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (map, margins) = (v["map"].as_array().unwrap(), v["margins"].as_array().unwrap());
+    assert_eq!(margins.len(), 14);
+    assert_eq!(map.len(), 14 * 201);
+    let mut compared = 0;
+    for row in map.iter().filter(|r| r["true_delay_s"] == r["design_delay_s"]) {
+        let steps = (row["design_delay_s"].as_f64().unwrap() / 0.01).round() as u64;
+        let scan = v["spectral_radius"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| {
+                ["algorithm", "compensation"].iter().all(|k| s[k] == row[k])
+                    && s["delay_steps"] == steps
+                    && (steps == 0 || s["predictor"] == row["predictor"])
+            })
+            .unwrap_or_else(|| panic!("{row}"));
+        assert_eq!(scan["rho"], row["rho"], "{row}");
+        compared += 1;
+    }
+    assert_eq!(compared, 14);
+    // POLC designed for 100 ms is stable around its design delay, on a fractional interval.
+    let polc = margins
+        .iter()
+        .find(|m| m["algorithm"] == "olc" && m["compensation"] == "predictive" && m["design_delay_s"] == 0.1)
+        .unwrap();
+    let [lo, hi] = [0, 1].map(|j| polc["stable_true_delay_s"][0][j].as_f64().unwrap());
+    assert!(lo < 0.1 && 0.1 < hi && (lo * 1e5).fract() != 0.0, "{polc}");
+    let table = String::from_utf8_lossy(&mpolc(&args).stdout).into_owned();
+    assert!(table.contains("Stable true delay (ms)") && table.contains("the unsaturated loop"), "{table}");
+}
+
+/// Issue 29 §1: `sweep` runs the study's `[plant]` (here a true delay of 95.5 ms, a fraction
+/// of a step, on the loop as built), each row the numbers of `run` to the bit.
+#[test]
+fn sweep_rows_are_run_on_the_study_s_true_plant() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(root().join("configs/kobe-sensors.toml")).unwrap();
+    let record = root().join("data/earthquakes/kobe_1995_nishi_akashi_000.txt");
+    let base = base.replace("../data/earthquakes/kobe_1995_nishi_akashi_000.txt", record.to_str().unwrap())
+        + "\n[plant]\ndelay = [\"95.5 ms\"]\nstiffness-scale = [1.0, 1.05]\n";
+    let study = dir.path().join("plant.toml");
+    std::fs::write(&study, format!("{base}[sweep]\ncontrol-weight-factor = {{ from = 1.0, to = 1.0, count = 1 }}\n"))
+        .unwrap();
+    let o = mpolc(&["sweep", study.to_str().unwrap(), "--format", "json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let sweep: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let o = mpolc(&["run", study.to_str().unwrap(), "--format", "json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let run: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let controlled: Vec<_> = run["results"].as_array().unwrap().iter().filter(|r| r["algorithm"] != "none").collect();
+    let rows = sweep["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), controlled.len());
+    assert_eq!(rows.len(), 2 * 14);
+    let keys = ["algorithm", "delay_steps", "compensation", "predictor", "actual_delay_steps", "actual_delay_s"];
+    let numbers = ["stiffness_scale", "spectral_radius", "stable", "kd_percent", "ku_percent", "criteria"];
+    for (row, r) in rows.iter().zip(controlled) {
+        for k in keys.iter().chain(&numbers) {
+            assert_eq!(row[k], r[k], "{k}: {row} / {r}");
+        }
+        assert!((row["actual_delay_s"].as_f64().unwrap() - 0.0955).abs() < 1e-15, "{row}");
+        assert!(row["actual_delay_steps"].is_null());
+    }
+    assert!(rows.iter().any(|r| r["stable"] == true), "POLC at 100 ms keeps 95.5 ms");
+    let csv = String::from_utf8(mpolc(&["sweep", study.to_str().unwrap()]).stdout).unwrap();
+    assert!(csv.starts_with("record,algorithm,delay_steps,delay_s,actual_delay_steps,actual_delay_s,stiffness_scale,"));
+}
