@@ -459,7 +459,8 @@ def critical_delay(
 def delay_margin(
     model: Model, dt: float, controller: Controller, true_delays_s: Optional[_ArrayLike] = None
 ) -> Tuple[List[Tuple[float, float]], _Array, _Array]:
-    """(stable intervals of true delay [(lo, hi), …] in s, the true delays in s, ρ at each)."""
+    """(stable intervals of true delay [(lo, hi), …] in s, the true delays in s, ρ at each),
+    on the loop as built by the estimator and actuator lags (force limits left out)."""
 
 def lag_margin(
     model: Model, dt: float, controller: Controller, lags_s: Optional[_ArrayLike] = None
@@ -498,8 +499,9 @@ def simulate_many(
     scale: float = 1.0,
     max_runs: Optional[int] = None,
 ) -> Dict[str, Any]:
-    """Many records × controllers (or a grid of laws) in parallel: columns of the rows of
-    ``mpolc sweep``."""
+    """Many records × controllers (or a grid of laws, with the loop's devices and the device
+    axes ``noise_rms_factors``, ``force_limits``, ``time_constants`` of ``mpolc sweep``) in
+    parallel: columns of the rows of ``mpolc sweep``."""
 
 def load_config(path: _Path) -> Study:
     """Reads and validates a study file (TOML)."""

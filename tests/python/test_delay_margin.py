@@ -50,9 +50,37 @@ def test_bad_grids_and_loops_are_refused(model: mpolc.Model) -> None:
     for bad in ([0.0, -0.01], [0.02, 0.01], [0.0, float("nan")], np.arange(0.0, 1.0, 1e-4)):
         with pytest.raises(mpolc.MpolcError, match="true_delays_s"):
             mpolc.delay_margin(model, DT, c, bad)
+    # A force limit is not linear: the map is of the unsaturated loop, the unlimited law's.
     limited = mpolc.Controller(model, DT, control_weight=R_PAPER, force_limit=[1e4])
-    with pytest.raises(mpolc.MpolcError, match="paper's loop only"):
-        mpolc.delay_margin(model, DT, limited)
+    grid = np.arange(0.0, 0.03, 0.001)
+    assert mpolc.delay_margin(model, DT, limited, grid)[0] == mpolc.delay_margin(model, DT, c, grid)[0]
+
+
+def test_the_margins_of_the_loop_as_built_are_the_cli_margins(cli: Callable[..., Any]) -> None:
+    """configs/kobe-sensors.toml (accelerometers and Kalman filter, a 15 ms lag the design
+    does not know, a force limit): the true-delay map from Python is the CLI's, and at each
+    boundary `simulate(actual_delay=…)`'s loop is stable 2 µs inside and unstable outside."""
+    done = cli("stability", "configs/kobe-sensors.toml", "--max-delay", "1", "--true-delay", "0ms:150ms:1ms", "--format", "json")
+    assert done.returncode == 0, done.stderr
+    margins = json.loads(done.stdout)["margins"]
+    study = mpolc.load_config(ROOT / "configs" / "kobe-sensors.toml")
+    acc = np.zeros(50)
+    boundaries = 0
+    for m in margins:
+        if m["design_delay_s"] not in (0.0, 0.1):
+            continue
+        steps = round(m["design_delay_s"] / DT)
+        c = study.controller(m["algorithm"], delay_steps=steps, compensation=m["compensation"], predictor=m["predictor"] or "trapezoid")
+        intervals, _, _ = mpolc.delay_margin(study.model, DT, c, np.arange(0.0, 0.1505, 0.001))
+        assert np.allclose(intervals, m["stable_true_delay_s"], atol=1e-12), (m, intervals)
+        rho = lambda t: mpolc.simulate(study.model, acc, DT, c, actual_delay=t, keep_history=False).spectral_radius
+        for lo, hi in intervals:
+            for edge, outward in ((lo, -1.0), (hi, 1.0)):
+                if edge in (0.0, 0.15):
+                    continue
+                assert rho(edge - outward * 2e-6) < 1.0 <= rho(edge + outward * 2e-6), (m, edge)
+                boundaries += 1
+    assert boundaries >= 4, boundaries
 
 
 def test_the_lag_margins_are_the_cli_lag_margins(cli: Callable[..., Any]) -> None:

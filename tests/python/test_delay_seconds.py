@@ -167,13 +167,15 @@ def test_delay_arguments_are_checked(model: mpolc.Model, elcentro: Any) -> None:
     c = mpolc.Controller(model, DT, delay=0.035, **args)
     with pytest.raises(mpolc.MpolcError, match=r"^delay: 3\.5 steps is not a whole number of steps"):
         mpolc.Controller(model, DT, delay=0.035, actuator_time_constant=[0.02], **args)
-    # The true delay: one of the two forms, the design's fraction of a step, with a controller.
+    # The true delay: one of the two forms, with a controller, any fraction of a step (the
+    # loop's ρ is that of `delay_margin`'s map at the same true delay).
     with pytest.raises(mpolc.MpolcError, match=r"^actual_delay_steps, actual_delay: give one of them, not both$"):
         mpolc.simulate(model, acc, dt, c, actual_delay_steps=4, actual_delay=0.045)
-    with pytest.raises(mpolc.MpolcError, match=r"^actual_delay_steps: the true delay \(4 steps\) may differ"):
-        mpolc.simulate(model, acc, dt, c, actual_delay_steps=4)
-    with pytest.raises(mpolc.MpolcError, match=r"^actual_delay: the true delay \(4\.2 steps\) may differ"):
-        mpolc.simulate(model, acc, dt, c, actual_delay=0.042)
+    _, _, rho = mpolc.delay_margin(model, DT, c, [0.04, 0.042])
+    for run, want in ((mpolc.simulate(model, acc, dt, c, actual_delay_steps=4), rho[0]),
+                      (mpolc.simulate(model, acc, dt, c, actual_delay=0.042), rho[1])):
+        assert abs(run.spectral_radius - want) <= 1e-12 * want, (run.actual_delay_s, run.spectral_radius, want)
+    assert mpolc.simulate(model, acc, dt, c, actual_delay=0.042).actual_delay_steps is None
     with pytest.raises(mpolc.MpolcError, match=r"^actual_delay: must be a delay from 0 to 1000 steps"):
         mpolc.simulate(model, acc, dt, c, actual_delay=float("nan"))
     with pytest.raises(mpolc.MpolcError, match=r"^actual_delay: needs a controller$"):

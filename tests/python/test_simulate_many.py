@@ -11,13 +11,18 @@ import pytest
 
 import mpolc
 
-from conftest import ELCENTRO, KOBE, R_PAPER
+from conftest import ACCELEROMETERS, ELCENTRO, KOBE, NOISE, R_PAPER
 
 FIELDS = [
     "record",
     "algorithm",
     "delay_steps",
     "delay_s",
+    # The true plant (a study's [plant] in sweep_config; the design model and delay here).
+    "actual_delay_steps",
+    "actual_delay_s",
+    "stiffness_scale",
+    "damping_scale",
     "compensation",
     "predictor",
     "control_weight_factor",
@@ -50,6 +55,7 @@ def _check_row(cols: mpolc.Columns, i: int, r: mpolc.SimulationResult) -> None:
         r.compensation,
     )
     assert cols["delay_s"][i] == r.delay_s
+    assert (cols["actual_delay_steps"][i], cols["actual_delay_s"][i]) == (r.actual_delay_steps, r.actual_delay_s)
     assert cols["predictor"][i] == r.predictor
     assert cols["spectral_radius"][i] == r.spectral_radius
     assert bool(cols["stable"][i]) == r.stable
@@ -76,6 +82,8 @@ def test_a_list_of_controllers_equals_simulate(model: mpolc.Model) -> None:
     assert len(cols["record"]) == 6 and list(cols["controller"]) == [0, 1, 2, 0, 1, 2]
     assert list(cols["record"][:3]) == ["elcentro_1940_rsn6_180"] * 3 and cols["record"][3] == "record1"
     assert np.isnan(cols["control_weight_factor"]).all()
+    # A given controller's design model is not known: no scales.
+    assert np.isnan(cols["stiffness_scale"]).all() and np.isnan(cols["damping_scale"]).all()
     i = 0
     for record in records:
         for c in controllers:
@@ -110,7 +118,60 @@ def test_a_grid_equals_controllers_built_one_by_one(model: mpolc.Model) -> None:
             predictor=cols["predictor"][i] or "trapezoid",
             control_weight=R_PAPER * factor,
         )
-        _check_row(cols, i, mpolc.simulate(model, ELCENTRO, controller=c))
+        one = mpolc.simulate(model, ELCENTRO, controller=c)
+        _check_row(cols, i, one)
+        assert (cols["stiffness_scale"][i], cols["damping_scale"][i]) == (one.stiffness_scale, one.damping_scale) == (1.0, 1.0)
+
+
+def test_a_grid_of_devices_equals_controllers_built_one_by_one(model: mpolc.Model) -> None:
+    """The device axes of a study's [sweep] on a grid (issue 29 §1): each row is the run of
+    a Controller built with that point's estimator noise, force limit and lag."""
+    grid = {
+        "dt": 0.01,
+        "algorithms": ["olc", "molc"],
+        "delays": [0, 10],
+        "compensations": ["predictive"],
+        "control_weight": R_PAPER,
+        "estimator": mpolc.Estimator(model, 0.01, ACCELEROMETERS, NOISE, 1.0),
+        "force_limit": 1e5,
+        "noise_rms_factors": [1.0, 3.0],
+        "force_limits": [8000.0, 20000.0],
+        "time_constants": [0.0, 0.015],
+    }
+    cols = mpolc.simulate_many(model, {"kobe": KOBE}, grid)
+    # 2 noise levels × 2 force limits × 2 lags × 2 algorithms × (L = 0, L = 10 predictive).
+    assert len(cols["record"]) == 2 * 2 * 2 * 4
+    points = set(zip(cols["noise_rms_factor"], cols["force_limit_n"], cols["time_constant_s"]))
+    assert points == {(n, f, t) for n in (1.0, 3.0) for f in (8000.0, 20000.0) for t in (0.0, 0.015)}
+    stable = 0
+    for i in range(len(cols["record"])):
+        noise = [v * cols["noise_rms_factor"][i] for v in NOISE]
+        c = mpolc.Controller(
+            model,
+            0.01,
+            algorithm=cols["algorithm"][i],
+            delay_steps=int(cols["delay_steps"][i]),
+            compensation=cols["compensation"][i],
+            control_weight=R_PAPER,
+            estimator=mpolc.Estimator(model, 0.01, ACCELEROMETERS, noise, 1.0),
+            force_limit=cols["force_limit_n"][i],
+            actuator_time_constant=cols["time_constant_s"][i],
+        )
+        _check_row(cols, i, mpolc.simulate(model, KOBE, controller=c))
+        stable += bool(cols["stable"][i])
+    assert 0 < stable < len(cols["record"]), "the lag and the limits change which laws keep the loop stable"
+    # Each axis is checked with its key, as `mpolc sweep` checks a study's.
+    base = {k: grid[k] for k in ("dt", "delays", "control_weight")}
+    for extra, message in (
+        ({"noise_rms_factors": [1.0]}, 'grid\\["noise_rms_factors"\\]: needs an "estimator"'),
+        ({"force_limits": [1000.0, 0.0]}, 'grid\\["force_limits"\\]\\[1\\]: must be a positive finite number'),
+        ({"time_constants": []}, 'grid\\["time_constants"\\]: lists no value'),
+        ({"delays_s": [0.035], "delays": None, "time_constants": [0.01]}, 'grid\\["time_constants"\\]: the delay 3.5 steps'),
+        ({"estimator": 3}, 'grid\\["estimator"\\]: expected an Estimator'),
+    ):
+        g = {k: v for k, v in {**base, **extra}.items() if v is not None}
+        with pytest.raises(mpolc.MpolcError, match=message):
+            mpolc.simulate_many(model, [ELCENTRO], g)
 
 
 def test_to_pandas_and_errors(model: mpolc.Model) -> None:

@@ -11,7 +11,10 @@ use mpolc_core::devices::assembly::{Hardware, LoopController};
 use mpolc_core::ground::record::{read_record, resample};
 use mpolc_core::limits;
 use mpolc_core::structure::delay::{self, DelaySpec};
-use mpolc_core::study::config::{DEFAULT_PADE_ORDER, LoadOptions, Study, SweepDevices, Weights};
+use mpolc_core::structure::model::Model;
+use mpolc_core::study::config::{
+    Axis, AxisError, DEFAULT_PADE_ORDER, DeviceAxes, LoadOptions, Study, SweepDevices, Weights,
+};
 use mpolc_core::study::suite::law_grid;
 use mpolc_core::study::sweep::{Grid, GroundMotion, SweepError, SweepReport, run_controllers, run_grid, run_sweep};
 use numpy::{PyArray1, PyArray2};
@@ -19,7 +22,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 use rayon::prelude::*;
 
-use crate::control::{PyController, state_weight};
+use crate::control::{PyController, loop_hardware, state_weight};
+use crate::estimator::PyEstimator;
 use crate::convert::{matrix_or_scalar, rows_to_numpy2, to_numpy1, vector};
 use crate::errors::{Error, Result};
 use crate::law::parse_name;
@@ -100,15 +104,17 @@ fn names<T: for<'de> serde::Deserialize<'de>>(grid: &Bound<'_, PyDict>, key: &st
     given.iter().enumerate().map(|(i, n)| parse_name(&format!("grid[{key:?}][{i}]"), n)).collect()
 }
 
-/// The grid's algorithms with their weights and its laws.
+/// The grid's algorithms with their weights, its laws, and the device points of its loop
+/// with the hardware each gives.
 struct GridSpec {
     dt: f64,
     algorithms: Vec<(Algorithm, Weights)>,
     laws: Vec<mpolc_core::control::controller::Law>,
     factors: Vec<f64>,
+    devices: Vec<(SweepDevices, Hardware)>,
 }
 
-const GRID_KEYS: [&str; 9] = [
+const GRID_KEYS: [&str; 15] = [
     "dt",
     "algorithms",
     "delays",
@@ -118,7 +124,64 @@ const GRID_KEYS: [&str; 9] = [
     "state_weight",
     "control_weight",
     "control_weight_factors",
+    "estimator",
+    "force_limit",
+    "actuator_time_constant",
+    "noise_rms_factors",
+    "force_limits",
+    "time_constants",
 ];
+
+/// The loop's devices of `grid`: its base hardware (`estimator`, `force_limit`,
+/// `actuator_time_constant`, as `Controller` takes them) and the points of its device axes
+/// (`noise_rms_factors`, `force_limits`, `time_constants`, as a study's `[sweep]`
+/// `noise-rms-factor`, `force-limit`, `time-constant`: the core's [`DeviceAxes`]) for laws
+/// designed for `delays`.
+fn grid_devices(
+    model: &Model,
+    grid: &Bound<'_, PyDict>,
+    dt: f64,
+    (delays, delays_key): (&[mpolc_core::control::controller::Delay], &str),
+) -> Result<Vec<(SweepDevices, Hardware)>> {
+    let estimator = match grid.get_item("estimator")? {
+        Some(e) => Some(
+            e.cast_into::<PyEstimator>()
+                .map_err(|_| Error::value("grid[\"estimator\"]: expected an Estimator".to_owned()))?,
+        ),
+        None => None,
+    };
+    let estimator = estimator.as_ref().map(|e| e.borrow());
+    let (force_limit, lag) = (grid.get_item("force_limit")?, grid.get_item("actuator_time_constant")?);
+    let (hardware, _) = loop_hardware(model, dt, estimator.as_deref(), force_limit.as_ref(), lag.as_ref())?;
+    // A fractional design delay needs the paper's loop (as `Controller` and a study's
+    // `control.delays`).
+    if let Some((j, d)) = delays.iter().enumerate().find(|(_, d)| !hardware.runs_design_delay(**d)) {
+        return Err(Error::value(format!(
+            "grid[{delays_key:?}][{j}]: {d} steps is not a whole number of steps, which runs on the paper's loop \
+             only: without an estimator, force limits or actuator lags"
+        )));
+    }
+    let list = |key: &str| -> Result<Option<Vec<f64>>> { Ok(grid.get_item(key)?.map(|v| v.extract()).transpose()?) };
+    let axes = DeviceAxes {
+        noise_rms_factor: list("noise_rms_factors")?,
+        force_limit: list("force_limits")?,
+        time_constant: list("time_constants")?,
+    };
+    let key = |axis: Axis| match axis {
+        Axis::NoiseRmsFactor => "grid[\"noise_rms_factors\"]",
+        Axis::ForceLimit => "grid[\"force_limits\"]",
+        Axis::TimeConstant => "grid[\"time_constants\"]",
+    };
+    let points = axes.points(&hardware, dt, delays).map_err(|e| {
+        Error::value(match &e {
+            AxisError::Value { axis, index, .. } => format!("{}[{index}]: {e}", key(*axis)),
+            AxisError::Empty { axis } | AxisError::DesignDelay { axis, .. } => format!("{}: {e}", key(*axis)),
+            AxisError::NoSensors => format!("{}: needs an \"estimator\" whose sensors' noise it scales", key(Axis::NoiseRmsFactor)),
+            AxisError::Noise { .. } => format!("{}: {e}", key(Axis::NoiseRmsFactor)),
+        })
+    })?;
+    Ok(points.into_iter().map(|d| (d, d.apply(&hardware))).collect())
+}
 
 fn grid_spec(model: &PyModel, grid: &Bound<'_, PyDict>) -> Result<GridSpec> {
     for key in grid.keys() {
@@ -152,9 +215,10 @@ fn grid_spec(model: &PyModel, grid: &Bound<'_, PyDict>) -> Result<GridSpec> {
         None => vec![1.0],
     };
     let factors = limits::factors(&factors).map_err(|e| e.at("grid[\"control_weight_factors\"]"))?;
+    let devices = grid_devices(model.model()?, grid, dt, (&delays, key))?;
     let laws = law_grid(&algorithms, &delays, &compensation, &predictors);
     let algorithms = algorithms.into_iter().map(|a| (a, Weights { q: q.clone(), r: r.clone() })).collect();
-    Ok(GridSpec { dt, algorithms, laws, factors })
+    Ok(GridSpec { dt, algorithms, laws, factors, devices })
 }
 
 /// The rows as columns: a dict of new numpy arrays (strings as lists, turned into numpy
@@ -174,6 +238,11 @@ fn columns<'py>(py: Python<'py>, report: &SweepReport, actuators: usize) -> Resu
     // JSON), beside τ.
     d.set_item("delay_steps", PyList::new(py, rows.iter().map(|r| r.delay.as_whole()))?)?;
     d.set_item("delay_s", floats(&|r| Some(r.delay_s)))?;
+    // The true plant of the run: the design model and delay but for a study's `[plant]`.
+    d.set_item("actual_delay_steps", PyList::new(py, rows.iter().map(|r| r.actual_delay.as_whole()))?)?;
+    d.set_item("actual_delay_s", floats(&|r| Some(r.actual_delay_s)))?;
+    d.set_item("stiffness_scale", floats(&|r| Some(r.stiffness_scale)))?;
+    d.set_item("damping_scale", floats(&|r| Some(r.damping_scale)))?;
     d.set_item("compensation", strings(&|r| Some(r.compensation.to_owned()))?)?;
     d.set_item("predictor", strings(&|r| r.predictor.map(str::to_owned))?)?;
     d.set_item("control_weight_factor", floats(&|r| Some(r.control_weight_factor)))?;
@@ -214,17 +283,29 @@ fn columns<'py>(py: Python<'py>, report: &SweepReport, actuators: usize) -> Resu
 ///         ["trapezoid"], "state_weight": "energy" or Q, "control_weight_factors": [1.0]}
 ///         (algorithms × delays × compensations × predictors × factors on R, as the
 ///         `[sweep]` of a study); instead of "delays" (steps), "delays_s": [τ, ...] gives
-///         the delays in seconds (each as `Controller`'s `delay`).
+///         the delays in seconds (each as `Controller`'s `delay`). The loop's devices as
+///         `Controller` takes them: "estimator" (an `Estimator` of this model and dt; the
+///         filter is redesigned for each noise level), "force_limit" (N) and
+///         "actuator_time_constant" (s), each one number or one per actuator; and the
+///         device axes of a study's `[sweep]`, each a list run on every law and factor:
+///         "noise_rms_factors" (factors on every sensor's noise RMS; needs "estimator"),
+///         "force_limits" (N, of every actuator) and "time_constants" (s, the lag of every
+///         actuator, which the law does not know; 0: none), noise outermost.
 ///     dt_record: sample interval (s) of the records given as arrays.
 ///     scale: factor applied to every record (dimensionless).
 ///     max_runs: refuse more than this many runs (records × controllers or grid
 ///         configurations) before any work; default 1000000, at most 10000000.
 ///
 /// Returns:
-///     A dict of columns, one entry per run (record-major, then factor, then law; or
-///     record, then controller): record, algorithm, delay_steps (None for a delay that is
-///     not a whole number of steps), delay_s (s), compensation, predictor
-///     (None without prediction), control_weight_factor (NaN for a controller list), noise_rms_factor, force_limit_n (N), time_constant_s (s) (the device axes of a `[sweep]`, NaN otherwise),
+///     A dict of columns, one entry per run (record-major, then device point, then
+///     factor, then law; or record, then controller): record, algorithm, delay_steps
+///     (None for a delay that is not a whole number of steps), delay_s (s),
+///     actual_delay_steps and actual_delay_s (the true delay: the design delay here; a
+///     study's `[plant]` in `sweep_config`), stiffness_scale, damping_scale (1 for a grid,
+///     NaN for a controller list),
+///     compensation, predictor (None without prediction), control_weight_factor (NaN for
+///     a controller list), noise_rms_factor, force_limit_n (N), time_constant_s (s) (the
+///     points of the device axes, NaN otherwise),
 ///     spectral_radius, stable, kd_percent (NaN when unstable), ku_percent (runs × n_c),
 ///     the evaluation criteria against the record's uncontrolled run (NaN when unstable;
 ///     `SimulationResult.criteria` flattened): peak_drift_ratio, peak_acceleration_ratio,
@@ -234,7 +315,8 @@ fn columns<'py>(py: Python<'py>, report: &SweepReport, actuators: usize) -> Resu
 ///
 /// Raises:
 ///     MpolcError and subclasses, RecordError: as `simulate`, `Controller`; MpolcError
-///     naming max_runs when there are more runs than it allows.
+///     naming max_runs when there are more runs than it allows, or the grid key of a
+///     device axis that is empty or holds a value its `Controller` argument refuses.
 #[pyfunction]
 #[pyo3(signature = (model, records, controllers, *, dt_record = None, scale = 1.0, max_runs = None))]
 pub(crate) fn simulate_many<'py>(
@@ -265,7 +347,7 @@ pub(crate) fn simulate_many<'py>(
                 algorithms: &spec.algorithms,
                 laws: spec.laws.clone(),
                 control_weight_factors: &spec.factors,
-                devices: vec![(SweepDevices::default(), Hardware::ideal(inner.actuators()))],
+                devices: spec.devices.clone(),
                 pade_order: DEFAULT_PADE_ORDER,
             };
             run_grid(&grid, &grounds, max_runs, &progress, &never).map_err(sweep_error)

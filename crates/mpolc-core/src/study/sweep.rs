@@ -68,9 +68,10 @@ pub struct SweepRow {
     pub actual_delay: Delay,
     /// The true delay (s).
     pub actual_delay_s: f64,
-    /// True K / design K (`[plant] stiffness-scale`).
+    /// True K / design K (`[plant] stiffness-scale`); NaN for a run of a given controller
+    /// ([`run_controllers`], whose design model is not known here).
     pub stiffness_scale: f64,
-    /// True C / design C (`[plant] damping-scale`).
+    /// True C / design C (`[plant] damping-scale`); NaN as `stiffness_scale`.
     pub damping_scale: f64,
     /// `"none"` or `"predictive"`.
     pub compensation: &'static str,
@@ -462,8 +463,8 @@ pub fn run_grid(
 /// parallel, after the shared uncontrolled run, if that is at most `max_runs` runs
 /// ([`crate::limits::runs_cap`]): each controller with its `hardware` (the loop as built,
 /// [`hardware_run::run`], when it is not the paper's; else [`simulate::run`]), as Python's
-/// `simulate` runs it; rows in the order record, controller, with `control_weight_factor`
-/// NaN.
+/// `simulate` runs it; rows in the order record, controller, with `control_weight_factor`,
+/// `stiffness_scale` and `damping_scale` NaN, the true delay the design delay.
 ///
 /// # Errors
 /// [`SweepError`] if there are more runs than `max_runs` (before any work), the plant
@@ -510,7 +511,8 @@ pub fn run_controllers(
                 .map_err(SuiteError::from)?,
         };
         let simulated = run.steps;
-        let (law, plant) = (controller.law(), PlantVariant::NOMINAL);
+        let law = controller.law();
+        let plant = PlantVariant { stiffness_scale: f64::NAN, damping_scale: f64::NAN, ..PlantVariant::NOMINAL };
         let point = Point { devices: SweepDevices::default(), control_weight_factor: f64::NAN, plant, actual: law.delay };
         Ok((vec![row(&records[r].name, law, dt, point, *rho, run, &free[r])], simulated))
     })?;

@@ -15,6 +15,7 @@
 //! - `error.rs` and `rows.rs`: the error with its key path, and matrices as rows.
 
 mod control;
+mod device_axes;
 mod error;
 mod excitation;
 mod hardware;
@@ -45,7 +46,8 @@ pub use self::model::{
 };
 pub use self::plant::{PlantConfig, PlantVariant, TrueDelay};
 pub use self::records::{LoadOptions, RECORDS_DIR_VAR, RecordConfig, SkippedRecord, StudyRecord};
-pub use self::sweep::{DelayRange, FactorRange, Spacing, Sweep, SweepConfig, SweepDevices};
+pub use self::device_axes::{Axis, AxisError, DeviceAxes, SweepDevices};
+pub use self::sweep::{DelayRange, FactorRange, Spacing, Sweep, SweepConfig};
 
 /// The file as written.
 #[derive(Debug, Clone, Deserialize)]

@@ -10,6 +10,7 @@ use serde::de::{self, Deserializer, Visitor};
 use crate::devices::assembly::Hardware;
 use crate::limits;
 use crate::structure::delay::Delay;
+use crate::study::config::device_axes::{Axis, AxisError, DeviceAxes, SweepDevices};
 use crate::study::config::error::ConfigError;
 
 /// A struct given as a TOML table only. Serde would also fill a struct from an array, by
@@ -97,17 +98,6 @@ pub struct SweepConfig {
     pub time_constant: Option<Vec<f64>>,
 }
 
-/// One point of a sweep's device axes: `None` where the study's own devices are kept.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
-pub struct SweepDevices {
-    /// Factor on every sensor's noise RMS.
-    pub noise_rms_factor: Option<f64>,
-    /// Force limit of every actuator (N).
-    pub force_limit_n: Option<f64>,
-    /// Lag time constant of every actuator (s).
-    pub time_constant_s: Option<f64>,
-}
-
 /// A validated `[sweep]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sweep {
@@ -118,24 +108,6 @@ pub struct Sweep {
     /// The device axes: noise factors × force limits × lag times, outermost first (one
     /// default point without them).
     pub devices: Vec<SweepDevices>,
-}
-
-impl SweepDevices {
-    /// `hardware` with this point's devices.
-    pub fn apply(&self, hardware: &Hardware) -> Hardware {
-        let mut h = hardware.clone();
-        if let (Some(f), Some(s)) = (self.noise_rms_factor, h.sensors.as_mut()) {
-            s.noise_rms.iter_mut().for_each(|v| *v *= f);
-        }
-        let nc = h.actuators.time_constant_s.len();
-        if let Some(l) = self.force_limit_n {
-            h.actuators.force_limit_n = Some(vec![l; nc]);
-        }
-        if let Some(t) = self.time_constant_s {
-            h.actuators.time_constant_s = vec![t; nc];
-        }
-        h
-    }
 }
 
 impl SweepConfig {
@@ -183,58 +155,36 @@ impl SweepConfig {
                 (r.from..=r.to).step_by(r.step).map(Delay::steps).collect()
             }
         };
-        let devices = self.devices(path, hardware, dt)?;
-        let built = devices.iter().map(|d| d.apply(hardware)).find(|h| !h.is_ideal());
-        if let Some(d) = built.and_then(|h| delays.iter().copied().find(|&d| !h.runs_design_delay(d))) {
-            let key = if self.force_limit.is_some() { "sweep.force-limit" } else { "sweep.time-constant" };
-            return Err(invalid(
-                key,
-                format!("the delay {d} steps is not a whole number of steps, which runs on the paper's loop only"),
-            ));
-        }
+        let devices = self.devices(path, hardware, dt, &delays)?;
         Ok(Sweep { control_weight_factors, delays, devices })
     }
 
-    /// The device axes, each value checked as its `[actuators]` / `[sensors]` key is.
-    fn devices(&self, path: &Path, hardware: &Hardware, dt: f64) -> Result<Vec<SweepDevices>, ConfigError> {
-        let invalid = |key: &str, message: String| ConfigError::invalid(path, key, message);
-        let axis = |values: &Option<Vec<f64>>, key: &str, check: &dyn Fn(f64) -> Result<(), String>| {
-            let Some(values) = values else { return Ok(vec![None]) };
-            if values.is_empty() {
-                return Err(invalid(key, "lists no value".into()));
-            }
-            for (i, &v) in values.iter().enumerate() {
-                check(v).map_err(|m| invalid(&format!("{key}[{i}]"), m))?;
-            }
-            Ok(values.iter().copied().map(Some).collect())
+    /// The device axes ([`DeviceAxes::points`]), errors at their `sweep.…` keys.
+    fn devices(
+        &self,
+        path: &Path,
+        hardware: &Hardware,
+        dt: f64,
+        delays: &[Delay],
+    ) -> Result<Vec<SweepDevices>, ConfigError> {
+        let axes = DeviceAxes {
+            noise_rms_factor: self.noise_rms_factor.clone(),
+            force_limit: self.force_limit.clone(),
+            time_constant: self.time_constant.clone(),
         };
-        let positive = |v: f64| {
-            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(format!("must be a positive finite number, got {v}")) }
+        let key = |axis: Axis| match axis {
+            Axis::NoiseRmsFactor => "sweep.noise-rms-factor",
+            Axis::ForceLimit => "sweep.force-limit",
+            Axis::TimeConstant => "sweep.time-constant",
         };
-        if self.noise_rms_factor.is_some() && hardware.sensors.is_none() {
-            return Err(invalid("sweep.noise-rms-factor", "needs [sensors] whose noise it scales".into()));
-        }
-        let noise = axis(&self.noise_rms_factor, "sweep.noise-rms-factor", &positive)?;
-        let limits = axis(&self.force_limit, "sweep.force-limit", &positive)?;
-        let lags = axis(&self.time_constant, "sweep.time-constant", &|t| {
-            limits::lag_time_constant(t, dt).map(drop).map_err(|e| e.to_string())
-        })?;
-        let mut devices = Vec::with_capacity(noise.len() * limits.len() * lags.len());
-        for &noise_rms_factor in &noise {
-            for &force_limit_n in &limits {
-                for &time_constant_s in &lags {
-                    devices.push(SweepDevices { noise_rms_factor, force_limit_n, time_constant_s });
-                }
-            }
-        }
-        // Each noise level's filter must exist (a factor can push a noise out of range).
-        for d in devices.iter().filter(|d| d.noise_rms_factor.is_some()) {
-            if let Some(s) = &d.apply(hardware).sensors {
-                for (i, &v) in s.noise_rms.iter().enumerate() {
-                    limits::noise_rms(v).map_err(|e| invalid("sweep.noise-rms-factor", format!("sensor {i}: {e}")))?;
-                }
-            }
-        }
-        Ok(devices)
+        axes.points(hardware, dt, delays).map_err(|e| {
+            let (at, message) = match &e {
+                AxisError::Empty { axis } | AxisError::DesignDelay { axis, .. } => (key(*axis).to_owned(), e.to_string()),
+                AxisError::Value { axis, index, .. } => (format!("{}[{index}]", key(*axis)), e.to_string()),
+                AxisError::NoSensors => (key(Axis::NoiseRmsFactor).to_owned(), "needs [sensors] whose noise it scales".into()),
+                AxisError::Noise { .. } => (key(Axis::NoiseRmsFactor).to_owned(), e.to_string()),
+            };
+            ConfigError::invalid(path, &at, message)
+        })
     }
 }
