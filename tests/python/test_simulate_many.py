@@ -143,7 +143,7 @@ def test_a_grid_of_devices_equals_controllers_built_one_by_one(model: mpolc.Mode
     assert len(cols["record"]) == 2 * 2 * 2 * 4
     points = set(zip(cols["noise_rms_factor"], cols["force_limit_n"], cols["time_constant_s"]))
     assert points == {(n, f, t) for n in (1.0, 3.0) for f in (8000.0, 20000.0) for t in (0.0, 0.015)}
-    stable = 0
+    kd: "dict[tuple[str, Any], set[float]]" = {}
     for i in range(len(cols["record"])):
         noise = [v * cols["noise_rms_factor"][i] for v in NOISE]
         c = mpolc.Controller(
@@ -158,8 +158,9 @@ def test_a_grid_of_devices_equals_controllers_built_one_by_one(model: mpolc.Mode
             actuator_time_constant=cols["time_constant_s"][i],
         )
         _check_row(cols, i, mpolc.simulate(model, KOBE, controller=c))
-        stable += bool(cols["stable"][i])
-    assert 0 < stable < len(cols["record"]), "the lag and the limits change which laws keep the loop stable"
+        kd.setdefault((cols["algorithm"][i], cols["delay_steps"][i]), set()).add(cols["kd_percent"][i])
+    # Every device point is a loop of its own: each law's K_d differs at each of the 8.
+    assert len(kd) == 4 and all(len(v) == 8 for v in kd.values()), kd
     # Each axis is checked with its key, as `mpolc sweep` checks a study's.
     base = {k: grid[k] for k in ("dt", "delays", "control_weight")}
     for extra, message in (

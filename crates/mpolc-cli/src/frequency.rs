@@ -283,7 +283,8 @@ pub fn stability(
     let scans = scanned?;
     let margins = true_delay
         .map(|grid| -> Result<_> {
-            let plant = TruePlant::new_or_reuse(&study.model, &study.hardware, study.dt, &study.model, &design.discrete)?;
+            let plant =
+                TruePlant::new_or_reuse(&study.model, &study.hardware, study.dt, &study.model, &design.discrete)?;
             Ok(delay_margins(&design, &suite::laws(study), &plant, grid)?)
         })
         .transpose()?;

@@ -23,9 +23,9 @@ use pyo3::types::{PyDict, PyList, PyString};
 use rayon::prelude::*;
 
 use crate::control::{PyController, loop_hardware, state_weight};
-use crate::estimator::PyEstimator;
 use crate::convert::{matrix_or_scalar, rows_to_numpy2, to_numpy1, vector};
 use crate::errors::{Error, Result};
+use crate::estimator::PyEstimator;
 use crate::law::parse_name;
 use crate::model::PyModel;
 
@@ -176,7 +176,9 @@ fn grid_devices(
         Error::value(match &e {
             AxisError::Value { axis, index, .. } => format!("{}[{index}]: {e}", key(*axis)),
             AxisError::Empty { axis } | AxisError::DesignDelay { axis, .. } => format!("{}: {e}", key(*axis)),
-            AxisError::NoSensors => format!("{}: needs an \"estimator\" whose sensors' noise it scales", key(Axis::NoiseRmsFactor)),
+            AxisError::NoSensors => {
+                format!("{}: needs an \"estimator\" whose sensors' noise it scales", key(Axis::NoiseRmsFactor))
+            }
             AxisError::Noise { .. } => format!("{}: {e}", key(Axis::NoiseRmsFactor)),
         })
     })?;

@@ -129,8 +129,11 @@ fn runs(
         Some((c, hardware)) => {
             let law = c.law();
             let actual = actual_delay.unwrap_or(law.delay);
-            let built =
-                if hardware.is_ideal() { None } else { Some(TruePlant::new(model, hardware, dt)?.with_true_delay(actual)?) };
+            let built = if hardware.is_ideal() {
+                None
+            } else {
+                Some(TruePlant::new(model, hardware, dt)?.with_true_delay(actual)?)
+            };
             let own = plant.for_delay(&continuous, actual)?;
             let rho = loop_radius(c, &own, built.as_ref(), actual)?;
             let built = built.as_ref().map(|b| (b, hardware));

@@ -163,7 +163,8 @@ pub fn compare(study: &Study, options: &CompareOptions) -> Result<Comparison, Co
 /// The delay tolerance of each family of `laws` with a delay.
 fn families(study: &Study, laws: &[Law], options: &CompareOptions) -> Result<Vec<FamilyRow>, CompareError> {
     let design = Design::new(study)?;
-    let plant = TruePlant::new_or_reuse(&study.model, &design.hardware, study.dt, &study.model, &design.discrete).map_err(SuiteError::from)?;
+    let plant = TruePlant::new_or_reuse(&study.model, &design.hardware, study.dt, &study.model, &design.discrete)
+        .map_err(SuiteError::from)?;
     let margin_delay = Delay::from_seconds(options.margin_design_delay_s, study.dt)?;
     let mut seen: Vec<Law> = Vec::new();
     let mut rows = Vec::new();

@@ -272,8 +272,9 @@ pub fn delay_margins(
     laws.par_iter()
         .map(|&law| {
             let c = design.loop_controller(law)?;
-            let scan =
-                TrueDelayLoop::new(&c, plant).scan(grid_s, MARGIN_TOLERANCE_S).map_err(|e| e.into_suite("true delay"))?;
+            let scan = TrueDelayLoop::new(&c, plant)
+                .scan(grid_s, MARGIN_TOLERANCE_S)
+                .map_err(|e| e.into_suite("true delay"))?;
             Ok(Margin::new(law, dt, grid_s, scan))
         })
         .collect()

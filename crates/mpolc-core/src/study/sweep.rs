@@ -17,8 +17,8 @@ use crate::analysis::history::Outcome;
 use crate::analysis::metrics::{Metrics, ResponseModel, kd_percent};
 use crate::analysis::simulate::{self, Run, RunOptions};
 use crate::control::controller::{Algorithm, Delay, Law};
-use crate::devices::assembly::flight;
 use crate::control::predictor::Predictor;
+use crate::devices::assembly::flight;
 use crate::devices::assembly::{Hardware, LoopController, TruePlant as HardwarePlant};
 use crate::ground::record::resample;
 use crate::limits::{InputError, sweep_runs};
@@ -428,7 +428,8 @@ pub fn run_grid(
                 let built = plant.built[p].as_ref();
                 let rho = loop_radius(&controller, &own, built, actual)?;
                 for (record, free) in records.iter().zip(&plant.free) {
-                    let options = RunOptions { bound: free.bound, actual_delay: flight(law, actual), keep_history: false };
+                    let options =
+                        RunOptions { bound: free.bound, actual_delay: flight(law, actual), keep_history: false };
                     let ground = &record.acceleration;
                     let run = match built {
                         Some(hp) => {
@@ -439,8 +440,12 @@ pub fn run_grid(
                             .map_err(SuiteError::from)?,
                     };
                     simulated += run.steps;
-                    let point =
-                        Point { devices: grid.devices[p].0, control_weight_factor: factor, plant: plant.variant, actual };
+                    let point = Point {
+                        devices: grid.devices[p].0,
+                        control_weight_factor: factor,
+                        plant: plant.variant,
+                        actual,
+                    };
                     rows.push(Some(row(&record.name, law, grid.dt, point, rho, run, free)));
                 }
             }
@@ -513,7 +518,8 @@ pub fn run_controllers(
         let simulated = run.steps;
         let law = controller.law();
         let plant = PlantVariant { stiffness_scale: f64::NAN, damping_scale: f64::NAN, ..PlantVariant::NOMINAL };
-        let point = Point { devices: SweepDevices::default(), control_weight_factor: f64::NAN, plant, actual: law.delay };
+        let point =
+            Point { devices: SweepDevices::default(), control_weight_factor: f64::NAN, plant, actual: law.delay };
         Ok((vec![row(&records[r].name, law, dt, point, *rho, run, &free[r])], simulated))
     })?;
     Ok(SweepReport::finished(rows.into_iter().flatten().collect(), free_steps + steps, start))

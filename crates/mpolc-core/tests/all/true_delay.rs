@@ -28,7 +28,8 @@ fn configs() -> PathBuf {
 /// The bundled El Centro study with `delays` and `extra` sections.
 fn study(delays: &str, extra: &str) -> Study {
     let path = configs().join("elcentro.toml");
-    let text = std::fs::read_to_string(&path).unwrap().replace("delays = [0, 10, 20, 30]", &format!("delays = {delays}"));
+    let text =
+        std::fs::read_to_string(&path).unwrap().replace("delays = [0, 10, 20, 30]", &format!("delays = {delays}"));
     Study::from_toml(&format!("{text}\n{extra}"), &path).unwrap()
 }
 
@@ -126,12 +127,14 @@ fn a_whole_delay_through_the_fraction_path_is_the_whole_delay() {
         let study = study("[10]", &extra);
         let design = Design::new(&study).unwrap();
         let whole = TruePlant::new(&study.model, &study.hardware, study.dt).unwrap();
-        let c = design.loop_controller(law(Algorithm::Molc, 10, Compensation::Predictive, Predictor::Trapezoid)).unwrap();
+        let c =
+            design.loop_controller(law(Algorithm::Molc, 10, Compensation::Predictive, Predictor::Trapezoid)).unwrap();
         for steps in [8usize, 12] {
             let l = Delay::steps(steps);
             let reference = run_states(&study, &whole, &c, l, record);
             // μ = 0 through B₀ and B₁.
-            let (b, zero) = (whole.discrete.b.clone(), DMatrix::zeros(whole.discrete.b.nrows(), whole.discrete.b.ncols()));
+            let (b, zero) =
+                (whole.discrete.b.clone(), DMatrix::zeros(whole.discrete.b.nrows(), whole.discrete.b.ncols()));
             let held = Discrete { b, b_previous: Some(zero), ..whole.discrete.clone() };
             let mut at_zero = whole.clone();
             at_zero.fraction = Some((Delay::ZERO, held));
@@ -190,11 +193,8 @@ fn independent_radius(c: &LoopController, plant: &TruePlant, actual: Delay) -> f
     let mut c_loop = DMatrix::zeros(o.c.nrows(), s);
     c_loop.columns_mut(0, n).copy_from(&o.c);
     c_loop.columns_mut(n, nc).copy_from(&o.d);
-    let outputs = mpolc_core::devices::sensors::OutputMatrices {
-        c: c_loop,
-        d: DMatrix::zeros(o.d.nrows(), nc),
-        f: o.f.clone(),
-    };
+    let outputs =
+        mpolc_core::devices::sensors::OutputMatrices { c: c_loop, d: DMatrix::zeros(o.d.nrows(), nc), f: o.f.clone() };
     let r = c.realization_with_noise(Some(&outputs), s).realization;
     let (dim, a) = (r.a.nrows(), actual.whole_steps());
     let total = s + dim + a * nc + nc;
@@ -351,7 +351,10 @@ fn sweep_rows_run_the_study_s_true_plants() {
     use mpolc_core::study::sweep::run_sweep;
     let axes = "[sweep]\ncontrol-weight-factor = { from = 1.0, to = 1.0, count = 1 }\nnoise-rms-factor = [1.0, 2.0]\n";
     let mut compared = 0;
-    for plant in ["[plant]\ndelay = [\"28 ms\", \"95.5 ms\"]\nstiffness-scale = [1.0, 1.1]\n", "[plant]\ndelay-offset = [0, 2]\n"] {
+    for plant in [
+        "[plant]\ndelay = [\"28 ms\", \"95.5 ms\"]\nstiffness-scale = [1.0, 1.1]\n",
+        "[plant]\ndelay-offset = [0, 2]\n",
+    ] {
         let swept = kobe_sensors(&[], &format!("{plant}{axes}"));
         let never = std::sync::atomic::AtomicBool::new(false);
         let report = run_sweep(&swept, 1_000_000, &|_| {}, &never).unwrap();

@@ -38,6 +38,7 @@ use crate::structure::delay::Delay;
 use crate::structure::model::Model;
 
 pub use self::control::{ControlConfig, DEFAULT_PADE_ORDER, StateWeight, WeightOverride, Weights, energy_weight};
+pub use self::device_axes::{Axis, AxisError, DeviceAxes, SweepDevices};
 pub use self::error::ConfigError;
 pub use self::excitation::{CloughPenzienConfig, ExcitationConfig, KanaiTajimiConfig};
 pub use self::hardware::{ActuatorsConfig, EstimatorConfig, SensorsConfig};
@@ -46,7 +47,6 @@ pub use self::model::{
 };
 pub use self::plant::{PlantConfig, PlantVariant, TrueDelay};
 pub use self::records::{LoadOptions, RECORDS_DIR_VAR, RecordConfig, SkippedRecord, StudyRecord};
-pub use self::device_axes::{Axis, AxisError, DeviceAxes, SweepDevices};
 pub use self::sweep::{DelayRange, FactorRange, Spacing, Sweep, SweepConfig};
 
 /// The file as written.

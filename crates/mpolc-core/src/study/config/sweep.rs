@@ -179,9 +179,13 @@ impl SweepConfig {
         };
         axes.points(hardware, dt, delays).map_err(|e| {
             let (at, message) = match &e {
-                AxisError::Empty { axis } | AxisError::DesignDelay { axis, .. } => (key(*axis).to_owned(), e.to_string()),
+                AxisError::Empty { axis } | AxisError::DesignDelay { axis, .. } => {
+                    (key(*axis).to_owned(), e.to_string())
+                }
                 AxisError::Value { axis, index, .. } => (format!("{}[{index}]", key(*axis)), e.to_string()),
-                AxisError::NoSensors => (key(Axis::NoiseRmsFactor).to_owned(), "needs [sensors] whose noise it scales".into()),
+                AxisError::NoSensors => {
+                    (key(Axis::NoiseRmsFactor).to_owned(), "needs [sensors] whose noise it scales".into())
+                }
                 AxisError::Noise { .. } => (key(Axis::NoiseRmsFactor).to_owned(), e.to_string()),
             };
             ConfigError::invalid(path, &at, message)
