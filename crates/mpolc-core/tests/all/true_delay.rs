@@ -387,3 +387,22 @@ fn sweep_rows_run_the_study_s_true_plants() {
     let laws = laws(&kobe_sensors(&[], "")).len();
     assert_eq!(compared, 2 * laws * (4 + 2));
 }
+
+/// `frf` (the study's [`responses`](mpolc_core::study::scans::responses)) on a true plant
+/// whose delay has a fraction of a step closes the loop as built: each law's ρ is the
+/// independently assembled loop's.
+#[test]
+fn the_frequency_response_at_a_fractional_true_delay_is_of_the_built_loop() {
+    use mpolc_core::study::scans::responses;
+    let study = kobe_sensors(&[], "[plant]\ndelay = [\"28 ms\"]\n");
+    let design = Design::new(&study).unwrap();
+    let plant = TruePlant::new(&study.model, &study.hardware, study.dt).unwrap();
+    let laws = laws(&study);
+    let curves = responses(&design, &laws, &plant, study.plants[0].0.true_delay(), &[0.5, 2.0], &[]).unwrap();
+    assert_eq!(curves.len(), 1 + laws.len());
+    let d28 = Delay::from_seconds(0.028, study.dt).unwrap();
+    for (l, curve) in laws.iter().zip(&curves[1..]) {
+        let own = independent_radius(&design.loop_controller(*l).unwrap(), &plant, d28);
+        assert!((curve.spectral_radius - own).abs() <= 1e-9 * own, "{l:?}: {} vs {own}", curve.spectral_radius);
+    }
+}
