@@ -406,3 +406,17 @@ fn the_frequency_response_at_a_fractional_true_delay_is_of_the_built_loop() {
         assert!((curve.spectral_radius - own).abs() <= 1e-9 * own, "{l:?}: {} vs {own}", curve.spectral_radius);
     }
 }
+
+/// A sweep's delays meet the study's delay offsets: a true delay beyond the longest is
+/// refused at the offset, as for `control.delays`.
+#[test]
+fn sweep_delays_with_plant_offsets_must_be_delays() {
+    let path = configs().join("elcentro.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let sweep =
+        "[sweep]\ncontrol-weight-factor = { from = 1.0, to = 1.0, count = 1 }\ndelays = { from = 995, to = 999 }\n";
+    let with = |offsets: &str| Study::from_toml(&format!("{text}\n[plant]\ndelay-offset = {offsets}\n{sweep}"), &path);
+    let err = with("[0, 2]").unwrap_err().to_string();
+    assert!(err.contains("plant.delay-offset[1]") && err.contains("999 + offset 2"), "{err}");
+    assert_eq!(with("[0, 1]").unwrap().sweep.unwrap().delays.len(), 5);
+}

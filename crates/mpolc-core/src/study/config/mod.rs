@@ -217,6 +217,11 @@ impl Study {
             ));
         }
         let sweep = file.sweep.as_ref().map(|s| s.sweep(path, &control.delays, &hardware, control.dt)).transpose()?;
+        // The sweep runs its delays on the study's true plants: each with every offset must
+        // be a delay too.
+        if let Some(s) = &sweep {
+            file.plant.plants(path, &model, &s.delays, control.dt)?;
+        }
         let longest_sweep_delay = sweep.iter().flat_map(|s| s.delays.iter()).max().map_or(0, |d| d.whole_steps());
         let records = records::records(path, &file.records, options, control.dt, &control.delays, longest_sweep_delay)?;
         Ok(Self {
