@@ -142,7 +142,8 @@ impl DeviceAxes {
         // Each noise level's filter must exist (a factor can push a noise out of range).
         for d in devices.iter().filter(|d| d.noise_rms_factor.is_some()) {
             if let Some(s) = &d.apply(hardware).sensors {
-                for (sensor, &v) in s.noise_rms.iter().enumerate() {
+                // A noiseless sensor stays noiseless at every factor.
+                for (sensor, &v) in s.noise_rms.iter().enumerate().filter(|(_, v)| **v > 0.0) {
                     limits::noise_rms(v).map_err(|e| AxisError::Noise { sensor, problem: e.to_string() })?;
                 }
             }
