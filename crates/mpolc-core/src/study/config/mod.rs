@@ -15,6 +15,7 @@
 //! - `error.rs` and `rows.rs`: the error with its key path, and matrices as rows.
 
 mod control;
+mod device_axes;
 mod error;
 mod excitation;
 mod hardware;
@@ -37,6 +38,7 @@ use crate::structure::delay::Delay;
 use crate::structure::model::Model;
 
 pub use self::control::{ControlConfig, DEFAULT_PADE_ORDER, StateWeight, WeightOverride, Weights, energy_weight};
+pub use self::device_axes::{Axis, AxisError, DeviceAxes, SweepDevices};
 pub use self::error::ConfigError;
 pub use self::excitation::{CloughPenzienConfig, ExcitationConfig, KanaiTajimiConfig};
 pub use self::hardware::{ActuatorsConfig, EstimatorConfig, SensorsConfig};
@@ -45,7 +47,7 @@ pub use self::model::{
 };
 pub use self::plant::{PlantConfig, PlantVariant, TrueDelay};
 pub use self::records::{LoadOptions, RECORDS_DIR_VAR, RecordConfig, SkippedRecord, StudyRecord};
-pub use self::sweep::{DelayRange, FactorRange, Spacing, Sweep, SweepConfig, SweepDevices};
+pub use self::sweep::{DelayRange, FactorRange, Spacing, Sweep, SweepConfig};
 
 /// The file as written.
 #[derive(Debug, Clone, Deserialize)]
@@ -205,16 +207,7 @@ impl Study {
             &model,
             control.dt,
         )?;
-        if let Some(j) = plants.iter().filter_map(|(v, _)| v.true_delay).position(|d| !hardware.runs_delay(d)) {
-            return Err(ConfigError::invalid(
-                path,
-                &format!("plant.delay[{j}]"),
-                "a true delay that is not a whole number of steps runs on the paper's loop only: without \
-                 [sensors], actuator lags or force limits"
-                    .into(),
-            ));
-        }
-        if let Some(j) = control.delays.iter().position(|&d| !hardware.runs_delay(d)) {
+        if let Some(j) = control.delays.iter().position(|&d| !hardware.runs_design_delay(d)) {
             return Err(ConfigError::invalid(
                 path,
                 &format!("control.delays[{j}]"),
@@ -224,6 +217,11 @@ impl Study {
             ));
         }
         let sweep = file.sweep.as_ref().map(|s| s.sweep(path, &control.delays, &hardware, control.dt)).transpose()?;
+        // The sweep runs its delays on the study's true plants: each with every offset must
+        // be a delay too.
+        if let Some(s) = &sweep {
+            file.plant.plants(path, &model, &s.delays, control.dt)?;
+        }
         let longest_sweep_delay = sweep.iter().flat_map(|s| s.delays.iter()).max().map_or(0, |d| d.whole_steps());
         let records = records::records(path, &file.records, options, control.dt, &control.delays, longest_sweep_delay)?;
         Ok(Self {
