@@ -1,13 +1,25 @@
 //! Simulation of the loop as built ([`crate::devices`]): sensors with noise, the Kalman
-//! filter, force limits, actuator lag and a true delay of its own, on dynamic sizes.
+//! filter, force limits, actuator lag and a true delay of its own. Estimated loops of the
+//! small buildings (one actuator, n ≤ [`MAX_FIXED_FLOORS_ESTIMATED`] floors, p = n or n + 1
+//! sensors, no lag state) run on fixed-size (stack) matrices, every other loop on dynamic
+//! ones ([`run_dynamic`]); the arithmetic is the same, so are the results.
 
-use nalgebra::DVector;
+use faer::traits::pulp::{Arch, Simd};
+use mpolc_kernel::filter::FilterStorage;
+use nalgebra::{Const, DefaultAllocator, Dim, Dyn};
 
+use crate::analysis::hardware_loop::{BuiltLoop, LoopStorage, SizedLaw, SizedSensors};
 use crate::analysis::history::{Outcome, Simulation};
 use crate::analysis::metrics::{Accumulator, ResponseModel};
-use crate::analysis::simulate::{ActuatorDelay, Run, RunOptions};
+use crate::analysis::simulate::{ActuatorDelay, Run, RunOptions, SizedPlant, fixed_simd};
+use crate::control::controller::ControllerStorage;
 use crate::devices::assembly::{Hardware, LoopController, TruePlant};
 use crate::devices::sensors::Noise;
+
+/// Largest number of floors whose estimated loop runs on fixed-size matrices (with one
+/// actuator and one sensor per floor, with or without the ground's): each size is one more
+/// copy of the loop to compile, so only the sensor sets people use most have one.
+pub const MAX_FIXED_FLOORS_ESTIMATED: usize = 5;
 
 /// The result of [`run`]: the run and, with force limits, the share of steps each
 /// actuator spent at its limit (%).
@@ -25,7 +37,9 @@ pub struct HardwareRun {
 /// are updated, so an accelerometer feels the force of the previous step) or the state, the
 /// controller's force (clipped to the limits), the forces in flight when
 /// `options.actual_delay` is not the design delay, the lags, and the metrics of `responses`
-/// accumulated in the loop. Dynamic sizes; the loop allocates nothing per step.
+/// accumulated in the loop; x_{k+1} = A x_k + B u_k + E d_k (Eq. 5 of the plant with its
+/// lags). Fixed sizes where the module docs say, else [`run_dynamic`]'s; the loop
+/// allocates nothing per step.
 pub fn run(
     plant: &TruePlant,
     hardware: &Hardware,
@@ -35,85 +49,124 @@ pub fn run(
     options: &RunOptions,
 ) -> HardwareRun {
     let (states, nc) = plant.discrete.b.shape();
-    let structure = 2 * plant.floors;
-    let mut controller = controller.clone();
-    controller.reset();
-    let mut noise = hardware.sensors.as_ref().map(|s| Noise::new(&s.noise_rms, s.seed));
+    if let (LoopController::Estimated(c), Some(simd)) = (controller, fixed_simd())
+        && states == 2 * plant.floors
+        && c.controller().states() == states
+    {
+        macro_rules! fixed {
+            ($(($n:literal, $c:literal, $p:literal)),* $(,)?) => {
+                match (plant.floors, nc, c.estimator().sensors()) {
+                    $(($n, $c, $p) => {
+                        let mut fixed = c.fixed::<{ 2 * $n }, $c, $p>().expect("sizes checked");
+                        let acc = Accumulator::new(responses, Const::<$n>, Const::<{ 2 * $n }>, Const::<$c>);
+                        let law = SizedLaw::Estimated(&mut fixed);
+                        let sizes = (Const::<{ 2 * $n }>, Const::<$c>, Const::<$p>);
+                        return sized(plant, hardware, ground, law, acc, sizes, options, |op| Simd::vectorize(simd, op));
+                    })*
+                    _ => {}
+                }
+            };
+        }
+        fixed!(
+            (1, 1, 1),
+            (1, 1, 2),
+            (2, 1, 2),
+            (2, 1, 3),
+            (3, 1, 3),
+            (3, 1, 4),
+            (4, 1, 4),
+            (4, 1, 5),
+            (5, 1, 5),
+            (5, 1, 6),
+        );
+    }
+    run_dynamic(plant, hardware, responses, ground, controller, options)
+}
+
+/// [`run`] on dynamic matrices whatever the sizes (the reference its fixed-size loops are
+/// tested against, bit for bit).
+pub fn run_dynamic(
+    plant: &TruePlant,
+    hardware: &Hardware,
+    responses: &ResponseModel,
+    ground: &[f64],
+    controller: &LoopController,
+    options: &RunOptions,
+) -> HardwareRun {
+    let (states, nc) = plant.discrete.b.shape();
     let p = plant.outputs.as_ref().map_or(0, |o| o.c.nrows());
-    let limits = controller.controller().input_limits().map(<[f64]>::to_vec);
-    let mut in_flight = options.actual_delay.map(|a| ActuatorDelay::new(a, nc));
-    let (mut x, mut next) = (DVector::zeros(states), DVector::zeros(states));
-    let (mut u, mut delivered) = (DVector::zeros(nc), DVector::zeros(nc));
-    let mut z = DVector::zeros(structure);
-    let mut y = DVector::zeros(p);
-    let mut at_limit = vec![0usize; nc];
-    let mut acc = Accumulator::dynamic(responses);
+    let acc = Accumulator::dynamic(responses);
+    let sizes = (Dyn(states), Dyn(nc), Dyn(p));
+    let mut controller = controller.clone();
+    let law = match &mut controller {
+        LoopController::FullState(c) => SizedLaw::FullState(c),
+        LoopController::Estimated(c) => SizedLaw::Estimated(c),
+    };
+    sized(plant, hardware, ground, law, acc, sizes, options, |op| Arch::new().dispatch(op))
+}
+
+/// [`run`] in the sizes of `law`, `acc` and `sizes` (states, actuators, sensors), its loop
+/// compiled and run by `dispatch` (for an instruction set, or for each with a choice at run
+/// time). The law is reset first.
+// One argument per part of the loop, each needed: a struct of them would only be built here.
+#[allow(clippy::too_many_arguments)]
+fn sized<N: Dim, Z: Dim, S: Dim, C: Dim, P: Dim>(
+    plant: &TruePlant,
+    hardware: &Hardware,
+    ground: &[f64],
+    mut law: SizedLaw<'_, S, C, P>,
+    mut acc: Accumulator<N, Z, C>,
+    (s, c, p): (S, C, P),
+    options: &RunOptions,
+    dispatch: impl FnOnce(BuiltLoop<'_, N, Z, S, C, P>) -> (Outcome, usize, f64),
+) -> HardwareRun
+where
+    DefaultAllocator: LoopStorage<N, Z, S, C, P> + ControllerStorage<S, C> + FilterStorage<S, C, P>,
+{
+    let structure = 2 * plant.floors;
+    let limits = match &mut law {
+        SizedLaw::FullState(l) => {
+            l.reset();
+            l.input_limits().map(<[f64]>::to_vec)
+        }
+        SizedLaw::Estimated(l) => {
+            l.reset();
+            l.controller().input_limits().map(<[f64]>::to_vec)
+        }
+    };
+    let sized_plant = SizedPlant::new(&plant.discrete, s, c);
+    let sensors = plant.outputs.as_ref().map(|o| SizedSensors::new(o, s, c, p));
+    let mut noise = hardware.sensors.as_ref().map(|s| Noise::new(&s.noise_rms, s.seed));
+    let mut in_flight = options.actual_delay.map(|a| ActuatorDelay::new(a, c.value()));
+    let mut at_limit = vec![0usize; c.value()];
     let mut history = options.keep_history.then(|| Simulation {
         dt: plant.discrete.dt,
         states: structure,
-        actuators: nc,
+        actuators: c.value(),
         z: Vec::with_capacity(ground.len() * structure),
-        u: Vec::with_capacity(ground.len() * nc),
+        u: Vec::with_capacity(ground.len() * c.value()),
         ground: Vec::new(),
         outcome: Outcome::Stable,
     });
-    let limit = options.bound.min(f64::MAX);
-    let (mut peak, mut current) = (0.0f64, 0.0f64);
-    let mut outcome = Outcome::Stable;
-    let mut steps = ground.len();
-    for (k, &d) in ground.iter().enumerate() {
-        let own = match &mut controller {
-            LoopController::FullState(c) => c.step(&x.as_slice()[..c.states()], d),
-            LoopController::Estimated(c) => {
-                let o = plant.outputs.as_ref().expect("a plant with sensors");
-                // y = C x + D u_{k−1} + F d + v, u (still) the input of the previous step.
-                y.gemv(1.0, &o.c, &x, 0.0);
-                y.gemv(1.0, &o.d, &u, 1.0);
-                y.axpy(d, &o.f.column(0), 1.0);
-                if let Some(n) = noise.as_mut() {
-                    n.add_to(y.as_mut_slice());
-                }
-                c.step(y.as_slice())
-            }
-        };
-        match in_flight.as_mut() {
-            None => u.copy_from_slice(own),
-            Some(line) => line.pass(controller.controller().computed(), u.as_mut_slice()),
-        }
-        if let Some(l) = &limits {
-            for j in 0..nc {
-                at_limit[j] += usize::from(u[j].abs() >= l[j] * (1.0 - 1e-12));
-            }
-        }
-        hardware.actuators.delivered(structure, x.as_slice(), u.as_slice(), delivered.as_mut_slice());
-        z.copy_from(&x.rows(0, structure));
-        peak = peak.max(current);
-        acc.add(&z, Some(&delivered), d);
-        if let Some(h) = history.as_mut() {
-            h.z.extend_from_slice(z.as_slice());
-            h.u.extend_from_slice(delivered.as_slice());
-        }
-        next.gemv(1.0, &plant.discrete.a, &x, 0.0);
-        next.gemv(1.0, &plant.discrete.b, &u, 1.0);
-        next.axpy(d, &plant.discrete.e.column(0), 1.0);
-        std::mem::swap(&mut x, &mut next);
-        let mut inside = true;
-        current = 0.0;
-        for &v in x.iter() {
-            inside &= v.abs() <= limit;
-            current = current.max(v.abs());
-        }
-        if !inside {
-            outcome = Outcome::Unstable { step: k + 1 };
-            steps = k + 1;
-            break;
-        }
-    }
+    let (outcome, steps, peak) = dispatch(BuiltLoop {
+        plant: &sized_plant,
+        sensors: sensors.as_ref(),
+        noise: noise.as_mut(),
+        law,
+        actuators: &hardware.actuators,
+        structure,
+        in_flight: in_flight.as_mut(),
+        limits: limits.as_deref(),
+        at_limit: &mut at_limit,
+        acc: &mut acc,
+        history: history.as_mut(),
+        ground,
+        bound: options.bound,
+    });
     if let Some(h) = history.as_mut() {
         h.outcome = outcome;
         h.ground = ground[..steps].to_vec();
     }
-    acc.flush();
     let metrics = if outcome == Outcome::Stable { acc.finish() } else { None };
     let saturation_percent = limits.map(|_| at_limit.iter().map(|&n| 100.0 * n as f64 / steps.max(1) as f64).collect());
     HardwareRun { run: Run { outcome, steps, peak_state: peak, metrics, history }, saturation_percent }

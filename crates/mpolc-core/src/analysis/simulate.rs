@@ -198,12 +198,12 @@ pub fn run(
 /// for both AVX2 and the baseline, the 30 sizes took about half of the library's compile
 /// time in the test command's build (73 of 141 CPU-seconds; issue 13).
 #[cfg(target_arch = "x86_64")]
-fn fixed_simd() -> Option<V3> {
+pub(crate) fn fixed_simd() -> Option<V3> {
     V3::try_new()
 }
 
 #[cfg(not(target_arch = "x86_64"))]
-fn fixed_simd() -> Option<Scalar> {
+pub(crate) fn fixed_simd() -> Option<Scalar> {
     Some(Scalar::new())
 }
 
@@ -241,23 +241,25 @@ where
     Run { outcome, steps, peak_state, metrics, history }
 }
 
-/// A, B, E of the plant in the loop's sizes.
-struct SizedPlant<S: Dim, C: Dim>
+/// A, B, E of the plant in the loop's sizes (also the loop as built's,
+/// [`crate::analysis::hardware_loop`]).
+pub(crate) struct SizedPlant<S: Dim, C: Dim>
 where
     DefaultAllocator: ControllerStorage<S, C>,
 {
-    a: OMatrix<f64, S, S>,
-    b: OMatrix<f64, S, C>,
-    e: OVector<f64, S>,
+    pub(crate) a: OMatrix<f64, S, S>,
+    pub(crate) b: OMatrix<f64, S, C>,
+    pub(crate) e: OVector<f64, S>,
     /// B₁ of a plant with a fractional input delay.
-    b_previous: Option<OMatrix<f64, S, C>>,
+    pub(crate) b_previous: Option<OMatrix<f64, S, C>>,
 }
 
 impl<S: Dim, C: Dim> SizedPlant<S, C>
 where
     DefaultAllocator: ControllerStorage<S, C>,
 {
-    fn new(plant: &Discrete, s: S, c: C) -> Self {
+    /// `plant` in `s` states and `c` actuators.
+    pub(crate) fn new(plant: &Discrete, s: S, c: C) -> Self {
         Self {
             a: OMatrix::from_iterator_generic(s, s, plant.a.iter().copied()),
             b: OMatrix::from_iterator_generic(s, c, plant.b.iter().copied()),

@@ -15,10 +15,11 @@
 //! where ŵ_k is the estimate of w_k from the innovation (so that A M + E W is the
 //! one-step predictor gain (A P Cᵀ + S) Σ⁻¹ of the correlated problem).
 
-use nalgebra::{DMatrix, DVector};
+use mpolc_kernel::filter::{Filter, FilterMatrices, FilterStorage};
+use nalgebra::{Const, DMatrix, DVector, DefaultAllocator, Dim, Dyn};
 use thiserror::Error;
 
-use crate::control::controller::{Controller, Realization};
+use crate::control::controller::{Controller, ControllerStorage, Realization};
 use crate::devices::sensors::{Output, OutputMatrices};
 use crate::limits;
 use crate::numerics::eigen::{try_eigenvalues, unreachable_among};
@@ -313,16 +314,76 @@ impl Estimator {
 /// removes D u_{k−1} before the filter; the law's force u_k then never feeds back into its
 /// own measurement (no algebraic loop at L = 0), and a first-order actuator lag τ → 0 tends
 /// to this loop (its delivered force at t_k is u_{k−1}).
+///
+/// `EstimatedController` (dynamic sizes) serves any model; [`EstimatedController::fixed`]
+/// gives the same controller with `S` states, `C` actuators and `P` sensors fixed at compile
+/// time, whose step runs the same code (mpolc-kernel's filter) on stack matrices.
 #[derive(Clone)]
-pub struct EstimatedController {
-    controller: Controller,
+pub struct EstimatedController<S: Dim = Dyn, C: Dim = Dyn, P: Dim = Dyn>
+where
+    DefaultAllocator: ControllerStorage<S, C> + FilterStorage<S, C, P>,
+{
+    controller: Controller<S, C>,
     estimator: Estimator,
-    prior: DVector<f64>,
-    estimate: DVector<f64>,
-    innovation: DVector<f64>,
-    corrected: DVector<f64>,
-    /// The force applied in the last step (u_{k−1} during a step).
-    applied: DVector<f64>,
+    /// The filter's matrices of `estimator` in these sizes, and its state.
+    filter: Filter<S, C, P>,
+}
+
+impl<S: Dim, C: Dim, P: Dim> EstimatedController<S, C, P>
+where
+    DefaultAllocator: ControllerStorage<S, C> + FilterStorage<S, C, P>,
+{
+    /// The law.
+    pub fn controller(&self) -> &Controller<S, C> {
+        &self.controller
+    }
+
+    /// The filter.
+    pub fn estimator(&self) -> &Estimator {
+        &self.estimator
+    }
+
+    /// x̂_{k|k} of the last step.
+    pub fn estimate(&self) -> &[f64] {
+        self.filter.estimate()
+    }
+
+    /// Back to the state before the first step (x̂_{0|−1} = 0, u_{−1} = 0).
+    pub fn reset(&mut self) {
+        self.controller.reset();
+        self.filter.reset();
+    }
+
+    /// One step from the measurement y_k = C x_k + D u_{k−1} + F d_k + v_k as the sensors
+    /// give it, read before this step's force is applied (p values, each in its output's
+    /// unit; type docs); returns u_k, the force to apply now: the filter's correction
+    /// (mpolc-kernel's [`Filter::correct`]), the law's step on x̂_{k|k} and the ground
+    /// acceleration, and the filter's prediction with u_k.
+    ///
+    /// # Panics
+    /// If `y.len()` is not the number of sensors.
+    // Always inlined, as the law's step is, into the loop compiled per instruction set
+    // (`hardware_run`).
+    #[inline(always)]
+    pub fn step(&mut self, y: &[f64]) -> &[f64] {
+        let ground = self.filter.correct(y);
+        let u = self.controller.step(self.filter.estimate(), ground);
+        self.filter.predict(u)
+    }
+}
+
+/// The filter matrices of `estimator`, as mpolc-kernel's [`Filter`] takes them.
+fn filter_matrices(estimator: &Estimator) -> FilterMatrices<'_> {
+    FilterMatrices {
+        a: estimator.plant.a.as_slice(),
+        b: estimator.plant.b.as_slice(),
+        e: estimator.plant.e.as_slice(),
+        c: estimator.matrices.c.as_slice(),
+        d: estimator.matrices.d.as_slice(),
+        gain: estimator.gain.as_slice(),
+        ground_gain: estimator.ground_gain.as_slice(),
+        ground_channel: estimator.ground_channel,
+    }
 }
 
 /// [`EstimatedController::realization_with_noise`]: the controller as an LTI system and how
@@ -345,65 +406,22 @@ impl EstimatedController {
     pub fn new(controller: Controller, estimator: Estimator) -> Self {
         let (states, nc) = estimator.plant.b.shape();
         assert_eq!((controller.states(), controller.actuators()), (states, nc), "controller and estimator sizes");
-        let p = estimator.sensors();
-        Self {
-            controller,
-            estimator,
-            prior: DVector::zeros(states),
-            estimate: DVector::zeros(states),
-            innovation: DVector::zeros(p),
-            corrected: DVector::zeros(p),
-            applied: DVector::zeros(nc),
+        let filter = Filter::new(&filter_matrices(&estimator), Dyn(states), Dyn(nc), Dyn(estimator.sensors()));
+        Self { controller, estimator, filter }
+    }
+
+    /// The same controller, at rest, with sizes fixed at compile time: `S` states, `C`
+    /// actuators and `P` sensors. `None` if the sizes differ from this controller's.
+    pub fn fixed<const S: usize, const C: usize, const P: usize>(
+        &self,
+    ) -> Option<EstimatedController<Const<S>, Const<C>, Const<P>>> {
+        if self.estimator.sensors() != P {
+            return None;
         }
-    }
-
-    /// The law.
-    pub fn controller(&self) -> &Controller {
-        &self.controller
-    }
-
-    /// The filter.
-    pub fn estimator(&self) -> &Estimator {
-        &self.estimator
-    }
-
-    /// x̂_{k|k} of the last step.
-    pub fn estimate(&self) -> &[f64] {
-        self.estimate.as_slice()
-    }
-
-    /// Back to the state before the first step (x̂_{0|−1} = 0, u_{−1} = 0).
-    pub fn reset(&mut self) {
-        self.controller.reset();
-        self.prior.fill(0.0);
-        self.estimate.fill(0.0);
-        self.applied.fill(0.0);
-    }
-
-    /// One step from the measurement y_k = C x_k + D u_{k−1} + F d_k + v_k as the sensors
-    /// give it, read before this step's force is applied (p values, each in its output's
-    /// unit; type docs); returns u_k, the force to apply now.
-    ///
-    /// # Panics
-    /// If `y.len()` is not the number of sensors.
-    pub fn step(&mut self, y: &[f64]) -> &[f64] {
-        let est = &self.estimator;
-        // ỹ_k = y_k − D u_{k−1} = C x_k + F d_k + v_k.
-        self.corrected.copy_from_slice(y);
-        self.corrected.gemv(-1.0, &est.matrices.d, &self.applied, 1.0);
-        self.innovation.copy_from(&self.corrected);
-        self.innovation.gemv(-1.0, &est.matrices.c, &self.prior, 1.0);
-        self.estimate.copy_from(&self.prior);
-        self.estimate.gemv(1.0, &est.gain, &self.innovation, 1.0);
-        // ŵ_k = W e_k (W is one row).
-        let w_hat: f64 = est.ground_gain.iter().zip(self.innovation.iter()).map(|(w, e)| w * e).sum();
-        let ground = est.ground_channel.map_or(w_hat, |g| self.corrected[g]);
-        self.applied.copy_from_slice(self.controller.step(self.estimate.as_slice(), ground));
-        // x̂_{k+1|k} = A x̂_{k|k} + B u_k + E ŵ_k.
-        self.prior.gemv(1.0, &est.plant.a, &self.estimate, 0.0);
-        self.prior.gemv(1.0, &est.plant.b, &self.applied, 1.0);
-        self.prior.axpy(w_hat, &est.plant.e.column(0), 1.0);
-        self.applied.as_slice()
+        let mut controller = self.controller.fixed::<S, C>()?;
+        controller.reset();
+        let filter = Filter::new(&filter_matrices(&self.estimator), Const::<S>, Const::<C>, Const::<P>);
+        Some(EstimatedController { controller, estimator: self.estimator.clone(), filter })
     }
 
     /// Whether the controller holds u_{k−1} as a state of its realization: its sensors feel

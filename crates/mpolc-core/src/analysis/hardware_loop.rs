@@ -1,0 +1,187 @@
+//! The loop of [`crate::analysis::hardware_run::run`] in any sizes, compiled per instruction
+//! set as [`crate::analysis::simulate`]'s loop is: on fixed-size (stack) matrices for the
+//! small buildings with sensors and a Kalman filter, on dynamic ones for everything else;
+//! the arithmetic is the same, so are the results.
+
+use faer::traits::pulp::{Simd, WithSimd};
+use mpolc_kernel::filter::FilterStorage;
+use nalgebra::{DefaultAllocator, Dim, OMatrix, OVector, U1};
+
+use crate::analysis::history::{Outcome, Simulation};
+use crate::analysis::metrics::{Accumulator, AccumulatorStorage};
+use crate::analysis::simulate::{ActuatorDelay, SizedPlant};
+use crate::control::controller::{Controller, ControllerStorage};
+use crate::devices::actuator::Actuators;
+use crate::devices::estimator::EstimatedController;
+use crate::devices::sensors::{Noise, OutputMatrices};
+use crate::numerics::linalg::{axpy, gemv};
+
+/// The storage of a loop with `N` floors, `Z` = 2N structure states, `S` plant and controller
+/// states, `C` actuators and `P` sensors.
+pub(crate) trait LoopStorage<N: Dim, Z: Dim, S: Dim, C: Dim, P: Dim>:
+    ControllerStorage<S, C> + FilterStorage<S, C, P> + AccumulatorStorage<N, Z, C>
+{
+}
+
+impl<N: Dim, Z: Dim, S: Dim, C: Dim, P: Dim> LoopStorage<N, Z, S, C, P> for DefaultAllocator where
+    DefaultAllocator: ControllerStorage<S, C> + FilterStorage<S, C, P> + AccumulatorStorage<N, Z, C>
+{
+}
+
+/// C, D, F of the sensors (y = C x + D u_{k−1} + F d) in the loop's sizes.
+pub(crate) struct SizedSensors<S: Dim, C: Dim, P: Dim>
+where
+    DefaultAllocator: FilterStorage<S, C, P>,
+{
+    c: OMatrix<f64, P, S>,
+    d: OMatrix<f64, P, C>,
+    f: OVector<f64, P>,
+}
+
+impl<S: Dim, C: Dim, P: Dim> SizedSensors<S, C, P>
+where
+    DefaultAllocator: FilterStorage<S, C, P>,
+{
+    /// `o` in `s` states, `c` actuators and `p` sensors.
+    pub(crate) fn new(o: &OutputMatrices, s: S, c: C, p: P) -> Self {
+        Self {
+            c: OMatrix::from_column_slice_generic(p, s, o.c.as_slice()),
+            d: OMatrix::from_column_slice_generic(p, c, o.d.as_slice()),
+            f: OVector::from_column_slice_generic(p, U1, o.f.as_slice()),
+        }
+    }
+}
+
+/// The law of a loop in its sizes: on the plant's first states, or on its sensors.
+pub(crate) enum SizedLaw<'a, S: Dim, C: Dim, P: Dim>
+where
+    DefaultAllocator: ControllerStorage<S, C> + FilterStorage<S, C, P>,
+{
+    /// Reads the first `states()` states of the plant and d_k.
+    FullState(&'a mut Controller<S, C>),
+    /// Reads the sensors (then [`BuiltLoop::sensors`] is set).
+    Estimated(&'a mut EstimatedController<S, C, P>),
+}
+
+/// One run of the loop as built: the plant, its sensors and their noise, the law, the
+/// actuators and what the loop records (see [`BuiltLoop::with_simd`]).
+pub(crate) struct BuiltLoop<'a, N: Dim, Z: Dim, S: Dim, C: Dim, P: Dim>
+where
+    DefaultAllocator: LoopStorage<N, Z, S, C, P>,
+{
+    pub(crate) plant: &'a SizedPlant<S, C>,
+    pub(crate) sensors: Option<&'a SizedSensors<S, C, P>>,
+    pub(crate) noise: Option<&'a mut Noise>,
+    pub(crate) law: SizedLaw<'a, S, C, P>,
+    pub(crate) actuators: &'a Actuators,
+    /// 2n: the structure's states, the first of the plant's.
+    pub(crate) structure: usize,
+    /// Forces in flight when the true delay is not the design delay.
+    pub(crate) in_flight: Option<&'a mut ActuatorDelay>,
+    /// |u_j| limits (units of u), for the steps at the limit counted in `at_limit`.
+    pub(crate) limits: Option<&'a [f64]>,
+    pub(crate) at_limit: &'a mut [usize],
+    pub(crate) acc: &'a mut Accumulator<N, Z, C>,
+    pub(crate) history: Option<&'a mut Simulation>,
+    pub(crate) ground: &'a [f64],
+    /// A state entry beyond this (m or m/s), or not finite, ends the run as unstable.
+    pub(crate) bound: f64,
+}
+
+impl<N: Dim, Z: Dim, S: Dim, C: Dim, P: Dim> WithSimd for BuiltLoop<'_, N, Z, S, C, P>
+where
+    DefaultAllocator: LoopStorage<N, Z, S, C, P>,
+{
+    type Output = (Outcome, usize, f64);
+
+    /// At every step k: the sensors' y_k = C x_k + D u_{k−1} + F d_k + v_k (read before the
+    /// actuators are updated) or the state, the law's force (clipped to its limits), the
+    /// forces in flight, the steps at the limit, the delivered forces (lags), the metrics and
+    /// history of (z_k, delivered force, d_k), then x_{k+1} = A x_k + B u_k + E d_k and the
+    /// bound check. Returns the outcome, the steps simulated and the largest |x_k| entry
+    /// before the last step.
+    // Inlined into pulp's per-instruction-set function with the law's and the filter's
+    // steps and the metrics, as `simulate::Loop` is.
+    #[inline(always)]
+    fn with_simd<V: Simd>(self, _: V) -> Self::Output {
+        let Self {
+            plant,
+            sensors,
+            mut noise,
+            mut law,
+            actuators,
+            structure,
+            mut in_flight,
+            limits,
+            at_limit,
+            acc,
+            mut history,
+            ground,
+            bound,
+        } = self;
+        let (s, c) = plant.b.shape_generic();
+        let p = sensors.map_or_else(|| P::from_usize(0), |o| o.c.shape_generic().0);
+        let (mut x, mut next) = (OVector::<f64, S>::zeros_generic(s, U1), OVector::<f64, S>::zeros_generic(s, U1));
+        let (mut u, mut delivered) = (OVector::<f64, C>::zeros_generic(c, U1), OVector::<f64, C>::zeros_generic(c, U1));
+        let mut z = OVector::<f64, Z>::zeros_generic(Z::from_usize(structure), U1);
+        let mut y = OVector::<f64, P>::zeros_generic(p, U1);
+        let limit = bound.min(f64::MAX);
+        let (mut peak, mut current) = (0.0f64, 0.0f64);
+        let mut outcome = (Outcome::Stable, ground.len());
+        for (k, &d) in ground.iter().enumerate() {
+            let own = match &mut law {
+                SizedLaw::FullState(c) => c.step(&x.as_slice()[..c.states()], d),
+                SizedLaw::Estimated(c) => {
+                    let o = sensors.expect("a plant with sensors");
+                    // y = C x + D u_{k−1} + F d + v, u (still) the input of the previous step.
+                    gemv(&mut y, 1.0, &o.c, &x, 0.0);
+                    gemv(&mut y, 1.0, &o.d, &u, 1.0);
+                    axpy(&mut y, d, &o.f);
+                    if let Some(n) = noise.as_deref_mut() {
+                        n.add_to(y.as_mut_slice());
+                    }
+                    c.step(y.as_slice())
+                }
+            };
+            match in_flight.as_deref_mut() {
+                None => u.copy_from_slice(own),
+                Some(line) => {
+                    let computed = match &law {
+                        SizedLaw::FullState(c) => c.computed(),
+                        SizedLaw::Estimated(c) => c.controller().computed(),
+                    };
+                    line.pass(computed, u.as_mut_slice());
+                }
+            }
+            if let Some(l) = limits {
+                for (n, (u, l)) in at_limit.iter_mut().zip(u.iter().zip(l)) {
+                    *n += usize::from(u.abs() >= l * (1.0 - 1e-12));
+                }
+            }
+            actuators.delivered(structure, x.as_slice(), u.as_slice(), delivered.as_mut_slice());
+            z.copy_from_slice(&x.as_slice()[..structure]);
+            peak = peak.max(current);
+            acc.add(&z, Some(&delivered), d);
+            if let Some(h) = history.as_deref_mut() {
+                h.z.extend_from_slice(z.as_slice());
+                h.u.extend_from_slice(delivered.as_slice());
+            }
+            gemv(&mut next, 1.0, &plant.a, &x, 0.0);
+            gemv(&mut next, 1.0, &plant.b, &u, 1.0);
+            axpy(&mut next, d, &plant.e);
+            std::mem::swap(&mut x, &mut next);
+            let mut inside = true;
+            current = 0.0;
+            for &v in x.iter() {
+                inside &= v.abs() <= limit;
+                current = current.max(v.abs());
+            }
+            if !inside {
+                outcome = (Outcome::Unstable { step: k + 1 }, k + 1);
+                break;
+            }
+        }
+        acc.flush();
+        (outcome.0, outcome.1, peak)
+    }
+}

@@ -1,0 +1,154 @@
+//! The matrix-vector products of the real-time loops: y ← α·a·x + β·y ([`gemv`]) and
+//! y ← a·x + y ([`axpy`]), nalgebra's arithmetic to the bit, without allocation.
+
+use nalgebra::{Dim, IsContiguous, Matrix, Storage, StorageMut, U1};
+use pulp::{Arch, Simd, WithSimd};
+
+/// y ← α·a·x + β·y, the matrix-vector product of the real-time loops (no allocation).
+///
+/// The arithmetic is nalgebra's `gemv` exactly: column by column, y_i ← (α a_ij) x_j + y_i,
+/// with β y_i added to the first column's term (β = 0: y not read). So the result is bit for
+/// bit the same whichever path runs, and the choice is by speed only. Fixed (stack) sizes
+/// keep nalgebra's loop, which the compiler unrolls; any dynamic dimension takes
+/// [`gemv_columns`], because nalgebra's dynamic loop loads and stores all of y once per
+/// column, and that was most of the time of a 100-state step.
+// Always inlined: the real-time loops compiled per instruction set (mpolc-core's
+// `simulate::Loop` and `hardware_run::Loop`) then have their fixed-size products compiled
+// with them, not called out of line.
+#[inline(always)]
+pub fn gemv<R: Dim, K: Dim, SY, SA, SX>(
+    y: &mut Matrix<f64, R, U1, SY>,
+    alpha: f64,
+    a: &Matrix<f64, R, K, SA>,
+    x: &Matrix<f64, K, U1, SX>,
+    beta: f64,
+) where
+    SY: StorageMut<f64, R> + IsContiguous,
+    SA: Storage<f64, R, K> + IsContiguous,
+    SX: Storage<f64, K> + IsContiguous,
+{
+    assert_eq!((a.nrows(), a.ncols()), (y.nrows(), x.nrows()), "gemv: dimensions mismatch");
+    if fixed_size::<R, K>() {
+        gemv_fixed(y.as_mut_slice(), alpha, a.as_slice(), x.as_slice(), beta);
+    } else {
+        gemv_columns(y.as_mut_slice(), alpha, a.as_slice(), x.as_slice(), beta);
+    }
+}
+
+/// [`gemv`] for sizes known at compile time: nalgebra's arithmetic in plain indexed loops
+/// (bounds checks the compiler drops, the sizes being constants), which LLVM unrolls once
+/// inlined. Nothing in it is left for the optimiser to decide to inline: nalgebra's own gemv
+/// calls a loop per column (`array_axcpy`) that LLVM stopped inlining into the simulation
+/// loop when that loop grew (61 % of a Table 1 run, 290 ns per MPOLC step instead of 83),
+/// and iterator adapters went the same way.
+#[inline(always)]
+fn gemv_fixed(y: &mut [f64], alpha: f64, a: &[f64], x: &[f64], beta: f64) {
+    let rows = y.len();
+    for j in 0..x.len() {
+        let xj = x[j];
+        for i in 0..rows {
+            let term = alpha * a[j * rows + i] * xj;
+            y[i] = match (j, beta) {
+                // β = 0: y is not read (nalgebra's `array_axc`).
+                (0, 0.0) => term,
+                (0, _) => term + beta * y[i],
+                _ => term + y[i],
+            };
+        }
+    }
+}
+
+/// y ← a·x + y, nalgebra's `axpy(a, x, 1.0)` to the bit ((a x_i)·1 + 1·y_i is a x_i + y_i
+/// exactly), in an indexed loop that is always inlined (see [`gemv_fixed`]).
+#[inline(always)]
+pub fn axpy<R: Dim, SY, SX>(y: &mut Matrix<f64, R, U1, SY>, a: f64, x: &Matrix<f64, R, U1, SX>)
+where
+    SY: StorageMut<f64, R> + IsContiguous,
+    SX: Storage<f64, R> + IsContiguous,
+{
+    let (y, x) = (y.as_mut_slice(), x.as_slice());
+    assert_eq!(y.len(), x.len(), "axpy: dimensions mismatch");
+    for i in 0..y.len() {
+        y[i] += a * x[i];
+    }
+}
+
+/// Whether both dimensions are known at compile time (nalgebra's `Const`).
+#[inline(always)]
+fn fixed_size<R: Dim, K: Dim>() -> bool {
+    R::try_to_usize().is_some() && K::try_to_usize().is_some()
+}
+
+/// Columns of a per pass over y in [`gemv_columns`].
+const GEMV_BLOCK: usize = 4;
+
+/// y ← α·a·x + β·y, a column-major with y.len() rows and x.len() columns. Each entry gets
+/// nalgebra's sequence of operations (see [`gemv`]); only the loop order differs:
+/// [`GEMV_BLOCK`] columns per pass over y.
+fn gemv_columns(y: &mut [f64], alpha: f64, a: &[f64], x: &[f64], beta: f64) {
+    Arch::new().dispatch(Gemv { y, alpha, a, x, beta });
+}
+
+/// [`gemv_columns`] compiled for each instruction set and chosen at run time (pulp), so its loops vectorise to the widest registers the CPU has. Rust never fuses
+/// a·b + c into an FMA, so the arithmetic stays nalgebra's on every instruction set.
+struct Gemv<'a> {
+    y: &'a mut [f64],
+    alpha: f64,
+    a: &'a [f64],
+    x: &'a [f64],
+    beta: f64,
+}
+
+impl WithSimd for Gemv<'_> {
+    type Output = ();
+
+    // Inlined into pulp's per-instruction-set function, which is what vectorises it.
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _: S) {
+        let Self { y, alpha, a, x, beta } = self;
+        // α = 1 is the common case: 1·a_ij = a_ij exactly, so the multiplication can go.
+        if alpha == 1.0 {
+            gemv_scaled(y, |v| v, a, x, beta);
+        } else {
+            gemv_scaled(y, |v| alpha * v, a, x, beta);
+        }
+    }
+}
+
+#[inline(always)]
+fn gemv_scaled(y: &mut [f64], scale: impl Fn(f64) -> f64 + Copy, a: &[f64], x: &[f64], beta: f64) {
+    let (rows, cols) = (y.len(), x.len());
+    if rows == 0 {
+        return;
+    }
+    if cols == 0 {
+        // nalgebra: y ← β y, or 0 when β = 0 (y not read).
+        y.iter_mut().for_each(|v| *v = if beta == 0.0 { 0.0 } else { beta * *v });
+        return;
+    }
+    // Indexed loops, not iterator adapters: LLVM left `Zip::new` out of line in this
+    // function compiled per instruction set (a fifth of a Table 1 dynamic step).
+    let a = &a[..rows * cols];
+    let x0 = x[0];
+    for i in 0..rows {
+        let term = scale(a[i]) * x0;
+        y[i] = if beta == 0.0 { term } else { term + beta * y[i] };
+    }
+    let blocks = (cols - 1) / GEMV_BLOCK;
+    for b in 0..blocks {
+        let at = 1 + b * GEMV_BLOCK;
+        let (x0, x1, x2, x3) = (x[at], x[at + 1], x[at + 2], x[at + 3]);
+        let block = &a[at * rows..(at + GEMV_BLOCK) * rows];
+        for i in 0..rows {
+            let (a0, a1, a2, a3) = (block[i], block[rows + i], block[2 * rows + i], block[3 * rows + i]);
+            // (α a_ij) x_j + y_i, column after column, as nalgebra adds them.
+            y[i] = scale(a3) * x3 + (scale(a2) * x2 + (scale(a1) * x1 + (scale(a0) * x0 + y[i])));
+        }
+    }
+    for j in 1 + blocks * GEMV_BLOCK..cols {
+        let (xj, column) = (x[j], &a[j * rows..(j + 1) * rows]);
+        for i in 0..rows {
+            y[i] += scale(column[i]) * xj;
+        }
+    }
+}
