@@ -39,28 +39,20 @@ use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use common::{DT, Design, controller, design, elcentro, law, mpolc, table1};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use mpolc_core::control::controller::Delay;
-use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Gains, Law, Precision, c_array};
+use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Law, Precision, c_array};
 use mpolc_core::control::gains::{molc_gains, olc_gains};
 use mpolc_core::control::predictor::Predictor;
-use mpolc_core::ground::record::{read_record, resample};
-use mpolc_core::structure::discretize::{Discrete, discretize};
-use mpolc_core::structure::model::{Model, StateSpace, TABLE1_TENDON_STIFFNESS};
+use mpolc_core::structure::discretize::discretize;
+use mpolc_core::structure::model::Model;
 use mpolc_core::study::config::energy_weight;
 use nalgebra::{Const, DMatrix, DVector, DVectorView, SMatrix, SVector, SymmetricEigen};
 
-const DT: f64 = 0.01;
+mod common;
+
 /// A state entry beyond this (m or m/s) resets the loop (checked every 64 steps).
 const RESET_BOUND: f64 = 1e3;
-
-/// The Table 1 structure in SI units (K, C of the paper ×100), one tendon actuator.
-fn table1() -> (Model, DMatrix<f64>, DMatrix<f64>) {
-    let model = Model::chung_tendon_3();
-    let q = energy_weight(&model);
-    let r = DMatrix::from_element(1, 1, 4.0 * TABLE1_TENDON_STIFFNESS);
-    (model, q, r)
-}
 
 /// Storey mass (kg), storey stiffness (N/m) and damping ratio of the generated buildings.
 const SHEAR_MASS: f64 = 1000.0;
@@ -102,37 +94,6 @@ fn shear_building(n: usize) -> (Model, DMatrix<f64>, DMatrix<f64>) {
     let q = energy_weight(&model);
     let r = DMatrix::from_element(1, 1, k);
     (model, q, r)
-}
-
-/// El Centro 1940 RSN6 180 resampled to Δt (m/s²).
-fn elcentro() -> Vec<f64> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/earthquakes/elcentro_1940_rsn6_180.txt");
-    let rec = read_record(&path).unwrap_or_else(|e| panic!("{e}"));
-    resample(&rec.acceleration, rec.dt, DT, 1.0).expect("El Centro at 0.01 s")
-}
-
-/// Everything a law needs: model pieces and both gains.
-struct Design {
-    continuous: StateSpace,
-    discrete: Discrete,
-    olc: mpolc_core::control::gains::OlcGains,
-    molc: mpolc_core::control::gains::MolcGains,
-}
-
-fn design(model: &Model, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Design {
-    let continuous = model.state_space();
-    let discrete = discretize(&continuous, DT).expect("discretize");
-    let olc = olc_gains(&discrete.a, &discrete.b, q, r).expect("OLC gains");
-    let molc = molc_gains(&discrete.a, &discrete.b, q, r).expect("MOLC gains");
-    Design { continuous, discrete, olc, molc }
-}
-
-fn controller(d: &Design, law: Law) -> Controller {
-    let gains = match law.algorithm {
-        Algorithm::Olc => Gains::Olc(&d.olc),
-        Algorithm::Molc => Gains::Molc(&d.molc),
-    };
-    Controller::new(&d.continuous, &d.discrete, gains, law).expect("controller")
 }
 
 /// The closed loop of `simulate::simulate` minus the history vectors.
@@ -240,11 +201,6 @@ fn table1_laws() -> Vec<(String, Law)> {
     laws
 }
 
-/// MPOLC (trapezoid) at `delay`, for the step-against-L groups.
-fn mpolc(delay: usize) -> Law {
-    law(Algorithm::Molc, delay, Compensation::Predictive, Predictor::Trapezoid)
-}
-
 const DELAYS_VS_L: [usize; 4] = [1, 10, 30, 100];
 
 /// A closed loop that criterion can step: the dynamic [`Loop`] or the [`FixedLoop`].
@@ -305,10 +261,6 @@ fn bench_table1_fixed(c: &mut Criterion) {
         "step_table1_fixed",
         "step_fixed_mpolc_trapezoid_vs_L",
     );
-}
-
-fn law(algorithm: Algorithm, delay_steps: usize, compensation: Compensation, predictor: Predictor) -> Law {
-    Law { algorithm, delay: Delay::steps(delay_steps), compensation, predictor }
 }
 
 fn bench_table1(c: &mut Criterion) {
