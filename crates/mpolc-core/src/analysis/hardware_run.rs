@@ -1,8 +1,8 @@
 //! Simulation of the loop as built ([`crate::devices`]): sensors with noise, the Kalman
 //! filter, force limits, actuator lag and a true delay of its own. Estimated loops of the
-//! small buildings (one actuator, n ≤ [`MAX_FIXED_FLOORS_ESTIMATED`] floors, p = n or n + 1
-//! sensors, no lag state) run on fixed-size (stack) matrices, every other loop on dynamic
-//! ones ([`run_dynamic`]); the arithmetic is the same, so are the results.
+//! small buildings ([`FIXED_ESTIMATED_SIZES`], [`runs_on_fixed_sizes`]) run on fixed-size
+//! (stack) matrices, every other loop on dynamic ones ([`run_dynamic`]); the arithmetic is
+//! the same, so are the results.
 
 use faer::traits::pulp::{Arch, Simd};
 use mpolc_kernel::filter::FilterStorage;
@@ -11,9 +11,10 @@ use nalgebra::{Const, DefaultAllocator, Dim, Dyn};
 use crate::analysis::hardware_loop::{BuiltLoop, LoopStorage, SizedLaw, SizedSensors};
 use crate::analysis::history::{Outcome, Simulation};
 use crate::analysis::metrics::{Accumulator, ResponseModel};
-use crate::analysis::simulate::{ActuatorDelay, Run, RunOptions, SizedPlant, fixed_simd};
+use crate::analysis::simulate::{ActuatorDelay, FixedSimd, Run, RunOptions, SizedPlant, fixed_simd};
 use crate::control::controller::ControllerStorage;
 use crate::devices::assembly::{Hardware, LoopController, TruePlant};
+use crate::devices::estimator::EstimatedController;
 use crate::devices::sensors::Noise;
 
 /// Largest number of floors whose estimated loop runs on fixed-size matrices (with one
@@ -48,40 +49,72 @@ pub fn run(
     controller: &LoopController,
     options: &RunOptions,
 ) -> HardwareRun {
-    let (states, nc) = plant.discrete.b.shape();
-    if let (LoopController::Estimated(c), Some(simd)) = (controller, fixed_simd())
-        && states == 2 * plant.floors
-        && c.controller().states() == states
-    {
-        macro_rules! fixed {
-            ($(($n:literal, $c:literal, $p:literal)),* $(,)?) => {
-                match (plant.floors, nc, c.estimator().sensors()) {
-                    $(($n, $c, $p) => {
-                        let mut fixed = c.fixed::<{ 2 * $n }, $c, $p>().expect("sizes checked");
-                        let acc = Accumulator::new(responses, Const::<$n>, Const::<{ 2 * $n }>, Const::<$c>);
-                        let law = SizedLaw::Estimated(&mut fixed);
-                        let sizes = (Const::<{ 2 * $n }>, Const::<$c>, Const::<$p>);
-                        return sized(plant, hardware, ground, law, acc, sizes, options, |op| Simd::vectorize(simd, op));
-                    })*
-                    _ => {}
-                }
-            };
+    match (controller, fixed_simd()) {
+        (LoopController::Estimated(c), Some(simd)) if runs_on_fixed_sizes(plant, controller) => {
+            fixed_estimated(plant, hardware, responses, ground, c, options, simd).expect("a fixed size")
         }
-        fixed!(
-            (1, 1, 1),
-            (1, 1, 2),
-            (2, 1, 2),
-            (2, 1, 3),
-            (3, 1, 3),
-            (3, 1, 4),
-            (4, 1, 4),
-            (4, 1, 5),
-            (5, 1, 5),
-            (5, 1, 6),
-        );
+        _ => run_dynamic(plant, hardware, responses, ground, controller, options),
     }
-    run_dynamic(plant, hardware, responses, ground, controller, options)
 }
+
+/// Whether [`run`] runs this loop on fixed-size matrices: an estimated law on a plant
+/// without lag states (x = z, 2n states, all of them the law's) whose (floors, actuators,
+/// sensors) are among [`FIXED_ESTIMATED_SIZES`], on a CPU with the instruction set the fixed
+/// loops are compiled for (on x86-64, AVX2 with FMA; [`crate::analysis::simulate::run`]'s).
+pub fn runs_on_fixed_sizes(plant: &TruePlant, controller: &LoopController) -> bool {
+    let (states, nc) = plant.discrete.b.shape();
+    let LoopController::Estimated(c) = controller else { return false };
+    states == 2 * plant.floors
+        && c.controller().states() == states
+        && FIXED_ESTIMATED_SIZES.contains(&(plant.floors, nc, c.estimator().sensors()))
+        && fixed_simd().is_some()
+}
+
+/// The fixed-size estimated loops: [`FIXED_ESTIMATED_SIZES`] and the loop of each, from one
+/// list.
+macro_rules! fixed_estimated {
+    ($(($n:literal, $c:literal, $p:literal)),* $(,)?) => {
+        /// (floors n, actuators, sensors p) of the estimated loops [`run`] runs on fixed-size
+        /// matrices: one actuator, n ≤ [`MAX_FIXED_FLOORS_ESTIMATED`], an accelerometer (or
+        /// other sensor) per floor, with or without the ground's.
+        pub const FIXED_ESTIMATED_SIZES: &[(usize, usize, usize)] = &[$(($n, $c, $p)),*];
+
+        /// [`run`] of the estimated law `c` on fixed sizes (`None` if its sizes have no loop).
+        fn fixed_estimated(
+            plant: &TruePlant,
+            hardware: &Hardware,
+            responses: &ResponseModel,
+            ground: &[f64],
+            c: &EstimatedController,
+            options: &RunOptions,
+            simd: FixedSimd,
+        ) -> Option<HardwareRun> {
+            match (plant.floors, plant.discrete.b.ncols(), c.estimator().sensors()) {
+                $(($n, $c, $p) => {
+                    let mut fixed = c.fixed::<{ 2 * $n }, $c, $p>()?;
+                    let acc = Accumulator::new(responses, Const::<$n>, Const::<{ 2 * $n }>, Const::<$c>);
+                    let law = SizedLaw::Estimated(&mut fixed);
+                    let sizes = (Const::<{ 2 * $n }>, Const::<$c>, Const::<$p>);
+                    Some(sized(plant, hardware, ground, law, acc, sizes, options, |op| Simd::vectorize(simd, op)))
+                })*
+                _ => None,
+            }
+        }
+    };
+}
+
+fixed_estimated!(
+    (1, 1, 1),
+    (1, 1, 2),
+    (2, 1, 2),
+    (2, 1, 3),
+    (3, 1, 3),
+    (3, 1, 4),
+    (4, 1, 4),
+    (4, 1, 5),
+    (5, 1, 5),
+    (5, 1, 6),
+);
 
 /// [`run`] on dynamic matrices whatever the sizes (the reference its fixed-size loops are
 /// tested against, bit for bit).

@@ -198,14 +198,20 @@ pub fn run(
 /// for both AVX2 and the baseline, the 30 sizes took about half of the library's compile
 /// time in the test command's build (73 of 141 CPU-seconds; issue 13).
 #[cfg(target_arch = "x86_64")]
-pub(crate) fn fixed_simd() -> Option<V3> {
+pub(crate) fn fixed_simd() -> Option<FixedSimd> {
     V3::try_new()
 }
 
 #[cfg(not(target_arch = "x86_64"))]
-pub(crate) fn fixed_simd() -> Option<Scalar> {
+pub(crate) fn fixed_simd() -> Option<FixedSimd> {
     Some(Scalar::new())
 }
+
+/// The instruction set of [`fixed_simd`].
+#[cfg(target_arch = "x86_64")]
+pub(crate) type FixedSimd = V3;
+#[cfg(not(target_arch = "x86_64"))]
+pub(crate) type FixedSimd = Scalar;
 
 /// [`run`] in the sizes of `acc` and `controller`, its loop compiled and run by `dispatch`
 /// (for an instruction set, or for each with a choice at run time).

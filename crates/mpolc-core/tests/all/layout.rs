@@ -264,13 +264,13 @@ fn files_and_items_are_small() {
     assert!(long.is_empty(), "too long:\n{}", long.join("\n"));
 }
 
-/// The CLI (one file per command) and the binding (one file per Python area) keep to the
-/// core's file length too.
+/// The CLI (one file per command), the binding (one file per Python area) and the no_std
+/// kernel keep to the core's file length too.
 #[test]
-fn the_cli_s_and_the_binding_s_files_are_small() {
+fn the_cli_s_the_binding_s_and_the_kernel_s_files_are_small() {
     let crates = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
     let mut long = Vec::new();
-    for krate in ["mpolc-cli", "mpolc-py"] {
+    for krate in ["mpolc-cli", "mpolc-py", "mpolc-kernel"] {
         let mut paths = Vec::new();
         files(&crates.join(krate).join("src"), &mut paths);
         assert!(!paths.is_empty(), "{krate}: no sources found");

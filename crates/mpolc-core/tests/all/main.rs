@@ -8,6 +8,7 @@ mod common;
 
 mod bounded;
 mod building;
+mod built_kernel;
 mod compensation;
 mod config;
 mod criteria;
