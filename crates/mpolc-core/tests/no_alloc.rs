@@ -2,7 +2,8 @@
 //! `Controller::step` for every law over 2·10⁴ steps, and `simulate::run` (controller,
 //! plant and metrics, fixed-size and dynamic loops, with and without histories) allocates
 //! as often for 10³ steps as for 5·10⁴; so does the loop as built (Kalman estimator, force
-//! limit, actuator lag). (Its own test binary, so no other test's allocations are counted.)
+//! limit, actuator lag), on its fixed-size loop and on the dynamic one, and the fixed-size
+//! estimated controller's step allocates nothing. (Its own test binary, so no other test's allocations are counted.)
 
 // A global allocator can only be written with `unsafe`.
 #![allow(unsafe_code)]
@@ -257,7 +258,7 @@ fn the_loop_as_built_does_not_allocate_per_step() {
     use mpolc_core::devices::estimator::EstimatedController;
     use mpolc_core::devices::sensors::Output;
     use mpolc_core::{
-        analysis::hardware_run::run,
+        analysis::hardware_run::{run, runs_on_fixed_sizes},
         devices::assembly::{Hardware, LoopController, SensorSet, TruePlant},
     };
     let model = Model::chung_tendon_3();
@@ -273,8 +274,13 @@ fn the_loop_as_built_does_not_allocate_per_step() {
     let estimator = sensors.estimator(&ss, &plant, 3).unwrap();
     let actuators = Actuators::new(1, Some(vec![5000.0]), Some(vec![0.015]), false).unwrap();
     let limits = actuators.input_limits(&actuator_force_factors(&model)).unwrap();
+    let unlagged = Hardware {
+        sensors: Some(sensors.clone()),
+        actuators: Actuators::new(1, Some(vec![5000.0]), None, false).unwrap(),
+    };
     let hardware = Hardware { sensors: Some(sensors), actuators };
     let true_plant = TruePlant::new(&model, &hardware, 0.01).unwrap();
+    let unlagged_plant = TruePlant::new(&model, &unlagged, 0.01).unwrap();
     let responses = ResponseModel::new(&model, &ss);
     for (delay_steps, compensation) in [(0, Compensation::None), (20, Compensation::Predictive)] {
         let law = Law {
@@ -294,18 +300,38 @@ fn the_loop_as_built_does_not_allocate_per_step() {
         }
         assert!(sum.is_finite());
         assert_eq!(allocations() - before, 0, "{law:?}: the estimated controller's step allocated");
-        // The whole loop: its allocations do not grow with the number of steps.
+        // The same on fixed sizes (6 states, 1 actuator, 4 sensors).
+        let mut fixed = estimated.fixed::<6, 1, 4>().unwrap();
+        let before = allocations();
+        for step in 0..20_000 {
+            let y = [1e-3 * (step as f64 * 0.3).sin(), 0.0, 1e-3, ((step as f64) * 0.37).sin()];
+            sum += fixed.step(&y)[0];
+        }
+        assert!(sum.is_finite());
+        assert_eq!(allocations() - before, 0, "{law:?}: the fixed-size estimated controller's step allocated");
+        // The whole loop, on fixed sizes without the lag and on dynamic ones with it: its
+        // allocations do not grow with the number of steps.
         let controller = LoopController::Estimated(estimated);
-        let count = |steps: usize| {
-            let ground: Vec<f64> = (0..steps).map(|k| (k as f64 * 0.1).sin()).collect();
-            let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history: false };
-            let before = allocations();
-            let built = run(&true_plant, &hardware, &responses, &ground, &controller, &options);
-            let n = allocations() - before;
-            assert_eq!(built.run.steps, steps);
-            n
-        };
-        let (short, long) = (count(1_000), count(50_000));
-        assert_eq!(short, long, "{law:?}: {short} allocations for 1000 steps, {long} for 50000");
+        for (hardware, true_plant, fixed_sizes) in [(&unlagged, &unlagged_plant, true), (&hardware, &true_plant, false)]
+        {
+            assert_eq!(runs_on_fixed_sizes(true_plant, &controller), fixed_sizes);
+            for (keep_history, actual_delay) in [(false, None), (true, Some(delay_steps + 3))] {
+                let count = |steps: usize| {
+                    let ground: Vec<f64> = (0..steps).map(|k| (k as f64 * 0.1).sin()).collect();
+                    let options = RunOptions { bound: f64::INFINITY, actual_delay, keep_history };
+                    let before = allocations();
+                    let built = run(true_plant, hardware, &responses, &ground, &controller, &options);
+                    let n = allocations() - before;
+                    assert_eq!(built.run.steps, steps);
+                    n
+                };
+                let (short, long) = (count(1_000), count(50_000));
+                assert_eq!(
+                    short, long,
+                    "{law:?}, fixed sizes {fixed_sizes}, history {keep_history}: {short} allocations for 1000 steps, \
+                     {long} for 50000"
+                );
+            }
+        }
     }
 }
