@@ -105,7 +105,23 @@ rust_tests=$!
 # maturin's cargo takes the package-cache lock while it checks its build; let this cargo
 # take it first, for the moment it needs it, so that the tests do not wait for it.
 while kill -0 "$rust_tests" 2> /dev/null && ! grep -q '^ *Running' "$rust_log"; do sleep 0.1; done
-trap 'kill "$rust_tests" 2> /dev/null || true' EXIT
+# The real-time kernel (crates/mpolc-kernel) without std, so that it cannot rot: built alone,
+# its dependencies resolve without their std features, which the workspace's build turns on.
+# For a Cortex-M4F (thumbv7em-none-eabihf, no operating system) when that target is installed
+# (`rustup target add thumbv7em-none-eabihf`), else checked for this machine. Its own target
+# folder, so that it does not wait for the tests' lock; it starts once they have, and runs
+# beside them (about 20 CPU-seconds on a fresh machine, nothing once built).
+no_std_log=$(mktemp)
+no_std_target=()
+if rustup target list --installed 2> /dev/null | grep -qx thumbv7em-none-eabihf; then
+  no_std_target=(build --target thumbv7em-none-eabihf)
+else
+  no_std_target=(check)
+  echo "scripts/test.sh: the target thumbv7em-none-eabihf is not installed: mpolc-kernel is checked without std for this machine instead"
+fi
+CARGO_TARGET_DIR="$target_dir/no-std" cargo "${no_std_target[@]}" --profile "$profile" -p mpolc-kernel > "$no_std_log" 2>&1 &
+no_std=$!
+trap 'kill "$rust_tests" "$no_std" 2> /dev/null || true' EXIT
 rust_status=0
 show_rust_tests() {
   wait "$rust_tests" || rust_status=$?
@@ -135,7 +151,11 @@ show_rust_tests
 if [ "${#records_args[@]}" -eq 0 ]; then
   cargo test --profile "$profile" --workspace --tests -- --ignored export_c::on_32_bit_arm || rust_status=$?
 fi
-if [ "$rust_status" -ne 0 ] || [ "$python_status" -ne 0 ]; then
-  echo "scripts/test.sh: failed (cargo test: exit $rust_status, pytest: exit $python_status)" >&2
+no_std_status=0
+wait "$no_std" || no_std_status=$?
+if [ "$no_std_status" -ne 0 ]; then cat "$no_std_log" >&2; fi
+rm -f "$no_std_log"
+if [ "$rust_status" -ne 0 ] || [ "$python_status" -ne 0 ] || [ "$no_std_status" -ne 0 ]; then
+  echo "scripts/test.sh: failed (cargo test: exit $rust_status, pytest: exit $python_status, no_std kernel (cargo ${no_std_target[*]}): exit $no_std_status)" >&2
   exit 1
 fi
