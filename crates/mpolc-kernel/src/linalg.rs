@@ -9,9 +9,9 @@ use pulp::{Arch, Simd, WithSimd};
 /// The arithmetic is nalgebra's `gemv` exactly: column by column, y_i ← (α a_ij) x_j + y_i,
 /// with β y_i added to the first column's term (β = 0: y not read). So the result is bit for
 /// bit the same whichever path runs, and the choice is by speed only. Fixed (stack) sizes
-/// keep nalgebra's loop, which the compiler unrolls; any dynamic dimension takes
-/// [`gemv_columns`], because nalgebra's dynamic loop loads and stores all of y once per
-/// column, and that was most of the time of a 100-state step.
+/// keep nalgebra's loop, which the compiler unrolls; any dynamic dimension takes a
+/// column-blocked loop (`gemv_columns`), because nalgebra's dynamic loop loads and stores
+/// all of y once per column, and that was most of the time of a 100-state step.
 // Always inlined: the real-time loops compiled per instruction set (mpolc-core's
 // `simulate::Loop` and `hardware_run::Loop`) then have their fixed-size products compiled
 // with them, not called out of line.
@@ -59,7 +59,7 @@ fn gemv_fixed(y: &mut [f64], alpha: f64, a: &[f64], x: &[f64], beta: f64) {
 }
 
 /// y ← a·x + y, nalgebra's `axpy(a, x, 1.0)` to the bit ((a x_i)·1 + 1·y_i is a x_i + y_i
-/// exactly), in an indexed loop that is always inlined (see [`gemv_fixed`]).
+/// exactly), in an indexed loop that is always inlined (as `gemv`'s fixed-size loop).
 #[inline(always)]
 pub fn axpy<R: Dim, SY, SX>(y: &mut Matrix<f64, R, U1, SY>, a: f64, x: &Matrix<f64, R, U1, SX>)
 where
