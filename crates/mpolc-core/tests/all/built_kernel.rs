@@ -5,7 +5,9 @@
 
 use std::path::Path;
 
-use mpolc_core::analysis::hardware_run::{FIXED_ESTIMATED_SIZES, run, run_dynamic, runs_on_fixed_sizes};
+use mpolc_core::analysis::hardware_run::{
+    FIXED_ESTIMATED_SIZES, MAX_FIXED_FLOORS_ESTIMATED, run, run_dynamic, runs_on_fixed_sizes,
+};
 use mpolc_core::analysis::metrics::{ResponseModel, actuator_force_factors};
 use mpolc_core::analysis::simulate::RunOptions;
 use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Delay, Gains, Law};
@@ -122,4 +124,10 @@ fn a_lag_state_or_other_sizes_run_on_dynamic_matrices() {
     let hardware = Hardware { sensors: None, actuators: Actuators::new(1, Some(vec![2000.0]), None, false).unwrap() };
     let full_state = LoopController::FullState(c);
     assert!(!runs_on_fixed_sizes(&TruePlant::new(&model, &hardware, 0.01).unwrap(), &full_state));
+}
+
+#[test]
+fn the_fixed_sizes_are_one_sensor_per_floor_with_or_without_the_ground_s() {
+    let documented: Vec<_> = (1..=MAX_FIXED_FLOORS_ESTIMATED).flat_map(|n| [(n, 1, n), (n, 1, n + 1)]).collect();
+    assert_eq!(FIXED_ESTIMATED_SIZES, documented.as_slice());
 }
