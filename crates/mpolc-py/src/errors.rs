@@ -276,7 +276,7 @@ impl Classify for CExportError {
         match self {
             Self::Engine(e) => e.kind(),
             Self::Law(_)
-            | Self::Estimated
+            | Self::FractionalWithSensors { .. }
             | Self::NoRecord
             | Self::Exists { .. }
             | Self::NotReplaced { .. }

@@ -18,6 +18,19 @@ pub struct HardwareRun {
     pub run: Run,
     /// Per actuator, % of the simulated steps whose applied force is at the limit.
     pub saturation_percent: Option<Vec<f64>>,
+    /// What the controller read and computed, when the run keeps its history.
+    pub readings: Option<Readings>,
+}
+
+/// What the controller read and computed at each simulated step of a [`run`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Readings {
+    /// y_k as the filter read it, noise included (steps × p, row-major, each in its output's
+    /// unit); empty for a full-state controller.
+    pub y: Vec<f64>,
+    /// u_k as the controller returned it (steps × n_c, units of B), before any lag (the
+    /// history holds the delivered force).
+    pub commands: Vec<f64>,
 }
 
 /// Runs the loop of `controller` on `plant` over `ground` (m/s² per control step) from
@@ -25,7 +38,8 @@ pub struct HardwareRun {
 /// are updated, so an accelerometer feels the force of the previous step) or the state, the
 /// controller's force (clipped to the limits), the forces in flight when
 /// `options.actual_delay` is not the design delay, the lags, and the metrics of `responses`
-/// accumulated in the loop. Dynamic sizes; the loop allocates nothing per step.
+/// accumulated in the loop; with `options.keep_history`, the histories and [`Readings`].
+/// Dynamic sizes; the loop allocates nothing per step.
 pub fn run(
     plant: &TruePlant,
     hardware: &Hardware,
@@ -57,6 +71,10 @@ pub fn run(
         ground: Vec::new(),
         outcome: Outcome::Stable,
     });
+    let mut readings = options.keep_history.then(|| Readings {
+        y: Vec::with_capacity(ground.len() * p),
+        commands: Vec::with_capacity(ground.len() * nc),
+    });
     let limit = options.bound.min(f64::MAX);
     let (mut peak, mut current) = (0.0f64, 0.0f64);
     let mut outcome = Outcome::Stable;
@@ -76,6 +94,10 @@ pub fn run(
                 c.step(y.as_slice())
             }
         };
+        if let Some(r) = readings.as_mut() {
+            r.y.extend_from_slice(y.as_slice());
+            r.commands.extend_from_slice(own);
+        }
         match in_flight.as_mut() {
             None => u.copy_from_slice(own),
             Some(line) => line.pass(controller.controller().computed(), u.as_mut_slice()),
@@ -116,5 +138,5 @@ pub fn run(
     acc.flush();
     let metrics = if outcome == Outcome::Stable { acc.finish() } else { None };
     let saturation_percent = limits.map(|_| at_limit.iter().map(|&n| 100.0 * n as f64 / steps.max(1) as f64).collect());
-    HardwareRun { run: Run { outcome, steps, peak_state: peak, metrics, history }, saturation_percent }
+    HardwareRun { run: Run { outcome, steps, peak_state: peak, metrics, history }, saturation_percent, readings }
 }

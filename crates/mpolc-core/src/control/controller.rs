@@ -23,7 +23,7 @@ use crate::structure::model::StateSpace;
 mod c_code;
 mod lti;
 mod realization;
-pub use c_code::{CSource, ExportError, Precision, c_array};
+pub use c_code::{CFilter, CSource, ExportError, Precision, c_array};
 pub use realization::{ClosedWithForce, Realization};
 
 /// Why a controller could not be built.

@@ -80,6 +80,17 @@ impl Output {
     }
 }
 
+impl Output {
+    /// Its SI unit: m (displacement, drift), m/s (velocity) or m/s^2 (accelerations).
+    pub fn unit(&self) -> &'static str {
+        match self {
+            Self::Displacement(_) | Self::Drift(_) => "m",
+            Self::Velocity(_) => "m/s",
+            Self::AbsoluteAcceleration(_) | Self::GroundAcceleration => "m/s^2",
+        }
+    }
+}
+
 impl fmt::Display for Output {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -150,18 +161,31 @@ impl Noise {
         Self { rms: rms.to_vec(), rng: SplitMix64::new(seed), spare: None }
     }
 
-    /// Adds one sample of v_k to `y`.
+    /// Adds one sample of v_k to `y`: y_i ← y_i + v_i, v_i = rms_i · (a standard normal deviate).
     pub fn add_to(&mut self, y: &mut [f64]) {
-        for (y, rms) in y.iter_mut().zip(&self.rms) {
-            let normal = match self.spare.take() {
-                Some(n) => n,
-                None => {
-                    let (a, b) = self.rng.normal_pair();
-                    self.spare = Some(b);
-                    a
-                }
-            };
-            *y += rms * normal;
+        for (i, y) in y.iter_mut().enumerate().take(self.rms.len()) {
+            *y += self.draw(i);
         }
+    }
+
+    /// Writes the next sample of v_k into `v` (the values [`Noise::add_to`] would have added
+    /// from the same stream; each in its output's unit).
+    pub fn sample(&mut self, v: &mut [f64]) {
+        for (i, v) in v.iter_mut().enumerate().take(self.rms.len()) {
+            *v = self.draw(i);
+        }
+    }
+
+    /// v_i: rms_i times the next standard normal deviate of the stream.
+    fn draw(&mut self, i: usize) -> f64 {
+        let normal = match self.spare.take() {
+            Some(n) => n,
+            None => {
+                let (a, b) = self.rng.normal_pair();
+                self.spare = Some(b);
+                a
+            }
+        };
+        self.rms[i] * normal
     }
 }

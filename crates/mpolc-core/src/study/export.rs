@@ -1,29 +1,39 @@
 //! A law written as a self-contained C99 controller with the proof that it is the engine's
 //! (issue 28 §1–2), for `mpolc export` and Python's `Controller.export_c`: the step
-//! ([`Controller::c_source`]), the engine's closed loop over one or more records as test
+//! ([`Controller::c_source`], or [`Controller::c_source_estimated`] for a law fed by the
+//! Kalman filter of its sensors), the engine's closed loop over one or more records as test
 //! vectors, a replay program and a README — the file set of [`FILES`], built by
 //! [`export_c`] and written by [`CExport::write_into`] (into a directory the caller made)
 //! or [`CExport::write_dir`] (a new directory, through a temporary one renamed into place).
 //!
-//! The replay (`test_main.c`) checks two things. In double precision, the open loop: the
-//! engine's states in, its forces out, equal to ≤ [`DOUBLE_TOLERANCE`] relative (to the bit
-//! with `-ffp-contract=off`). In both precisions, the closed loop: the exported step drives
-//! the plant's Eq. (5) (Φ, Γ, E in double) over each record, and its forces and top-floor
-//! displacement stay within [`DOUBLE_TOLERANCE`] or [`SINGLE_PRECISION_BOUND`] of the
-//! engine's double run. Open-loop replay in `float` is not a test: the controller's own
+//! The replay (`test_main.c`) checks two things. In double precision, the open loop: what
+//! the engine's controller read (the states z_k, or the sensors' y_k with their noise) in,
+//! its forces out, equal to ≤ [`DOUBLE_TOLERANCE`] relative (to the bit with
+//! `-ffp-contract=off`). In both precisions, the closed loop: the exported step drives the
+//! plant over each record — Eq. (5) (Φ, Γ, E in double); with sensors, the loop as built
+//! (`mpolc run`'s: the plant with any actuator lag, its sensors read before the actuator
+//! update, y = C x + D u_{k−1} + F d + v with the engine's noise v) — and its forces and
+//! top-floor displacement stay within [`DOUBLE_TOLERANCE`] or [`SINGLE_PRECISION_BOUND`] of
+//! the engine's double run. Open-loop replay in `float` is not a test: the controller's own
 //! dynamics amplify rounding without the plant to damp it (MPOLC, ZOH, 35 ms: 2e39).
 
 use std::path::{Path, PathBuf};
 
 use thiserror::Error;
 
+use crate::analysis::hardware_run;
 use crate::analysis::history::Simulation;
 use crate::analysis::metrics::ResponseModel;
 use crate::analysis::simulate::{self, RunOptions};
-use crate::control::controller::{CSource, Controller, ExportError, Precision, c_array};
-use crate::devices::assembly::LoopController;
+use crate::control::controller::{CFilter, CSource, Controller, ExportError, Precision, c_array};
+use crate::devices::assembly::{LoopController, TruePlant};
+use crate::devices::estimator::EstimatedController;
+use crate::devices::sensors::{Noise, OutputMatrices};
+use crate::structure::discretize::{Discrete, discretize};
 use crate::structure::model::Model;
 use crate::study::suite::{Design, SuiteError, divergence_bound};
+
+mod text;
 
 /// The closed-loop replay's largest error in single precision, relative to the largest
 /// |force| and |top displacement| of the engine's run of each record. Measured, not
@@ -48,9 +58,17 @@ pub enum CExportError {
     /// The law has no C form yet.
     #[error(transparent)]
     Law(#[from] ExportError),
-    /// The law reads a Kalman filter's estimate, which is not written as C yet.
-    #[error("a law with [sensors] and its Kalman filter cannot be exported yet (the estimator is not written as C)")]
-    Estimated,
+    /// A law fed by a Kalman filter at a delay that is not a whole number of steps: the loop
+    /// as built does not run it ([`crate::devices::assembly::Hardware::runs_delay`]), so there
+    /// is no engine run to prove the export with.
+    #[error(
+        "a law with [sensors] and its Kalman filter at a delay of {steps} steps cannot be exported: \
+         the loop with sensors runs whole-step delays only"
+    )]
+    FractionalWithSensors {
+        /// The design delay (steps).
+        steps: f64,
+    },
     /// No record to replay, or an empty one.
     #[error("the test vectors need a record of at least one ground acceleration")]
     NoRecord,
@@ -120,30 +138,42 @@ pub struct CExport {
 }
 
 /// The export of the law `controller` of `design` (for the structure `model`): the step as
-/// C ([`Controller::c_source`]), the engine's closed loop of Eq. (5) over each of the
-/// request's records as test vectors (until a diverging law's state passes
-/// [`divergence_bound`], as `mpolc run` stops), `test_main.c` and `README.md`.
+/// C ([`Controller::c_source`]; [`Controller::c_source_estimated`] with the filter of a law
+/// fed by sensors), the engine's closed loop over each of the request's records as test
+/// vectors — Eq. (5) as [`simulate::run`] runs it for a full-state law, the loop as built
+/// ([`hardware_run::run`] on [`TruePlant`]: lags, sensors, noise) for an estimated one —
+/// until a diverging law's state passes [`divergence_bound`], as `mpolc run` stops,
+/// `test_main.c` and `README.md`.
 ///
 /// # Errors
-/// [`CExportError::Estimated`] for a law fed by a Kalman filter, [`CExportError::Law`] for
-/// one without a C form, [`CExportError::NoRecord`], or the engine's run's error.
+/// [`CExportError::Law`] for a law without a C form, [`CExportError::FractionalWithSensors`],
+/// [`CExportError::NoRecord`], or the engine's run's error.
 pub fn export_c(
     design: &Design,
     model: &Model,
     controller: &LoopController,
     request: &Request<'_>,
 ) -> Result<CExport, CExportError> {
-    let LoopController::FullState(c) = controller else { return Err(CExportError::Estimated) };
     if request.records.is_empty() || request.records.iter().any(|r| r.ground.is_empty()) {
         return Err(CExportError::NoRecord);
     }
-    let law = c.law();
+    let law = controller.law();
     let dt = design.discrete.dt;
+    let sensors = match controller {
+        LoopController::FullState(_) => None,
+        LoopController::Estimated(_) if !law.delay.is_whole() => {
+            return Err(CExportError::FractionalWithSensors { steps: law.delay.total_steps() });
+        }
+        LoopController::Estimated(e) => {
+            Some(e.estimator().outputs.iter().map(|o| format!("{o} ({})", o.unit())).collect::<Vec<_>>())
+        }
+    };
+    let listed = sensors.as_ref().map(|s| format!("\nsensors (y, in this order): {}", s.join(", ")));
     let about = format!(
         "{name}, designed by mpolc {version} from {origin}\n\
          model: {dofs} floors, {actuators} actuator(s); sampling period dt = {dt} s; design delay {delay_s} s ({delay} steps)\n\
          precision: {real} (mpolc_real)\n\
-         units: SI (z in m and m/s, ground acceleration in m/s^2, u in the units of the model's B)",
+         units: SI (z in m and m/s, ground acceleration in m/s^2, u in the units of the model's B){listed}",
         name = request.name,
         version = env!("CARGO_PKG_VERSION"),
         origin = request.origin,
@@ -152,58 +182,146 @@ pub fn export_c(
         delay_s = law.delay.seconds(dt),
         delay = law.delay,
         real = request.precision.c_type(),
+        listed = listed.unwrap_or_default(),
     );
-    let code = c.c_source(&about, request.precision)?;
-    let plant = design.discrete.for_delay(&design.continuous, law.delay).map_err(SuiteError::from)?;
-    let responses = ResponseModel::new(model, &design.continuous);
-    let runs =
-        request.records.iter().map(|r| engine_run(&plant, &responses, c, r.ground)).collect::<Result<Vec<_>, _>>()?;
+    let top = model.dofs() - 1;
+    let (code, plant, runs) = match controller {
+        LoopController::FullState(c) => {
+            let code = c.c_source(&about, request.precision)?;
+            let plant = design.discrete.for_delay(&design.continuous, law.delay).map_err(SuiteError::from)?;
+            let responses = ResponseModel::new(model, &design.continuous);
+            let runs = request.records.iter().map(|r| engine_run(&plant, &responses, c, r.ground, top));
+            let runs = runs.collect::<Result<Vec<_>, _>>()?;
+            (code, Replayed { plant: plant.into_owned(), sensors: None }, runs)
+        }
+        LoopController::Estimated(e) => {
+            let code = e.controller().c_source_estimated(&filter(e), &about, request.precision)?;
+            let (plant, runs) = built_runs(design, model, controller, request, top)?;
+            (code, plant, runs)
+        }
+    };
     let bound = match request.precision {
         Precision::Double => DOUBLE_TOLERANCE,
         Precision::Single => SINGLE_PRECISION_BOUND,
     };
-    let vectors = vectors(&plant, model.dofs() - 1, request, &runs);
-    let main = replay_main(request.precision, bound);
+    let vectors = vectors(&plant, top, request, &runs);
+    let main = text::replay_main(request.precision, bound);
     let steps = runs.iter().map(|r| r.ground.len()).sum();
-    let readme = readme(request, &about, &code, &runs, bound);
+    let readme = text::readme(request, &about, &code, &runs, bound, sensors.as_deref());
     let files = FILES.into_iter().zip([code.header.clone(), code.source.clone(), vectors, main, readme]).collect();
     Ok(CExport { files, code, steps, bound })
 }
 
+/// The matrices of `e`'s filter, for [`Controller::c_source_estimated`].
+fn filter(e: &EstimatedController) -> CFilter<'_> {
+    let est = e.estimator();
+    CFilter {
+        a: &est.plant.a,
+        b: &est.plant.b,
+        e: &est.plant.e,
+        c: &est.matrices.c,
+        d: &est.matrices.d,
+        gain: &est.gain,
+        ground_gain: &est.ground_gain,
+        ground_channel: est.ground_channel,
+    }
+}
+
+/// The plant the replay closes the loop around, and its sensors (`None`: the law reads z).
+struct Replayed {
+    plant: Discrete,
+    sensors: Option<OutputMatrices>,
+}
+
+/// The engine's run of one record, as the test vectors hold it.
+struct EngineRun {
+    /// d_k (m/s²).
+    ground: Vec<f64>,
+    /// u_k as the controller computed it (steps × n_c).
+    u: Vec<f64>,
+    /// The top floor's displacement (m).
+    top: Vec<f64>,
+    /// What the controller read: z_k (steps × states) or y_k (steps × p).
+    read: Vec<f64>,
+    /// The sensors' noise v_k (steps × p); empty for a full-state law.
+    noise: Vec<f64>,
+}
+
 /// The engine's closed loop of `c` on `plant` over `ground`, with its history.
 fn engine_run(
-    plant: &crate::structure::discretize::Discrete,
+    plant: &Discrete,
     responses: &ResponseModel,
     c: &Controller,
     ground: &[f64],
-) -> Result<Simulation, SuiteError> {
+    top: usize,
+) -> Result<EngineRun, SuiteError> {
     let free = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history: false };
     let peak = simulate::run(plant, responses, ground, None, &free)?.peak_state;
     let options = RunOptions { bound: divergence_bound(peak), actual_delay: None, keep_history: true };
     let run = simulate::run(plant, responses, ground, Some(c), &options)?;
-    Ok(run.history.expect("a history was asked for"))
+    let h: Simulation = run.history.expect("a history was asked for");
+    Ok(EngineRun { top: h.z.iter().skip(top).step_by(h.states).copied().collect(), read: h.z, u: h.u, ground: h.ground, noise: Vec::new() })
 }
 
-/// `test_vectors.h`: the plant (double), where each record starts, and the engine's ground
-/// accelerations, forces and top-floor displacements (`top`: its index in z) of each step,
-/// with its states too in double precision (the open-loop replay).
-fn vectors(
-    plant: &crate::structure::discretize::Discrete,
-    top: usize,
+/// The engine's loop as built (`mpolc run`'s: [`hardware_run::run`] on the study's
+/// [`TruePlant`]) of the estimated `controller` over each record, and that plant.
+fn built_runs(
+    design: &Design,
+    model: &Model,
+    controller: &LoopController,
     request: &Request<'_>,
-    runs: &[Simulation],
-) -> String {
+    top: usize,
+) -> Result<(Replayed, Vec<EngineRun>), SuiteError> {
+    let hardware = &design.hardware;
+    let sensors = hardware.sensors.as_ref().expect("an estimated law has sensors");
+    let plant = TruePlant::new(model, hardware, design.discrete.dt)?;
+    // The uncontrolled structure, whose peak sets the divergence bound (as `mpolc run`'s).
+    let ss = model.state_space();
+    let structure = discretize(&ss, design.discrete.dt)?;
+    let responses = ResponseModel::new(model, &ss);
+    let p = sensors.outputs.len();
+    let mut runs = Vec::with_capacity(request.records.len());
+    for r in request.records {
+        let free = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history: false };
+        let peak = simulate::run(&structure, &responses, r.ground, None, &free)?.peak_state;
+        let options = RunOptions { bound: divergence_bound(peak), actual_delay: None, keep_history: true };
+        let run = hardware_run::run(&plant, hardware, &responses, r.ground, controller, &options);
+        let h = run.run.history.expect("a history was asked for");
+        let readings = run.readings.expect("readings with the history");
+        // The stream the run drew its noise from, again: p values a step.
+        let mut noise = vec![0.0; h.ground.len() * p];
+        let mut stream = Noise::new(&sensors.noise_rms, sensors.seed);
+        for v in noise.chunks_mut(p) {
+            stream.sample(v);
+        }
+        let top_z = h.z.iter().skip(top).step_by(h.states).copied().collect();
+        runs.push(EngineRun { top: top_z, read: readings.y, u: readings.commands, ground: h.ground, noise });
+    }
+    Ok((Replayed { sensors: plant.outputs.clone(), plant: plant.discrete }, runs))
+}
+
+/// `test_vectors.h`: the plant (double) and its sensors, where each record starts, and the
+/// engine's ground accelerations, forces and top-floor displacements (`top`: its index in
+/// the state) of each step, with the sensors' noise; what the controller read too in double
+/// precision (the open-loop replay).
+fn vectors(replayed: &Replayed, top: usize, request: &Request<'_>, runs: &[EngineRun]) -> String {
+    let plant = &replayed.plant;
     let names: String = request
         .records
         .iter()
         .zip(runs)
         .map(|(r, s)| format!(" *   {} ({} steps)\n", r.name, s.ground.len()))
         .collect();
+    let states = plant.a.nrows();
     let mut out = format!(
         "/* test_vectors.h: the engine's closed loop over the records below, for test_main.c.\n{names} */\n\
-         #define TEST_RECORDS {records}\n#define TEST_TOP {top}\n",
+         #define TEST_RECORDS {records}\n#define TEST_TOP {top}\n#define TEST_STATES {states}\n",
         records = runs.len()
     );
+    match &replayed.sensors {
+        Some(o) => out.push_str(&format!("#define TEST_SENSORS {p}\n#define TEST_MEASURED {p}\n", p = o.c.nrows())),
+        None => out.push_str("#define TEST_MEASURED MPOLC_STATES\n"),
+    }
     let mut starts = vec![0.0];
     for r in runs {
         starts.push(starts[starts.len() - 1] + r.ground.len() as f64);
@@ -220,139 +338,21 @@ fn vectors(
         c_array(&mut out, "double", "PLANT_B_PREVIOUS", b.as_slice());
     }
     c_array(&mut out, "double", "PLANT_E", plant.e.as_slice());
-    let all = |f: &dyn Fn(&Simulation) -> Vec<f64>| runs.iter().flat_map(f).collect::<Vec<f64>>();
-    c_array(&mut out, "double", "TEST_D", &all(&|r| r.ground.clone()));
-    c_array(&mut out, "double", "TEST_U", &all(&|r| r.u.clone()));
-    c_array(&mut out, "double", "TEST_TOP_Z", &all(&|r| r.z.iter().skip(top).step_by(r.states).copied().collect()));
+    let all = |f: &dyn Fn(&EngineRun) -> &[f64]| runs.iter().flat_map(|r| f(r).iter().copied()).collect::<Vec<f64>>();
+    if let Some(o) = &replayed.sensors {
+        c_array(&mut out, "double", "PLANT_C", o.c.as_slice());
+        c_array(&mut out, "double", "PLANT_D", o.d.as_slice());
+        c_array(&mut out, "double", "PLANT_F", o.f.as_slice());
+        c_array(&mut out, "double", "TEST_V", &all(&|r| &r.noise));
+    }
+    c_array(&mut out, "double", "TEST_D", &all(&|r| &r.ground));
+    c_array(&mut out, "double", "TEST_U", &all(&|r| &r.u));
+    c_array(&mut out, "double", "TEST_TOP_Z", &all(&|r| &r.top));
     if request.precision == Precision::Double {
         out.push_str("#define TEST_OPEN_LOOP 1\n\n");
-        c_array(&mut out, "double", "TEST_Z", &all(&|r| r.z.clone()));
+        c_array(&mut out, "double", "TEST_IN", &all(&|r| &r.read));
     }
     out
-}
-
-/// `test_main.c`: the replays of the module doc; exit 1 when an error passes `bound`.
-fn replay_main(precision: Precision, bound: f64) -> String {
-    format!(
-        "/* test_main.c: replays test_vectors.h through mpolc_step and prints the worst errors\n \
-         * ({real}: bound {bound:e} relative).\n \
-         * Build: cc -std=c99 -ffp-contract=off -O2 mpolc_controller.c test_main.c -o replay */\n\
-         #include <stdio.h>\n#include \"mpolc_controller.h\"\n#include \"test_vectors.h\"\n\n\
-         #define BOUND {bound:e}\n\n\
-         static double magnitude(double x) {{ return x < 0.0 ? -x : x; }}\n\n\
-         /* worst[0] <- max |got - expected|, worst[1] <- max |expected|. */\n\
-         static void compare(double got, double expected, double *worst) {{\n    \
-         if (magnitude(got - expected) > worst[0]) worst[0] = magnitude(got - expected);\n    \
-         if (magnitude(expected) > worst[1]) worst[1] = magnitude(expected);\n}}\n\n\
-         /* The larger of `so_far` and worst[0] / worst[1] (worst[0] itself for worst[1] = 0). */\n\
-         static double relative(double so_far, const double *worst) {{\n    \
-         const double r = worst[1] > 0.0 ? worst[0] / worst[1] : worst[0];\n    \
-         return r > so_far ? r : so_far;\n}}\n\n\
-         /* y <- a x, or y <- a x + y (add), a column-major rows x cols: the engine's order. */\n\
-         static void product(double *y, int rows, int cols, const double *a, const double *x, int add) {{\n    \
-         int i, j;\n    \
-         for (j = 0; j < cols; ++j) {{\n        \
-         for (i = 0; i < rows; ++i) {{\n            \
-         const double term = a[j * rows + i] * x[j];\n            \
-         y[i] = (j == 0 && !add) ? term : term + y[i];\n        }}\n    }}\n}}\n\n\
-         int main(void) {{\n    \
-         static mpolc_state state;\n    \
-         mpolc_real z[MPOLC_STATES], u[MPOLC_INPUTS];\n    \
-         double x[MPOLC_STATES], next[MPOLC_STATES], applied[MPOLC_INPUTS];\n    \
-         double open = 0.0, force = 0.0, top = 0.0;\n    \
-         long r, k, steps = (long)TEST_STARTS[TEST_RECORDS];\n    \
-         int i;\n\
-         #ifdef TEST_B_PREVIOUS\n    \
-         double previous[MPOLC_INPUTS]; /* the force applied in the step before */\n\
-         #endif\n\
-         #ifdef TEST_OPEN_LOOP\n    \
-         /* The open loop: the engine's states in, its forces out. */\n    \
-         for (r = 0; r < TEST_RECORDS; ++r) {{\n        \
-         double worst[2] = {{0.0, 0.0}};\n        \
-         mpolc_init(&state);\n        \
-         for (k = (long)TEST_STARTS[r]; k < (long)TEST_STARTS[r + 1]; ++k) {{\n            \
-         for (i = 0; i < MPOLC_STATES; ++i) z[i] = (mpolc_real)TEST_Z[k * MPOLC_STATES + i];\n            \
-         mpolc_step(&state, z, (mpolc_real)TEST_D[k], u);\n            \
-         for (i = 0; i < MPOLC_INPUTS; ++i) compare((double)u[i], TEST_U[k * MPOLC_INPUTS + i], worst);\n        }}\n        \
-         open = relative(open, worst);\n    }}\n    \
-         printf(\"steps %ld, worst relative error %.3e\\n\", steps, open);\n\
-         #endif\n    \
-         /* The closed loop: the plant of Eq. (5), in double, driven by mpolc_step. */\n    \
-         for (r = 0; r < TEST_RECORDS; ++r) {{\n        \
-         double worst_force[2] = {{0.0, 0.0}}, worst_top[2] = {{0.0, 0.0}};\n        \
-         mpolc_init(&state);\n        \
-         for (i = 0; i < MPOLC_STATES; ++i) x[i] = 0.0;\n\
-         #ifdef TEST_B_PREVIOUS\n        \
-         for (i = 0; i < MPOLC_INPUTS; ++i) previous[i] = 0.0;\n\
-         #endif\n        \
-         for (k = (long)TEST_STARTS[r]; k < (long)TEST_STARTS[r + 1]; ++k) {{\n            \
-         for (i = 0; i < MPOLC_STATES; ++i) z[i] = (mpolc_real)x[i];\n            \
-         mpolc_step(&state, z, (mpolc_real)TEST_D[k], u);\n            \
-         for (i = 0; i < MPOLC_INPUTS; ++i) {{\n                \
-         applied[i] = (double)u[i];\n                \
-         compare(applied[i], TEST_U[k * MPOLC_INPUTS + i], worst_force);\n            }}\n            \
-         compare(x[TEST_TOP], TEST_TOP_Z[k], worst_top);\n            \
-         product(next, MPOLC_STATES, MPOLC_STATES, PLANT_A, x, 0);\n            \
-         product(next, MPOLC_STATES, MPOLC_INPUTS, PLANT_B, applied, 1);\n\
-         #ifdef TEST_B_PREVIOUS\n            \
-         product(next, MPOLC_STATES, MPOLC_INPUTS, PLANT_B_PREVIOUS, previous, 1);\n            \
-         for (i = 0; i < MPOLC_INPUTS; ++i) previous[i] = applied[i];\n\
-         #endif\n            \
-         for (i = 0; i < MPOLC_STATES; ++i) x[i] = next[i] + TEST_D[k] * PLANT_E[i];\n        }}\n        \
-         force = relative(force, worst_force);\n        \
-         top = relative(top, worst_top);\n    }}\n    \
-         printf(\"closed loop: steps %ld, worst relative error of the force %.3e, of the top displacement %.3e \
-         (bound %.1e)\\n\", steps, force, top, BOUND);\n    \
-         return open <= BOUND && force <= BOUND && top <= BOUND ? 0 : 1;\n}}\n",
-        real = precision.c_type(),
-    )
-}
-
-/// `README.md`: the API, units, dt, delay, memory, FLOPs and how to check the export.
-fn readme(request: &Request<'_>, about: &str, code: &CSource, runs: &[Simulation], bound: f64) -> String {
-    let real = request.precision.c_type();
-    let records: Vec<String> =
-        request.records.iter().zip(runs).map(|(r, s)| format!("{} ({} steps)", r.name, s.ground.len())).collect();
-    let proof = match request.precision {
-        Precision::Double => format!(
-            "It replays them twice. Open loop: the engine's states in, its forces out, the largest\n\
-             difference relative to the largest force. Closed loop: `mpolc_step` drives the plant of\n\
-             Eq. (5) (Φ, Γ, E in double) from rest, and its forces and top-floor displacement are\n\
-             compared with the engine's. Exit 1 above {bound:e}. With -ffp-contract=off and without\n\
-             -ffast-math the compiler performs the engine's operations in its order and both errors are 0."
-        ),
-        Precision::Single => format!(
-            "In single precision it replays them in closed loop: `mpolc_step` (float) drives the plant of\n\
-             Eq. (5) (Φ, Γ, E in double) from rest, and its forces and top-floor displacement are\n\
-             compared with the engine's double run, each relative to its largest value over a record.\n\
-             Exit 1 above {bound:e}: a bound measured, not derived — the largest error over every law\n\
-             of the paper in mpolc's tests and every bundled record was 2.3e-5. Without the plant\n\
-             in the loop (open loop) float rounding is not damped and is no test of the export."
-        ),
-    };
-    format!(
-        "# {name}: exported by mpolc\n\n{about}\n\n\
-         ## API (mpolc_controller.h)\n\n\
-         - `mpolc_real` is `{real}`.\n\
-         - `mpolc_state`: the controller's whole state, fixed size ({state} bytes); no heap.\n\
-         - `mpolc_init(&state)` before the first step, `mpolc_reset(&state)` to start again.\n\
-         - `mpolc_step(&state, z, ground_acc, u)` once per sampling period: `z` the measured state z_k\n  \
-           (MPOLC_STATES values: floor displacements relative to the ground in m, then velocities in m/s),\n  \
-           `ground_acc` d_k in m/s², writes u_k, the force to apply now (MPOLC_INPUTS values).\n  \
-           The law assumes the force it computes reaches the structure MPOLC_DELAY steps later.\n\n\
-         ## Cost\n\n\
-         - constants: {constants} bytes (`static const {real}`); state: {state} bytes\n\
-         - {flops} floating-point operations (multiplications and additions) per step; no libm\n\n\
-         ## Build and check\n\n\
-         ```sh\ncc -std=c99 -ffp-contract=off -O2 -Wall -Wextra -pedantic mpolc_controller.c test_main.c -o replay\n./replay\n```\n\n\
-         `test_vectors.h` holds the engine's closed loop over {records}: ground accelerations,\n\
-         forces and top-floor displacements of every step.\n\n{proof}\n",
-        name = request.name,
-        records = records.join(", "),
-        state = code.state_bytes,
-        constants = code.constant_bytes,
-        flops = code.flops_per_step,
-    )
 }
 
 impl CExport {

@@ -1,8 +1,10 @@
 //! The controller exported as C (issue 28 §1–2): every law of the paper, both predictors, a
-//! fractional delay and a force limit, compiled with the machine's C compiler (warnings
-//! are errors) and replayed against the engine: in double precision to the bit, open loop
-//! and closed loop, over the bundled El Centro record; in single precision in closed loop
-//! within the export's stated bound over every bundled record.
+//! fractional delay and a force limit, with the measured state or fed by a Kalman filter
+//! (`configs/kobe-sensors.toml` and variants of it: with and without the force limit and
+//! the actuator lag, with and without the ground sensor), compiled with the machine's C
+//! compiler (warnings are errors) and replayed against the engine: in double precision to
+//! the bit, open loop and closed loop, over a bundled record; in single precision in closed
+//! loop within the export's stated bound over every bundled record.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -10,9 +12,10 @@ use std::process::Command;
 use mpolc_core::control::controller::{Algorithm, Compensation, Delay, Law, Precision};
 use mpolc_core::control::predictor::Predictor;
 use mpolc_core::devices::assembly::LoopController;
+use mpolc_core::devices::sensors::Output;
 use mpolc_core::ground::record::{read_record, resample};
 use mpolc_core::study::config::Study;
-use mpolc_core::study::export::{CExport, FILES, Replay, Request, SINGLE_PRECISION_BOUND, export_c};
+use mpolc_core::study::export::{CExport, CExportError, FILES, Replay, Request, SINGLE_PRECISION_BOUND, export_c};
 use mpolc_core::study::suite::{Design, laws};
 
 /// How the replay is built and run: the compiler, its flags beyond the common ones, and
@@ -93,18 +96,138 @@ fn eighteen_laws(design: &Design, study: &Study) -> Vec<LoopController> {
 fn every_law_on(target: &Target, precision: Precision, records: &[(String, Vec<f64>)]) -> Vec<String> {
     let study = Study::load(&configs().join("elcentro.toml")).unwrap();
     let design = Design::new(&study).unwrap();
+    let laws: Vec<(&Design, &Study, LoopController)> =
+        eighteen_laws(&design, &study).into_iter().map(|c| (&design, &study, c)).collect();
+    replay_each(&laws, target, precision, records)
+}
+
+/// The export of each `(design, study, law)` over `records` in `precision`, built for
+/// `target` and replayed: the replays' outputs (each must pass its own check).
+fn replay_each(
+    laws: &[(&Design, &Study, LoopController)],
+    target: &Target,
+    precision: Precision,
+    records: &[(String, Vec<f64>)],
+) -> Vec<String> {
     let replays: Vec<Replay> = records.iter().map(|(name, ground)| Replay { name, ground }).collect();
     let dir = tempfile::tempdir().unwrap();
     let mut outputs = Vec::new();
-    for (i, controller) in eighteen_laws(&design, &study).iter().enumerate() {
+    for (i, (design, study, controller)) in laws.iter().enumerate() {
         let name = format!("law {i}");
         let request = Request { name: &name, origin: "test", records: &replays, precision };
-        let export = export_c(&design, &study.model, controller, &request).unwrap();
+        let export = export_c(design, &study.model, controller, &request).unwrap();
         let (text, passed) = compile_and_replay(dir.path(), &export, target);
         assert!(passed, "{:?}: {text}", controller.law());
         outputs.push(text);
     }
     outputs
+}
+
+/// `configs/kobe-sensors.toml` (three accelerometers and the ground sensor, a force limit,
+/// a 15 ms lag the design does not know) and three variants: neither limit nor lag (the
+/// accelerometers then feel the force of the previous step, D ≠ 0); the lag designed for
+/// (the filter estimates the lag state too); floor displacements and velocities without a
+/// ground sensor (d_k is the filter's ŵ_k), with the limit and no lag.
+fn sensor_studies() -> Vec<Study> {
+    let base = Study::load(&configs().join("kobe-sensors.toml")).unwrap();
+    assert!(base.hardware.actuators.force_limit_n.is_some() && base.hardware.sensors.is_some());
+    let mut bare = base.clone();
+    bare.hardware.actuators.force_limit_n = None;
+    bare.hardware.actuators.time_constant_s = vec![0.0];
+    let mut designed = base.clone();
+    designed.hardware.actuators.design_for_dynamics = true;
+    let mut motion = base.clone();
+    motion.hardware.actuators.time_constant_s = vec![0.0];
+    let sensors = motion.hardware.sensors.as_mut().unwrap();
+    sensors.outputs = vec![Output::Displacement(1), Output::Displacement(3), Output::Velocity(2), Output::Velocity(3)];
+    sensors.noise_rms = vec![1e-4, 1e-4, 1e-3, 1e-3];
+    vec![base, bare, designed, motion]
+}
+
+/// The estimated laws of [`sensor_studies`]: per study OLC and MOLC at L = 0 and 20 steps
+/// without compensation and predictive (the study's trapezoid) at 10 and 30 steps.
+fn estimated_laws(studies: &[(Study, Design)]) -> Vec<(&Design, &Study, LoopController)> {
+    let mut all = Vec::new();
+    for (study, design) in studies {
+        for law in laws(study) {
+            let whole = law.delay.whole_steps();
+            let none = law.compensation == Compensation::None && (whole == 0 || whole == 20);
+            let predictive = law.compensation == Compensation::Predictive && (whole == 10 || whole == 30);
+            if none || predictive {
+                let controller = design.loop_controller(law).unwrap();
+                assert!(matches!(controller, LoopController::Estimated(_)));
+                all.push((design, study, controller));
+            }
+        }
+    }
+    assert_eq!(all.len(), 4 * 8);
+    all
+}
+
+fn designed(studies: Vec<Study>) -> Vec<(Study, Design)> {
+    studies.into_iter().map(|s| (Design::new(&s).unwrap(), s)).map(|(d, s)| (s, d)).collect()
+}
+
+/// The Kobe record of `configs/kobe-sensors.toml` at its dt.
+fn kobe() -> Vec<(String, Vec<f64>)> {
+    let study = Study::load(&configs().join("kobe-sensors.toml")).unwrap();
+    let r = &study.records[0];
+    vec![(r.name.clone(), resample(&r.record.acceleration, r.record.dt, study.dt, r.scale).unwrap())]
+}
+
+#[test]
+fn every_estimated_law_exported_to_c_gives_the_engine_s_forces() {
+    let studies = designed(sensor_studies());
+    let outputs = replay_each(&estimated_laws(&studies), &host(), Precision::Double, &kobe());
+    assert_bit_exact(&outputs);
+}
+
+#[test]
+fn in_single_precision_every_estimated_law_stays_within_the_stated_bound_on_every_bundled_record() {
+    let records = bundled_records();
+    let studies = designed(sensor_studies());
+    let outputs = replay_each(&estimated_laws(&studies), &host(), Precision::Single, &records);
+    for (i, text) in outputs.iter().enumerate() {
+        println!("estimated law {i}: {}", text.trim());
+    }
+    let worst = outputs.iter().map(|t| closed_loop_errors(t)).fold(0.0_f64, |w, (f, z)| w.max(f).max(z));
+    println!("single precision, 32 estimated laws × {} records: worst relative error {worst:.2e}", records.len());
+    assert!(worst <= SINGLE_PRECISION_BOUND, "{worst}");
+    assert!(worst > 1e-9, "{worst}");
+}
+
+#[test]
+fn the_estimated_export_holds_the_engine_s_loop_as_built() {
+    let study = Study::load(&configs().join("kobe-sensors.toml")).unwrap();
+    let design = Design::new(&study).unwrap();
+    let law = laws(&study)[0];
+    let controller = design.loop_controller(law).unwrap();
+    let records = kobe();
+    let replays = [Replay { name: &records[0].0, ground: &records[0].1 }];
+    let request = Request { name: "OLC", origin: "test", records: &replays, precision: Precision::Double };
+    let export = export_c(&design, &study.model, &controller, &request).unwrap();
+    let header = &export.files[0].1;
+    assert!(header.contains("#define MPOLC_SENSORS 4") && header.contains("const mpolc_real *y, mpolc_real *u_out"));
+    let readme = &export.files[4].1;
+    assert!(readme.contains("absolute-acceleration:1 (m/s^2)") && readme.contains("Kalman filter"), "{readme}");
+    let vectors = &export.files[2].1;
+    assert!(vectors.contains("PLANT_C[") && vectors.contains("TEST_V[") && vectors.contains("#define TEST_STATES 7"));
+    // The filter's work is counted: more FLOPs and bytes than the same law on z.
+    let full = export_c(&design, &study.model, &LoopController::FullState(controller.controller().clone()), &request)
+        .unwrap();
+    assert!(export.code.flops_per_step > full.code.flops_per_step + 2 * 4 * 6, "{:?}", export.code);
+    assert!(export.code.state_bytes > full.code.state_bytes && export.code.constant_bytes > full.code.constant_bytes);
+    // A fractional delay with sensors is refused by name: the loop with sensors does not run it.
+    let fractional = Law { delay: Delay::from_seconds(0.035, study.dt).unwrap(), ..law };
+    let c = LoopController::Estimated(
+        mpolc_core::devices::estimator::EstimatedController::new(
+            design.controller(fractional).unwrap(),
+            design.estimator.clone().unwrap(),
+        ),
+    );
+    let err = export_c(&design, &study.model, &c, &request).unwrap_err();
+    assert!(matches!(err, CExportError::FractionalWithSensors { .. }), "{err}");
+    assert!(err.to_string().contains("3.5 steps"), "{err}");
 }
 
 /// The study's El Centro record at its dt.
@@ -177,6 +300,12 @@ fn on_32_bit_arm_every_law_exported_to_c_gives_the_engine_s_forces() {
     // Single precision: within the bound (each replay checks it), and equal to the host's.
     let on_arm = every_law_on(&arm, Precision::Single, &el_centro());
     assert_eq!(on_arm, every_law_on(&host(), Precision::Single, &el_centro()));
+    // The laws fed by a Kalman filter alike.
+    let studies = designed(sensor_studies());
+    let estimated = estimated_laws(&studies);
+    assert_bit_exact(&replay_each(&estimated, &arm, Precision::Double, &kobe()));
+    let on_arm = replay_each(&estimated, &arm, Precision::Single, &kobe());
+    assert_eq!(on_arm, replay_each(&estimated, &host(), Precision::Single, &kobe()));
 }
 
 #[test]

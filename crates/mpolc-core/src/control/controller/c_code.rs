@@ -5,13 +5,20 @@
 //! `-ffast-math`) gives the engine's forces to the bit. Static storage only: no `malloc`,
 //! no recursion, no libm, every loop bounded by a compile-time constant. In
 //! [`Precision::Single`] the same operations run on `float` (the matrices rounded to
-//! `float`): its bound is checked in closed loop ([`crate::study::export`]).
+//! `float`): its bound is checked in closed loop ([`crate::study::export`]). A law fed by
+//! a Kalman filter ([`CFilter`], `devices::estimator`) is written with the filter's step
+//! in front of it, in the engine's order too ([`Controller::c_source_estimated`]).
 
 use std::fmt::Write as _;
 
 use thiserror::Error;
 
 use super::{Controller, OwnedGains};
+
+mod filter;
+mod header;
+
+pub use filter::CFilter;
 
 /// Why a controller cannot be written as C.
 #[derive(Debug, Error, Clone, PartialEq, Eq)]
@@ -85,13 +92,43 @@ impl Controller {
     /// # Errors
     /// [`ExportError::Compensation`] for a compensation run as an LTI law.
     pub fn c_source(&self, about: &str, precision: Precision) -> Result<CSource, ExportError> {
+        self.write_c(None, about, precision)
+    }
+
+    /// This controller fed by the Kalman filter `filter` (the step of
+    /// `devices::estimator::EstimatedController`, in its order) as C99 in `precision`:
+    /// `mpolc_step(state, y, u_out)` reads the sensors' y_k = C x_k + D u_{k−1} + F d_k + v_k
+    /// (p values, each in its output's SI unit) and writes u_k; the filter's matrices are
+    /// `static const` arrays, its x̂_{k|k−1}, x̂_{k|k}, ỹ_k and e_k fields of the state.
+    ///
+    /// # Errors
+    /// As [`Controller::c_source`].
+    ///
+    /// # Panics
+    /// If the filter's sizes are not the law's (states, actuators) or its p sensors.
+    pub fn c_source_estimated(
+        &self,
+        filter: &CFilter<'_>,
+        about: &str,
+        precision: Precision,
+    ) -> Result<CSource, ExportError> {
+        filter.check(self.states(), self.actuators());
+        self.write_c(Some(filter), about, precision)
+    }
+
+    /// [`Controller::c_source`], with a filter in front of the law or without.
+    fn write_c(&self, filter: Option<&CFilter<'_>>, about: &str, precision: Precision) -> Result<CSource, ExportError> {
         if self.lti.is_some() {
             return Err(ExportError::Compensation { compensation: self.law.compensation.as_str() });
         }
-        let mut w = Writer::new(self.states(), self.actuators(), self.law.delay.whole_steps(), precision);
+        let p = filter.map_or(0, |f| f.c.nrows());
+        let mut w = Writer::new(self.states(), self.actuators(), self.law.delay.whole_steps(), p, precision);
+        if let Some(f) = filter {
+            w.filter_constants(f);
+        }
         w.constants(self);
-        let header = w.header(self, about);
-        let source = w.source(self, about);
+        let header = w.header(self, filter, about);
+        let source = w.source(self, filter, about);
         Ok(CSource {
             header,
             source,
@@ -107,7 +144,12 @@ struct Writer {
     s: usize,
     c: usize,
     l: usize,
+    /// Sensors (0: the law reads z_k).
+    p: usize,
     precision: Precision,
+    /// What the law's step reads as z_k and d_k.
+    z_in: &'static str,
+    d_in: String,
     /// `static const` definitions.
     constants: String,
     numbers: usize,
@@ -123,9 +165,10 @@ fn comment(about: &str) -> String {
 }
 
 impl Writer {
-    fn new(s: usize, c: usize, l: usize, precision: Precision) -> Self {
+    fn new(s: usize, c: usize, l: usize, p: usize, precision: Precision) -> Self {
         let (constants, body) = (String::new(), String::new());
-        Self { s, c, l, precision, constants, numbers: 0, body, flops: 0, state_bytes: 0 }
+        let (z_in, d_in) = ("z", "ground_acc".into());
+        Self { s, c, l, p, precision, z_in, d_in, constants, numbers: 0, body, flops: 0, state_bytes: 0 }
     }
 
     /// `static const mpolc_real NAME[len]`, column-major ([`c_array`]).
@@ -184,70 +227,9 @@ impl Writer {
         match name {
             "MPOLC_STATES" => self.s,
             "MPOLC_INPUTS" => self.c,
+            "MPOLC_SENSORS" => self.p,
             other => unreachable!("no size {other}"),
         }
-    }
-
-    /// The fields of the state struct.
-    fn fields(&mut self, c: &Controller) -> String {
-        let molc = matches!(c.feedback, OwnedGains::Molc { .. });
-        let running = c.prediction.running.is_some();
-        let mut fields = String::new();
-        let mut field = |decl: &str, bytes: usize| {
-            fields.push_str("    ");
-            fields.push_str(decl);
-            fields.push('\n');
-            bytes
-        };
-        let (s, cc, l, b) = (self.s, self.c, self.l, self.precision.bytes());
-        let mut bytes = field("mpolc_real zhat[MPOLC_STATES];      /* the prediction of this step */", b * s);
-        if molc {
-            bytes += field("mpolc_real zhat_prev[MPOLC_STATES]; /* the previous step's */", b * s);
-            bytes += field("mpolc_real base[MPOLC_INPUTS];      /* u_{k-1} - G1 zhat_{k-1} */", b * cc);
-        }
-        if l > 0 {
-            bytes += field("mpolc_real pending[MPOLC_DELAY * MPOLC_INPUTS]; /* the delay line, a ring */", b * l * cc);
-            bytes += field("unsigned int head;              /* its oldest force */", 4);
-        }
-        if running {
-            bytes += field("mpolc_real running[MPOLC_STATES];   /* the running sum over the pending forces */", b * s);
-            bytes += field("mpolc_real scratch[MPOLC_STATES];", b * s);
-            bytes += field("mpolc_real fresh[MPOLC_STATES];     /* the same sum since its last refresh */", b * s);
-            bytes += field("unsigned int fresh_count;", 4);
-        }
-        bytes += field("mpolc_real u_last[MPOLC_INPUTS];    /* the force computed last */", b * cc);
-        bytes += field("mpolc_real u_new[MPOLC_INPUTS];", b * cc);
-        bytes += field("mpolc_real u_out[MPOLC_INPUTS];     /* the force applied now */", b * cc);
-        self.state_bytes = bytes;
-        fields
-    }
-
-    fn header(&mut self, c: &Controller, about: &str) -> String {
-        let fields = self.fields(c);
-        format!(
-            "/* mpolc_controller.h: a real-time controller exported by mpolc.\n{about} */\n\
-             #ifndef MPOLC_CONTROLLER_H\n#define MPOLC_CONTROLLER_H\n\n\
-             /* Sizes: states of z (2n), actuators, delay L (steps). */\n\
-             #define MPOLC_STATES {s}\n#define MPOLC_INPUTS {c}\n#define MPOLC_DELAY {l}\n\n\
-             /* The floating-point type of the step. */\n\
-             typedef {real} mpolc_real;\n\n\
-             typedef struct {{\n{fields}}} mpolc_state;\n\n\
-             /* Zeroes the state: before the first step. */\n\
-             void mpolc_init(mpolc_state *state);\n\n\
-             /* The same as mpolc_init: back to the state before the first step. */\n\
-             void mpolc_reset(mpolc_state *state);\n\n\
-             /* One control step at step k: z = the measured state z_k (MPOLC_STATES values:\n \
-             * floor displacements relative to the ground in m, then velocities in m/s),\n \
-             * ground_acc = d_k (m/s^2); writes u_k, the force to apply during step k\n \
-             * (MPOLC_INPUTS values, units of the model's B), into u_out. */\n\
-             void mpolc_step(mpolc_state *state, const mpolc_real *z, mpolc_real ground_acc, mpolc_real *u_out);\n\n\
-             #endif\n",
-            about = comment(about),
-            s = self.s,
-            c = self.c,
-            l = self.l,
-            real = self.precision.c_type(),
-        )
     }
 
     /// The body of `mpolc_step`: [`Controller::compute`], then [`Controller::commit`].
@@ -260,12 +242,13 @@ impl Writer {
             self.gemv("state->base", ["MPOLC_INPUTS", "MPOLC_STATES"], "-1.0", "G1", "state->zhat_prev", "1.0");
         }
         if p.pz.is_some() {
-            self.gemv("state->zhat", ["MPOLC_STATES", "MPOLC_STATES"], "1.0", "PZ", "z", "0.0");
+            let z = self.z_in;
+            self.gemv("state->zhat", ["MPOLC_STATES", "MPOLC_STATES"], "1.0", "PZ", z, "0.0");
         } else {
-            self.line("for (i = 0; i < MPOLC_STATES; ++i) state->zhat[i] = z[i];");
+            self.line(&format!("for (i = 0; i < MPOLC_STATES; ++i) state->zhat[i] = {}[i];", self.z_in));
         }
         self.flops += 2 * self.s;
-        self.line("for (i = 0; i < MPOLC_STATES; ++i) state->zhat[i] += ground_acc * PD[i];");
+        self.line(&format!("for (i = 0; i < MPOLC_STATES; ++i) state->zhat[i] += {} * PD[i];", self.d_in));
         if let Some(run) = &p.running {
             if run.readout.is_some() {
                 self.gemv(
@@ -332,11 +315,20 @@ impl Writer {
             // The engine swaps ẑ and ẑ_{k−1}; ẑ is written whole before it is read again.
             self.line("for (i = 0; i < MPOLC_STATES; ++i) state->zhat_prev[i] = state->zhat[i];");
         }
-        self.line("for (i = 0; i < MPOLC_INPUTS; ++i) u_out[i] = state->u_out[i];");
     }
 
-    fn source(&mut self, c: &Controller, about: &str) -> String {
-        self.step(c);
+    fn source(&mut self, c: &Controller, filter: Option<&CFilter<'_>>, about: &str) -> String {
+        let signature = match filter {
+            None => {
+                self.step(c);
+                "mpolc_step(mpolc_state *state, const mpolc_real *z, mpolc_real ground_acc, mpolc_real *u_out)"
+            }
+            Some(f) => {
+                self.filter_step(c, f);
+                "mpolc_step(mpolc_state *state, const mpolc_real *y, mpolc_real *u_out)"
+            }
+        };
+        self.line("for (i = 0; i < MPOLC_INPUTS; ++i) u_out[i] = state->u_out[i];");
         let clamp = if c.limits.is_some() {
             "/* |u| <= limit, as Rust's f64::clamp (NaN stays NaN). */\n\
              static mpolc_real clamp(mpolc_real u, mpolc_real limit) {\n    \
@@ -374,8 +366,9 @@ impl Writer {
              unsigned int i;\n    \
              for (i = 0; i < sizeof *state; ++i) bytes[i] = 0;\n}}\n\n\
              void mpolc_reset(mpolc_state *state) {{ mpolc_init(state); }}\n\n\
-             void mpolc_step(mpolc_state *state, const mpolc_real *z, mpolc_real ground_acc, mpolc_real *u_out) {{\n    \
-             int i;\n{body}}}\n",
+             void {signature} {{\n    \
+             int i;\n{locals}{body}}}\n",
+            locals = if filter.is_some() { "    mpolc_real w_hat;\n" } else { "" },
             about = comment(about),
             exact = match self.precision {
                 Precision::Double => ", and the forces are the engine's to the bit",
