@@ -22,7 +22,7 @@ use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 use crate::analysis::hardware_run;
-use crate::analysis::history::Simulation;
+use crate::analysis::history::{Outcome, Simulation};
 use crate::analysis::metrics::ResponseModel;
 use crate::analysis::simulate::{self, RunOptions};
 use crate::control::controller::{CFilter, CSource, Controller, ExportError, Precision, c_array};
@@ -31,7 +31,7 @@ use crate::devices::estimator::EstimatedController;
 use crate::devices::sensors::{Noise, OutputMatrices};
 use crate::structure::discretize::{Discrete, discretize};
 use crate::structure::model::Model;
-use crate::study::suite::{Design, SuiteError, divergence_bound};
+use crate::study::suite::{Design, SuiteError, divergence_bound, loop_radius};
 
 mod text;
 
@@ -135,6 +135,11 @@ pub struct CExport {
     /// The closed-loop replay's bound (relative; [`SINGLE_PRECISION_BOUND`] or
     /// [`DOUBLE_TOLERANCE`]).
     pub bound: f64,
+    /// In single precision, the spectral radius (≥ 1) of a law's loop that is unstable and
+    /// held by the force limit (its engine run of a record does not diverge): a limit cycle,
+    /// which amplifies float rounding, so that the bound may not hold (the README says so;
+    /// measured up to 0.29 of the largest force in tests/all/export_c.rs).
+    pub held_unstable: Option<f64>,
 }
 
 /// The export of the law `controller` of `design` (for the structure `model`): the step as
@@ -185,19 +190,22 @@ pub fn export_c(
         listed = listed.unwrap_or_default(),
     );
     let top = model.dofs() - 1;
-    let (code, plant, runs) = match controller {
+    let (code, plant, runs, held) = match controller {
         LoopController::FullState(c) => {
             let code = c.c_source(&about, request.precision)?;
             let plant = design.discrete.for_delay(&design.continuous, law.delay).map_err(SuiteError::from)?;
             let responses = ResponseModel::new(model, &design.continuous);
             let runs = request.records.iter().map(|r| engine_run(&plant, &responses, c, r.ground, top));
             let runs = runs.collect::<Result<Vec<_>, _>>()?;
-            (code, Replayed { plant: plant.into_owned(), sensors: None }, runs)
+            let held = held_unstable(controller, &plant, None, request.precision, &runs)?;
+            (code, Replayed { plant: plant.into_owned(), sensors: None }, runs, held)
         }
         LoopController::Estimated(e) => {
             let code = e.controller().c_source_estimated(&filter(e), &about, request.precision)?;
-            let (plant, runs) = built_runs(design, model, controller, request, top)?;
-            (code, plant, runs)
+            let built = TruePlant::new(model, &design.hardware, dt).map_err(SuiteError::from)?;
+            let runs = built_runs(design, model, controller, request, top, &built)?;
+            let held = held_unstable(controller, &built.discrete, Some(&built), request.precision, &runs)?;
+            (code, Replayed { sensors: built.outputs, plant: built.discrete }, runs, held)
         }
     };
     let bound = match request.precision {
@@ -207,9 +215,9 @@ pub fn export_c(
     let vectors = vectors(&plant, top, request, &runs);
     let main = text::replay_main(request.precision, bound);
     let steps = runs.iter().map(|r| r.ground.len()).sum();
-    let readme = text::readme(request, &about, &code, &runs, bound, sensors.as_deref());
+    let readme = text::readme(request, &about, &code, &runs, bound, sensors.as_deref(), held);
     let files = FILES.into_iter().zip([code.header.clone(), code.source.clone(), vectors, main, readme]).collect();
-    Ok(CExport { files, code, steps, bound })
+    Ok(CExport { files, code, steps, bound, held_unstable: held })
 }
 
 /// The matrices of `e`'s filter, for [`Controller::c_source_estimated`].
@@ -245,6 +253,8 @@ struct EngineRun {
     read: Vec<f64>,
     /// The sensors' noise v_k (steps × p); empty for a full-state law.
     noise: Vec<f64>,
+    /// Whether the run stayed within the divergence bound.
+    outcome: Outcome,
 }
 
 /// The engine's closed loop of `c` on `plant` over `ground`, with its history.
@@ -260,21 +270,43 @@ fn engine_run(
     let options = RunOptions { bound: divergence_bound(peak), actual_delay: None, keep_history: true };
     let run = simulate::run(plant, responses, ground, Some(c), &options)?;
     let h: Simulation = run.history.expect("a history was asked for");
-    Ok(EngineRun { top: h.z.iter().skip(top).step_by(h.states).copied().collect(), read: h.z, u: h.u, ground: h.ground, noise: Vec::new() })
+    let top_z = h.z.iter().skip(top).step_by(h.states).copied().collect();
+    Ok(EngineRun { top: top_z, read: h.z, u: h.u, ground: h.ground, noise: Vec::new(), outcome: h.outcome })
+}
+
+/// In single precision, for a law with a force limit whose engine run of a record did not
+/// diverge (`runs`): the spectral radius of its loop (on `plant`, or `built` as built) when
+/// it is ≥ 1, an unstable loop the limit holds ([`CExport::held_unstable`]).
+///
+/// # Errors
+/// [`SuiteError`] if the loop cannot be assembled.
+fn held_unstable(
+    controller: &LoopController,
+    plant: &Discrete,
+    built: Option<&TruePlant>,
+    precision: Precision,
+    runs: &[EngineRun],
+) -> Result<Option<f64>, SuiteError> {
+    let held = runs.iter().any(|r| r.outcome == Outcome::Stable);
+    if precision == Precision::Double || controller.controller().input_limits().is_none() || !held {
+        return Ok(None);
+    }
+    let rho = loop_radius(controller, plant, built, controller.law().delay)?;
+    Ok((rho >= 1.0).then_some(rho))
 }
 
 /// The engine's loop as built (`mpolc run`'s: [`hardware_run::run`] on the study's
-/// [`TruePlant`]) of the estimated `controller` over each record, and that plant.
+/// [`TruePlant`] `plant`) of the estimated `controller` over each record.
 fn built_runs(
     design: &Design,
     model: &Model,
     controller: &LoopController,
     request: &Request<'_>,
     top: usize,
-) -> Result<(Replayed, Vec<EngineRun>), SuiteError> {
+    plant: &TruePlant,
+) -> Result<Vec<EngineRun>, SuiteError> {
     let hardware = &design.hardware;
     let sensors = hardware.sensors.as_ref().expect("an estimated law has sensors");
-    let plant = TruePlant::new(model, hardware, design.discrete.dt)?;
     // The uncontrolled structure, whose peak sets the divergence bound (as `mpolc run`'s).
     let ss = model.state_space();
     let structure = discretize(&ss, design.discrete.dt)?;
@@ -285,7 +317,7 @@ fn built_runs(
         let free = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history: false };
         let peak = simulate::run(&structure, &responses, r.ground, None, &free)?.peak_state;
         let options = RunOptions { bound: divergence_bound(peak), actual_delay: None, keep_history: true };
-        let run = hardware_run::run(&plant, hardware, &responses, r.ground, controller, &options);
+        let run = hardware_run::run(plant, hardware, &responses, r.ground, controller, &options);
         let h = run.run.history.expect("a history was asked for");
         let readings = run.readings.expect("readings with the history");
         // The stream the run drew its noise from, again: p values a step.
@@ -295,9 +327,10 @@ fn built_runs(
             stream.sample(v);
         }
         let top_z = h.z.iter().skip(top).step_by(h.states).copied().collect();
-        runs.push(EngineRun { top: top_z, read: readings.y, u: readings.commands, ground: h.ground, noise });
+        let (read, u, outcome) = (readings.y, readings.commands, h.outcome);
+        runs.push(EngineRun { top: top_z, read, u, ground: h.ground, noise, outcome });
     }
-    Ok((Replayed { sensors: plant.outputs.clone(), plant: plant.discrete }, runs))
+    Ok(runs)
 }
 
 /// `test_vectors.h`: the plant (double) and its sensors, where each record starts, and the

@@ -98,7 +98,7 @@ fn every_law_on(target: &Target, precision: Precision, records: &[(String, Vec<f
     let design = Design::new(&study).unwrap();
     let laws: Vec<(&Design, &Study, LoopController)> =
         eighteen_laws(&design, &study).into_iter().map(|c| (&design, &study, c)).collect();
-    replay_each(&laws, target, precision, records)
+    replay_each(&laws, target, precision, records, true)
 }
 
 /// The export of each `(design, study, law)` over `records` in `precision`, built for
@@ -108,6 +108,7 @@ fn replay_each(
     target: &Target,
     precision: Precision,
     records: &[(String, Vec<f64>)],
+    must_pass: bool,
 ) -> Vec<String> {
     let replays: Vec<Replay> = records.iter().map(|(name, ground)| Replay { name, ground }).collect();
     let dir = tempfile::tempdir().unwrap();
@@ -117,7 +118,7 @@ fn replay_each(
         let request = Request { name: &name, origin: "test", records: &replays, precision };
         let export = export_c(design, &study.model, controller, &request).unwrap();
         let (text, passed) = compile_and_replay(dir.path(), &export, target);
-        assert!(passed, "{:?}: {text}", controller.law());
+        assert!(passed || !must_pass, "{:?}: {text}", controller.law());
         outputs.push(text);
     }
     outputs
@@ -178,22 +179,52 @@ fn kobe() -> Vec<(String, Vec<f64>)> {
 #[test]
 fn every_estimated_law_exported_to_c_gives_the_engine_s_forces() {
     let studies = designed(sensor_studies());
-    let outputs = replay_each(&estimated_laws(&studies), &host(), Precision::Double, &kobe());
+    let outputs = replay_each(&estimated_laws(&studies), &host(), Precision::Double, &kobe(), true);
     assert_bit_exact(&outputs);
+}
+
+/// `laws` split by whether their single-precision export over `records` is of a loop that
+/// is unstable and held by the force limit ([`CExport::held_unstable`]): (the others, those).
+#[allow(clippy::type_complexity)]
+fn split_held<'a>(
+    laws: Vec<(&'a Design, &'a Study, LoopController)>,
+    records: &[(String, Vec<f64>)],
+) -> (Vec<(&'a Design, &'a Study, LoopController)>, Vec<(&'a Design, &'a Study, LoopController)>) {
+    let replays: Vec<Replay> = records.iter().map(|(name, ground)| Replay { name, ground }).collect();
+    let request = Request { name: "law", origin: "test", records: &replays, precision: Precision::Single };
+    laws.into_iter().partition(|(d, s, c)| {
+        let held = export_c(d, &s.model, c, &request).unwrap().held_unstable;
+        assert!(held.is_none_or(|rho| rho >= 1.0 && c.controller().input_limits().is_some()), "{held:?}");
+        held.is_none()
+    })
 }
 
 #[test]
 fn in_single_precision_every_estimated_law_stays_within_the_stated_bound_on_every_bundled_record() {
     let records = bundled_records();
     let studies = designed(sensor_studies());
-    let outputs = replay_each(&estimated_laws(&studies), &host(), Precision::Single, &records);
+    let (laws, held) = split_held(estimated_laws(&studies), &records);
+    // kobe-sensors.toml's MOLC at every delay and OLC at L = 20 are unstable with the lag
+    // they do not know (mpolc run: "unstable"), and the force limit holds them.
+    assert!(held.len() >= 5 && laws.len() >= 20, "{} held, {} others", held.len(), laws.len());
+    let outputs = replay_each(&laws, &host(), Precision::Single, &records, true);
     for (i, text) in outputs.iter().enumerate() {
         println!("estimated law {i}: {}", text.trim());
     }
     let worst = outputs.iter().map(|t| closed_loop_errors(t)).fold(0.0_f64, |w, (f, z)| w.max(f).max(z));
-    println!("single precision, 32 estimated laws × {} records: worst relative error {worst:.2e}", records.len());
+    println!(
+        "single precision, {} estimated laws × {} records: worst relative error {worst:.2e}",
+        laws.len(),
+        records.len()
+    );
     assert!(worst <= SINGLE_PRECISION_BOUND, "{worst}");
     assert!(worst > 1e-9, "{worst}");
+    // The held loops' limit cycles amplify float rounding past the bound, which is why their
+    // README warns (the replay is run, not required to pass).
+    let outputs = replay_each(&held, &host(), Precision::Single, &records, false);
+    let worst = outputs.iter().map(|t| closed_loop_errors(t)).fold(0.0_f64, |w, (f, z)| w.max(f).max(z));
+    println!("single precision, {} held unstable loops: worst relative error {worst:.2e}", held.len());
+    assert!(worst > SINGLE_PRECISION_BOUND, "{worst}");
 }
 
 #[test]
@@ -217,6 +248,14 @@ fn the_estimated_export_holds_the_engine_s_loop_as_built() {
         .unwrap();
     assert!(export.code.flops_per_step > full.code.flops_per_step + 2 * 4 * 6, "{:?}", export.code);
     assert!(export.code.state_bytes > full.code.state_bytes && export.code.constant_bytes > full.code.constant_bytes);
+    // MOLC with the lag it does not know is unstable (mpolc run: "unstable") and the force
+    // limit holds it: in single precision its README says the bound may not hold.
+    let molc = laws(&study).into_iter().find(|l| l.algorithm == Algorithm::Molc && l.delay == Delay::ZERO).unwrap();
+    let single = Request { precision: Precision::Single, ..request };
+    let held = export_c(&design, &study.model, &design.loop_controller(molc).unwrap(), &single).unwrap();
+    assert!(held.held_unstable.is_some_and(|rho| rho >= 1.0), "{:?}", held.held_unstable);
+    assert!(held.files[4].1.contains("loop is unstable (spectral radius"), "{}", held.files[4].1);
+    assert_eq!(export_c(&design, &study.model, &controller, &single).unwrap().held_unstable, None);
     // A fractional delay with sensors is refused by name: the loop with sensors does not run it.
     let fractional = Law { delay: Delay::from_seconds(0.035, study.dt).unwrap(), ..law };
     let c = LoopController::Estimated(
@@ -303,9 +342,10 @@ fn on_32_bit_arm_every_law_exported_to_c_gives_the_engine_s_forces() {
     // The laws fed by a Kalman filter alike.
     let studies = designed(sensor_studies());
     let estimated = estimated_laws(&studies);
-    assert_bit_exact(&replay_each(&estimated, &arm, Precision::Double, &kobe()));
-    let on_arm = replay_each(&estimated, &arm, Precision::Single, &kobe());
-    assert_eq!(on_arm, replay_each(&estimated, &host(), Precision::Single, &kobe()));
+    assert_bit_exact(&replay_each(&estimated, &arm, Precision::Double, &kobe(), true));
+    let (estimated, _) = split_held(estimated, &kobe());
+    let on_arm = replay_each(&estimated, &arm, Precision::Single, &kobe(), true);
+    assert_eq!(on_arm, replay_each(&estimated, &host(), Precision::Single, &kobe(), true));
 }
 
 #[test]

@@ -105,7 +105,8 @@ pub(super) fn replay_main(precision: Precision, bound: f64) -> String {
 }
 
 /// `README.md`: the API, units, dt, delay, memory, FLOPs and how to check the export;
-/// `sensors` (each with its unit, in the order of y) for a law fed by a Kalman filter.
+/// `sensors` (each with its unit, in the order of y) for a law fed by a Kalman filter;
+/// `held_unstable`, ρ of a loop held by the force limit ([`super::CExport::held_unstable`]).
 pub(super) fn readme(
     request: &Request<'_>,
     about: &str,
@@ -113,6 +114,7 @@ pub(super) fn readme(
     runs: &[EngineRun],
     bound: f64,
     sensors: Option<&[String]>,
+    held_unstable: Option<f64>,
 ) -> String {
     let real = request.precision.c_type();
     let records: Vec<String> =
@@ -140,6 +142,16 @@ pub(super) fn readme(
              a bound measured, not derived (mpolc's tests: every law of the paper, with and without\n\
              a Kalman filter, on every bundled record). Without the plant in the loop (open loop)\n\
              float rounding is not damped and is no test of the export."
+        ),
+    };
+    let proof = match held_unstable {
+        None => proof,
+        Some(rho) => format!(
+            "{proof}\n\n**This law's loop is unstable (spectral radius {rho:.6}) and the force limit holds\n\
+             it:** a limit cycle, which amplifies float rounding like any other disturbance, so the\n\
+             float step may leave the bound (the replay then exits 1; mpolc's tests measured up to\n\
+             0.29 of the largest force on such loops). The double-precision export is the engine's\n\
+             to the bit."
         ),
     };
     let step = match sensors {
