@@ -1,6 +1,7 @@
 //! `mpolc export` (issue 28 §1): the files it writes compile with the machine's C compiler
-//! (warnings as errors) and replay the engine's forces; what it cannot export is refused
-//! with one line naming it, nothing written.
+//! (warnings as errors) and replay the engine's forces, with the measured state or a
+//! Kalman filter's estimate; what it cannot export is refused with one line naming it,
+//! nothing written.
 
 use std::process::Command;
 
@@ -75,6 +76,34 @@ fn a_single_precision_export_states_its_bound_and_keeps_it_in_closed_loop() {
 }
 
 #[test]
+fn a_law_with_sensors_exports_its_kalman_filter_and_replays_the_loop_as_built_to_the_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("c");
+    let args = ["export", "configs/kobe-sensors.toml", "--algorithm", "olc", "--delay", "20"];
+    let o = mpolc(&[&args[..], &["--compensation", "predictive", "--out", out.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let header = std::fs::read_to_string(out.join("mpolc_controller.h")).unwrap();
+    assert!(header.contains("#define MPOLC_SENSORS 4") && header.contains("const mpolc_real *y, mpolc_real *u_out"));
+    let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
+    let sensors = "absolute-acceleration:1 (m/s^2), absolute-acceleration:2 (m/s^2), absolute-acceleration:3 (m/s^2), \
+                   ground-acceleration (m/s^2)";
+    assert!(readme.contains(sensors) && readme.contains("Kalman filter's A, B, E, C, D, M, W included"), "{readme}");
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let built = Command::new(&cc)
+        .args(["-std=c99", "-ffp-contract=off", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"])
+        .args(["mpolc_controller.c", "test_main.c", "-o", "replay"])
+        .current_dir(&out)
+        .output()
+        .unwrap();
+    assert!(built.status.success(), "{}", stderr(&built));
+    let replay = Command::new(out.join("replay")).output().unwrap();
+    let text = String::from_utf8_lossy(&replay.stdout).into_owned();
+    // The study's Kobe record at 0.01 s, its sensors' noise, lag and force limit: every force equal.
+    assert!(replay.status.success() && text.starts_with("steps 4096, worst relative error 0.000e+00"), "{text}");
+    assert!(text.contains("of the force 0.000e+00, of the top displacement 0.000e+00"), "{text}");
+}
+
+#[test]
 fn what_cannot_be_exported_is_refused_and_nothing_is_written() {
     let dir = tempfile::tempdir().unwrap();
     for (config, args, says) in [
@@ -86,7 +115,11 @@ fn what_cannot_be_exported_is_refused_and_nothing_is_written() {
             &["--algorithm", "olc", "--delay", "3", "--compensation", "smith"],
             "\"smith\" cannot be exported",
         ),
-        ("configs/kobe-sensors.toml", &["--algorithm", "olc"], "[sensors] and its Kalman filter cannot be exported"),
+        (
+            "configs/kobe-sensors.toml",
+            &["--algorithm", "olc", "--delay", "35ms", "--compensation", "predictive"],
+            "POLC (trapezoid) L=3.5: a law with [sensors] and its Kalman filter at a delay of 3.5 steps cannot be exported",
+        ),
         (
             "configs/elcentro.toml",
             &["--algorithm", "olc", "--precision", "half"],
