@@ -1,6 +1,7 @@
 """Controller.export_c (issue 28 §1–2): the exported C, compiled with the machine's `cc`,
 replays the engine — double precision to the bit, single precision within the stated
-bound in closed loop — and its test vectors are the forces of mpolc.simulate; what cannot
+bound in closed loop — with the measured state or a Kalman filter on sensors (with and
+without a force limit), and its test vectors are the forces of mpolc.simulate; what cannot
 be exported is refused by name, with nothing written."""
 
 from __future__ import annotations
@@ -97,12 +98,48 @@ def test_single_export_stays_within_its_bound_in_closed_loop(model, ground, tmp_
     assert info["constant_bytes"] * 2 == double["constant_bytes"]
 
 
+SENSORS = ["absolute-acceleration:1", "absolute-acceleration:3", "ground-acceleration"]
+ESTIMATED = [
+    dict(algorithm="olc"),
+    dict(algorithm="olc", delay_steps=20, compensation="predictive", force_limit=5000.0),
+    dict(algorithm="molc", delay_steps=10, compensation="predictive", predictor="zoh", force_limit=5000.0),
+]
+
+
+def estimated(model: mpolc.Model, law: Dict[str, Any]) -> mpolc.Controller:
+    est = mpolc.Estimator(model, DT, SENSORS, [0.05, 0.05, 0.02], 1.0, seed=3)
+    return mpolc.Controller(model, DT, control_weight=R_PAPER, estimator=est, **law)
+
+
+@pytest.mark.parametrize("law", ESTIMATED, ids=lambda law: "-".join(map(str, law.values())))
+def test_an_estimated_law_exports_its_filter_and_replays_the_loop_as_built(model, ground, tmp_path, law) -> None:
+    c = estimated(model, law)
+    out = tmp_path / "c"
+    info = c.export_c(out, ground)
+    header = (out / "mpolc_controller.h").read_text()
+    assert "#define MPOLC_SENSORS 3" in header and "const mpolc_real *y, mpolc_real *u_out" in header
+    run = compile_and_run(out)
+    assert run.returncode == 0, run.stdout
+    assert "worst relative error 0.000e+00" in run.stdout and closed_loop(run.stdout) == (0.0, 0.0), run.stdout
+    # The vectors are the loop as built of mpolc.simulate: its forces (no lag: as commanded).
+    sim = mpolc.simulate(model, ground, DT, controller=c)
+    vectors = (out / "test_vectors.h").read_text()
+    np.testing.assert_array_equal(array(vectors, "TEST_U"), np.asarray(sim.u).ravel())
+    np.testing.assert_array_equal(array(vectors, "TEST_TOP_Z"), np.asarray(sim.z)[:, 2])
+    assert array(vectors, "TEST_IN").size == 3 * info["steps"] == array(vectors, "TEST_V").size
+    # The filter costs memory and work beside the law's.
+    plain = controller(model, law).export_c(tmp_path / "plain", ground)
+    assert info["flops_per_step"] > plain["flops_per_step"] and info["state_bytes"] > plain["state_bytes"]
+    readme = (out / "README.md").read_text()
+    assert f"{info['flops_per_step']} floating-point operations" in readme and "absolute-acceleration:3 (m/s^2)" in readme
+    single = c.export_c(tmp_path / "s", ground, precision="single")
+    run = compile_and_run(tmp_path / "s")
+    assert run.returncode == 0 and single["held_unstable"] is None, run.stdout
+    assert 0.0 < max(closed_loop(run.stdout)) <= single["bound"] <= 1e-4, run.stdout
+
+
 def test_what_cannot_be_exported_is_refused_and_nothing_is_written(model, ground, tmp_path) -> None:
     out = tmp_path / "c"
-    est = mpolc.Estimator(model, DT, ["absolute-acceleration:3", "ground-acceleration"], [0.05, 0.02], 1.0)
-    kalman = mpolc.Controller(model, DT, control_weight=R_PAPER, estimator=est)
-    with pytest.raises(mpolc.MpolcError, match=r"Kalman filter cannot be exported yet"):
-        kalman.export_c(out, ground)
     smith = controller(model, dict(algorithm="olc", delay_steps=3, compensation="smith"))
     with pytest.raises(mpolc.MpolcError, match=r'"smith" cannot be exported'):
         smith.export_c(out, ground)

@@ -494,28 +494,32 @@ impl PyController {
 
     /// Writes this law as a self-contained C99 controller to the new directory `dir`, the
     /// files of `mpolc export` (README.md): `mpolc_controller.h`/`.c` (the step as
-    /// `mpolc_step(state, z, ground_acc, u)`, static storage, no libm), `test_vectors.h`
-    /// with this controller's closed loop (the engine's, Eq. 5) over `ground_acc`,
-    /// `test_main.c` that replays it and `README.md` (API, units, dt, delay, bytes, FLOPs).
-    /// Compile with `cc -std=c99 -ffp-contract=off mpolc_controller.c test_main.c`. The
-    /// files go to a temporary directory beside `dir`, renamed to `dir` when complete.
-    /// Releases the GIL.
+    /// `mpolc_step(state, z, ground_acc, u)`, or with an estimator `mpolc_step(state, y, u)`
+    /// on the sensors' readings y_k with the Kalman filter's step in front of the law;
+    /// static storage, no libm), `test_vectors.h` with this controller's closed loop over
+    /// `ground_acc` (the engine's: Eq. 5, or with an estimator the loop as built, its
+    /// sensors' seeded noise, lags and force limit), `test_main.c` that replays it and
+    /// `README.md` (API, units, dt, delay, bytes, FLOPs, filter included). Compile with
+    /// `cc -std=c99 -ffp-contract=off mpolc_controller.c test_main.c`. The files go to a
+    /// temporary directory beside `dir`, renamed to `dir` when complete. Releases the GIL.
     ///
     /// Args:
     ///     dir: the directory to write (str or os.PathLike).
     ///     ground_acc: the record of the test vectors, m/s², one sample per control step dt.
     ///     precision: "double" (the engine's forces to the bit, open and closed loop) or
     ///         "single" (`float`; closed-loop replay within `mpolc`'s stated bound,
-    ///         returned as "bound").
+    ///         returned as "bound", unless "held_unstable" is set).
     ///     force: replace `dir` if it exists and holds only the files of an export.
     ///
     /// Returns:
-    ///     {"files", "state_bytes", "constant_bytes", "flops_per_step", "steps", "bound"}.
+    ///     {"files", "state_bytes", "constant_bytes", "flops_per_step", "steps", "bound",
+    ///     "held_unstable"}: the last None, or in single precision the spectral radius (≥ 1)
+    ///     of an unstable loop the force limit holds, whose float rounding may leave the bound.
     ///
     /// Raises:
-    ///     MpolcError: a law with an estimator or a compensation that has no C form yet
-    ///         (named), an unknown precision, an empty or non-finite ground_acc, `dir`
-    ///         exists (without force, or holding other files), or it cannot be written.
+    ///     MpolcError: a compensation that has no C form yet (named), an unknown precision,
+    ///         an empty or non-finite ground_acc, `dir` exists (without force, or holding
+    ///         other files), or it cannot be written.
     ///     ShapeError: ground_acc not 1-D.
     #[pyo3(signature = (dir, ground_acc, *, precision = "double", force = false))]
     fn export_c<'py>(

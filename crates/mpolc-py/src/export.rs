@@ -42,5 +42,6 @@ pub(crate) fn export_c<'py>(
     d.set_item("flops_per_step", export.code.flops_per_step)?;
     d.set_item("steps", export.steps)?;
     d.set_item("bound", export.bound)?;
+    d.set_item("held_unstable", export.held_unstable)?;
     Ok(d)
 }
