@@ -71,10 +71,9 @@ pub fn run(
         ground: Vec::new(),
         outcome: Outcome::Stable,
     });
-    let mut readings = options.keep_history.then(|| Readings {
-        y: Vec::with_capacity(ground.len() * p),
-        commands: Vec::with_capacity(ground.len() * nc),
-    });
+    let mut readings = options
+        .keep_history
+        .then(|| Readings { y: Vec::with_capacity(ground.len() * p), commands: Vec::with_capacity(ground.len() * nc) });
     let limit = options.bound.min(f64::MAX);
     let (mut peak, mut current) = (0.0f64, 0.0f64);
     let mut outcome = Outcome::Stable;

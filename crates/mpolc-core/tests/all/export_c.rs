@@ -244,8 +244,8 @@ fn the_estimated_export_holds_the_engine_s_loop_as_built() {
     let vectors = &export.files[2].1;
     assert!(vectors.contains("PLANT_C[") && vectors.contains("TEST_V[") && vectors.contains("#define TEST_STATES 7"));
     // The filter's work is counted: more FLOPs and bytes than the same law on z.
-    let full = export_c(&design, &study.model, &LoopController::FullState(controller.controller().clone()), &request)
-        .unwrap();
+    let full =
+        export_c(&design, &study.model, &LoopController::FullState(controller.controller().clone()), &request).unwrap();
     assert!(export.code.flops_per_step > full.code.flops_per_step + 2 * 4 * 6, "{:?}", export.code);
     assert!(export.code.state_bytes > full.code.state_bytes && export.code.constant_bytes > full.code.constant_bytes);
     // MOLC with the lag it does not know is unstable (mpolc run: "unstable") and the force
@@ -258,12 +258,10 @@ fn the_estimated_export_holds_the_engine_s_loop_as_built() {
     assert_eq!(export_c(&design, &study.model, &controller, &single).unwrap().held_unstable, None);
     // A fractional delay with sensors is refused by name: the loop with sensors does not run it.
     let fractional = Law { delay: Delay::from_seconds(0.035, study.dt).unwrap(), ..law };
-    let c = LoopController::Estimated(
-        mpolc_core::devices::estimator::EstimatedController::new(
-            design.controller(fractional).unwrap(),
-            design.estimator.clone().unwrap(),
-        ),
-    );
+    let c = LoopController::Estimated(mpolc_core::devices::estimator::EstimatedController::new(
+        design.controller(fractional).unwrap(),
+        design.estimator.clone().unwrap(),
+    ));
     let err = export_c(&design, &study.model, &c, &request).unwrap_err();
     assert!(matches!(err, CExportError::FractionalWithSensors { .. }), "{err}");
     assert!(err.to_string().contains("3.5 steps"), "{err}");

@@ -3,7 +3,11 @@
 //! floors), random sampling periods, weights, delays (0–30 steps, a third of them
 //! fractional) and laws (OLC / MOLC, delayed or predictive with either predictor; every fourth
 //! with a force limit that clips), the exported step equals [`Controller::step`] to the bit
-//! over 10⁴ steps of random states and ground accelerations. The inputs come from the same
+//! over 10⁴ steps of random states and ground accelerations; and, for more such laws fed by
+//! a Kalman filter on 1–4 random sensors (displacements, velocities, drifts, absolute
+//! accelerations, the ground acceleration; every other with a force limit), the exported
+//! filter-and-law step equals [`EstimatedController::step`] to the bit over 10⁴ steps of
+//! random sensor readings. The inputs come from the same
 //! SplitMix64 stream in Rust and in C (so only the engine's forces are stored), and all the
 //! controllers are compiled into one program (each in its own translation unit, its
 //! functions renamed by the preprocessor).
@@ -11,8 +15,10 @@
 use std::fmt::Write as _;
 use std::process::Command;
 
-use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Delay, Law, Precision, c_array};
+use mpolc_core::control::controller::{Algorithm, CFilter, Compensation, Controller, Delay, Law, Precision, c_array};
 use mpolc_core::control::predictor::Predictor;
+use mpolc_core::devices::estimator::{EstimatedController, Estimator};
+use mpolc_core::devices::sensors::{Output, output_matrices};
 use mpolc_core::ground::excitation::SplitMix64;
 use mpolc_core::structure::discretize::discretize;
 use mpolc_core::structure::model::Model;
@@ -20,8 +26,12 @@ use mpolc_core::study::config::{Weights, energy_weight};
 use mpolc_core::study::suite::Design;
 use nalgebra::DMatrix;
 
-/// Controllers in the program.
+/// Full-state controllers in the program.
 const CASES: u64 = 12;
+/// Controllers fed by a Kalman filter, after them.
+const ESTIMATED_CASES: u64 = 6;
+/// The amplitude of the random sensor readings (each in its unit): uniform in ±this.
+const READING: f64 = 0.1;
 /// Steps replayed per controller.
 const STEPS: usize = 10_000;
 /// The amplitude of the random displacements (m), velocities (m/s) and ground acceleration
@@ -39,8 +49,8 @@ fn below(rng: &mut SplitMix64, n: u64) -> usize {
 }
 
 /// A random shear building and law (see the module doc), designed by the core; with a
-/// force limit if `limited`.
-fn random_controller(rng: &mut SplitMix64, limited: bool) -> Controller {
+/// force limit if `limited`; with the design and the number of floors.
+fn random_controller(rng: &mut SplitMix64, limited: bool) -> (Controller, Design, usize) {
     let n = 2 + below(rng, 5);
     let actuators = 1 + below(rng, 2);
     let masses: Vec<f64> = (0..n).map(|_| between(rng, 500.0, 2000.0)).collect();
@@ -77,14 +87,37 @@ fn random_controller(rng: &mut SplitMix64, limited: bool) -> Controller {
     let predictor = if below(rng, 2) == 0 { Predictor::Trapezoid } else { Predictor::Zoh };
     let c = design.controller(Law { algorithm, delay, compensation, predictor }).unwrap();
     if !limited {
-        return c;
+        return (c, design, n);
     }
     // A limit at a third of the largest force of a dry run: it clips often.
     let mut dry = c.clone();
     let mut inputs = SplitMix64::new(1);
     let largest = (0..1000).map(|_| input_step(&mut inputs, &mut dry).iter().fold(0.0_f64, |m, u| m.max(u.abs())));
     let limit = largest.fold(0.0, f64::max) / 3.0;
-    c.with_input_limits(&vec![limit.max(1e-12); actuators])
+    (c.with_input_limits(&vec![limit.max(1e-12); actuators]), design, n)
+}
+
+/// [`random_controller`] fed by a Kalman filter on 1–4 random sensors of its building
+/// (noise RMS 1e-4–1e-2 in each sensor's unit, the ground as white noise of 1 m/s²).
+fn random_estimated(rng: &mut SplitMix64, limited: bool) -> EstimatedController {
+    let (c, design, n) = random_controller(rng, limited);
+    let sensors = 1 + below(rng, 4);
+    let outputs: Vec<Output> = (0..sensors)
+        .map(|_| {
+            let floor = 1 + below(rng, n as u64);
+            match below(rng, 5) {
+                0 => Output::Displacement(floor),
+                1 => Output::Velocity(floor),
+                2 => Output::Drift(floor),
+                3 => Output::AbsoluteAcceleration(floor),
+                _ => Output::GroundAcceleration,
+            }
+        })
+        .collect();
+    let noise: Vec<f64> = outputs.iter().map(|_| 10f64.powf(between(rng, -4.0, -2.0))).collect();
+    let matrices = output_matrices(&design.continuous, n, &outputs);
+    let estimator = Estimator::design(&design.discrete, &outputs, matrices, &noise, 1.0).unwrap();
+    EstimatedController::new(c, estimator)
 }
 
 /// One step of `c` on the next random state and ground acceleration of `rng` (the states
@@ -96,14 +129,45 @@ fn input_step(rng: &mut SplitMix64, c: &mut Controller) -> Vec<f64> {
     c.step(&z, d).to_vec()
 }
 
+/// A controller of the program: on the state, or fed by a Kalman filter.
+enum Case {
+    Full(Controller),
+    Estimated(EstimatedController),
+}
+
+impl Case {
+    /// One step on the next random inputs of `rng` (the C program draws them alike): the
+    /// states in order, then the ground acceleration; or the sensor readings in order.
+    fn step(&mut self, rng: &mut SplitMix64) -> Vec<f64> {
+        match self {
+            Self::Full(c) => input_step(rng, c),
+            Self::Estimated(c) => {
+                let p = c.estimator().sensors();
+                let y: Vec<f64> = (0..p).map(|_| READING * (2.0 * rng.uniform() - 1.0)).collect();
+                c.step(&y).to_vec()
+            }
+        }
+    }
+
+    fn actuators(&self) -> usize {
+        match self {
+            Self::Full(c) => c.actuators(),
+            Self::Estimated(c) => c.controller().actuators(),
+        }
+    }
+}
+
 /// `case_I.c`: controller I (its functions renamed), its forces, and `run_I`, which
 /// replays STEPS random steps and returns the forces that differ from the engine's in any bit.
-fn case_source(i: u64, seed: u64, c: &Controller) -> String {
+fn case_source(i: u64, seed: u64, c: &Case) -> String {
     let mut forces = Vec::with_capacity(STEPS * c.actuators());
-    let mut engine = c.clone();
+    let mut engine = match c {
+        Case::Full(c) => Case::Full(c.clone()),
+        Case::Estimated(c) => Case::Estimated(c.clone()),
+    };
     let mut rng = SplitMix64::new(seed);
     for _ in 0..STEPS {
-        forces.extend(input_step(&mut rng, &mut engine));
+        forces.extend(engine.step(&mut rng));
     }
     let mut out = format!(
         "#include <string.h>\n#define mpolc_init case{i}_init\n#define mpolc_reset case{i}_reset\n\
@@ -111,20 +175,35 @@ fn case_source(i: u64, seed: u64, c: &Controller) -> String {
     );
     c_array(&mut out, "double", "FORCES", &forces);
     let [zd, zv, d] = AMPLITUDES;
+    let (inputs, draw) = match c {
+        Case::Full(_) => (
+            "mpolc_real z[MPOLC_STATES], u[MPOLC_INPUTS];",
+            format!(
+                "for (i = 0; i < MPOLC_STATES; ++i)\n            \
+                 z[i] = (i >= MPOLC_STATES / 2 ? {zv:e} : {zd:e}) * (2.0 * uniform(&rng) - 1.0);\n        \
+                 mpolc_step(&state, z, {d:e} * (2.0 * uniform(&rng) - 1.0), u);"
+            ),
+        ),
+        Case::Estimated(_) => (
+            "mpolc_real y[MPOLC_SENSORS], u[MPOLC_INPUTS];",
+            format!(
+                "for (i = 0; i < MPOLC_SENSORS; ++i) y[i] = {READING:e} * (2.0 * uniform(&rng) - 1.0);\n        \
+                 mpolc_step(&state, y, u);"
+            ),
+        ),
+    };
     let _ = write!(
         out,
         "long run_{i}(void);\n\
          long run_{i}(void) {{\n    \
          static mpolc_state state;\n    \
-         mpolc_real z[MPOLC_STATES], u[MPOLC_INPUTS];\n    \
+         {inputs}\n    \
          unsigned long long rng = {seed}ULL;\n    \
          long k, differ = 0;\n    \
          int i;\n    \
          mpolc_init(&state);\n    \
          for (k = 0; k < {STEPS}; ++k) {{\n        \
-         for (i = 0; i < MPOLC_STATES; ++i)\n            \
-         z[i] = (i >= MPOLC_STATES / 2 ? {zv:e} : {zd:e}) * (2.0 * uniform(&rng) - 1.0);\n        \
-         mpolc_step(&state, z, {d:e} * (2.0 * uniform(&rng) - 1.0), u);\n        \
+         {draw}\n        \
          for (i = 0; i < MPOLC_INPUTS; ++i)\n            \
          if (memcmp(&u[i], &FORCES[k * MPOLC_INPUTS + i], sizeof u[i]) != 0) ++differ;\n    }}\n    \
          return differ;\n}}\n"
@@ -148,30 +227,53 @@ fn the_exported_step_equals_the_engine_s_on_random_buildings_delays_and_laws() {
     let mut calls = String::new();
     let mut sources = Vec::new();
     let (mut fractional, mut limited, mut molc, mut predictive) = (0, 0, 0, 0);
-    for i in 0..CASES {
-        // Every fourth with a force limit.
-        let c = random_controller(&mut rng, i % 4 == 3);
+    let mut sensed = 0;
+    for i in 0..CASES + ESTIMATED_CASES {
+        // Every fourth full-state law with a force limit, every other estimated one.
+        let case = if i < CASES {
+            Case::Full(random_controller(&mut rng, i % 4 == 3).0)
+        } else {
+            Case::Estimated(random_estimated(&mut rng, i % 2 == 1))
+        };
+        let (c, code) = match &case {
+            Case::Full(c) => (c, c.c_source(&format!("case {i}: {:?}", c.law()), Precision::Double).unwrap()),
+            Case::Estimated(e) => {
+                let f = e.estimator();
+                let filter = CFilter {
+                    a: &f.plant.a,
+                    b: &f.plant.b,
+                    e: &f.plant.e,
+                    c: &f.matrices.c,
+                    d: &f.matrices.d,
+                    gain: &f.gain,
+                    ground_gain: &f.ground_gain,
+                    ground_channel: f.ground_channel,
+                };
+                sensed += usize::from(f.ground_channel.is_some());
+                let about = format!("case {i}: {:?} on {:?}", e.controller().law(), f.outputs);
+                (e.controller(), e.controller().c_source_estimated(&filter, &about, Precision::Double).unwrap())
+            }
+        };
         let law = c.law();
-        let code = c.c_source(&format!("case {i}: {law:?}"), Precision::Double).unwrap();
         println!("case {i}: {} states, {} actuator(s), {law:?}", c.states(), c.actuators());
         fractional += usize::from(!law.delay.is_whole());
         limited += usize::from(code.source.contains("LIMITS"));
         molc += usize::from(law.algorithm == Algorithm::Molc);
         predictive += usize::from(law.compensation == Compensation::Predictive && law.delay != Delay::ZERO);
-        let case = dir.path().join(format!("case{i}"));
-        std::fs::create_dir(&case).unwrap();
-        std::fs::write(case.join("mpolc_controller.h"), &code.header).unwrap();
-        std::fs::write(case.join("mpolc_controller.c"), &code.source).unwrap();
+        let folder = dir.path().join(format!("case{i}"));
+        std::fs::create_dir(&folder).unwrap();
+        std::fs::write(folder.join("mpolc_controller.h"), &code.header).unwrap();
+        std::fs::write(folder.join("mpolc_controller.c"), &code.source).unwrap();
         let file = format!("case_{i}.c");
-        std::fs::write(dir.path().join(&file), case_source(i, 1000 + i, &c)).unwrap();
+        std::fs::write(dir.path().join(&file), case_source(i, 1000 + i, &case)).unwrap();
         sources.push(file);
         let _ = writeln!(main, "long run_{i}(void);");
         let _ = writeln!(calls, "    differ = run_{i}(); total += differ; printf(\"case {i}: %ld\\n\", differ);");
     }
     // The draw covers what it should.
     assert!(
-        fractional >= 2 && limited >= 1 && molc >= 3 && predictive >= 3,
-        "{fractional} {limited} {molc} {predictive}"
+        fractional >= 2 && limited >= 1 && molc >= 3 && predictive >= 3 && sensed >= 1 && sensed < 6,
+        "{fractional} {limited} {molc} {predictive} {sensed}"
     );
     let _ = write!(main, "int main(void) {{\n    long differ, total = 0;\n{calls}    return total == 0 ? 0 : 1;\n}}\n");
     std::fs::write(dir.path().join("main.c"), main).unwrap();
@@ -188,6 +290,6 @@ fn the_exported_step_equals_the_engine_s_on_random_buildings_delays_and_laws() {
     assert!(built.status.success(), "{cc} failed:\n{}", String::from_utf8_lossy(&built.stderr));
     let run = Command::new(dir.path().join("property")).output().unwrap();
     let text = String::from_utf8_lossy(&run.stdout).into_owned();
-    assert_eq!(text.lines().count(), CASES as usize, "{text}");
+    assert_eq!(text.lines().count(), (CASES + ESTIMATED_CASES) as usize, "{text}");
     assert!(run.status.success() && text.lines().all(|l| l.ends_with(": 0")), "{text}");
 }
