@@ -17,6 +17,7 @@ use std::process::Command;
 
 use mpolc_core::control::controller::{Algorithm, CFilter, Compensation, Controller, Delay, Law, Precision, c_array};
 use mpolc_core::control::predictor::Predictor;
+use mpolc_core::devices::assembly::LoopController;
 use mpolc_core::devices::estimator::{EstimatedController, Estimator};
 use mpolc_core::devices::sensors::{Output, output_matrices};
 use mpolc_core::ground::excitation::SplitMix64;
@@ -129,45 +130,27 @@ fn input_step(rng: &mut SplitMix64, c: &mut Controller) -> Vec<f64> {
     c.step(&z, d).to_vec()
 }
 
-/// A controller of the program: on the state, or fed by a Kalman filter.
-enum Case {
-    Full(Controller),
-    Estimated(EstimatedController),
-}
-
-impl Case {
-    /// One step on the next random inputs of `rng` (the C program draws them alike): the
-    /// states in order, then the ground acceleration; or the sensor readings in order.
-    fn step(&mut self, rng: &mut SplitMix64) -> Vec<f64> {
-        match self {
-            Self::Full(c) => input_step(rng, c),
-            Self::Estimated(c) => {
-                let p = c.estimator().sensors();
-                let y: Vec<f64> = (0..p).map(|_| READING * (2.0 * rng.uniform() - 1.0)).collect();
-                c.step(&y).to_vec()
-            }
-        }
-    }
-
-    fn actuators(&self) -> usize {
-        match self {
-            Self::Full(c) => c.actuators(),
-            Self::Estimated(c) => c.controller().actuators(),
+/// One step of `c` on the next random inputs of `rng` (the C program draws them alike):
+/// the states in order, then the ground acceleration; or the sensor readings in order.
+fn random_step(c: &mut LoopController, rng: &mut SplitMix64) -> Vec<f64> {
+    match c {
+        LoopController::FullState(c) => input_step(rng, c),
+        LoopController::Estimated(c) => {
+            let p = c.estimator().sensors();
+            let y: Vec<f64> = (0..p).map(|_| READING * (2.0 * rng.uniform() - 1.0)).collect();
+            c.step(&y).to_vec()
         }
     }
 }
 
 /// `case_I.c`: controller I (its functions renamed), its forces, and `run_I`, which
 /// replays STEPS random steps and returns the forces that differ from the engine's in any bit.
-fn case_source(i: u64, seed: u64, c: &Case) -> String {
-    let mut forces = Vec::with_capacity(STEPS * c.actuators());
-    let mut engine = match c {
-        Case::Full(c) => Case::Full(c.clone()),
-        Case::Estimated(c) => Case::Estimated(c.clone()),
-    };
+fn case_source(i: u64, seed: u64, c: &LoopController) -> String {
+    let mut forces = Vec::with_capacity(STEPS * c.controller().actuators());
+    let mut engine = c.clone();
     let mut rng = SplitMix64::new(seed);
     for _ in 0..STEPS {
-        forces.extend(engine.step(&mut rng));
+        forces.extend(random_step(&mut engine, &mut rng));
     }
     let mut out = format!(
         "#include <string.h>\n#define mpolc_init case{i}_init\n#define mpolc_reset case{i}_reset\n\
@@ -176,7 +159,7 @@ fn case_source(i: u64, seed: u64, c: &Case) -> String {
     c_array(&mut out, "double", "FORCES", &forces);
     let [zd, zv, d] = AMPLITUDES;
     let (inputs, draw) = match c {
-        Case::Full(_) => (
+        LoopController::FullState(_) => (
             "mpolc_real z[MPOLC_STATES], u[MPOLC_INPUTS];",
             format!(
                 "for (i = 0; i < MPOLC_STATES; ++i)\n            \
@@ -184,7 +167,7 @@ fn case_source(i: u64, seed: u64, c: &Case) -> String {
                  mpolc_step(&state, z, {d:e} * (2.0 * uniform(&rng) - 1.0), u);"
             ),
         ),
-        Case::Estimated(_) => (
+        LoopController::Estimated(_) => (
             "mpolc_real y[MPOLC_SENSORS], u[MPOLC_INPUTS];",
             format!(
                 "for (i = 0; i < MPOLC_SENSORS; ++i) y[i] = {READING:e} * (2.0 * uniform(&rng) - 1.0);\n        \
@@ -231,13 +214,15 @@ fn the_exported_step_equals_the_engine_s_on_random_buildings_delays_and_laws() {
     for i in 0..CASES + ESTIMATED_CASES {
         // Every fourth full-state law with a force limit, every other estimated one.
         let case = if i < CASES {
-            Case::Full(random_controller(&mut rng, i % 4 == 3).0)
+            LoopController::FullState(random_controller(&mut rng, i % 4 == 3).0)
         } else {
-            Case::Estimated(random_estimated(&mut rng, i % 2 == 1))
+            LoopController::Estimated(random_estimated(&mut rng, i % 2 == 1))
         };
         let (c, code) = match &case {
-            Case::Full(c) => (c, c.c_source(&format!("case {i}: {:?}", c.law()), Precision::Double).unwrap()),
-            Case::Estimated(e) => {
+            LoopController::FullState(c) => {
+                (c, c.c_source(&format!("case {i}: {:?}", c.law()), Precision::Double).unwrap())
+            }
+            LoopController::Estimated(e) => {
                 let f = e.estimator();
                 let filter = CFilter {
                     a: &f.plant.a,
@@ -272,7 +257,7 @@ fn the_exported_step_equals_the_engine_s_on_random_buildings_delays_and_laws() {
     }
     // The draw covers what it should.
     assert!(
-        fractional >= 2 && limited >= 1 && molc >= 3 && predictive >= 3 && sensed >= 1 && sensed < 6,
+        fractional >= 2 && limited >= 1 && molc >= 3 && predictive >= 3 && (1..6).contains(&sensed),
         "{fractional} {limited} {molc} {predictive} {sensed}"
     );
     let _ = write!(main, "int main(void) {{\n    long differ, total = 0;\n{calls}    return total == 0 ? 0 : 1;\n}}\n");
