@@ -39,7 +39,10 @@ mod text;
 /// |force| and |top displacement| of the engine's run of each record. Measured, not
 /// derived: the largest over the 18 laws of `configs/elcentro.toml` in the core's tests
 /// (every law of Table 1 at L = 0, 10, 20, 30 and both predictors) and every bundled
-/// record of `data/earthquakes` (37) was 2.3e-5 (tests/all/export_c.rs); this leaves a margin.
+/// record of `data/earthquakes` (37) was 2.3e-5, over 23 laws fed by a Kalman filter
+/// (`configs/kobe-sensors.toml` and variants) and the 37 records 1.7e-5
+/// (tests/all/export_c.rs); this leaves a margin. It does not hold for an unstable loop
+/// that the force limit holds ([`CExport::held_unstable`]: up to 0.29 measured).
 pub const SINGLE_PRECISION_BOUND: f64 = 1e-4;
 
 /// The replay's largest relative error in double precision (the forces are equal to the bit
