@@ -7,7 +7,7 @@ use faer::traits::pulp::{Simd, WithSimd};
 use mpolc_kernel::filter::FilterStorage;
 use nalgebra::{DefaultAllocator, Dim, OMatrix, OVector, U1};
 
-use crate::analysis::history::{Outcome, Simulation};
+use crate::analysis::history::{Outcome, Readings, Simulation};
 use crate::analysis::metrics::{Accumulator, AccumulatorStorage};
 use crate::analysis::simulate::{ActuatorDelay, SizedPlant};
 use crate::control::controller::{Controller, ControllerStorage};
@@ -83,6 +83,7 @@ where
     pub(crate) at_limit: &'a mut [usize],
     pub(crate) acc: &'a mut Accumulator<N, Z, C>,
     pub(crate) history: Option<&'a mut Simulation>,
+    pub(crate) readings: Option<&'a mut Readings>,
     pub(crate) ground: &'a [f64],
     /// A state entry beyond this (m or m/s), or not finite, ends the run as unstable.
     pub(crate) bound: f64,
@@ -97,7 +98,7 @@ where
     /// At every step k: the sensors' y_k = C x_k + D u_{k−1} + F d_k + v_k (read before the
     /// actuators are updated) or the state, the law's force (clipped to its limits), the
     /// forces in flight, the steps at the limit, the delivered forces (lags), the metrics and
-    /// history of (z_k, delivered force, d_k), then x_{k+1} = A x_k + B₀ u_k + B₁ u_{k−1} +
+    /// history of (z_k, delivered force, d_k) and the readings (y_k, u_k), then x_{k+1} = A x_k + B₀ u_k + B₁ u_{k−1} +
     /// E d_k (B₁ only with a fraction of a step) and the bound check. Returns the outcome, the steps simulated and the largest |x_k| entry
     /// before the last step.
     // Inlined into pulp's per-instruction-set function with the law's and the filter's
@@ -116,6 +117,7 @@ where
             at_limit,
             acc,
             mut history,
+            mut readings,
             ground,
             bound,
         } = self;
@@ -145,6 +147,10 @@ where
                     c.step(y.as_slice())
                 }
             };
+            if let Some(r) = readings.as_deref_mut() {
+                r.y.extend_from_slice(y.as_slice());
+                r.commands.extend_from_slice(own);
+            }
             match in_flight.as_deref_mut() {
                 None => u.copy_from_slice(own),
                 Some(line) => {

@@ -9,6 +9,7 @@ use mpolc_kernel::filter::FilterStorage;
 use nalgebra::{Const, DefaultAllocator, Dim, Dyn};
 
 use crate::analysis::hardware_loop::{BuiltLoop, LoopStorage, SizedLaw, SizedSensors};
+pub use crate::analysis::history::Readings;
 use crate::analysis::history::{Outcome, Simulation};
 use crate::analysis::metrics::{Accumulator, ResponseModel};
 use crate::analysis::simulate::{ActuatorDelay, FixedSimd, Run, RunOptions, SizedPlant, fixed_simd};
@@ -31,6 +32,8 @@ pub struct HardwareRun {
     pub run: Run,
     /// Per actuator, % of the simulated steps whose applied force is at the limit.
     pub saturation_percent: Option<Vec<f64>>,
+    /// What the controller read and computed, when the run keeps its history.
+    pub readings: Option<Readings>,
 }
 
 /// Runs the loop of `controller` on `plant` over `ground` (m/s² per control step) from
@@ -40,7 +43,8 @@ pub struct HardwareRun {
 /// `options.actual_delay` is not the design delay, the true delay's fraction of a step held
 /// by `plant` ([`TruePlant::with_true_delay`]: the force of the previous step acts until
 /// t_k + μΔt, and is what the metrics see at t_k), the lags, and the metrics of `responses`
-/// accumulated in the loop; x_{k+1} = A x_k + B₀ u_k + B₁ u_{k−1} + E d_k (Eq. 5 of the
+/// accumulated in the loop (with `options.keep_history`, the histories and [`Readings`]);
+/// x_{k+1} = A x_k + B₀ u_k + B₁ u_{k−1} + E d_k (Eq. 5 of the
 /// plant with its lags, B₁ = 0 without a fraction). Fixed sizes where the module docs say,
 /// else [`run_dynamic`]'s; the loop allocates nothing per step.
 pub fn run(
@@ -184,6 +188,11 @@ where
         ground: Vec::new(),
         outcome: Outcome::Stable,
     });
+    let sensor_count = sensors.as_ref().map_or(0, |_| p.value());
+    let mut readings = options.keep_history.then(|| Readings {
+        y: Vec::with_capacity(ground.len() * sensor_count),
+        commands: Vec::with_capacity(ground.len() * c.value()),
+    });
     let (outcome, steps, peak) = dispatch(BuiltLoop {
         plant: &sized_plant,
         sensors: sensors.as_ref(),
@@ -196,6 +205,7 @@ where
         at_limit: &mut at_limit,
         acc: &mut acc,
         history: history.as_mut(),
+        readings: readings.as_mut(),
         ground,
         bound: options.bound,
     });
@@ -205,5 +215,5 @@ where
     }
     let metrics = if outcome == Outcome::Stable { acc.finish() } else { None };
     let saturation_percent = limits.map(|_| at_limit.iter().map(|&n| 100.0 * n as f64 / steps.max(1) as f64).collect());
-    HardwareRun { run: Run { outcome, steps, peak_state: peak, metrics, history }, saturation_percent }
+    HardwareRun { run: Run { outcome, steps, peak_state: peak, metrics, history }, saturation_percent, readings }
 }

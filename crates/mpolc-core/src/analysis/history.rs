@@ -1,5 +1,5 @@
 //! What a simulation leaves: how it ended ([`Outcome`]) and, when kept, its histories
-//! ([`Simulation`]). [`crate::analysis::simulate`] writes them; [`crate::analysis::metrics`]
+//! ([`Simulation`]) and, for the loop as built, what its controller read ([`Readings`]). [`crate::analysis::simulate`] writes them; [`crate::analysis::metrics`]
 //! reads them.
 
 /// How a simulation ended.
@@ -51,4 +51,16 @@ impl Simulation {
     pub fn input(&self, k: usize) -> &[f64] {
         &self.u[k * self.actuators..(k + 1) * self.actuators]
     }
+}
+
+/// What the controller read and computed at each simulated step of
+/// [`crate::analysis::hardware_run::run`], kept with the history.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Readings {
+    /// y_k as the filter read it, noise included (steps × p, row-major, each in its output's
+    /// unit); empty for a full-state controller.
+    pub y: Vec<f64>,
+    /// u_k as the controller returned it (steps × n_c, units of B), before any lag (the
+    /// history holds the delivered force).
+    pub commands: Vec<f64>,
 }
