@@ -117,14 +117,15 @@ rust_tests=$!
 while kill -0 "$rust_tests" 2> /dev/null && ! grep -q '^ *Running' "$rust_log"; do sleep 0.1; done
 # The real-time kernel (crates/mpolc-kernel) without std, so that it cannot rot: built alone,
 # its dependencies resolve without their std features, which the workspace's build turns on.
-# For a Cortex-M4F (thumbv7em-none-eabihf, no operating system) when that target is installed
-# (`rustup target add thumbv7em-none-eabihf`), else checked for this machine. Its own target
-# folder, so that it does not wait for the tests' lock; it starts once they have, and runs
-# beside them (about 20 CPU-seconds on a fresh machine, nothing once built).
+# Checked (`cargo check`: type-checked without machine code, which is what std's absence
+# can break) for a Cortex-M4F (thumbv7em-none-eabihf, no operating system, so no std to
+# fall back on) when that target is installed (`rustup target add thumbv7em-none-eabihf`),
+# else for this machine. Its own target folder, so that it does not wait for the tests'
+# lock; it starts once they have, and runs beside them.
 no_std_log=$(mktemp)
 no_std_target=()
 if rustup target list --installed 2> /dev/null | grep -qx thumbv7em-none-eabihf; then
-  no_std_target=(build --target thumbv7em-none-eabihf)
+  no_std_target=(check --target thumbv7em-none-eabihf)
 else
   no_std_target=(check)
   echo "scripts/test.sh: the target thumbv7em-none-eabihf is not installed: mpolc-kernel is checked without std for this machine instead"

@@ -30,8 +30,8 @@ use thiserror::Error;
 
 use crate::numerics::factor::{cholesky, solve_lower, solve_lower_transpose, symmetrize};
 use crate::numerics::linalg::{mul, mul_tn, relative_asymmetry};
-use crate::structure::modal::{ModalError, undamped_modes};
 use crate::structure::matrix_check::{MatrixError, SYMMETRY_TOL, shaped, symmetric};
+use crate::structure::modal::{ModalError, undamped_modes};
 use crate::structure::model::{Model, ModelError};
 
 /// Why a finite-element model or its reduction was refused. `matrix` names the matrix as in

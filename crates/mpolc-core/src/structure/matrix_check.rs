@@ -64,7 +64,13 @@ impl MatrixError {
 /// [`MatrixError::Shape`] or [`MatrixError::NonFinite`], named `matrix`.
 pub fn shaped(matrix: &'static str, m: &DMatrix<f64>, rows: usize, cols: usize) -> Result<(), MatrixError> {
     if m.shape() != (rows, cols) {
-        return Err(MatrixError::Shape { matrix, expected_rows: rows, expected_cols: cols, rows: m.nrows(), cols: m.ncols() });
+        return Err(MatrixError::Shape {
+            matrix,
+            expected_rows: rows,
+            expected_cols: cols,
+            rows: m.nrows(),
+            cols: m.ncols(),
+        });
     }
     match m.iter().position(|x| !x.is_finite()) {
         Some(idx) => Err(MatrixError::NonFinite { matrix, row: idx % rows, col: idx / rows }),

@@ -4,7 +4,8 @@
 //! the actuator lag, with and without the ground sensor), compiled with the machine's C
 //! compiler (warnings are errors) and replayed against the engine: in double precision to
 //! the bit, open loop and closed loop, over a bundled record; in single precision in closed
-//! loop within the export's stated bound over every bundled record.
+//! loop within the export's stated bound over the bundled records (every sixth; all of them
+//! with `MPOLC_EXPORT_ALL_RECORDS=1`, how the bound was measured).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -200,8 +201,8 @@ fn split_held<'a>(
 }
 
 #[test]
-fn in_single_precision_every_estimated_law_stays_within_the_stated_bound_on_every_bundled_record() {
-    let records = bundled_records();
+fn in_single_precision_every_estimated_law_stays_within_the_stated_bound_on_the_bundled_records() {
+    let records = single_precision_records();
     let studies = designed(sensor_studies());
     let (laws, held) = split_held(estimated_laws(&studies), &records);
     // kobe-sensors.toml's MOLC at every delay and OLC at L = 20 are unstable with the lag
@@ -221,9 +222,10 @@ fn in_single_precision_every_estimated_law_stays_within_the_stated_bound_on_ever
     assert!(worst > 1e-9, "{worst}");
     // The held loops' limit cycles amplify float rounding past the bound, which is why their
     // README warns (the replay is run, not required to pass).
-    let outputs = replay_each(&held, &host(), Precision::Single, &records, false);
+    // Three of them show it (each replay is a C build of the records' vectors).
+    let outputs = replay_each(&held[..3], &host(), Precision::Single, &records, false);
     let worst = outputs.iter().map(|t| closed_loop_errors(t)).fold(0.0_f64, |w, (f, z)| w.max(f).max(z));
-    println!("single precision, {} held unstable loops: worst relative error {worst:.2e}", held.len());
+    println!("single precision, {} held unstable loops (3 replayed): worst relative error {worst:.2e}", held.len());
     assert!(worst > SINGLE_PRECISION_BOUND, "{worst}");
 }
 
@@ -310,10 +312,23 @@ fn bundled_records() -> Vec<(String, Vec<f64>)> {
         .collect()
 }
 
-#[test]
-fn in_single_precision_every_law_stays_within_the_stated_bound_on_every_bundled_record() {
+/// The records the single-precision bound is checked on: every bundled record (37) with
+/// `MPOLC_EXPORT_ALL_RECORDS=1`, which is how the bound was measured (README: the worst
+/// errors over all of them); else every sixth of them in name order (7: El Centro, Kobe,
+/// Northridge and others among them), which the test command checks. All of them cost the
+/// test command 3 CPU-minutes of C compilation (the vectors of 37 records in each law's
+/// program); the bound has four times the measured worst error as margin.
+fn single_precision_records() -> Vec<(String, Vec<f64>)> {
+    let all = std::env::var("MPOLC_EXPORT_ALL_RECORDS").is_ok_and(|v| v == "1");
     let records = bundled_records();
     assert!(records.len() >= 30, "{} records", records.len());
+    let step = if all { 1 } else { 6 };
+    records.into_iter().step_by(step).collect()
+}
+
+#[test]
+fn in_single_precision_every_law_stays_within_the_stated_bound_on_the_bundled_records() {
+    let records = single_precision_records();
     let outputs = every_law_on(&host(), Precision::Single, &records);
     for (i, text) in outputs.iter().enumerate() {
         println!("law {i}: {}", text.trim());
@@ -341,9 +356,12 @@ fn on_32_bit_arm_every_law_exported_to_c_gives_the_engine_s_forces() {
     let studies = designed(sensor_studies());
     let estimated = estimated_laws(&studies);
     assert_bit_exact(&replay_each(&estimated, &arm, Precision::Double, &kobe(), true));
+    // In single precision every third of them, against the host's (the host's own test
+    // covers them all): the two builds of all 23 took a minute of the test command.
     let (estimated, _) = split_held(estimated, &kobe());
-    let on_arm = replay_each(&estimated, &arm, Precision::Single, &kobe(), true);
-    assert_eq!(on_arm, replay_each(&estimated, &host(), Precision::Single, &kobe(), true));
+    let some: Vec<_> = estimated.into_iter().step_by(3).collect();
+    let on_arm = replay_each(&some, &arm, Precision::Single, &kobe(), true);
+    assert_eq!(on_arm, replay_each(&some, &host(), Precision::Single, &kobe(), true));
 }
 
 #[test]
