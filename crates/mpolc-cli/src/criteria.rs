@@ -50,7 +50,7 @@ pub fn write_table(title: &str, criteria: &[Criteria], with_rms: bool, out: &mut
     let peaks = criteria.iter().any(|c| c.peak.is_some());
     let rms = with_rms || !peaks;
     let head = || format!("{:>9} {:>9} {:>9} {:>8} {:>8}", "drift", "acc.", "shear", "force%", "stroke");
-    let mut header = format!("{:<26} {:<11}", "law", "true plant");
+    let mut header = format!("{:<26} {:<15}", "law", "true plant");
     if peaks {
         header += &format!(" | {:>8} | peak: {}", "K_d %", head());
     }
@@ -59,14 +59,16 @@ pub fn write_table(title: &str, criteria: &[Criteria], with_rms: bool, out: &mut
     }
     writeln!(out, "{header}")?;
     for c in criteria {
-        let plant = format!(
-            "K×{} C×{} d{:+}",
-            c.stiffness_scale,
-            c.damping_scale,
-            c.actual_delay.whole_steps() as i64 - c.delay.whole_steps() as i64
-        );
+        // The true delay as an offset of whole steps where it is one, else in ms (a true
+        // delay of 28 ms at Δt = 10 ms is no offset: it showed as "d+2").
+        let delay = if c.actual_delay.is_whole() && c.delay.is_whole() {
+            format!("d{:+}", c.actual_delay.whole_steps() as i64 - c.delay.whole_steps() as i64)
+        } else {
+            format!("{} ms", crate::margins::ms(c.actual_delay_s))
+        };
+        let plant = format!("K×{} C×{} {delay}", c.stiffness_scale, c.damping_scale);
         let mut row =
-            format!("{:<26} {:<11}", crate::frequency::label(c.algorithm, c.delay, c.compensation, c.predictor), plant);
+            format!("{:<26} {:<15}", crate::frequency::label(c.algorithm, c.delay, c.compensation, c.predictor), plant);
         if peaks {
             let kd = c.kd_percent.map_or_else(|| "-".to_owned(), |k| format!("{k:.2}"));
             row += &format!(" | {kd:>8} |       {}", cells(c.peak.as_ref()));

@@ -252,4 +252,7 @@ fn sweep_rows_are_run_on_the_study_s_true_plant() {
     assert!(rows.iter().any(|r| r["stable"] == true), "POLC at 100 ms keeps 95.5 ms");
     let csv = String::from_utf8(mpolc(&["sweep", study.to_str().unwrap()]).stdout).unwrap();
     assert!(csv.starts_with("record,algorithm,delay_steps,delay_s,actual_delay_steps,actual_delay_s,stiffness_scale,"));
+    // The criteria table names the true delay, which is no offset of whole steps.
+    let table = String::from_utf8(mpolc(&["run", study.to_str().unwrap()]).stdout).unwrap();
+    assert!(table.contains("K×1.05 C×1 95.5 ms") && !table.contains(" d+"), "{table}");
 }
