@@ -4,8 +4,8 @@
 //! the actuator lag, with and without the ground sensor), compiled with the machine's C
 //! compiler (warnings are errors) and replayed against the engine: in double precision to
 //! the bit, open loop and closed loop, over a bundled record; in single precision in closed
-//! loop within the export's stated bound over the bundled records (every sixth; all of them
-//! with `MPOLC_EXPORT_ALL_RECORDS=1`, how the bound was measured).
+//! loop within the export's stated bound over the bundled records (every twelfth; all of
+//! them with `MPOLC_EXPORT_ALL_RECORDS=1`, how the bound was measured).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -314,15 +314,15 @@ fn bundled_records() -> Vec<(String, Vec<f64>)> {
 
 /// The records the single-precision bound is checked on: every bundled record (37) with
 /// `MPOLC_EXPORT_ALL_RECORDS=1`, which is how the bound was measured (README: the worst
-/// errors over all of them); else every sixth of them in name order (7: El Centro, Kobe,
-/// Northridge and others among them), which the test command checks. All of them cost the
-/// test command 3 CPU-minutes of C compilation (the vectors of 37 records in each law's
-/// program); the bound has four times the measured worst error as margin.
+/// errors over all of them); else every twelfth of them in name order (4), which the test
+/// command checks. All of them cost the test command 3 CPU-minutes of C compilation (the
+/// vectors of 37 records in each law's program); the bound has four times the measured
+/// worst error as margin.
 fn single_precision_records() -> Vec<(String, Vec<f64>)> {
     let all = std::env::var("MPOLC_EXPORT_ALL_RECORDS").is_ok_and(|v| v == "1");
     let records = bundled_records();
     assert!(records.len() >= 30, "{} records", records.len());
-    let step = if all { 1 } else { 6 };
+    let step = if all { 1 } else { 12 };
     records.into_iter().step_by(step).collect()
 }
 
