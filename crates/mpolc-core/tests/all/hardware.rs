@@ -17,7 +17,7 @@ use mpolc_core::numerics::eigen::spectral_radius;
 use mpolc_core::structure::discretize::discretize;
 use mpolc_core::structure::model::Model;
 use mpolc_core::study::config::Study;
-use mpolc_core::study::suite::{Design, run};
+use mpolc_core::study::suite::{Design, RunResult, run};
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
@@ -46,6 +46,28 @@ ground-noise-rms = 1.0
 
 fn relative(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1e-300)
+}
+
+/// The largest relative K_d difference of `other` from `reference` (the same laws, row by
+/// row) over the rows `compared` keeps, each law stable in both or in neither (`label` names
+/// the run in a failure).
+fn worst_kd_gap(
+    reference: &[RunResult],
+    other: &[RunResult],
+    compared: impl Fn(&RunResult) -> bool,
+    label: &str,
+) -> f64 {
+    let mut worst: f64 = 0.0;
+    for (e, m) in reference.iter().zip(other) {
+        assert_eq!((e.algorithm, e.delay, e.compensation), (m.algorithm, m.delay, m.compensation));
+        assert_eq!(e.stable, m.stable, "{label}: {} L={} {}", e.algorithm, e.delay, e.compensation);
+        if let (Some(a), Some(b)) = (e.kd_percent, m.kd_percent)
+            && compared(e)
+        {
+            worst = worst.max(relative(b, a));
+        }
+    }
+    worst
 }
 
 #[test]
@@ -267,13 +289,7 @@ fn a_noiseless_sensor_is_the_limit_of_quieter_ones() {
     let mut previous = f64::INFINITY;
     for nu in [1e-9, 1e-11, 1e-13, 1e-15] {
         let quiet = run(&study("[0, 20]", &sensors(nu)), false).unwrap();
-        let mut worst: f64 = 0.0;
-        for (e, q) in exact.results.iter().zip(&quiet.results) {
-            assert_eq!(e.stable, q.stable, "noise {nu:e}: {} L={} {}", e.algorithm, e.delay, e.compensation);
-            if let (Some(a), Some(b)) = (e.kd_percent, q.kd_percent) {
-                worst = worst.max(relative(b, a));
-            }
-        }
+        let worst = worst_kd_gap(&exact.results, &quiet.results, |_| true, &format!("noise {nu:e}"));
         println!("displacement noise {nu:e} m: K_d within {worst:.2e} of the noiseless sensor's");
         assert!(worst < previous, "noise {nu:e}: {worst:e}, not below {previous:e}");
         previous = worst;
@@ -304,17 +320,9 @@ fn full_state_sensors_converge_to_the_full_state_law_as_their_noise_vanishes() {
                 noise.join(", ")
             );
             let measured = run(&study("[0, 20]", &sensors), false).unwrap_or_else(|e| panic!("noise {nu:e}: {e}"));
-            let mut worst: f64 = 0.0;
-            for (e, m) in exact.results.iter().zip(&measured.results) {
-                assert_eq!((e.algorithm, e.delay, e.compensation), (m.algorithm, m.delay, m.compensation));
-                assert_eq!(e.stable, m.stable, "noise {nu:e}: {} L={} {}", e.algorithm, e.delay, e.compensation);
-                let reads_ground = e.algorithm == "molc" || e.compensation != "none";
-                if let (Some(a), Some(b)) = (e.kd_percent, m.kd_percent)
-                    && (ground_sensor || !reads_ground)
-                {
-                    worst = worst.max(relative(b, a));
-                }
-            }
+            let reads_ground = |e: &RunResult| e.algorithm == "molc" || e.compensation != "none";
+            let compared = |e: &RunResult| ground_sensor || !reads_ground(e);
+            let worst = worst_kd_gap(&exact.results, &measured.results, compared, &format!("noise {nu:e}"));
             println!("ground sensor {ground_sensor}, noise {nu:e}: K_d within {worst:.2e} of the full-state law's");
             assert!(worst < previous, "noise {nu:e}: {worst:e}, not below {previous:e}");
             previous = worst;
