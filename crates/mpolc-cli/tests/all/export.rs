@@ -3,9 +3,26 @@
 //! Kalman filter's estimate; what it cannot export is refused with one line naming it,
 //! nothing written.
 
+use std::path::Path;
 use std::process::Command;
 
 use super::common::{mpolc, stderr};
+
+/// Compiles the export in `out` with the machine's C compiler (`CC`, warnings as errors)
+/// and runs its replay: whether the replay passed, and what it printed.
+fn build_and_replay(out: &Path) -> (bool, String) {
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let flags = ["-std=c99", "-ffp-contract=off", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"];
+    let built = Command::new(&cc)
+        .args(flags)
+        .args(["mpolc_controller.c", "test_main.c", "-o", "replay"])
+        .current_dir(out)
+        .output()
+        .unwrap_or_else(|e| panic!("the C compiler {cc:?} (set CC) could not be run: {e}"));
+    assert!(built.status.success(), "{}", stderr(&built));
+    let replay = Command::new(out.join("replay")).output().unwrap();
+    (replay.status.success(), String::from_utf8_lossy(&replay.stdout).into_owned())
+}
 
 #[test]
 fn the_exported_controller_compiles_and_replays_the_engine_to_the_bit() {
@@ -28,18 +45,8 @@ fn the_exported_controller_compiles_and_replays_the_engine_to_the_bit() {
     assert!(o.status.success(), "{}", stderr(&o));
     let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
     assert!(readme.contains("MPOLC (zoh) L=3.5") && readme.contains("dt = 0.01 s"), "{readme}");
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let flags = ["-std=c99", "-ffp-contract=off", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"];
-    let built = Command::new(&cc)
-        .args(flags)
-        .args(["mpolc_controller.c", "test_main.c", "-o", "replay"])
-        .current_dir(&out)
-        .output()
-        .unwrap_or_else(|e| panic!("the C compiler {cc:?} (set CC) could not be run: {e}"));
-    assert!(built.status.success(), "{}", stderr(&built));
-    let replay = Command::new(out.join("replay")).output().unwrap();
-    let text = String::from_utf8_lossy(&replay.stdout).into_owned();
-    assert!(replay.status.success(), "{text}");
+    let (passed, text) = build_and_replay(&out);
+    assert!(passed, "{text}");
     // The whole record (El Centro at 0.01 s), every force equal, open and closed loop.
     assert!(text.starts_with("steps 5372, worst relative error 0.000e+00"), "{text}");
     assert!(
@@ -59,20 +66,8 @@ fn a_single_precision_export_states_its_bound_and_keeps_it_in_closed_loop() {
     assert!(o.status.success(), "{}", stderr(&o));
     let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
     assert!(readme.contains("`mpolc_real` is `float`") && readme.contains("Exit 1 above 1e-4"), "{readme}");
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let built = Command::new(&cc)
-        .args(["-std=c99", "-ffp-contract=off", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"])
-        .args(["mpolc_controller.c", "test_main.c", "-o", "replay"])
-        .current_dir(&out)
-        .output()
-        .unwrap();
-    assert!(built.status.success(), "{}", stderr(&built));
-    let replay = Command::new(out.join("replay")).output().unwrap();
-    let text = String::from_utf8_lossy(&replay.stdout).into_owned();
-    assert!(
-        replay.status.success() && text.starts_with("closed loop: steps 5372,") && text.contains("(bound 1.0e-04)"),
-        "{text}"
-    );
+    let (passed, text) = build_and_replay(&out);
+    assert!(passed && text.starts_with("closed loop: steps 5372,") && text.contains("(bound 1.0e-04)"), "{text}");
 }
 
 #[test]
@@ -88,18 +83,9 @@ fn a_law_with_sensors_exports_its_kalman_filter_and_replays_the_loop_as_built_to
     let sensors = "absolute-acceleration:1 (m/s^2), absolute-acceleration:2 (m/s^2), absolute-acceleration:3 (m/s^2), \
                    ground-acceleration (m/s^2)";
     assert!(readme.contains(sensors) && readme.contains("Kalman filter's A, B, E, C, D, M, W included"), "{readme}");
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let built = Command::new(&cc)
-        .args(["-std=c99", "-ffp-contract=off", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"])
-        .args(["mpolc_controller.c", "test_main.c", "-o", "replay"])
-        .current_dir(&out)
-        .output()
-        .unwrap();
-    assert!(built.status.success(), "{}", stderr(&built));
-    let replay = Command::new(out.join("replay")).output().unwrap();
-    let text = String::from_utf8_lossy(&replay.stdout).into_owned();
+    let (passed, text) = build_and_replay(&out);
     // The study's Kobe record at 0.01 s, its sensors' noise, lag and force limit: every force equal.
-    assert!(replay.status.success() && text.starts_with("steps 4096, worst relative error 0.000e+00"), "{text}");
+    assert!(passed && text.starts_with("steps 4096, worst relative error 0.000e+00"), "{text}");
     assert!(text.contains("of the force 0.000e+00, of the top displacement 0.000e+00"), "{text}");
 }
 
