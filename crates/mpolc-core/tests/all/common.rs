@@ -58,3 +58,15 @@ pub fn within<T: Send + 'static>(seconds: u64, f: impl FnOnce() -> T + Send + 's
 pub fn at_most(x: f64, tol: f64) -> bool {
     x <= tol
 }
+
+/// configs/kobe-sensors.toml (accelerometers, filter, force limit, lag) with `replace`d
+/// text and `extra` sections.
+pub fn kobe_sensors(replace: &[(&str, &str)], extra: &str) -> mpolc_core::study::config::Study {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/kobe-sensors.toml");
+    let mut text = std::fs::read_to_string(&path).unwrap();
+    for (from, to) in replace {
+        assert!(text.contains(from), "{from}");
+        text = text.replace(from, to);
+    }
+    mpolc_core::study::config::Study::from_toml(&format!("{text}\n{extra}"), &path).unwrap()
+}

@@ -20,6 +20,8 @@ use mpolc_core::study::rms::{RmsError, analyse};
 use mpolc_core::study::suite::Design;
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 
+use crate::common::kobe_sensors;
+
 fn config_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/elcentro.toml")
 }
@@ -288,16 +290,6 @@ fn a_long_synthetic_record_through_the_built_loop_has_the_stationary_rms() {
         eprintln!("{law:?}: record vs stationary: top {:+.2} %, force {:+.2} %", e_top * 100.0, e_force * 100.0);
         assert!(e_top.abs() < 0.03 && e_force.abs() < 0.03, "{law:?}: {e_top:+.4} {e_force:+.4}");
     }
-}
-
-fn kobe_sensors(replace: &[(&str, &str)], extra: &str) -> Study {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/kobe-sensors.toml");
-    let mut text = std::fs::read_to_string(&path).unwrap();
-    for (from, to) in replace {
-        assert!(text.contains(from), "{from}");
-        text = text.replace(from, to);
-    }
-    Study::from_toml(&format!("{text}\n{extra}"), &path).unwrap()
 }
 
 /// `sweep` on the loop as built (accelerometers, filter, force limit, an unmodelled lag)

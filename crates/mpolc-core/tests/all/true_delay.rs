@@ -21,6 +21,8 @@ use mpolc_core::study::scans::delay_margins;
 use mpolc_core::study::suite::{Design, laws};
 use nalgebra::{DMatrix, DVector};
 
+use crate::common::kobe_sensors;
+
 fn configs() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs")
 }
@@ -330,18 +332,6 @@ fn delay_margins_of_the_sensor_study_are_boundaries_of_an_independent_loop() {
         }
     }
     assert!(boundaries >= 3, "{boundaries} boundaries");
-}
-
-/// configs/kobe-sensors.toml (accelerometers, filter, force limit, lag) with `replace`d
-/// text and `extra` sections.
-fn kobe_sensors(replace: &[(&str, &str)], extra: &str) -> Study {
-    let path = configs().join("kobe-sensors.toml");
-    let mut text = std::fs::read_to_string(&path).unwrap();
-    for (from, to) in replace {
-        assert!(text.contains(from), "{from}");
-        text = text.replace(from, to);
-    }
-    Study::from_toml(&format!("{text}\n{extra}"), &path).unwrap()
 }
 
 /// `sweep` runs the study's `[plant]` (true delays with a fraction of a step, delay
