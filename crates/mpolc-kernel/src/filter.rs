@@ -11,7 +11,7 @@
 use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, Dim, Dyn, OMatrix, OVector, U1};
 
-use crate::linalg::{axpy, gemv};
+use crate::linalg::{axpy, copy, gemv};
 
 /// The allocations of a filter with `S` states, `C` actuators and `P` sensors: `Dyn`
 /// (sized at construction) or `Const<N>` (fixed size, on the stack).
@@ -144,14 +144,17 @@ where
     /// If `y.len()` is not P.
     #[inline(always)]
     pub fn correct(&mut self, y: &[f64]) -> f64 {
-        self.corrected.copy_from_slice(y);
+        copy(self.corrected.as_mut_slice(), y);
         gemv(&mut self.corrected, -1.0, &self.d, &self.applied, 1.0);
-        self.innovation.copy_from(&self.corrected);
+        copy(self.innovation.as_mut_slice(), self.corrected.as_slice());
         gemv(&mut self.innovation, -1.0, &self.c, &self.prior, 1.0);
-        self.estimate.copy_from(&self.prior);
+        copy(self.estimate.as_mut_slice(), self.prior.as_slice());
         gemv(&mut self.estimate, 1.0, &self.gain, &self.innovation, 1.0);
         // ŵ_k = W e_k (W is one row).
-        self.ground_estimate = self.ground_gain.iter().zip(self.innovation.iter()).map(|(w, e)| w * e).sum();
+        // An indexed sum (the iterators' order): nalgebra's iterators and `Zip` were left out
+        // of line in the loop as built.
+        let (w, e) = (self.ground_gain.as_slice(), self.innovation.as_slice());
+        self.ground_estimate = (0..e.len()).fold(-0.0, |sum, i| sum + w[i] * e[i]);
         self.ground_channel.map_or(self.ground_estimate, |g| self.corrected[g])
     }
 

@@ -73,6 +73,21 @@ where
     }
 }
 
+/// y ← x, in an indexed loop that is always inlined. `copy_from_slice`, nalgebra's
+/// `copy_from` and `mem::swap` of two fixed-size vectors were each left out of line (a
+/// call of `memcpy` or of a byte loop) in the real-time loops, which are too large for
+/// LLVM to inline everything they call: 90 instructions of a Table 1 step for one swap.
+///
+/// # Panics
+/// If the lengths differ.
+#[inline(always)]
+pub fn copy(y: &mut [f64], x: &[f64]) {
+    assert_eq!(y.len(), x.len(), "copy: lengths differ");
+    for i in 0..y.len() {
+        y[i] = x[i];
+    }
+}
+
 /// Whether both dimensions are known at compile time (nalgebra's `Const`).
 #[inline(always)]
 fn fixed_size<R: Dim, K: Dim>() -> bool {

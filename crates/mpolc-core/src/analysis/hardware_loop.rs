@@ -14,7 +14,7 @@ use crate::control::controller::{Controller, ControllerStorage};
 use crate::devices::actuator::Actuators;
 use crate::devices::estimator::EstimatedController;
 use crate::devices::sensors::{Noise, OutputMatrices};
-use crate::numerics::linalg::{axpy, gemv};
+use crate::numerics::linalg::{axpy, copy, gemv};
 
 /// The storage of a loop with `N` floors, `Z` = 2N structure states, `S` plant and controller
 /// states, `C` actuators and `P` sensors.
@@ -152,7 +152,7 @@ where
                 r.commands.extend_from_slice(own);
             }
             match in_flight.as_deref_mut() {
-                None => u.copy_from_slice(own),
+                None => copy(u.as_mut_slice(), own),
                 Some(line) => {
                     let computed = match &law {
                         SizedLaw::FullState(c) => c.computed(),
@@ -162,13 +162,14 @@ where
                 }
             }
             if let Some(l) = limits {
-                for (n, (u, l)) in at_limit.iter_mut().zip(u.iter().zip(l)) {
-                    *n += usize::from(u.abs() >= l * (1.0 - 1e-12));
+                let u = u.as_slice();
+                for j in 0..u.len() {
+                    at_limit[j] += usize::from(u[j].abs() >= l[j] * (1.0 - 1e-12));
                 }
             }
             let acting = if plant.b_previous.is_some() { &u_previous } else { &u };
             actuators.delivered(structure, x.as_slice(), acting.as_slice(), delivered.as_mut_slice());
-            z.copy_from_slice(&x.as_slice()[..structure]);
+            copy(z.as_mut_slice(), &x.as_slice()[..structure]);
             peak = peak.max(current);
             acc.add(&z, Some(&delivered), d);
             if let Some(h) = history.as_deref_mut() {
@@ -179,13 +180,14 @@ where
             gemv(&mut next, 1.0, &plant.b, &u, 1.0);
             if let Some(b1) = &plant.b_previous {
                 gemv(&mut next, 1.0, b1, &u_previous, 1.0);
-                u_previous.copy_from(&u);
+                copy(u_previous.as_mut_slice(), u.as_slice());
             }
             axpy(&mut next, d, &plant.e);
-            std::mem::swap(&mut x, &mut next);
+            // A copy, not `mem::swap` (see `copy`).
+            copy(x.as_mut_slice(), next.as_slice());
             let mut inside = true;
             current = 0.0;
-            for &v in x.iter() {
+            for &v in x.as_slice() {
                 inside &= v.abs() <= limit;
                 current = current.max(v.abs());
             }

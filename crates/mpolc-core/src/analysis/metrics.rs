@@ -6,6 +6,7 @@ use nalgebra::{Const, DMatrix, DVector, DefaultAllocator, Dim, Dyn, OMatrix, OVe
 
 use crate::STANDARD_GRAVITY;
 use crate::analysis::history::{Outcome, Simulation};
+use crate::numerics::linalg::copy;
 use crate::structure::model::{Model, StateSpace};
 
 /// Responses of one stable run. Vectors over floors run from the first floor to the top.
@@ -192,10 +193,15 @@ where
     }
 
     /// Adds the samples `values` (a block's, in step order from a block start) of response `i`.
+    // On slices and arrays: nalgebra's conversions of a column were left out of line in the
+    // simulation loops (28 instructions of a Table 1 step, callgrind).
     #[inline(always)]
     fn add(&mut self, i: usize, values: &[f64]) {
-        let mut sum: [f64; LANES] = self.sum_sq.column(i).into();
-        let mut peak: [f64; LANES] = self.peak.column(i).into();
+        let sums = &mut self.sum_sq.as_mut_slice()[i * LANES..][..LANES];
+        let peaks = &mut self.peak.as_mut_slice()[i * LANES..][..LANES];
+        let (mut sum, mut peak) = ([0.0; LANES], [0.0; LANES]);
+        copy(&mut sum, sums);
+        copy(&mut peak, peaks);
         let chunks = values.chunks_exact(LANES);
         let rest = chunks.remainder();
         for chunk in chunks {
@@ -208,8 +214,8 @@ where
             sum[l] += v * v;
             peak[l] = larger(peak[l], v.abs());
         }
-        self.sum_sq.set_column(i, &sum.into());
-        self.peak.set_column(i, &peak.into());
+        copy(sums, &sum);
+        copy(peaks, &peak);
     }
 
     /// (RMS, peak) over `count` samples.
@@ -317,16 +323,19 @@ where
     pub fn add(&mut self, z: &OVector<f64, S>, u: Option<&OVector<f64, C>>, d: f64) {
         // `filled` < BLOCK always; the mask says so to the compiler.
         let k = self.filled & (BLOCK - 1);
-        let states = self.states.as_mut_slice();
-        for (j, &x) in z.iter().enumerate() {
-            states[j * BLOCK + k] = x;
+        // Indexed loops over slices, not nalgebra's iterators (left out of line in the
+        // loops as built).
+        let (states, z) = (self.states.as_mut_slice(), z.as_slice());
+        for j in 0..z.len() {
+            states[j * BLOCK + k] = z[j];
         }
         let inputs = self.inputs.as_mut_slice();
         match u {
             Some(u) => {
                 self.controlled = true;
-                for (j, &x) in u.iter().enumerate() {
-                    inputs[j * BLOCK + k] = x;
+                let u = u.as_slice();
+                for j in 0..u.len() {
+                    inputs[j * BLOCK + k] = u[j];
                 }
             }
             // Only read if another step of the block had an input.

@@ -20,7 +20,7 @@ use thiserror::Error;
 use crate::analysis::history::{Outcome, Simulation};
 use crate::analysis::metrics::{Accumulator, AccumulatorStorage, Metrics, ResponseModel, larger};
 use crate::control::controller::{Controller, ControllerStorage};
-use crate::numerics::linalg::{axpy, gemv};
+use crate::numerics::linalg::{axpy, copy, gemv};
 use crate::structure::discretize::Discrete;
 
 /// Forces in flight between the controller and the structure when the true delay differs
@@ -326,14 +326,14 @@ where
         let mut outcome = (Outcome::Stable, ground.len());
         for (k, &d) in ground.iter().enumerate() {
             match (controller.as_deref_mut(), actuator.as_deref_mut()) {
-                (Some(ctrl), None) => u.copy_from_slice(ctrl.step(z.as_slice(), d)),
+                (Some(ctrl), None) => copy(u.as_mut_slice(), ctrl.step(z.as_slice(), d)),
                 (Some(ctrl), Some(line)) => {
                     ctrl.step(z.as_slice(), d);
                     line.pass(ctrl.computed(), u.as_mut_slice());
                 }
                 (None, _) => {}
             }
-            largest.zip_apply(&z, |l, x| *l = larger(*l, x.abs()));
+            track_largest(largest.as_mut_slice(), z.as_slice());
             if let Some(acc) = acc.as_deref_mut() {
                 // The force acting at t_k: with a fractional input delay, the previous one
                 // until t_k + μΔt.
@@ -349,12 +349,14 @@ where
                 gemv(&mut next, 1.0, &plant.b, &u, 1.0);
                 if let Some(b_previous) = &plant.b_previous {
                     gemv(&mut next, 1.0, b_previous, &u_previous, 1.0);
-                    u_previous.copy_from(&u);
+                    copy(u_previous.as_mut_slice(), u.as_slice());
                 }
             }
             axpy(&mut next, d, &plant.e);
-            std::mem::swap(&mut z, &mut next);
-            if !z.iter().fold(true, |inside, x| inside & (x.abs() <= limit)) {
+            // Slices and a copy, not nalgebra's iterators and `mem::swap`, which LLVM may
+            // leave out of line in a loop this large (see `copy`).
+            copy(z.as_mut_slice(), next.as_slice());
+            if !z.as_slice().iter().fold(true, |inside, x| inside & (x.abs() <= limit)) {
                 outcome = (Outcome::Unstable { step: k + 1 }, k + 1);
                 break;
             }
@@ -366,9 +368,17 @@ where
         // one that is zero until its last sample, moves the structure only there, and a
         // peak of 0 would make any controlled motion look like a divergence.
         if outcome.0 == Outcome::Stable {
-            largest.zip_apply(&z, |l, x| *l = larger(*l, x.abs()));
+            track_largest(largest.as_mut_slice(), z.as_slice());
         }
         (outcome.0, outcome.1, largest.iter().fold(0.0, |peak, &x| larger(peak, x)))
+    }
+}
+
+/// largest_i ← max(largest_i, |z_i|), entry by entry ([`larger`]), in an indexed loop.
+#[inline(always)]
+fn track_largest(largest: &mut [f64], z: &[f64]) {
+    for i in 0..z.len() {
+        largest[i] = larger(largest[i], z[i].abs());
     }
 }
 

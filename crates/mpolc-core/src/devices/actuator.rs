@@ -138,14 +138,17 @@ impl Actuators {
     /// The input each actuator delivers now into `out`: the lag state f_j of a lagged
     /// actuator (`x` is the state of [`Actuators::with_lag`], with `structure_states` = 2n
     /// structure states first), the command `u_j` of any other.
+    // Always inlined, with indexed loops: called out of line, with its iterator adapters, it
+    // was 55 instructions of a Table 1 step of the loop as built (`hardware_loop`).
+    #[inline(always)]
     pub fn delivered(&self, structure_states: usize, x: &[f64], u: &[f64], out: &mut [f64]) {
         let mut lag_state = structure_states;
-        for (j, (out, &u)) in out.iter_mut().zip(u).enumerate() {
-            *out = if self.time_constant_s[j] > 0.0 {
+        for j in 0..out.len() {
+            out[j] = if self.time_constant_s[j] > 0.0 {
                 lag_state += 1;
                 x[lag_state - 1]
             } else {
-                u
+                u[j]
             };
         }
     }

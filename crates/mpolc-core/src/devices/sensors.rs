@@ -12,7 +12,7 @@ use std::str::FromStr;
 use nalgebra::DMatrix;
 use thiserror::Error;
 
-use crate::ground::excitation::SplitMix64;
+use crate::numerics::random::{SplitMix64, Ziggurat};
 use crate::structure::model::StateSpace;
 
 /// One measured quantity. Floors are numbered 1…n from the bottom.
@@ -147,25 +147,31 @@ pub fn output_matrices(ss: &StateSpace, floors: usize, outputs: &[Output]) -> Ou
     m
 }
 
-/// Seeded Gaussian white measurement noise v_k with the given RMS per output.
+/// Seeded Gaussian white measurement noise v_k with the given RMS per output: SplitMix64
+/// and the ziggurat ([`crate::numerics::random`]).
 #[derive(Debug, Clone)]
 pub struct Noise {
     rms: Vec<f64>,
     rng: SplitMix64,
-    spare: Option<f64>,
+    normal: Ziggurat,
 }
 
 impl Noise {
     /// Noise of `rms` (one value per output, in its unit) from the stream of `seed`.
     pub fn new(rms: &[f64], seed: u64) -> Self {
-        Self { rms: rms.to_vec(), rng: SplitMix64::new(seed), spare: None }
+        Self { rms: rms.to_vec(), rng: SplitMix64::new(seed), normal: Ziggurat::new() }
     }
 
     /// Adds one sample of v_k to `y`: y_i ← y_i + v_i, v_i = rms_i · (a standard normal deviate).
+    // Always inlined into the loop as built, with the generator's state in a local, which
+    // the compiler keeps in a register across the draws.
+    #[inline(always)]
     pub fn add_to(&mut self, y: &mut [f64]) {
-        for (i, y) in y.iter_mut().enumerate().take(self.rms.len()) {
-            *y += self.draw(i);
+        let (mut rng, normal) = (self.rng.clone(), self.normal);
+        for (y, &rms) in y.iter_mut().zip(&self.rms) {
+            *y += rms * normal.sample(&mut rng);
         }
+        self.rng = rng;
     }
 
     /// Writes the next sample of v_k into `v` (the values [`Noise::add_to`] would have added
@@ -176,16 +182,9 @@ impl Noise {
         }
     }
 
-    /// v_i: rms_i times the next standard normal deviate of the stream.
+    /// v_i: rms_i times the next standard normal deviate of the stream (the ziggurat).
+    #[inline(always)]
     fn draw(&mut self, i: usize) -> f64 {
-        let normal = match self.spare.take() {
-            Some(n) => n,
-            None => {
-                let (a, b) = self.rng.normal_pair();
-                self.spare = Some(b);
-                a
-            }
-        };
-        self.rms[i] * normal
+        self.rms[i] * self.normal.sample(&mut self.rng)
     }
 }

@@ -18,6 +18,7 @@ use thiserror::Error;
 use crate::limits::MAX_STEPS;
 use crate::numerics::linalg::{ConvergenceError, try_symmetric_eigen};
 use crate::numerics::lyapunov::{self, LyapunovError};
+pub use crate::numerics::random::SplitMix64;
 
 /// Why a ground-motion model or a synthetic record was refused. `key` is the parameter as
 /// named in configs (`omega-g`, `zeta-g`, `rms`, `s0`, `clough-penzien.omega-f`, …).
@@ -296,44 +297,6 @@ impl KanaiTajimi {
             s.push_str(&format!(", Clough-Penzien omega_f = {} rad/s, zeta_f = {}", cp.omega_f, cp.zeta_f));
         }
         s
-    }
-}
-
-/// SplitMix64 (Steele, Lea & Flood 2014, "Fast splittable pseudorandom number generators";
-/// the constants of Vigna's reference `splitmix64.c`): a 64-bit integer generator whose
-/// stream depends only on the seed, so a seed gives the same numbers on every machine.
-#[derive(Debug, Clone)]
-pub struct SplitMix64 {
-    state: u64,
-}
-
-impl SplitMix64 {
-    /// The generator seeded with `seed`.
-    pub fn new(seed: u64) -> Self {
-        Self { state: seed }
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform on [0, 1): the top 53 bits times 2⁻⁵³ (exact in f64).
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    /// A pair of independent standard normal deviates (Box–Muller).
-    pub fn normal_pair(&mut self) -> (f64, f64) {
-        let u1 = 1.0 - self.uniform(); // in (0, 1]: ln is finite
-        let u2 = self.uniform();
-        let r = (-2.0 * u1.ln()).sqrt();
-        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
-        (r * c, r * s)
     }
 }
 

@@ -17,7 +17,7 @@ use thiserror::Error;
 use crate::numerics::faer_adapter::{view, view_mut};
 
 /// The real-time loops' products, in the no_std kernel (mpolc-kernel).
-pub(crate) use mpolc_kernel::linalg::{axpy, gemv};
+pub(crate) use mpolc_kernel::linalg::{axpy, copy, gemv};
 
 /// A matrix from row-major nested rows, as written in configs and JSON; `None` if ragged.
 pub fn from_rows(rows: &[Vec<f64>]) -> Option<DMatrix<f64>> {

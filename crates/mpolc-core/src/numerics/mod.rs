@@ -10,6 +10,7 @@
 //! - [`expm`]: the matrix exponential; [`riccati`]: the discrete algebraic Riccati equation
 //!   (Eq. 10), and [`kalman_riccati`] the Kalman filter's, held apart from its rank-one
 //!   process noise so that nearly exact sensors stay solvable; [`lyapunov`]: discrete Lyapunov equations and Van Loan's noise integral.
+//! - [`random`]: the seeded generator of the synthetic ground motions and the sensors' noise.
 
 pub mod balance;
 pub mod eigen;
@@ -19,5 +20,6 @@ pub mod faer_adapter;
 pub mod kalman_riccati;
 pub mod linalg;
 pub mod lyapunov;
+pub mod random;
 pub mod riccati;
 pub mod schur;

@@ -74,10 +74,10 @@ fn the_fixed_size_loop_as_built_is_the_dynamic_one_bit_for_bit() {
             let c = Controller::new(&ss, &plant, gains, law).unwrap().with_input_limits(&limits);
             let controller = LoopController::Estimated(EstimatedController::new(c, estimator.clone()));
             assert!(runs_on_fixed_sizes(&true_plant, &controller), "{law:?}, {p} sensors");
-            // The last options end the run as unstable early (|x| > 1 mm), so the early exit
-            // is compared too.
+            // The last options end the run as unstable early (an entry of x above 1 cm or
+            // 1 cm/s), so the early exit is compared too.
             for (bound, actual_delay, keep_history) in
-                [(1e6, None, false), (1e6, None, true), (1e6, Some(delay + 2), true), (1e-3, None, true)]
+                [(1e6, None, false), (1e6, None, true), (1e6, Some(delay + 2), true), (1e-2, None, true)]
             {
                 let options = RunOptions { bound, actual_delay, keep_history };
                 let fixed = run(&true_plant, &hardware, &responses, &ground, &controller, &options);

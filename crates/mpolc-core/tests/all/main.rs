@@ -40,6 +40,7 @@ mod record;
 mod reduce;
 mod reference;
 mod riccati;
+mod random;
 mod running_sum;
 mod schur;
 mod stationary;
