@@ -80,89 +80,43 @@ pub enum CompensatorError {
     Discretize(#[from] DiscretizeError),
 }
 
-/// Where the parts of x sit.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Layout {
-    /// m, the law's own states.
-    pub internal: usize,
-    /// Whether the force applied in the previous step is a state.
-    pub held: bool,
-    /// L, the forces in the delay line.
-    pub steps: usize,
-    /// n_c.
-    pub actuators: usize,
+/// Where the parts of x sit, and a compensated law in the form of the module docs: the
+/// kernel's, which runs its step (`mpolc_kernel::law::lti`).
+pub use mpolc_kernel::law::{Layout, LtiLaw};
+
+/// u = S x + S_v v of `layout`: (S, S_v).
+fn applied(layout: Layout) -> (DMatrix<f64>, DMatrix<f64>) {
+    let nc = layout.actuators;
+    let mut s = DMatrix::zeros(nc, layout.dimension());
+    let mut s_v = DMatrix::zeros(nc, nc);
+    if layout.steps > 0 {
+        s.view_mut((0, layout.pending_at()), (nc, nc)).fill_with_identity();
+    } else {
+        s_v.fill_with_identity();
+    }
+    (s, s_v)
 }
 
-impl Layout {
-    /// Length of x.
-    pub fn dimension(&self) -> usize {
-        self.pending_at() + self.steps * self.actuators
-    }
-
-    /// First index of the held force.
-    pub fn held_at(&self) -> usize {
-        self.internal
-    }
-
-    /// First index of the delay line (its oldest force).
-    pub fn pending_at(&self) -> usize {
-        self.internal + if self.held { self.actuators } else { 0 }
-    }
-
-    /// u = S x + S_v v: (S, S_v).
-    fn applied(&self) -> (DMatrix<f64>, DMatrix<f64>) {
-        let nc = self.actuators;
-        let mut s = DMatrix::zeros(nc, self.dimension());
-        let mut s_v = DMatrix::zeros(nc, nc);
-        if self.steps > 0 {
-            s.view_mut((0, self.pending_at()), (nc, nc)).fill_with_identity();
-        } else {
-            s_v.fill_with_identity();
-        }
-        (s, s_v)
+/// The law of `layout` for 2n = `states` with every matrix zero.
+fn zero_law(layout: Layout, states: usize) -> LtiLaw {
+    let (m, nc, dim) = (layout.internal, layout.actuators, layout.dimension());
+    LtiLaw {
+        layout,
+        f: DMatrix::zeros(nc, dim),
+        d: DMatrix::zeros(nc, states),
+        g_x: DMatrix::zeros(m, dim),
+        g_z: DMatrix::zeros(m, states),
+        g_v: DMatrix::zeros(m, nc),
+        g_u: DMatrix::zeros(m, nc),
     }
 }
 
-/// A compensated law in the form of the module docs.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LtiLaw {
-    /// Where the parts of x sit.
-    pub layout: Layout,
-    /// F (n_c × dim).
-    pub f: DMatrix<f64>,
-    /// D (n_c × 2n).
-    pub d: DMatrix<f64>,
-    /// G_x (m × dim).
-    pub g_x: DMatrix<f64>,
-    /// G_z (m × 2n).
-    pub g_z: DMatrix<f64>,
-    /// G_v (m × n_c).
-    pub g_v: DMatrix<f64>,
-    /// G_u (m × n_c).
-    pub g_u: DMatrix<f64>,
-}
-
-impl LtiLaw {
-    fn zeros(layout: Layout, states: usize) -> Self {
-        let (m, nc, dim) = (layout.internal, layout.actuators, layout.dimension());
-        Self {
-            layout,
-            f: DMatrix::zeros(nc, dim),
-            d: DMatrix::zeros(nc, states),
-            g_x: DMatrix::zeros(m, dim),
-            g_z: DMatrix::zeros(m, states),
-            g_v: DMatrix::zeros(m, nc),
-            g_u: DMatrix::zeros(m, nc),
-        }
-    }
-
-    /// v = −K [z; x]: D = −K_z, F = −K_x.
-    fn with_gain(mut self, k: &DMatrix<f64>) -> Self {
-        let n = self.d.ncols();
-        self.d = -k.columns(0, n);
-        self.f = -k.columns(n, k.ncols() - n);
-        self
-    }
+/// `law` with v = −K [z; x]: D = −K_z, F = −K_x.
+fn with_gain(mut law: LtiLaw, k: &DMatrix<f64>) -> LtiLaw {
+    let n = law.d.ncols();
+    law.d = -k.columns(0, n);
+    law.f = -k.columns(n, k.ncols() - n);
+    law
 }
 
 /// The law of `law` (a compensation of this module, τ > 0) for the plant `discrete`
@@ -239,7 +193,7 @@ fn smith(discrete: &Discrete, plant: &FractionalPlant, feedback: Feedback<'_>) -
     let molc = matches!(feedback, Feedback::Molc { .. });
     let internal = states + if molc { nc } else { 0 };
     let layout = plant.layout(internal, plant.b1.is_some());
-    let mut law = LtiLaw::zeros(layout, states);
+    let mut law = zero_law(layout, states);
     law.g_x.view_mut((0, 0), (states, states)).copy_from(&discrete.a);
     if let Some(b1) = &plant.b1 {
         law.g_x.view_mut((0, layout.held_at()), (states, nc)).copy_from(&(-b1));
@@ -283,7 +237,7 @@ fn latency_gain(
         let (a_mu, b_mu) = hold(continuous, plant.fraction * discrete.dt)?;
         m = (a_mu - b_mu * kss) * m;
     }
-    let mut law = LtiLaw::zeros(plant.layout(0, false), states);
+    let mut law = zero_law(plant.layout(0, false), states);
     law.d = -(kss * m);
     Ok(law)
 }
@@ -298,7 +252,7 @@ fn augmented_plant(
     xi: (&DMatrix<f64>, &DMatrix<f64>),
 ) -> (DMatrix<f64>, DMatrix<f64>) {
     let (n, nc, m, dim) = (a.nrows(), layout.actuators, layout.internal, layout.dimension());
-    let (s, s_v) = layout.applied();
+    let (s, s_v) = applied(layout);
     let total = n + dim;
     let mut a_w = DMatrix::zeros(total, total);
     let mut b_w = DMatrix::zeros(total, nc);
@@ -353,7 +307,7 @@ fn delayed_plant(discrete: &Discrete, plant: &FractionalPlant) -> (Layout, DMatr
 fn augmented(discrete: &Discrete, plant: &FractionalPlant, w: &Synthesis<'_>) -> Result<LtiLaw, CompensatorError> {
     let (layout, a_w, b_w) = delayed_plant(discrete, plant);
     let k = lqr(&a_w, &b_w, w, "augmented")?;
-    Ok(LtiLaw::zeros(layout, discrete.a.nrows()).with_gain(&k))
+    Ok(with_gain(zero_law(layout, discrete.a.nrows()), &k))
 }
 
 /// The first-order Thiran all-pass for a delay of μ steps, H(z) = (a + z⁻¹)/(1 + a z⁻¹),
@@ -380,7 +334,7 @@ fn thiran(discrete: &Discrete, plant: &FractionalPlant, w: &Synthesis<'_>) -> Re
     let xi_u = DMatrix::identity(nc, nc) * (1.0 - a * a);
     let (a_w, b_w) = augmented_plant(&discrete.a, layout, &z_x, &z_u, (&xi_x, &xi_u));
     let k = lqr(&a_w, &b_w, w, "thiran")?;
-    let mut law = LtiLaw::zeros(layout, states).with_gain(&k);
+    let mut law = with_gain(zero_law(layout, states), &k);
     law.g_x = xi_x;
     law.g_u = xi_u;
     Ok(law)
@@ -455,7 +409,7 @@ fn pade(
     let b_w = phi.view((0, states + m), (states + m, nc)).into_owned();
     let k = lqr(&a_w, &b_w, w, "pade")?;
     let layout = plant.layout(m, false);
-    let mut out = LtiLaw::zeros(layout, states);
+    let mut out = zero_law(layout, states);
     out.d = -k.columns(0, states);
     out.f.columns_mut(0, m).copy_from(&(-k.columns(states, m)));
     out.g_x.view_mut((0, 0), (m, m)).copy_from(&a_w.view((states, states), (m, m)));

@@ -1,6 +1,6 @@
 //! The controller's step as C99 source (issue 28 §1): the same matrices and the same
-//! sequence of floating-point operations as [`Controller::compute`] and
-//! [`Controller::commit`] (with the refresh), so that a C compiler that neither contracts
+//! sequence of floating-point operations as the kernel's `LawStep::compute` and
+//! `LawStep::commit` (with the refresh; `mpolc_kernel::law`), so that a C compiler that neither contracts
 //! a·b + c into a fused multiply-add nor reassociates (`-std=c99 -ffp-contract=off`, no
 //! `-ffast-math`) gives the engine's forces to the bit. Static storage only: no `malloc`,
 //! no recursion, no libm, every loop bounded by a compile-time constant. In
@@ -11,9 +11,10 @@
 
 use std::fmt::Write as _;
 
+use mpolc_kernel::law::OwnedGains;
 use thiserror::Error;
 
-use super::{Controller, OwnedGains};
+use super::Controller;
 
 mod filter;
 mod header;
@@ -118,7 +119,7 @@ impl Controller {
 
     /// [`Controller::c_source`], with a filter in front of the law or without.
     fn write_c(&self, filter: Option<&CFilter<'_>>, about: &str, precision: Precision) -> Result<CSource, ExportError> {
-        if self.lti.is_some() {
+        if self.kernel.lti().is_some() {
             return Err(ExportError::Compensation { compensation: self.law.compensation.as_str() });
         }
         let p = filter.map_or(0, |f| f.c.nrows());
@@ -178,7 +179,7 @@ impl Writer {
     }
 
     fn constants(&mut self, c: &Controller) {
-        let p = &c.prediction;
+        let p = c.kernel.prediction();
         if let Some(pz) = &p.pz {
             self.constant("PZ", pz.as_slice());
         }
@@ -197,15 +198,15 @@ impl Writer {
                 self.constant(name, m.as_slice());
             }
         }
-        match &c.feedback {
+        match c.kernel.feedback() {
             OwnedGains::Olc { kss } => self.constant("KSS", kss.as_slice()),
             OwnedGains::Molc { g1, g2 } => {
                 self.constant("G1", g1.as_slice());
                 self.constant("G2", g2.as_slice());
             }
         }
-        if let Some(limits) = &c.limits {
-            self.constant("LIMITS", limits.as_slice());
+        if let Some(limits) = c.kernel.limits() {
+            self.constant("LIMITS", limits);
         }
     }
 
@@ -232,10 +233,10 @@ impl Writer {
         }
     }
 
-    /// The body of `mpolc_step`: [`Controller::compute`], then [`Controller::commit`].
+    /// The body of `mpolc_step`: the kernel's `LawStep::compute`, then `LawStep::commit`.
     fn step(&mut self, c: &Controller) {
-        let p = &c.prediction;
-        let molc = matches!(c.feedback, OwnedGains::Molc { .. });
+        let p = c.kernel.prediction();
+        let molc = matches!(c.kernel.feedback(), OwnedGains::Molc { .. });
         let l = self.l;
         if molc {
             self.line("for (i = 0; i < MPOLC_INPUTS; ++i) state->base[i] = state->u_last[i];");
@@ -281,7 +282,7 @@ impl Writer {
         } else {
             self.gemv("state->u_new", ["MPOLC_INPUTS", "MPOLC_STATES"], "-1.0", "KSS", "state->zhat", "0.0");
         }
-        if c.limits.is_some() {
+        if c.kernel.limits().is_some() {
             self.line("for (i = 0; i < MPOLC_INPUTS; ++i) state->u_new[i] = clamp(state->u_new[i], LIMITS[i]);");
         }
         if p.running.is_some() {
@@ -329,7 +330,7 @@ impl Writer {
             }
         };
         self.line("for (i = 0; i < MPOLC_INPUTS; ++i) u_out[i] = state->u_out[i];");
-        let clamp = if c.limits.is_some() {
+        let clamp = if c.kernel.limits().is_some() {
             "/* |u| <= limit, as Rust's f64::clamp (NaN stays NaN). */\n\
              static mpolc_real clamp(mpolc_real u, mpolc_real limit) {\n    \
              return u < -limit ? -limit : (u > limit ? limit : u);\n}\n\n"

@@ -1,10 +1,12 @@
 //! A [`Controller`] as a discrete LTI system ([`Realization`]) and its loop around a plant
 //! ([`ClosedLoop`]), sampled from the very arithmetic of the step: one step from each unit
-//! state and input. A child of `controller`, as it reads the controller's private state.
+//! state and input. A child of `controller`, as it reads and sets the state of the
+//! controller's kernel step.
 
+use mpolc_kernel::law::OwnedGains;
 use nalgebra::{DMatrix, DVector, DefaultAllocator, Dim};
 
-use super::{ClosedLoop, Controller, ControllerStorage, OwnedGains};
+use super::{ClosedLoop, Controller, ControllerStorage};
 use crate::numerics::linalg;
 use crate::structure::discretize::Discrete;
 
@@ -176,18 +178,18 @@ where
 {
     /// Length of the running sum in the implementation's state (0 without a predictor).
     fn running_len(&self) -> usize {
-        if self.prediction.running.is_some() { self.running.len() } else { 0 }
+        if self.kernel.prediction().running.is_some() { self.states() } else { 0 }
     }
 
     /// Whether the law reads ẑ_{k−1} and u_{k−1}: MOLC's G₁ and u_{k−1} terms (Eq. 31, 33,
     /// 43, 45). An OLC controller overwrites both at every step without reading them.
     fn reads_history(&self) -> bool {
-        matches!(self.feedback, OwnedGains::Molc { .. })
+        matches!(self.kernel.feedback(), OwnedGains::Molc { .. })
     }
 
     /// The law's [`History`] (MOLC), `None` for OLC or when G₁'s rows are dependent.
     fn history(&self) -> Option<History> {
-        match &self.feedback {
+        match self.kernel.feedback() {
             OwnedGains::Molc { g1, .. } => {
                 History::new(DMatrix::from_column_slice(g1.nrows(), g1.ncols(), g1.as_slice()))
             }
@@ -199,21 +201,21 @@ where
     /// prediction reads it (a fractional design delay) and, with L ≥ 1, it is neither a
     /// pending force nor the last computed one (for L = 0 it is the last computed one).
     fn holds_applied(&self) -> bool {
-        self.prediction.w_applied.is_some() && self.law.delay.whole_steps() > 0
+        self.kernel.prediction().w_applied.is_some() && self.law.delay.whole_steps() > 0
     }
 
     /// Whether the law's coordinates end with u_{k−1}: at L = 0, where MOLC's u_{k−1} or the
     /// force applied in the previous step is no pending force.
     fn law_keeps_last(&self) -> bool {
-        self.law.delay.whole_steps() == 0 && (self.reads_history() || self.prediction.w_applied.is_some())
+        self.law.delay.whole_steps() == 0 && (self.reads_history() || self.kernel.prediction().w_applied.is_some())
     }
 
     /// Dimension of the controller's state in `coordinates` (`history`: [`Self::history`]).
     fn dimension(&self, coordinates: Coordinates, history: Option<&History>) -> usize {
-        if let Some(run) = &self.lti {
-            return run.x.len();
+        if let Some(run) = self.kernel.lti() {
+            return run.state().len();
         }
-        let (states, nc, pending) = (self.zhat.len(), self.u_out.len(), self.pending.len());
+        let (states, nc, pending) = (self.states(), self.actuators(), self.kernel.state.pending.len());
         let applied = if self.holds_applied() { nc } else { 0 };
         match coordinates {
             Coordinates::Law => {
@@ -230,11 +232,11 @@ where
 
     /// Writes the controller's state in `coordinates` (layouts in [`Coordinates`]).
     fn store(&self, coordinates: Coordinates, history: Option<&History>, out: &mut [f64]) {
-        if let Some(run) = &self.lti {
-            out.copy_from_slice(run.x.as_slice());
+        if let Some(run) = self.kernel.lti() {
+            out.copy_from_slice(run.state());
             return;
         }
-        let (nc, delay) = (self.u_last.len(), self.law.delay.whole_steps());
+        let (nc, delay, state) = (self.actuators(), self.law.delay.whole_steps(), &self.kernel.state);
         let law_history = coordinates == Coordinates::Law && self.reads_history();
         let mut at = 0;
         let mut put = |values: &[f64]| {
@@ -242,23 +244,23 @@ where
             at += values.len();
         };
         match history.filter(|_| law_history) {
-            Some(h) => put((&h.g1 * DVector::from_column_slice(self.zhat_prev.as_slice())).as_slice()),
-            None if coordinates == Coordinates::Implementation || law_history => put(self.zhat_prev.as_slice()),
+            Some(h) => put((&h.g1 * DVector::from_column_slice(state.zhat_prev.as_slice())).as_slice()),
+            None if coordinates == Coordinates::Implementation || law_history => put(state.zhat_prev.as_slice()),
             None => {}
         }
         if self.holds_applied() {
-            put(self.u_out.as_slice());
+            put(state.u_out.as_slice());
         }
         for i in 0..delay {
             // Column-major with n_c rows: column `slot` is one contiguous run.
-            let slot = (self.head + i) % delay;
-            put(&self.pending.as_slice()[slot * nc..(slot + 1) * nc]);
+            let slot = (state.head + i) % delay;
+            put(&state.pending.as_slice()[slot * nc..(slot + 1) * nc]);
         }
         if coordinates == Coordinates::Implementation {
-            put(&self.running.as_slice()[..self.running_len()]);
-            put(self.u_last.as_slice());
+            put(&state.running.as_slice()[..self.running_len()]);
+            put(state.u_last.as_slice());
         } else if self.law_keeps_last() {
-            put(self.u_last.as_slice());
+            put(state.u_last.as_slice());
         }
     }
 
@@ -266,65 +268,67 @@ where
     /// from the pending forces as the direct sum `window · pending` (see [`Controller::window`])
     /// and u_{k−1} is the newest pending force; what the law does not read is zero.
     fn load(&mut self, coordinates: Coordinates, history: Option<&History>, x: &[f64], window: Option<&DMatrix<f64>>) {
-        if let Some(run) = &mut self.lti {
-            run.x.as_mut_slice().copy_from_slice(x);
+        if let Some(run) = self.kernel.lti_mut() {
+            run.state_mut().copy_from_slice(x);
             return;
         }
-        let (states, nc, pending) = (self.zhat_prev.len(), self.u_last.len(), self.pending.len());
-        let law_history = coordinates == Coordinates::Law && self.reads_history();
+        let (states, nc) = (self.states(), self.actuators());
+        let (law_history, holds_applied) = (coordinates == Coordinates::Law && self.reads_history(), self.holds_applied());
+        let (running, keeps_last) = (self.running_len(), self.law_keeps_last());
+        let state = &mut self.kernel.state;
+        let pending = state.pending.len();
         let mut at = 0;
         let mut take = |len: usize| {
             at += len;
             &x[at - len..at]
         };
-        self.zhat_prev.fill(0.0);
-        self.u_last.fill(0.0);
-        self.u_out.fill(0.0);
-        self.running.fill(0.0);
-        self.head = 0;
+        state.zhat_prev.fill(0.0);
+        state.u_last.fill(0.0);
+        state.u_out.fill(0.0);
+        state.running.fill(0.0);
+        state.head = 0;
         match history.filter(|_| law_history) {
             Some(h) => {
                 let held = DVector::from_column_slice(take(nc));
-                self.zhat_prev.copy_from_slice((&h.inverse * held).as_slice());
+                state.zhat_prev.copy_from_slice((&h.inverse * held).as_slice());
             }
             None if coordinates == Coordinates::Implementation || law_history => {
-                self.zhat_prev.copy_from_slice(take(states));
+                state.zhat_prev.copy_from_slice(take(states));
             }
             None => {}
         }
-        if self.holds_applied() {
-            self.u_out.copy_from_slice(take(nc));
+        if holds_applied {
+            state.u_out.copy_from_slice(take(nc));
         }
         let forces = take(pending);
-        self.pending.as_mut_slice().copy_from_slice(forces);
+        state.pending.as_mut_slice().copy_from_slice(forces);
         match coordinates {
             Coordinates::Implementation => {
-                let running = self.running_len();
-                self.running.as_mut_slice()[..running].copy_from_slice(take(running));
-                self.u_last.copy_from_slice(take(nc));
+                state.running.as_mut_slice()[..running].copy_from_slice(take(running));
+                state.u_last.copy_from_slice(take(nc));
             }
             Coordinates::Law => {
                 if let Some(w) = window {
-                    self.running.copy_from_slice((w * DVector::from_column_slice(forces)).as_slice());
+                    state.running.copy_from_slice((w * DVector::from_column_slice(forces)).as_slice());
                 }
                 if pending > 0 {
-                    self.u_last.copy_from_slice(&forces[pending - nc..]);
-                } else if self.law_keeps_last() {
-                    self.u_last.copy_from_slice(take(nc));
+                    state.u_last.copy_from_slice(&forces[pending - nc..]);
+                } else if keeps_last {
+                    state.u_last.copy_from_slice(take(nc));
                 }
             }
         }
         if pending == 0 {
             // At L = 0 the force applied in the previous step is the last one computed.
-            self.u_out.copy_from(&self.u_last);
+            state.u_out.copy_from(&state.u_last);
         }
     }
 
     /// [A^{L−1}X, …, AX, X] (2n × L·n_c): the running sum r as the direct sum over the
     /// pending forces, oldest first (the sums of Eq. 44–45 and of the ZOH predictor).
     fn window(&self) -> Option<DMatrix<f64>> {
-        let run = self.prediction.running.as_ref()?;
-        let (states, nc, delay) = (self.zhat.len(), self.u_out.len(), self.law.delay.whole_steps());
+        let run = self.kernel.prediction().running.as_ref()?;
+        let (states, nc, delay) = (self.states(), self.actuators(), self.law.delay.whole_steps());
         let mut w = DMatrix::zeros(states, delay * nc);
         for (i, power) in run.powers.iter().rev().enumerate() {
             w.columns_mut(i * nc, nc).copy_from_slice(power.as_slice());
@@ -335,14 +339,14 @@ where
     /// The controller in `coordinates` as an LTI system, by applying one step to each unit
     /// state and input: the very arithmetic of [`Controller::step`].
     fn realize(&self, coordinates: Coordinates) -> Realization {
-        let (states, nc, delay) = (self.zhat.len(), self.u_out.len(), self.law.delay.whole_steps());
+        let (states, nc, delay) = (self.states(), self.actuators(), self.law.delay.whole_steps());
         let (window, history) = match coordinates {
             Coordinates::Law => (self.window(), self.history()),
             Coordinates::Implementation => (None, None),
         };
         let dim = self.dimension(coordinates, history.as_ref());
         let mut c = self.clone();
-        c.limits = None;
+        c.kernel.set_limits(None);
         let (mut x, mut z, mut next) = (vec![0.0; dim], vec![0.0; states], vec![0.0; dim]);
         let mut r = Realization {
             a: DMatrix::zeros(dim, dim),

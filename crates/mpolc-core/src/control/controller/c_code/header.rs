@@ -6,8 +6,8 @@ use super::{CFilter, Controller, OwnedGains, Writer, comment};
 impl Writer {
     /// The fields of the state struct.
     fn fields(&mut self, c: &Controller, filter: bool) -> String {
-        let molc = matches!(c.feedback, OwnedGains::Molc { .. });
-        let running = c.prediction.running.is_some();
+        let molc = matches!(c.kernel.feedback(), OwnedGains::Molc { .. });
+        let running = c.kernel.prediction().running.is_some();
         let mut fields = String::new();
         let mut field = |decl: &str, bytes: usize| {
             fields.push_str("    ");

@@ -1,0 +1,129 @@
+//! The step of a compensated law (mpolc-core's `control::compensators` designs them and
+//! derives them in `docs/compensation.md`): the state x = [ξ; held; pending] in one
+//! preallocated vector, v = F x + D z, ξ′ = G_x x + G_z z + G_v v + G_u u, held′ = u, the
+//! line shifted with v as its newest force. No allocation after [`LtiStep::new`].
+
+use nalgebra::{DMatrix, DVector, DVectorView};
+
+/// Where the parts of x sit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layout {
+    /// m, the law's own states.
+    pub internal: usize,
+    /// Whether the force applied in the previous step is a state.
+    pub held: bool,
+    /// L, the forces in the delay line.
+    pub steps: usize,
+    /// n_c.
+    pub actuators: usize,
+}
+
+impl Layout {
+    /// Length of x.
+    pub fn dimension(&self) -> usize {
+        self.pending_at() + self.steps * self.actuators
+    }
+
+    /// First index of the held force.
+    pub fn held_at(&self) -> usize {
+        self.internal
+    }
+
+    /// First index of the delay line (its oldest force).
+    pub fn pending_at(&self) -> usize {
+        self.internal + if self.held { self.actuators } else { 0 }
+    }
+}
+
+/// A compensated law in the form of the module docs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LtiLaw {
+    /// Where the parts of x sit.
+    pub layout: Layout,
+    /// F (n_c × dim).
+    pub f: DMatrix<f64>,
+    /// D (n_c × 2n).
+    pub d: DMatrix<f64>,
+    /// G_x (m × dim).
+    pub g_x: DMatrix<f64>,
+    /// G_z (m × 2n).
+    pub g_z: DMatrix<f64>,
+    /// G_v (m × n_c).
+    pub g_v: DMatrix<f64>,
+    /// G_u (m × n_c).
+    pub g_u: DMatrix<f64>,
+}
+
+/// A compensated law and its state.
+#[derive(Clone, Debug)]
+pub struct LtiStep {
+    law: LtiLaw,
+    /// x.
+    x: DVector<f64>,
+    /// G_x x + G_z z of the computation in progress.
+    partial: DVector<f64>,
+    /// v of the computation in progress.
+    v: DVector<f64>,
+}
+
+impl LtiStep {
+    /// The law `law` at rest (x = 0).
+    pub fn new(law: LtiLaw) -> Self {
+        let (m, nc, dim) = (law.layout.internal, law.layout.actuators, law.layout.dimension());
+        Self { law, x: DVector::zeros(dim), partial: DVector::zeros(m), v: DVector::zeros(nc) }
+    }
+
+    /// x (units of its parts: ξ as the design gives it, forces in units of u).
+    pub fn state(&self) -> &[f64] {
+        self.x.as_slice()
+    }
+
+    /// x, to be set (a realization samples the step from unit states).
+    pub fn state_mut(&mut self) -> &mut [f64] {
+        self.x.as_mut_slice()
+    }
+
+    /// v = F x + D z from z (2n values, m and m/s) and x, in units of u; x is not changed.
+    // Never inlined: inlined into each fixed-size simulation loop, its dynamic products made
+    // LLVM stop inlining the paper's laws' own products there (nalgebra's per-column loop
+    // called out of line: 290 instead of 83 ns per MPOLC step of `simulate::run`).
+    #[inline(never)]
+    pub fn compute(&mut self, z: &[f64]) -> &[f64] {
+        let z = DVectorView::from_slice(z, z.len());
+        self.v.gemv(1.0, &self.law.f, &self.x, 0.0);
+        self.v.gemv(1.0, &self.law.d, &z, 1.0);
+        self.partial.gemv(1.0, &self.law.g_x, &self.x, 0.0);
+        self.partial.gemv(1.0, &self.law.g_z, &z, 1.0);
+        self.v.as_slice()
+    }
+
+    /// Moves x on with the force `v` (the computed one, after any clipping; units of u) and
+    /// writes the force applied now into `applied`.
+    #[inline(never)]
+    pub fn commit(&mut self, v: &[f64], applied: &mut [f64]) {
+        let layout = self.law.layout;
+        let (nc, dim, first) = (layout.actuators, layout.dimension(), layout.pending_at());
+        if layout.steps > 0 {
+            applied.copy_from_slice(&self.x.as_slice()[first..first + nc]);
+        } else {
+            applied.copy_from_slice(v);
+        }
+        let (v_view, u_view) = (DVectorView::from_slice(v, nc), DVectorView::from_slice(applied, nc));
+        self.partial.gemv(1.0, &self.law.g_v, &v_view, 1.0);
+        self.partial.gemv(1.0, &self.law.g_u, &u_view, 1.0);
+        let x = self.x.as_mut_slice();
+        x[..layout.internal].copy_from_slice(self.partial.as_slice());
+        if layout.held {
+            x[layout.held_at()..layout.held_at() + nc].copy_from_slice(applied);
+        }
+        if layout.steps > 0 {
+            x.copy_within(first + nc..dim, first);
+            x[dim - nc..].copy_from_slice(v);
+        }
+    }
+
+    /// Back to the state before the first step.
+    pub fn reset(&mut self) {
+        self.x.fill(0.0);
+    }
+}
