@@ -25,6 +25,7 @@ mod frequency;
 mod fuzz_replay;
 mod gains;
 mod hardware;
+mod kernel_law;
 mod law_stability;
 mod layout;
 mod limits_table;
