@@ -24,7 +24,7 @@ use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, Dim, Dyn, MatrixView, OMatrix, OVector, U1};
 use thiserror::Error;
 
-use crate::linalg::{axpy, gemv};
+use crate::linalg::{axpy, copy, gemv};
 
 pub mod lti;
 
@@ -337,19 +337,19 @@ where
     pub fn compute(&mut self, z: &[f64], ground_acc: f64) -> &[f64] {
         assert_eq!(z.len(), self.zhat.len(), "state length");
         if let Some(run) = &mut self.lti {
-            self.u_new.as_mut_slice().copy_from_slice(run.compute(z));
+            copy(self.u_new.as_mut_slice(), run.compute(z));
             self.clip();
             return self.u_new.as_slice();
         }
         let (p, state) = (&self.prediction, &self.state);
         let z = MatrixView::<f64, S, U1>::from_slice_generic(z, self.zhat.shape_generic().0, U1);
         if let OwnedGains::Molc { g1, .. } = &self.feedback {
-            self.base.copy_from(&state.u_last);
+            copy(self.base.as_mut_slice(), state.u_last.as_slice());
             gemv(&mut self.base, -1.0, g1, &state.zhat_prev, 1.0);
         }
         match &p.pz {
             Some(pz) => gemv(&mut self.zhat, 1.0, pz, &z, 0.0),
-            None => self.zhat.copy_from(&z),
+            None => copy(self.zhat.as_mut_slice(), z.as_slice()),
         }
         axpy(&mut self.zhat, ground_acc, &p.pd);
         if let Some(run) = &p.running {
@@ -374,7 +374,7 @@ where
             OwnedGains::Olc { kss } => gemv(&mut self.u_new, -1.0, kss, &self.zhat, 0.0),
             OwnedGains::Molc { g2, .. } => {
                 // Eq. (31)/(43): u_k = u_{k−1} − G₁ẑ_{k−1} − G₂ẑ_k.
-                self.u_new.copy_from(&self.base);
+                copy(self.u_new.as_mut_slice(), self.base.as_slice());
                 gemv(&mut self.u_new, -1.0, g2, &self.zhat, 1.0);
             }
         }
@@ -386,8 +386,9 @@ where
     #[inline(always)]
     fn clip(&mut self) {
         if let Some(limits) = &self.limits {
-            for (u, &l) in self.u_new.iter_mut().zip(limits.iter()) {
-                *u = u.clamp(-l, l);
+            let (u, l) = (self.u_new.as_mut_slice(), limits.as_slice());
+            for j in 0..u.len() {
+                u[j] = u[j].clamp(-l[j], l[j]);
             }
         }
     }
@@ -409,13 +410,13 @@ where
         let state = &mut self.state;
         if let Some(run) = &mut self.lti {
             run.commit(self.u_new.as_slice(), state.u_out.as_mut_slice());
-            state.u_last.copy_from(&self.u_new);
+            copy(state.u_last.as_mut_slice(), self.u_new.as_slice());
             return state.u_out.as_slice();
         }
         let delay = state.pending.ncols();
         if let Some(run) = &self.prediction.running {
             // r ← A (r − A^{L−1} X u_oldest) + X u_new.
-            self.running_scratch.copy_from(&state.running);
+            copy(self.running_scratch.as_mut_slice(), state.running.as_slice());
             gemv(&mut self.running_scratch, -1.0, &run.powers[delay - 1], &slot(&state.pending, state.head), 1.0);
             gemv(&mut state.running, 1.0, &run.a, &self.running_scratch, 0.0);
             gemv(&mut state.running, 1.0, &run.powers[0], &self.u_new, 1.0);
@@ -424,20 +425,26 @@ where
                 state.fresh_count += 1;
             }
             if refresh && state.fresh_count == delay {
-                core::mem::swap(&mut state.running, &mut state.fresh);
+                copy(state.running.as_mut_slice(), state.fresh.as_slice());
                 state.fresh.fill(0.0);
                 state.fresh_count = 0;
             }
         }
+        // Copies in inlined loops (`linalg::copy`), not `copy_from` and `mem::swap`, which
+        // LLVM left out of line in the simulation loops. ẑ is rewritten whole by the next
+        // `compute`, so copying it equals swapping it.
+        let u_new = self.u_new.as_slice();
         if delay == 0 {
-            state.u_out.copy_from(&self.u_new);
+            copy(state.u_out.as_mut_slice(), u_new);
         } else {
-            state.u_out.copy_from(&state.pending.column(state.head));
-            state.pending.column_mut(state.head).copy_from(&self.u_new);
+            let (nc, at) = (u_new.len(), state.head * u_new.len());
+            let oldest = &mut state.pending.as_mut_slice()[at..at + nc];
+            copy(state.u_out.as_mut_slice(), oldest);
+            copy(oldest, u_new);
             state.head = (state.head + 1) % delay;
         }
-        state.u_last.copy_from(&self.u_new);
-        core::mem::swap(&mut state.zhat_prev, &mut self.zhat);
+        copy(state.u_last.as_mut_slice(), u_new);
+        copy(state.zhat_prev.as_mut_slice(), self.zhat.as_slice());
         state.u_out.as_slice()
     }
 }
