@@ -118,7 +118,10 @@ fn factor(cov: &DMatrix<f64>) -> DMatrix<f64> {
 
 /// RMS top displacement and RMS force (N) of a long run of `c` on `sampled` (the loop
 /// plant of `plant` with the ground filter, exactly sampled) driven by white noise and the
-/// sensors' own noise, the computed forces reaching the plant after `actual`.
+/// sensors' own noise, the computed forces reaching the plant after `actual`: its whole
+/// steps in a line of forces in flight, its fraction μ as s_{k+1} = Φ s_k + Γ₀ u_k +
+/// Γ₁ u_{k−1} + η_k, the force metered at t_k being the one acting then (u_{k−1} for μ > 0).
+/// The sensors are read at t_k from the held input, the force acting then.
 fn long_run(
     plant: &TruePlant,
     sampled: &SampledPlant,
@@ -141,6 +144,7 @@ fn long_run(
     let mut head = 0;
     let (mut x, mut xi) = (DVector::zeros(dim), DVector::zeros(dim));
     let (mut top2, mut force2) = (0.0, 0.0);
+    let mut previous = DVector::zeros(nc);
     for k in 0..warmup + steps {
         let d = (&sampled.ground * x.rows(s, nf))[(0, 0)];
         let (applied, computed): (Vec<f64>, Vec<f64>) = match &mut c {
@@ -169,9 +173,11 @@ fn long_run(
             head = (head + nc) % ring.len();
             out
         };
+        let u = DVector::from_vec(u);
+        let acting = if sampled.gamma_previous.is_some() { &previous } else { &u };
         if k >= warmup {
             top2 += x[plant.floors - 1].powi(2);
-            force2 += (force_factor * u[0]).powi(2);
+            force2 += (force_factor * acting[0]).powi(2);
         }
         for pair in xi.as_mut_slice().chunks_mut(2) {
             let (a, b) = rng.normal_pair();
@@ -180,7 +186,11 @@ fn long_run(
                 pair[1] = b;
             }
         }
-        x = &sampled.phi * &x + &sampled.gamma * DVector::from_vec(u) + &noise * &xi;
+        x = &sampled.phi * &x + &sampled.gamma * &u + &noise * &xi;
+        if let Some(g1) = &sampled.gamma_previous {
+            x += g1 * &previous;
+        }
+        previous = u;
     }
     ((top2 / steps as f64).sqrt(), (force2 / steps as f64).sqrt())
 }
@@ -230,6 +240,62 @@ fn the_estimated_loop_rms_is_a_long_simulation() {
         compared += 1;
     }
     assert_eq!(compared, 4);
+}
+
+/// The uncontrolled structure's stationary RMS top displacement under the Kanai–Tajimi
+/// filter `kt`, sampled with the study's step.
+fn uncontrolled_rms(study: &Study, kt: &KanaiTajimi) -> f64 {
+    let structure = study.model.state_space();
+    let sampled = SampledPlant::new(&structure, &kt.filter(), study.dt).unwrap();
+    response(&study.model, &structure, &sampled, None, None, f64::NAN).unwrap().rms_top_displacement_m().unwrap()
+}
+
+/// The stationary RMS at a fractional true delay (the plant's Γ₁ u_{k−1}, the force
+/// metered at t_k the previous one, accelerometers reading it) is a long simulation of the
+/// same loop, within 3 %: laws of Table 1's structure designed for 2 steps on true plants
+/// of 2.4 and 1.6 steps, on the paper's loop and on the estimated loop (2¹⁹ steps after
+/// 2¹² of warm-up; measured: top displacement −0.32 to −0.43 %, force −0.19 to −0.55 %).
+#[test]
+fn the_rms_at_a_fractional_true_delay_is_a_long_simulation() {
+    let kt = KanaiTajimi::new(15.6, 0.6, Some(1.0), None, None).unwrap();
+    let designed = [
+        law(Algorithm::Olc, 2, Compensation::Predictive, Predictor::Zoh),
+        law(Algorithm::Olc, 2, Compensation::Predictive, Predictor::Trapezoid),
+    ];
+    let mut compared = 0;
+    for extra in [String::new(), sensors("0.05, 0.05, 0.05, 0.02")] {
+        let study = study("[0, 2]", &extra);
+        let design = Design::new(&study).unwrap();
+        let plant = TruePlant::new(&study.model, &study.hardware, study.dt).unwrap();
+        let rms_free = uncontrolled_rms(&study, &kt);
+        let noise_rms = study.hardware.sensors.as_ref().map_or_else(Vec::new, |s| s.noise_rms.clone());
+        let b = actuator_force_factors(&study.model)[0];
+        for law in designed {
+            let c = design.loop_controller(law).unwrap();
+            for steps in [2.4, 1.6] {
+                let actual = Delay::in_steps(steps, study.dt).unwrap();
+                let sampled = SampledPlant::of_loop(&plant, &kt.filter(), actual).unwrap();
+                assert!(sampled.gamma_previous.is_some());
+                let exact =
+                    built_response(&study.model, &plant, &sampled, &c, actual, &noise_rms, &[], rms_free).unwrap();
+                let label = format!("sensors {} {law:?} true delay {steps} steps", !extra.is_empty());
+                assert!(exact.stable, "{label}: ρ {}", exact.spectral_radius);
+                let top = exact.rms_top_displacement_m().unwrap();
+                let force = exact.rms_control_force_n.as_ref().unwrap()[0];
+                let (sim_top, sim_force) = long_run(&plant, &sampled, &c, actual, &noise_rms, b);
+                let (e_top, e_force) = (sim_top / top - 1.0, sim_force / force - 1.0);
+                eprintln!(
+                    "{label}: ρ {:.5}, RMS top {top:.5e} m (sim {:+.2} %), force {force:.5e} N (sim {:+.2} %)",
+                    exact.spectral_radius,
+                    e_top * 100.0,
+                    e_force * 100.0
+                );
+                assert!(e_top.abs() < 0.03 && e_force.abs() < 0.03, "{label}: {e_top:+.4} {e_force:+.4}");
+                compared += 1;
+            }
+        }
+    }
+    assert_eq!(compared, 8);
 }
 
 /// `mpolc rms` runs the loop as built and the `[plant]` true plants, and refuses a force
