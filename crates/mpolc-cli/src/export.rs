@@ -89,7 +89,7 @@ pub fn export(args: &ExportArgs) -> Result<()> {
     let origin = shown.to_string();
     let request = Request { name: &name, origin: &origin, records: &records, precision };
     let export = export_c(&design, &study.model, &controller, &request).map_err(|e| match e {
-        CExportError::Law(_) | CExportError::FractionalWithSensors { .. } => UsageError(format!("{name}: {e}")).into(),
+        CExportError::Law(_) => UsageError(format!("{name}: {e}")).into(),
         other => anyhow::Error::from(other),
     })?;
     target.write_dir("export", |dir| Ok(export.write_into(dir)?))

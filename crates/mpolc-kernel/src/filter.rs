@@ -3,7 +3,11 @@
 //! before the actuators are updated and u_{k−1} the force applied in the previous step,
 //!
 //! ỹ_k = y_k − D u_{k−1},  e_k = ỹ_k − C x̂_{k|k−1},  x̂_{k|k} = x̂_{k|k−1} + M e_k,
-//! ŵ_k = W e_k,  x̂_{k+1|k} = A x̂_{k|k} + B u_k + E ŵ_k.
+//! ŵ_k = W e_k,  x̂_{k+1|k} = A x̂_{k|k} + B₀ u_k + B₁ u_{k−1} + E ŵ_k,
+//!
+//! B₀ = B and no B₁ for a law designed for whole steps; for a design delay of L + μ steps
+//! the force u_k acts from t_k + μΔt, u_{k−1} until then (B₀, B₁ of the modified
+//! z-transform, mpolc-core's `structure::delay`).
 //!
 //! [`Filter::correct`] is the first line (up to x̂_{k|k} and the ground acceleration the law
 //! reads), [`Filter::predict`] the last, once the law has computed u_k from x̂_{k|k}.
@@ -46,8 +50,10 @@ impl<S: Dim, C: Dim, P: Dim> FilterStorage<S, C, P> for DefaultAllocator where
 pub struct FilterMatrices<'a> {
     /// A of the plant (Eq. 5).
     pub a: &'a [f64],
-    /// B of the plant.
+    /// B of the plant (B₀ with a fraction of a step).
     pub b: &'a [f64],
+    /// B₁ (S×C), the previous force's weight, for a design delay with a fraction of a step.
+    pub b_previous: Option<&'a [f64]>,
     /// E of the plant (one column).
     pub e: &'a [f64],
     /// C of the sensors.
@@ -78,6 +84,7 @@ where
 {
     a: OMatrix<f64, S, S>,
     b: OMatrix<f64, S, C>,
+    b_previous: Option<OMatrix<f64, S, C>>,
     e: OVector<f64, S>,
     c: OMatrix<f64, P, S>,
     d: OMatrix<f64, P, C>,
@@ -111,9 +118,11 @@ where
         let (ns, nc, np) = (s.value(), c.value(), p.value());
         let lengths = [m.a.len(), m.b.len(), m.e.len(), m.c.len(), m.d.len(), m.gain.len(), m.ground_gain.len()];
         assert_eq!(lengths, [ns * ns, ns * nc, ns, np * ns, np * nc, ns * np, np], "filter matrix sizes");
+        assert!(m.b_previous.is_none_or(|b1| b1.len() == ns * nc), "filter matrix sizes");
         Self {
             a: cast(m.a, s, s),
             b: cast(m.b, s, c),
+            b_previous: m.b_previous.map(|b1| cast(b1, s, c)),
             e: cast(m.e, s, U1),
             c: cast(m.c, p, s),
             d: cast(m.d, p, c),
@@ -161,14 +170,19 @@ where
     }
 
     /// Records u_k (C values), the force applied in this step, and moves on to
-    /// x̂_{k+1|k} = A x̂_{k|k} + B u_k + E ŵ_k; returns u_k.
+    /// x̂_{k+1|k} = A x̂_{k|k} + B₀ u_k + B₁ u_{k−1} + E ŵ_k (no B₁ term without one);
+    /// returns u_k.
     ///
     /// # Panics
     /// If `u.len()` is not C.
     #[inline(always)]
     pub fn predict(&mut self, u: &[f64]) -> &[f64] {
-        self.applied.copy_from_slice(u);
         gemv(&mut self.prior, 1.0, &self.a, &self.estimate, 0.0);
+        if let Some(b1) = &self.b_previous {
+            // `applied` still holds u_{k−1}.
+            gemv(&mut self.prior, 1.0, b1, &self.applied, 1.0);
+        }
+        self.applied.copy_from_slice(u);
         gemv(&mut self.prior, 1.0, &self.b, &self.applied, 1.0);
         axpy(&mut self.prior, self.ground_estimate, &self.e);
         self.applied.as_slice()

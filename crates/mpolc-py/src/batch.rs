@@ -135,14 +135,8 @@ const GRID_KEYS: [&str; 15] = [
 /// The loop's devices of `grid`: its base hardware (`estimator`, `force_limit`,
 /// `actuator_time_constant`, as `Controller` takes them) and the points of its device axes
 /// (`noise_rms_factors`, `force_limits`, `time_constants`, as a study's `[sweep]`
-/// `noise-rms-factor`, `force-limit`, `time-constant`: the core's [`DeviceAxes`]) for laws
-/// designed for `delays`.
-fn grid_devices(
-    model: &Model,
-    grid: &Bound<'_, PyDict>,
-    dt: f64,
-    (delays, delays_key): (&[mpolc_core::control::controller::Delay], &str),
-) -> Result<Vec<(SweepDevices, Hardware)>> {
+/// `noise-rms-factor`, `force-limit`, `time-constant`: the core's [`DeviceAxes`]).
+fn grid_devices(model: &Model, grid: &Bound<'_, PyDict>, dt: f64) -> Result<Vec<(SweepDevices, Hardware)>> {
     let estimator = match grid.get_item("estimator")? {
         Some(e) => Some(
             e.cast_into::<PyEstimator>()
@@ -153,14 +147,6 @@ fn grid_devices(
     let estimator = estimator.as_ref().map(|e| e.borrow());
     let (force_limit, lag) = (grid.get_item("force_limit")?, grid.get_item("actuator_time_constant")?);
     let (hardware, _) = loop_hardware(model, dt, estimator.as_deref(), force_limit.as_ref(), lag.as_ref())?;
-    // A fractional design delay needs the paper's loop (as `Controller` and a study's
-    // `control.delays`).
-    if let Some((j, d)) = delays.iter().enumerate().find(|(_, d)| !hardware.runs_design_delay(**d)) {
-        return Err(Error::value(format!(
-            "grid[{delays_key:?}][{j}]: {d} steps is not a whole number of steps, which runs on the paper's loop \
-             only: without an estimator, force limits or actuator lags"
-        )));
-    }
     let list = |key: &str| -> Result<Option<Vec<f64>>> { Ok(grid.get_item(key)?.map(|v| v.extract()).transpose()?) };
     let axes = DeviceAxes {
         noise_rms_factor: list("noise_rms_factors")?,
@@ -172,10 +158,10 @@ fn grid_devices(
         Axis::ForceLimit => "grid[\"force_limits\"]",
         Axis::TimeConstant => "grid[\"time_constants\"]",
     };
-    let points = axes.points(&hardware, dt, delays).map_err(|e| {
+    let points = axes.points(&hardware, dt).map_err(|e| {
         Error::value(match &e {
             AxisError::Value { axis, index, .. } => format!("{}[{index}]: {e}", key(*axis)),
-            AxisError::Empty { axis } | AxisError::DesignDelay { axis, .. } => format!("{}: {e}", key(*axis)),
+            AxisError::Empty { axis } => format!("{}: {e}", key(*axis)),
             AxisError::NoSensors => {
                 format!("{}: needs an \"estimator\" whose sensors' noise it scales", key(Axis::NoiseRmsFactor))
             }
@@ -217,7 +203,7 @@ fn grid_spec(model: &PyModel, grid: &Bound<'_, PyDict>) -> Result<GridSpec> {
         None => vec![1.0],
     };
     let factors = limits::factors(&factors).map_err(|e| e.at("grid[\"control_weight_factors\"]"))?;
-    let devices = grid_devices(model.model()?, grid, dt, (&delays, key))?;
+    let devices = grid_devices(model.model()?, grid, dt)?;
     let laws = law_grid(&algorithms, &delays, &compensation, &predictors);
     let algorithms = algorithms.into_iter().map(|a| (a, Weights { q: q.clone(), r: r.clone() })).collect();
     Ok(GridSpec { dt, algorithms, laws, factors, devices })

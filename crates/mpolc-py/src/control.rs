@@ -130,7 +130,6 @@ impl PyController {
         hardware: Option<(Hardware, Option<Estimator>)>,
     ) -> Result<Self> {
         let (hardware, estimator) = hardware.unwrap_or_else(|| (Hardware::ideal(model.actuators()), None));
-        Self::check_delay(&hardware, law)?;
         let design = design(py, &model, dt, law.algorithm, &weights)?;
         let design = design.with_hardware(&model, hardware, estimator);
         Self::of_design(design, law, model, weights)
@@ -139,22 +138,8 @@ impl PyController {
     /// The controller of `law` of `design` (its hardware and filter) for `model`, whose
     /// weights for the law's algorithm are `weights`.
     pub(crate) fn of_design(design: Design, law: Law, model: Model, weights: Weights) -> Result<Self> {
-        Self::check_delay(&design.hardware, law)?;
         let running = design.loop_controller(law)?;
         Ok(Self { design, running, model, weights })
-    }
-
-    /// As a study file's `control.delays` (mpolc_core::study::config): the filter's and the
-    /// lags' sampled models assume whole-step delays.
-    fn check_delay(hardware: &Hardware, law: Law) -> Result<()> {
-        if hardware.runs_design_delay(law.delay) {
-            return Ok(());
-        }
-        Err(Error::value(format!(
-            "delay: {} steps is not a whole number of steps, which runs on the paper's loop only: without an \
-             estimator, force limits or actuator lags",
-            law.delay
-        )))
     }
 }
 

@@ -284,7 +284,6 @@ impl Classify for CExportError {
         match self {
             Self::Engine(e) => e.kind(),
             Self::Law(_)
-            | Self::FractionalWithSensors { .. }
             | Self::NoRecord
             | Self::Exists { .. }
             | Self::NotReplaced { .. }

@@ -297,14 +297,6 @@ pub(crate) fn simulate<'py>(
                     s.noise_rms.iter_mut().for_each(|v| *v = 0.0);
                 }
             }
-            let design = c.running.law().delay;
-            // As for the controller itself (`Controller`'s delay).
-            if !hardware.runs_design_delay(design) {
-                return Err(Error::value(format!(
-                    "actuator_time_constant: the controller's delay, {design} steps, is not a whole number of steps, \
-                     which runs on the paper's loop only: without actuator lags"
-                )));
-            }
             Some((c.running.clone(), hardware, c.model.clone()))
         }
     };

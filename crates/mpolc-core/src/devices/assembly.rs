@@ -74,14 +74,6 @@ impl Hardware {
         self.sensors.is_none() && self.actuators.force_limit_n.is_none() && self.actuators.lagged().is_empty()
     }
 
-    /// Whether a loop of this hardware runs a law designed for `delay`: a design delay that
-    /// is not a whole number of steps runs on the paper's loop only, for now (the filter's
-    /// and the lags' sampled models hold whole-step delays). A true delay of any fraction
-    /// runs on every loop ([`TruePlant::with_true_delay`]).
-    pub fn runs_design_delay(&self, delay: Delay) -> bool {
-        delay.is_whole() || self.is_ideal()
-    }
-
     /// The continuous model the gains, predictor and filter are designed on: `ss` with the
     /// actuator lags when the design accounts for them.
     pub fn design_space(&self, ss: &StateSpace) -> StateSpace {
@@ -173,6 +165,21 @@ impl TruePlant {
         }
         let sampled = self.discrete.with_input_fraction(&self.continuous, delay.fraction())?;
         Ok(Self { fraction: Some((delay.with_whole_steps(0), sampled)), ..self })
+    }
+
+    /// This plant simulated with the true delay `delay`: itself when it holds that delay's
+    /// fraction of a step ([`TruePlant::holds_fraction_of`]), else a copy with it
+    /// ([`TruePlant::with_true_delay`]), as a law with a fractional design delay needs on a
+    /// plant that holds the fraction of another.
+    ///
+    /// # Errors
+    /// [`DiscretizeError`] if the fractional plant cannot be sampled.
+    pub fn for_true_delay(&self, delay: Delay) -> Result<Cow<'_, Self>, DiscretizeError> {
+        if self.holds_fraction_of(delay) {
+            Ok(Cow::Borrowed(self))
+        } else {
+            self.clone().with_true_delay(delay).map(Cow::Owned)
+        }
     }
 
     /// Whether this plant is simulated with the fraction of a step of `delay`

@@ -14,6 +14,16 @@
 //! x̂_{k+1|k} = A x̂_{k|k} + B u_k + E ŵ_k,   M = P Cᵀ Σ⁻¹,  W = σ² Fᵀ Σ⁻¹,
 //! where ŵ_k is the estimate of w_k from the innovation (so that A M + E W is the
 //! one-step predictor gain (A P Cᵀ + S) Σ⁻¹ of the correlated problem).
+//!
+//! A law designed for a delay of L + μ steps (0 < μ < 1) applies u_k from t_k + μΔt
+//! ([`crate::structure::delay`]): over [t_k, t_{k+1}) the structure sees u_{k−1} until
+//! t_k + μΔt and u_k after, so the plant the filter models is
+//! x_{k+1} = A x_k + B₀ u_k + B₁ u_{k−1} + E w_k ([`Estimator::with_input_fraction`]),
+//! and at the sampling instant t_k the force acting is u_{k−1}: the sensors read
+//! y_k = C x_k + D u_{k−1} + F w_k + v_k, as above. Both u_k and u_{k−1} are known, so the
+//! estimation error x_{k+1} − x̂_{k+1|k} = A (x_k − x̂_{k|k}) + E (w_k − ŵ_k) is the one
+//! of the whole-step filter: P, M and W do not change, and the prediction gains one term,
+//! x̂_{k+1|k} = A x̂_{k|k} + B₀ u_k + B₁ u_{k−1} + E ŵ_k.
 
 use mpolc_kernel::filter::{Filter, FilterMatrices, FilterStorage};
 use nalgebra::{Const, DMatrix, DVector, DefaultAllocator, Dim, Dyn};
@@ -26,7 +36,9 @@ use crate::numerics::eigen::{try_eigenvalues, unreachable_among};
 use crate::numerics::kalman_riccati::{KalmanRiccatiError, solve_rank_one};
 use crate::numerics::linalg::{mul, mul_nt};
 use crate::numerics::riccati::dare;
+use crate::numerics::expm::DiscretizeError;
 use crate::structure::discretize::Discrete;
+use crate::structure::model::StateSpace;
 
 /// Relative rank threshold of the observability (PBH) test of the sensors (on the balanced
 /// pair, so sensor and state units do not matter). Looser than the Riccati solver's own
@@ -307,6 +319,20 @@ impl Estimator {
         self.outputs.len()
     }
 
+    /// This filter for a law whose design delay has the fraction `fraction` (0 ≤ μ < 1) of
+    /// a step: its plant with B₀, B₁ of `continuous` (the model it was designed on, Eq. 3),
+    /// [`Discrete::with_input_fraction`]; P, M and W are unchanged (module docs). μ = 0 is
+    /// this filter itself.
+    ///
+    /// # Errors
+    /// [`DiscretizeError`] if the fractional plant cannot be sampled.
+    ///
+    /// # Panics
+    /// If this filter's plant already has an input fraction.
+    pub fn with_input_fraction(&self, continuous: &StateSpace, fraction: f64) -> Result<Self, DiscretizeError> {
+        Ok(Self { plant: self.plant.with_input_fraction(continuous, fraction)?, ..self.clone() })
+    }
+
     /// Covariance of the error of x̂_{k|k}: P − M Σ Mᵀ, computed without that
     /// subtraction's cancellation (numerics::kalman_riccati).
     pub fn filtered_covariance(&self) -> DMatrix<f64> {
@@ -395,6 +421,7 @@ fn filter_matrices(estimator: &Estimator) -> FilterMatrices<'_> {
     FilterMatrices {
         a: estimator.plant.a.as_slice(),
         b: estimator.plant.b.as_slice(),
+        b_previous: estimator.plant.b_previous.as_ref().map(DMatrix::as_slice),
         e: estimator.plant.e.as_slice(),
         c: estimator.matrices.c.as_slice(),
         d: estimator.matrices.d.as_slice(),
@@ -443,9 +470,10 @@ impl EstimatedController {
     }
 
     /// Whether the controller holds u_{k−1} as a state of its realization: its sensors feel
-    /// the force (accelerometers).
+    /// the force (accelerometers), or its filter's prediction reads it (B₁, a fractional
+    /// design delay).
     fn holds_applied(&self) -> bool {
-        self.estimator.matrices.d.amax() > 0.0
+        self.estimator.matrices.d.amax() > 0.0 || self.estimator.plant.b_previous.is_some()
     }
 
     /// This controller as an LTI system on a true plant whose sensors read
@@ -453,7 +481,7 @@ impl EstimatedController {
     /// applied in the previous step where the sensors feel it: see
     /// [`crate::devices::assembly::TruePlant::loop_plant`]; `true_outputs.d` must be zero):
     /// state [x̂_{k|k−1}; the law's state of [`Controller::realization`]; u_{k−1} if the
-    /// sensors feel the force], inputs x and d. Close it with [`Realization::close`].
+    /// sensors feel the force or the prediction reads it (B₁)], inputs x and d. Close it with [`Realization::close`].
     pub fn realization(&self, true_outputs: &OutputMatrices) -> Realization {
         self.realization_with_noise(true_outputs).realization
     }
@@ -505,12 +533,16 @@ impl EstimatedController {
             };
             return NoisyRealization { realization, noise_b: b_k, noise_d: d_k };
         }
-        // With x_u = u_{k−1}: ỹ = C_t x + F_t d − D x_u + v, and x_u ← u_k.
+        // With x_u = u_{k−1}: ỹ = C_t x + F_t d − D x_u + v, x̂⁻ ← … + B₁ x_u, and x_u ← u_k.
         let n = s + dim;
         let dd = &est.matrices.d;
         let mut a_full = DMatrix::zeros(n + nc, n + nc);
         a_full.view_mut((0, 0), (n, n)).copy_from(&a_k);
         a_full.view_mut((0, n), (n, nc)).copy_from(&(-(&b_k * dd)));
+        if let Some(b1) = &est.plant.b_previous {
+            let mut previous = a_full.view_mut((0, n), (s, nc));
+            previous += b1;
+        }
         a_full.view_mut((n, 0), (nc, n)).copy_from(&c_k);
         a_full.view_mut((n, n), (nc, nc)).copy_from(&(-(&d_k * dd)));
         let mut c_full = DMatrix::zeros(nc, n + nc);

@@ -185,17 +185,22 @@ impl Design {
     }
 
     /// The controller for `law` as the loop runs it: with the actuators' force limits, and
-    /// fed by the Kalman filter when there are sensors.
+    /// fed by the Kalman filter when there are sensors (its prediction with the design
+    /// delay's fraction of a step, [`Estimator::with_input_fraction`]).
     ///
     /// # Errors
-    /// As [`Design::controller`].
+    /// As [`Design::controller`], or [`SuiteError::Discretize`] if the filter's fractional
+    /// plant cannot be sampled.
     pub fn loop_controller(&self, law: Law) -> Result<LoopController, SuiteError> {
         let mut c = self.controller(law)?;
         if let Some(l) = &self.input_limits {
             c = c.with_input_limits(l);
         }
         Ok(match &self.estimator {
-            Some(e) => LoopController::Estimated(EstimatedController::new(c, e.clone())),
+            Some(e) => {
+                let filter = e.with_input_fraction(&self.continuous, law.delay.fraction())?;
+                LoopController::Estimated(EstimatedController::new(c, filter))
+            }
             None => LoopController::FullState(c),
         })
     }

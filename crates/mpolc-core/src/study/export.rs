@@ -61,17 +61,6 @@ pub enum CExportError {
     /// The law has no C form yet.
     #[error(transparent)]
     Law(#[from] ExportError),
-    /// A law fed by a Kalman filter at a delay that is not a whole number of steps: the loop
-    /// as built does not run it ([`crate::devices::assembly::Hardware::runs_delay`]), so there
-    /// is no engine run to prove the export with.
-    #[error(
-        "a law with [sensors] and its Kalman filter at a delay of {steps} steps cannot be exported: \
-         the loop with sensors runs whole-step delays only"
-    )]
-    FractionalWithSensors {
-        /// The design delay (steps).
-        steps: f64,
-    },
     /// No record to replay, or an empty one.
     #[error("the test vectors need a record of at least one ground acceleration")]
     NoRecord,
@@ -154,8 +143,7 @@ pub struct CExport {
 /// `test_main.c` and `README.md`.
 ///
 /// # Errors
-/// [`CExportError::Law`] for a law without a C form, [`CExportError::FractionalWithSensors`],
-/// [`CExportError::NoRecord`], or the engine's run's error.
+/// [`CExportError::Law`] for a law without a C form, [`CExportError::NoRecord`], or the engine's run's error.
 pub fn export_c(
     design: &Design,
     model: &Model,
@@ -169,9 +157,6 @@ pub fn export_c(
     let dt = design.discrete.dt;
     let sensors = match controller {
         LoopController::FullState(_) => None,
-        LoopController::Estimated(_) if !law.delay.is_whole() => {
-            return Err(CExportError::FractionalWithSensors { steps: law.delay.total_steps() });
-        }
         LoopController::Estimated(e) => {
             Some(e.estimator().outputs.iter().map(|o| format!("{o} ({})", o.unit())).collect::<Vec<_>>())
         }
@@ -205,10 +190,13 @@ pub fn export_c(
         }
         LoopController::Estimated(e) => {
             let code = e.controller().c_source_estimated(&filter(e), &about, request.precision)?;
-            let built = TruePlant::new(model, &design.hardware, dt).map_err(SuiteError::from)?;
+            // Simulated with the design delay's fraction of a step, as `mpolc run` runs it.
+            let built = TruePlant::new(model, &design.hardware, dt)
+                .and_then(|p| p.with_true_delay(law.delay))
+                .map_err(SuiteError::from)?;
             let runs = built_runs(design, model, controller, request, top, &built)?;
             let held = held_unstable(controller, &built.discrete, Some(&built), request.precision, &runs)?;
-            (code, Replayed { sensors: built.outputs, plant: built.discrete }, runs, held)
+            (code, Replayed { plant: built.simulated().clone(), sensors: built.outputs }, runs, held)
         }
     };
     let bound = match request.precision {
@@ -229,6 +217,7 @@ fn filter(e: &EstimatedController) -> CFilter<'_> {
     CFilter {
         a: &est.plant.a,
         b: &est.plant.b,
+        b_previous: est.plant.b_previous.as_ref(),
         e: &est.plant.e,
         c: &est.matrices.c,
         d: &est.matrices.d,

@@ -329,11 +329,15 @@ struct TruePlant {
     per_law: Vec<Option<Discrete>>,
     /// With the actuator lags and the sensors, unless the loop is the paper's.
     hardware: Option<HardwarePlant>,
+    /// `hardware` with the fraction of a step of each law's true delay where it does not hold
+    /// it (a fractional design delay, [`HardwarePlant::for_true_delay`]), in law order.
+    hardware_per_law: Vec<Option<HardwarePlant>>,
 }
 
 /// `model` as built with `hardware` at step `dt` (s), simulated with the fraction of a step
-/// of `variant`'s true delay ([`HardwarePlant::with_true_delay`]): the loops as built have
-/// whole design delays, so every law's true delay on `variant` has that fraction.
+/// of `variant`'s true delay ([`HardwarePlant::with_true_delay`]): the fraction of the true
+/// delay of every law designed for whole steps on `variant` (a law with a fractional design
+/// delay may meet another, [`HardwarePlant::for_true_delay`]).
 ///
 /// # Errors
 /// [`DiscretizeError`] if the plant cannot be sampled.
@@ -394,12 +398,23 @@ pub fn run_with_progress(
                 _ => Ok(None),
             })
             .collect::<Result<_, SuiteError>>()?;
+        let hardware_per_law = laws
+            .iter()
+            .map(|l| match (&built, actual_delay(l, variant)) {
+                (Some(hp), Some(a)) => match hp.for_true_delay(a)? {
+                    std::borrow::Cow::Owned(fractional) => Ok(Some(fractional)),
+                    std::borrow::Cow::Borrowed(_) => Ok(None),
+                },
+                _ => Ok(None),
+            })
+            .collect::<Result<_, SuiteError>>()?;
         plants.push(TruePlant {
             variant: *variant,
             responses: ResponseModel::new(model, &continuous),
             discrete,
             per_law,
             hardware: built,
+            hardware_per_law,
         });
     }
     // ρ of every (plant, law) loop; `None` where the true delay would be negative. The
@@ -410,10 +425,11 @@ pub fn run_with_progress(
             laws.par_iter()
                 .zip(&controllers)
                 .zip(&p.per_law)
-                .map(|((law, c), own)| {
+                .zip(&p.hardware_per_law)
+                .map(|(((law, c), own), own_built)| {
                     let discrete = own.as_ref().unwrap_or(&p.discrete);
                     let Some(actual) = actual_delay(law, &p.variant) else { return Ok(None) };
-                    loop_radius(c, discrete, p.hardware.as_ref(), actual).map(Some)
+                    loop_radius(c, discrete, own_built.as_ref().or(p.hardware.as_ref()), actual).map(Some)
                 })
                 .inspect(|_| progress(1))
                 .collect::<Result<_, SuiteError>>()
@@ -440,10 +456,11 @@ pub fn run_with_progress(
                 .zip(&controllers)
                 .zip(radii)
                 .zip(&plant.per_law)
-                .map(|(((law, controller), rho), own)| {
+                .zip(&plant.hardware_per_law)
+                .map(|((((law, controller), rho), own), own_built)| {
                     let discrete = own.as_ref().unwrap_or(&plant.discrete);
                     let (Some(rho), Some(actual)) = (*rho, actual_delay(law, &plant.variant)) else { return None };
-                    let built = plant.hardware.as_ref().map(|hp| (hp, &study.hardware));
+                    let built = own_built.as_ref().or(plant.hardware.as_ref()).map(|hp| (hp, &study.hardware));
                     Some(ctx.controlled(discrete, built, &plant.responses, &ground, controller, actual, rho, &baseline))
                 })
                 .inspect(|_| progress(1))

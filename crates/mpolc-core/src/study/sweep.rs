@@ -425,7 +425,9 @@ pub fn run_grid(
                     continue;
                 };
                 let own = plant.discrete.for_delay(&plant.structure, actual).map_err(SuiteError::from)?;
-                let built = plant.built[p].as_ref();
+                // The plant as built with the fraction of this law's true delay.
+                let built = plant.built[p].as_ref().map(|hp| hp.for_true_delay(actual)).transpose().map_err(SuiteError::from)?;
+                let built = built.as_deref();
                 let rho = loop_radius(&controller, &own, built, actual)?;
                 for (record, free) in records.iter().zip(&plant.free) {
                     let options =
@@ -496,7 +498,9 @@ pub fn run_controllers(
         .map(|(c, hardware)| {
             let delay = c.law().delay;
             let own = discrete.for_delay(&continuous, delay)?;
-            let built = (!hardware.is_ideal()).then(|| HardwarePlant::new(model, hardware, dt)).transpose()?;
+            let built = (!hardware.is_ideal())
+                .then(|| HardwarePlant::new(model, hardware, dt).and_then(|p| p.with_true_delay(delay)))
+                .transpose()?;
             let rho = loop_radius(c, &own, built.as_ref(), delay)?;
             Ok((own, built, rho))
         })

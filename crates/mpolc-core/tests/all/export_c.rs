@@ -16,7 +16,7 @@ use mpolc_core::devices::assembly::LoopController;
 use mpolc_core::devices::sensors::Output;
 use mpolc_core::ground::record::{read_record, resample};
 use mpolc_core::study::config::Study;
-use mpolc_core::study::export::{CExport, CExportError, FILES, Replay, Request, SINGLE_PRECISION_BOUND, export_c};
+use mpolc_core::study::export::{CExport, FILES, Replay, Request, SINGLE_PRECISION_BOUND, export_c};
 use mpolc_core::study::suite::{Design, laws};
 
 /// How the replay is built and run: the compiler, its flags beyond the common ones, and
@@ -258,15 +258,33 @@ fn the_estimated_export_holds_the_engine_s_loop_as_built() {
     assert!(held.held_unstable.is_some_and(|rho| rho >= 1.0), "{:?}", held.held_unstable);
     assert!(held.files[4].1.contains("loop is unstable (spectral radius"), "{}", held.files[4].1);
     assert_eq!(export_c(&design, &study.model, &controller, &single).unwrap().held_unstable, None);
-    // A fractional delay with sensors is refused by name: the loop with sensors does not run it.
-    let fractional = Law { delay: Delay::from_seconds(0.035, study.dt).unwrap(), ..law };
-    let c = LoopController::Estimated(mpolc_core::devices::estimator::EstimatedController::new(
-        design.controller(fractional).unwrap(),
-        design.estimator.clone().unwrap(),
-    ));
-    let err = export_c(&design, &study.model, &c, &request).unwrap_err();
-    assert!(matches!(err, CExportError::FractionalWithSensors { .. }), "{err}");
-    assert!(err.to_string().contains("3.5 steps"), "{err}");
+}
+
+/// A law fed by a Kalman filter at a fractional design delay (35 ms and 137 ms at 10 ms)
+/// exports its filter's B₁ u_{k−1} (`FILTER_B_PREVIOUS`) and replays the engine's loop as
+/// built (the plant with B₀, B₁) to the bit, on the four sensor studies: with the force
+/// limit and the unmodelled lag, bare accelerometers, the lag designed for, motion sensors.
+#[test]
+fn an_estimated_law_at_a_fractional_delay_exported_to_c_gives_the_engine_s_forces() {
+    let studies = designed(sensor_studies());
+    let mut all = Vec::new();
+    for (study, design) in &studies {
+        for (algorithm, seconds, predictor) in
+            [(Algorithm::Olc, 0.035, Predictor::Zoh), (Algorithm::Molc, 0.137, Predictor::Trapezoid)]
+        {
+            let delay = Delay::from_seconds(seconds, study.dt).unwrap();
+            assert!(!delay.is_whole());
+            let law = Law { algorithm, delay, compensation: Compensation::Predictive, predictor };
+            all.push((design, study, design.loop_controller(law).unwrap()));
+        }
+    }
+    let replays = [Replay { name: "kobe", ground: &kobe()[0].1 }];
+    let request = Request { name: "fractional", origin: "test", records: &replays, precision: Precision::Double };
+    let source = export_c(all[0].0, &all[0].1.model, &all[0].2, &request).unwrap().code.source;
+    assert!(source.contains("FILTER_B_PREVIOUS"), "{source}");
+    let outputs = replay_each(&all, &host(), Precision::Double, &kobe(), true);
+    assert_eq!(outputs.len(), 8);
+    assert_bit_exact(&outputs);
 }
 
 /// The study's El Centro record at its dt.

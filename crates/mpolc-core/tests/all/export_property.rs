@@ -227,6 +227,7 @@ fn the_exported_step_equals_the_engine_s_on_random_buildings_delays_and_laws() {
                 let filter = CFilter {
                     a: &f.plant.a,
                     b: &f.plant.b,
+                    b_previous: f.plant.b_previous.as_ref(),
                     e: &f.plant.e,
                     c: &f.matrices.c,
                     d: &f.matrices.d,

@@ -331,6 +331,74 @@ fn full_state_sensors_converge_to_the_full_state_law_as_their_noise_vanishes() {
     }
 }
 
+/// At fractional design delays (2.5 and 3.5 steps, the filter predicting with B₀ u_k +
+/// B₁ u_{k−1}) full-state sensors with a ground sensor converge to the full-state law as
+/// their noise vanishes, as at whole delays: the K_d gap shrinks with the noise.
+#[test]
+fn at_a_fractional_design_delay_sensors_converge_to_the_full_state_law() {
+    let delays = r#"["25 ms", "35 ms"]"#;
+    let exact = run(&study(delays, ""), false).unwrap();
+    let mut previous = f64::INFINITY;
+    for nu in [1e-3, 1e-6, 1e-9, 1e-12] {
+        let outputs = "\"displacement:1\", \"displacement:2\", \"displacement:3\", \"velocity:1\", \"velocity:2\", \
+                       \"velocity:3\", \"ground-acceleration\"";
+        let sensors = format!(
+            "[sensors]\noutputs = [{outputs}]\nnoise-rms = [{}]\n[estimator]\nground-noise-rms = 1.0\n",
+            vec![format!("{nu:e}"); 7].join(", ")
+        );
+        let measured = run(&study(delays, &sensors), false).unwrap_or_else(|e| panic!("noise {nu:e}: {e}"));
+        let stable = exact.results.iter().filter(|e| e.algorithm != "none" && e.kd_percent.is_some()).count();
+        assert!(stable >= 4, "{stable}");
+        let worst = worst_kd_gap(&exact.results, &measured.results, |_| true, &format!("noise {nu:e}"));
+        println!("fractional design delays, noise {nu:e}: K_d within {worst:.2e} of the full-state law's");
+        assert!(worst < previous, "noise {nu:e}: {worst:e}, not below {previous:e}");
+        previous = worst;
+    }
+    assert!(previous < 1e-9, "at 1e-12: {previous:e}");
+}
+
+/// At a fractional design delay the estimated loop (its realization with B₁ u_{k−1} in the
+/// filter's prediction, on the plant with B₀, B₁) has the eigenvalues of the full-state
+/// law's loop and those of the estimator's error dynamics (the separation principle: the
+/// filter's error does not depend on the known inputs), and two zeros per actuator (the
+/// previous force, held by the plant for its accelerometers and by the controller).
+#[test]
+fn at_a_fractional_design_delay_the_loop_has_the_law_s_eigenvalues_and_the_estimator_s() {
+    let study = study("[0, 10]", ACCELEROMETERS);
+    let design = Design::new(&study).unwrap();
+    let plant = TruePlant::new(&study.model, &study.hardware, study.dt).unwrap();
+    let ideal_plant = TruePlant::ideal(design.continuous.clone(), design.discrete.clone());
+    let err = design.estimator.as_ref().unwrap().error_dynamics();
+    let rho_err = spectral_radius(&err);
+    let mut compared = 0;
+    for (algorithm, steps, compensation, predictor) in [
+        (Algorithm::Olc, 0.4, Compensation::None, Predictor::Trapezoid),
+        (Algorithm::Olc, 3.5, Compensation::Predictive, Predictor::Zoh),
+        (Algorithm::Molc, 2.3, Compensation::Predictive, Predictor::Zoh),
+        (Algorithm::Molc, 6.7, Compensation::Predictive, Predictor::Trapezoid),
+    ] {
+        let law = Law { algorithm, delay: Delay::in_steps(steps, study.dt).unwrap(), compensation, predictor };
+        let c = design.loop_controller(law).unwrap();
+        let full = LoopController::FullState(design.controller(law).unwrap());
+        let ideal = full.closed_loop(&ideal_plant, law.delay).unwrap().0;
+        let rho_law = spectral_radius(&ideal);
+        let built = c.closed_loop(&plant, law.delay).unwrap().0;
+        let held = 2 * study.model.actuators();
+        assert_eq!(built.nrows(), ideal.nrows() + err.nrows() + held);
+        for theta in [0.0, 0.7, 1.9, 2.8] {
+            let lambda = Complex64::from_polar(1.05, theta);
+            let whole = char_poly(&built, lambda);
+            let parts = char_poly(&ideal, lambda) * char_poly(&err, lambda) * lambda.powi(held as i32);
+            assert!((whole / parts - 1.0).norm() < 1e-8, "{law:?} at θ = {theta}: {whole} vs {parts}");
+        }
+        let rho = spectral_radius(&built);
+        println!("{law:?}: ρ {rho:.9}, law {rho_law:.9}, estimator {rho_err:.9}");
+        assert!((rho - rho_law.max(rho_err)).abs() < 1e-8, "{law:?}: ρ {rho} vs {rho_law}, {rho_err}");
+        compared += 1;
+    }
+    assert_eq!(compared, 4);
+}
+
 #[test]
 fn the_estimation_error_has_the_predicted_covariance() {
     let study = study("[20]", ACCELEROMETERS);

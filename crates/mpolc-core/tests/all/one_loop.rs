@@ -250,52 +250,73 @@ fn uncontrolled_rms(study: &Study, kt: &KanaiTajimi) -> f64 {
     response(&study.model, &structure, &sampled, None, None, f64::NAN).unwrap().rms_top_displacement_m().unwrap()
 }
 
+/// Asserts that the stationary RMS (top displacement, force) of each law of `cases` on the
+/// true delay given with it, in the El Centro study with `extra` and design delays
+/// `delays`, is a long simulation of the same loop within 3 % (2¹⁹ steps after 2¹² of
+/// warm-up); returns the number of cases.
+fn rms_is_a_long_run(delays: &str, extra: &str, cases: &[(Law, Delay)]) -> usize {
+    let kt = KanaiTajimi::new(15.6, 0.6, Some(1.0), None, None).unwrap();
+    let study = study(delays, extra);
+    let design = Design::new(&study).unwrap();
+    let plant = TruePlant::new(&study.model, &study.hardware, study.dt).unwrap();
+    let rms_free = uncontrolled_rms(&study, &kt);
+    let noise_rms = study.hardware.sensors.as_ref().map_or_else(Vec::new, |s| s.noise_rms.clone());
+    let b = actuator_force_factors(&study.model)[0];
+    for &(law, actual) in cases {
+        let c = design.loop_controller(law).unwrap();
+        let sampled = SampledPlant::of_loop(&plant, &kt.filter(), actual).unwrap();
+        assert!(sampled.gamma_previous.is_some());
+        let exact = built_response(&study.model, &plant, &sampled, &c, actual, &noise_rms, &[], rms_free).unwrap();
+        let label = format!("sensors {} {law:?} true delay {} steps", !extra.is_empty(), actual.total_steps());
+        assert!(exact.stable, "{label}: ρ {}", exact.spectral_radius);
+        let top = exact.rms_top_displacement_m().unwrap();
+        let force = exact.rms_control_force_n.as_ref().unwrap()[0];
+        let (sim_top, sim_force) = long_run(&plant, &sampled, &c, actual, &noise_rms, b);
+        let (e_top, e_force) = (sim_top / top - 1.0, sim_force / force - 1.0);
+        eprintln!(
+            "{label}: ρ {:.5}, RMS top {top:.5e} m (sim {:+.2} %), force {force:.5e} N (sim {:+.2} %)",
+            exact.spectral_radius,
+            e_top * 100.0,
+            e_force * 100.0
+        );
+        assert!(e_top.abs() < 0.03 && e_force.abs() < 0.03, "{label}: {e_top:+.4} {e_force:+.4}");
+    }
+    cases.len()
+}
+
 /// The stationary RMS at a fractional true delay (the plant's Γ₁ u_{k−1}, the force
 /// metered at t_k the previous one, accelerometers reading it) is a long simulation of the
 /// same loop, within 3 %: laws of Table 1's structure designed for 2 steps on true plants
-/// of 2.4 and 1.6 steps, on the paper's loop and on the estimated loop (2¹⁹ steps after
-/// 2¹² of warm-up; measured: top displacement −0.32 to −0.43 %, force −0.19 to −0.55 %).
+/// of 2.4 and 1.6 steps, on the paper's loop and on the estimated loop (measured: top
+/// displacement −0.32 to −0.43 %, force −0.19 to −0.55 %).
 #[test]
 fn the_rms_at_a_fractional_true_delay_is_a_long_simulation() {
-    let kt = KanaiTajimi::new(15.6, 0.6, Some(1.0), None, None).unwrap();
     let designed = [
         law(Algorithm::Olc, 2, Compensation::Predictive, Predictor::Zoh),
         law(Algorithm::Olc, 2, Compensation::Predictive, Predictor::Trapezoid),
     ];
-    let mut compared = 0;
-    for extra in [String::new(), sensors("0.05, 0.05, 0.05, 0.02")] {
-        let study = study("[0, 2]", &extra);
-        let design = Design::new(&study).unwrap();
-        let plant = TruePlant::new(&study.model, &study.hardware, study.dt).unwrap();
-        let rms_free = uncontrolled_rms(&study, &kt);
-        let noise_rms = study.hardware.sensors.as_ref().map_or_else(Vec::new, |s| s.noise_rms.clone());
-        let b = actuator_force_factors(&study.model)[0];
-        for law in designed {
-            let c = design.loop_controller(law).unwrap();
-            for steps in [2.4, 1.6] {
-                let actual = Delay::in_steps(steps, study.dt).unwrap();
-                let sampled = SampledPlant::of_loop(&plant, &kt.filter(), actual).unwrap();
-                assert!(sampled.gamma_previous.is_some());
-                let exact =
-                    built_response(&study.model, &plant, &sampled, &c, actual, &noise_rms, &[], rms_free).unwrap();
-                let label = format!("sensors {} {law:?} true delay {steps} steps", !extra.is_empty());
-                assert!(exact.stable, "{label}: ρ {}", exact.spectral_radius);
-                let top = exact.rms_top_displacement_m().unwrap();
-                let force = exact.rms_control_force_n.as_ref().unwrap()[0];
-                let (sim_top, sim_force) = long_run(&plant, &sampled, &c, actual, &noise_rms, b);
-                let (e_top, e_force) = (sim_top / top - 1.0, sim_force / force - 1.0);
-                eprintln!(
-                    "{label}: ρ {:.5}, RMS top {top:.5e} m (sim {:+.2} %), force {force:.5e} N (sim {:+.2} %)",
-                    exact.spectral_radius,
-                    e_top * 100.0,
-                    e_force * 100.0
-                );
-                assert!(e_top.abs() < 0.03 && e_force.abs() < 0.03, "{label}: {e_top:+.4} {e_force:+.4}");
-                compared += 1;
-            }
-        }
-    }
+    let cases: Vec<(Law, Delay)> = designed
+        .into_iter()
+        .flat_map(|l| [2.4, 1.6].map(|steps| (l, Delay::in_steps(steps, 0.01).unwrap())))
+        .collect();
+    let compared: usize =
+        [String::new(), sensors("0.05, 0.05, 0.05, 0.02")].iter().map(|e| rms_is_a_long_run("[0, 2]", e, &cases)).sum();
     assert_eq!(compared, 8);
+}
+
+/// The stationary RMS of the estimated loop at a fractional design delay (the filter
+/// predicting with B₀ u_k + B₁ u_{k−1}, accelerometers reading the force acting at t_k) is a
+/// long simulation of it within 3 %, at its design delay and at a true delay a step longer.
+#[test]
+fn the_estimated_rms_at_a_fractional_design_delay_is_a_long_simulation() {
+    let (d25, d35) = (Delay::in_steps(2.5, 0.01).unwrap(), Delay::in_steps(3.5, 0.01).unwrap());
+    let at = |algorithm, delay, predictor| Law { algorithm, delay, compensation: Compensation::Predictive, predictor };
+    let cases = [
+        (at(Algorithm::Olc, d25, Predictor::Zoh), d25),
+        (at(Algorithm::Olc, d25, Predictor::Trapezoid), d35),
+        (at(Algorithm::Molc, d25, Predictor::Trapezoid), d25),
+    ];
+    assert_eq!(rms_is_a_long_run(r#"["25 ms"]"#, &sensors("0.05, 0.05, 0.05, 0.02"), &cases), 3);
 }
 
 /// `mpolc rms` runs the loop as built and the `[plant]` true plants, and refuses a force

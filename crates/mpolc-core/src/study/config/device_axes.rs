@@ -6,7 +6,6 @@ use thiserror::Error;
 
 use crate::devices::assembly::Hardware;
 use crate::limits;
-use crate::structure::delay::Delay;
 
 /// One point of a sweep's device axes: `None` where the study's own devices are kept.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
@@ -79,14 +78,6 @@ pub enum AxisError {
         /// What is wrong with its noise.
         problem: String,
     },
-    /// A design delay with a fraction of a step on a point whose loop is not the paper's.
-    #[error("the delay {delay} steps is not a whole number of steps, which runs on the paper's loop only")]
-    DesignDelay {
-        /// The axis that makes the loop not the paper's.
-        axis: Axis,
-        /// The delay (steps).
-        delay: Delay,
-    },
 }
 
 /// The device axes as given: each list, or `None` for the study's own devices.
@@ -102,14 +93,13 @@ pub struct DeviceAxes {
 
 impl DeviceAxes {
     /// Every point noise factor × force limit × lag time (outermost first; one point of the
-    /// study's own devices without axes) on `hardware`, at step `dt` (s), for laws designed
-    /// for `delays`.
+    /// study's own devices without axes) on `hardware`, at step `dt` (s).
     ///
     /// # Errors
     /// [`AxisError`]: an empty axis, a factor or force limit that is not a positive finite
     /// number, a lag time constant out of range, noise factors without sensors or that take
-    /// a noise out of range, a fractional design delay on a loop that is not the paper's.
-    pub fn points(&self, hardware: &Hardware, dt: f64, delays: &[Delay]) -> Result<Vec<SweepDevices>, AxisError> {
+    /// a noise out of range.
+    pub fn points(&self, hardware: &Hardware, dt: f64) -> Result<Vec<SweepDevices>, AxisError> {
         let axis = |values: &Option<Vec<f64>>, axis: Axis, check: &dyn Fn(f64) -> Result<(), String>| {
             let Some(values) = values else { return Ok(vec![None]) };
             if values.is_empty() {
@@ -147,11 +137,6 @@ impl DeviceAxes {
                     limits::noise_rms(v).map_err(|e| AxisError::Noise { sensor, problem: e.to_string() })?;
                 }
             }
-        }
-        let built = devices.iter().map(|d| d.apply(hardware)).find(|h| !h.is_ideal());
-        if let Some(delay) = built.and_then(|h| delays.iter().copied().find(|&d| !h.runs_design_delay(d))) {
-            let axis = if self.force_limit.is_some() { Axis::ForceLimit } else { Axis::TimeConstant };
-            return Err(AxisError::DesignDelay { axis, delay });
         }
         Ok(devices)
     }

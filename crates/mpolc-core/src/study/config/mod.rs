@@ -207,15 +207,6 @@ impl Study {
             &model,
             control.dt,
         )?;
-        if let Some(j) = control.delays.iter().position(|&d| !hardware.runs_design_delay(d)) {
-            return Err(ConfigError::invalid(
-                path,
-                &format!("control.delays[{j}]"),
-                "a delay that is not a whole number of steps runs on the paper's loop only: without [sensors], \
-                 actuator lags or force limits"
-                    .into(),
-            ));
-        }
         let sweep = file.sweep.as_ref().map(|s| s.sweep(path, &control.delays, &hardware, control.dt)).transpose()?;
         // The sweep runs its delays on the study's true plants: each with every offset must
         // be a delay too.

@@ -155,7 +155,7 @@ impl SweepConfig {
                 (r.from..=r.to).step_by(r.step).map(Delay::steps).collect()
             }
         };
-        let devices = self.devices(path, hardware, dt, &delays)?;
+        let devices = self.devices(path, hardware, dt)?;
         Ok(Sweep { control_weight_factors, delays, devices })
     }
 
@@ -165,7 +165,6 @@ impl SweepConfig {
         path: &Path,
         hardware: &Hardware,
         dt: f64,
-        delays: &[Delay],
     ) -> Result<Vec<SweepDevices>, ConfigError> {
         let axes = DeviceAxes {
             noise_rms_factor: self.noise_rms_factor.clone(),
@@ -177,11 +176,9 @@ impl SweepConfig {
             Axis::ForceLimit => "sweep.force-limit",
             Axis::TimeConstant => "sweep.time-constant",
         };
-        axes.points(hardware, dt, delays).map_err(|e| {
+        axes.points(hardware, dt).map_err(|e| {
             let (at, message) = match &e {
-                AxisError::Empty { axis } | AxisError::DesignDelay { axis, .. } => {
-                    (key(*axis).to_owned(), e.to_string())
-                }
+                AxisError::Empty { axis } => (key(*axis).to_owned(), e.to_string()),
                 AxisError::Value { axis, index, .. } => (format!("{}[{index}]", key(*axis)), e.to_string()),
                 AxisError::NoSensors => {
                     (key(Axis::NoiseRmsFactor).to_owned(), "needs [sensors] whose noise it scales".into())

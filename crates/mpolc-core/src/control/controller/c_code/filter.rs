@@ -14,8 +14,11 @@ use super::{Controller, Writer};
 pub struct CFilter<'a> {
     /// A of the plant the filter was designed on (Eq. 5; states × states).
     pub a: &'a DMatrix<f64>,
-    /// B (states × actuators).
+    /// B (states × actuators; B₀ for a design delay with a fraction of a step).
     pub b: &'a DMatrix<f64>,
+    /// B₁ (states × actuators), the weight of u_{k−1} in the prediction, for a design delay
+    /// with a fraction of a step (`devices::estimator`'s module docs).
+    pub b_previous: Option<&'a DMatrix<f64>>,
     /// E (states × 1).
     pub e: &'a DMatrix<f64>,
     /// C of the sensors, y_k = C x_k + D u_{k−1} + F d_k + v_k (p × states).
@@ -39,6 +42,7 @@ impl CFilter<'_> {
         assert!(
             fits(self.a, (states, states))
                 && fits(self.b, (states, actuators))
+                && self.b_previous.is_none_or(|b1| fits(b1, (states, actuators)))
                 && fits(self.e, (states, 1))
                 && fits(self.c, (p, states))
                 && fits(self.d, (p, actuators))
@@ -64,11 +68,16 @@ impl Writer {
         ] {
             self.constant(name, m.as_slice());
         }
+        if let Some(b1) = f.b_previous {
+            self.constant("FILTER_B_PREVIOUS", b1.as_slice());
+        }
     }
 
     /// The body of the estimated `mpolc_step`: ỹ_k = y_k − D u_{k−1}, e_k = ỹ_k − C x̂_{k|k−1},
     /// x̂_{k|k} = x̂_{k|k−1} + M e_k, ŵ_k = W e_k; the law on x̂_{k|k} and d_k (the ground
-    /// sensor's ỹ, or ŵ_k); x̂_{k+1|k} = A x̂_{k|k} + B u_k + E ŵ_k.
+    /// sensor's ỹ, or ŵ_k); x̂_{k+1|k} = A x̂_{k|k} + B₀ u_k + B₁ u_{k−1} + E ŵ_k (B₁ with
+    /// a fractional design delay: A x̂_{k|k} + B₁ u_{k−1} is then formed before the law's
+    /// step, while `state->u_out` still holds u_{k−1}, in mpolc-kernel's order).
     pub(super) fn filter_step(&mut self, c: &Controller, f: &CFilter<'_>) {
         let (states, inputs, sensors) = ("MPOLC_STATES", "MPOLC_INPUTS", "MPOLC_SENSORS");
         // state->u_out still holds u_{k−1}, the force applied in the previous step.
@@ -84,8 +93,14 @@ impl Writer {
         self.line("for (i = 0; i < MPOLC_SENSORS; ++i) w_hat = w_hat + FILTER_W[i] * state->innovation[i];");
         self.z_in = "state->estimate";
         self.d_in = f.ground_channel.map_or_else(|| "w_hat".into(), |g| format!("state->corrected[{g}]"));
+        if f.b_previous.is_some() {
+            self.gemv("state->prior", [states, states], "1.0", "FILTER_A", "state->estimate", "0.0");
+            self.gemv("state->prior", [states, inputs], "1.0", "FILTER_B_PREVIOUS", "state->u_out", "1.0");
+        }
         self.step(c);
-        self.gemv("state->prior", [states, states], "1.0", "FILTER_A", "state->estimate", "0.0");
+        if f.b_previous.is_none() {
+            self.gemv("state->prior", [states, states], "1.0", "FILTER_A", "state->estimate", "0.0");
+        }
         self.gemv("state->prior", [states, inputs], "1.0", "FILTER_B", "state->u_out", "1.0");
         self.flops += 2 * self.s;
         self.line("for (i = 0; i < MPOLC_STATES; ++i) state->prior[i] = w_hat * FILTER_E[i] + state->prior[i];");
