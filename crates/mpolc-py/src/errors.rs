@@ -283,11 +283,9 @@ impl Classify for CExportError {
     fn kind(&self) -> Kind {
         match self {
             Self::Engine(e) => e.kind(),
-            Self::Law(_)
-            | Self::NoRecord
-            | Self::Exists { .. }
-            | Self::NotReplaced { .. }
-            | Self::Write { .. } => Kind::Base,
+            Self::Law(_) | Self::NoRecord | Self::Exists { .. } | Self::NotReplaced { .. } | Self::Write { .. } => {
+                Kind::Base
+            }
         }
     }
 }

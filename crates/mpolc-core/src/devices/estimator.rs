@@ -33,10 +33,10 @@ use crate::control::controller::{Controller, ControllerStorage, Realization};
 use crate::devices::sensors::{Output, OutputMatrices};
 use crate::limits;
 use crate::numerics::eigen::{try_eigenvalues, unreachable_among};
+use crate::numerics::expm::DiscretizeError;
 use crate::numerics::kalman_riccati::{KalmanRiccatiError, solve_rank_one};
 use crate::numerics::linalg::{mul, mul_nt};
 use crate::numerics::riccati::dare;
-use crate::numerics::expm::DiscretizeError;
 use crate::structure::discretize::Discrete;
 use crate::structure::model::StateSpace;
 

@@ -426,7 +426,11 @@ pub fn run_grid(
                 };
                 let own = plant.discrete.for_delay(&plant.structure, actual).map_err(SuiteError::from)?;
                 // The plant as built with the fraction of this law's true delay.
-                let built = plant.built[p].as_ref().map(|hp| hp.for_true_delay(actual)).transpose().map_err(SuiteError::from)?;
+                let built = plant.built[p]
+                    .as_ref()
+                    .map(|hp| hp.for_true_delay(actual))
+                    .transpose()
+                    .map_err(SuiteError::from)?;
                 let built = built.as_deref();
                 let rho = loop_radius(&controller, &own, built, actual)?;
                 for (record, free) in records.iter().zip(&plant.free) {

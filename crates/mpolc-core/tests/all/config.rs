@@ -216,16 +216,6 @@ fn bad_inputs_name_the_key() {
         (actuators("force-limit = [1.0, 2.0]"), "actuators.force-limit", "needs one value per actuator (1), got 2"),
         (actuators("time-constant = [-0.01]"), "actuators.time-constant[0]", "must be a finite number of seconds ≥ 0"),
         (actuators("time-constant = []"), "actuators.time-constant", "needs one value per actuator (1), got 0"),
-        (
-            // A true delay of any fraction of a step runs on the loop as built (see
-            // true_delay.rs); a design delay with a fraction runs on the paper's loop only.
-            format!(
-                "{}\n[actuators]\nforce-limit = [1000.0]\n",
-                replaced("delays = [0, 10, 20, 30]", "delays = [0, \"35 ms\"]")
-            ),
-            "control.delays[1]",
-            "runs on the paper's loop only",
-        ),
     ];
     let mut failures = Vec::new();
     for (text, key, message) in &cases {

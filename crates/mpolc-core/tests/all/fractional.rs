@@ -438,3 +438,32 @@ fn the_lag_map_of_the_sensor_study_is_its_loop_as_built() {
     let err = lag_margins(&knows, &laws, &study.model, &grid).unwrap_err().to_string();
     assert!(err.contains("design-for-dynamics"), "{err}");
 }
+
+/// A lag the design knows (`design-for-dynamics = true`, the lag state in the model the
+/// gains, the predictor and the true plant are sampled on, B₀ and B₁ driving it) keeps the
+/// ZOH predictor exact at a fractional design delay: the loop as built, the law reading z
+/// and the lag state, has the ideal law's spectral radius (its gains on the lagged plant at
+/// no delay), as the paper's loop does without the lag. The check can fail: without
+/// compensation the same delays move the poles.
+#[test]
+fn with_a_lag_designed_for_the_zoh_predictor_keeps_the_ideal_poles() {
+    let text = std::fs::read_to_string(configs().join("elcentro.toml")).unwrap();
+    let lag = "[actuators]\ntime-constant = [0.015]\ndesign-for-dynamics = true\n";
+    let study = Study::from_toml(&format!("{text}\n{lag}"), &configs().join("elcentro.toml")).unwrap();
+    let d = Design::new(&study).unwrap();
+    let plant = TruePlant::new(&study.model, &study.hardware, study.dt).unwrap();
+    assert_eq!(plant.discrete.a.nrows(), 2 * study.model.dofs() + 1);
+    let radius = |l: Law| spectral_radius(&d.loop_controller(l).unwrap().closed_loop(&plant, l.delay).unwrap().0);
+    for algorithm in [Algorithm::Olc, Algorithm::Molc] {
+        let want = radius(law(algorithm, Delay::ZERO, Compensation::None, Predictor::Zoh));
+        for seconds in [0.0035, 0.035, 0.1237] {
+            let delay = Delay::from_seconds(seconds, study.dt).unwrap();
+            assert!(!delay.is_whole());
+            let rho = radius(law(algorithm, delay, Compensation::Predictive, Predictor::Zoh));
+            println!("{algorithm:?} at {seconds} s with the lag: ρ = {rho}, the ideal law's {want}");
+            assert!((rho - want).abs() <= 1e-9, "{algorithm:?} at {seconds} s: ρ = {rho}, the ideal law's {want}");
+            let moved = radius(law(algorithm, delay, Compensation::None, Predictor::Zoh));
+            assert!((moved - want).abs() > 1e-6, "{algorithm:?} at {seconds} s: uncompensated ρ = {moved}");
+        }
+    }
+}

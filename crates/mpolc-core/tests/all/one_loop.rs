@@ -47,18 +47,24 @@ fn law(algorithm: Algorithm, steps: usize, compensation: Compensation, predictor
     Law { algorithm, delay: Delay::steps(steps), compensation, predictor }
 }
 
-fn laws() -> [Law; 4] {
+/// Four laws of the study's delays and one designed for 10.5 steps.
+fn laws() -> [Law; 5] {
     [
         law(Algorithm::Olc, 0, Compensation::None, Predictor::Trapezoid),
         law(Algorithm::Molc, 0, Compensation::None, Predictor::Trapezoid),
         law(Algorithm::Olc, 10, Compensation::Predictive, Predictor::Zoh),
         law(Algorithm::Molc, 10, Compensation::Predictive, Predictor::Trapezoid),
+        Law {
+            delay: Delay::in_steps(10.5, 0.01).unwrap(),
+            ..law(Algorithm::Molc, 0, Compensation::Predictive, Predictor::Trapezoid)
+        },
     ]
 }
 
 /// The simulation of the loop as built (`hardware_run::run`, noiseless sensors) is its
 /// exact linear loop (`LoopController::closed_loop`) step by step: with accelerometers read
-/// before the update, an unmodelled lag, and true delays other than the design delay.
+/// before the update, an unmodelled lag, and true delays other than the design delay, at
+/// whole and fractional design delays.
 #[test]
 fn the_simulation_of_the_built_loop_is_its_linear_loop() {
     let record = &study("[0, 10]", "").records[0].record.acceleration[..1500];
@@ -80,6 +86,8 @@ fn the_simulation_of_the_built_loop_is_its_linear_loop() {
             let c = design.loop_controller(law).unwrap();
             for offset in [0i64, 2, -1] {
                 let Some(actual) = law.delay.plus_steps(offset) else { continue };
+                // The plant as built with the fraction of the true delay (10.5-step law).
+                let plant = plant.for_true_delay(actual).unwrap();
                 let options =
                     RunOptions { bound: f64::INFINITY, actual_delay: flight(law, actual), keep_history: true };
                 let run = hardware_run::run(&plant, &hardware, &responses, record, &c, &options);
@@ -107,7 +115,7 @@ fn the_simulation_of_the_built_loop_is_its_linear_loop() {
             }
         }
     }
-    assert!(checked >= 24, "{checked}");
+    assert!(checked >= 30, "{checked}");
 }
 
 /// A matrix S with S Sᵀ = cov.
@@ -295,10 +303,8 @@ fn the_rms_at_a_fractional_true_delay_is_a_long_simulation() {
         law(Algorithm::Olc, 2, Compensation::Predictive, Predictor::Zoh),
         law(Algorithm::Olc, 2, Compensation::Predictive, Predictor::Trapezoid),
     ];
-    let cases: Vec<(Law, Delay)> = designed
-        .into_iter()
-        .flat_map(|l| [2.4, 1.6].map(|steps| (l, Delay::in_steps(steps, 0.01).unwrap())))
-        .collect();
+    let cases: Vec<(Law, Delay)> =
+        designed.into_iter().flat_map(|l| [2.4, 1.6].map(|steps| (l, Delay::in_steps(steps, 0.01).unwrap()))).collect();
     let compared: usize =
         [String::new(), sensors("0.05, 0.05, 0.05, 0.02")].iter().map(|e| rms_is_a_long_run("[0, 2]", e, &cases)).sum();
     assert_eq!(compared, 8);

@@ -160,12 +160,7 @@ impl SweepConfig {
     }
 
     /// The device axes ([`DeviceAxes::points`]), errors at their `sweep.…` keys.
-    fn devices(
-        &self,
-        path: &Path,
-        hardware: &Hardware,
-        dt: f64,
-    ) -> Result<Vec<SweepDevices>, ConfigError> {
+    fn devices(&self, path: &Path, hardware: &Hardware, dt: f64) -> Result<Vec<SweepDevices>, ConfigError> {
         let axes = DeviceAxes {
             noise_rms_factor: self.noise_rms_factor.clone(),
             force_limit: self.force_limit.clone(),
