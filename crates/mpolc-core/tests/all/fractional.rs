@@ -467,3 +467,47 @@ fn with_a_lag_designed_for_the_zoh_predictor_keeps_the_ideal_poles() {
         }
     }
 }
+
+/// A force limit at a fractional design delay: the ZOH predictor reads the force applied in
+/// the previous step as the plant received it, clipped (W_a u_a), so once the ground is at
+/// rest every computed force is still −K_ss times the true state at t_k + τ, clipped: that
+/// state from the run's history, e^{A_c μΔt} z_{k+L} + Γ(μΔt) B_c u_{k+L−1}, with the force
+/// acting at t_{k+L} as the run meters it.
+#[test]
+fn with_a_force_limit_the_fractional_predictor_reads_the_clipped_force() {
+    use mpolc_core::analysis::hardware_run;
+    let text = std::fs::read_to_string(configs().join("elcentro.toml")).unwrap();
+    let limited = "[actuators]\nforce-limit = [600.0]\n";
+    let study = Study::from_toml(&format!("{text}\n{limited}"), &configs().join("elcentro.toml")).unwrap();
+    let d = Design::new(&study).unwrap();
+    let delay = Delay::from_seconds(0.035, study.dt).unwrap();
+    let (whole, mu) = (delay.whole_steps(), delay.fraction());
+    let c = d.loop_controller(law(Algorithm::Olc, delay, Compensation::Predictive, Predictor::Zoh)).unwrap();
+    let limit = d.input_limits.as_ref().unwrap()[0];
+    let plant = TruePlant::new(&study.model, &study.hardware, study.dt).unwrap().with_true_delay(delay).unwrap();
+    let quiet = 1000;
+    let mut ground: Vec<f64> = study.records[0].record.acceleration[..quiet].to_vec();
+    ground.resize(quiet + 1500, 0.0);
+    let ss = study.model.state_space();
+    let responses = ResponseModel::new(&study.model, &ss);
+    let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history: true };
+    let run = hardware_run::run(&plant, &study.hardware, &responses, &ground, &c, &options);
+    assert!(run.saturation_percent.as_ref().unwrap()[0] > 5.0, "{:?}", run.saturation_percent);
+    let h = run.run.history.unwrap();
+    let (n2, (phi, gamma)) = (h.states, hold(&ss, mu * study.dt).unwrap());
+    let kss = &d.olc.as_ref().unwrap().kss;
+    let (mut worst, mut clipped, mut free) = (0.0f64, 0, 0);
+    for k in quiet..ground.len() - whole - 1 {
+        let z = DVector::from_column_slice(&h.z[(k + whole) * n2..(k + whole + 1) * n2]);
+        let at_tau = &phi * z + &gamma * h.u[k + whole];
+        let want = (-(kss * at_tau)[0]).clamp(-limit, limit);
+        let got = h.u[k + whole + 1];
+        worst = worst.max((got - want).abs() / limit);
+        if want.abs() == limit { clipped += 1 } else { free += 1 }
+    }
+    println!(
+        "35 ms, force limit: {clipped} clipped and {free} free forces after the ground stops, worst {worst:.1e} of the limit"
+    );
+    assert!(clipped > 10 && free > 10, "{clipped} {free}");
+    assert!(worst < 1e-9, "{worst:e}");
+}
