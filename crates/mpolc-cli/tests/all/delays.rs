@@ -7,7 +7,12 @@ use super::common::{mpolc, root, stderr};
 
 /// `configs/elcentro.toml` with `delays = …` replaced, written to a temporary folder.
 fn study_with_delays(dir: &Path, delays: &str) -> PathBuf {
-    let text = std::fs::read_to_string(root().join("configs/elcentro.toml")).unwrap();
+    config_with_delays("elcentro.toml", dir, delays)
+}
+
+/// `configs/<config>` with `delays = …` replaced, written to a temporary folder.
+fn config_with_delays(config: &str, dir: &Path, delays: &str) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("configs").join(config)).unwrap();
     let line = text.lines().find(|l| l.starts_with("delays")).unwrap().to_owned();
     let text = text.replacen(&line, &format!("delays = {delays}"), 1);
     // The record path is relative to the study: keep it pointing at the bundled data.
@@ -38,6 +43,38 @@ fn fractional_delays_run_and_report_seconds() {
     let o = mpolc(&["run", study.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("L=3.5"));
+}
+
+/// Issue 29: a fractional design delay on the loop as built, which `mpolc` used to refuse
+/// (`control.delays[1]: … runs on the paper's loop only`): the sensor study's accelerometers,
+/// Kalman filter, force limit and unmodelled lag at 105 ms (10.5 steps) run, are stable
+/// where the whole-step laws beside them are, and saturate; `stability` maps them.
+#[test]
+fn fractional_design_delays_run_on_the_loop_as_built() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = config_with_delays("kobe-sensors.toml", dir.path(), r#"[10, "105 ms"]"#);
+    let o = mpolc(&["run", study.to_str().unwrap(), "--format", "json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let results = v["results"].as_array().unwrap();
+    let fractional: Vec<_> = results.iter().filter(|r| r["delay_s"] == 0.105).collect();
+    assert_eq!(fractional.len(), 4, "{results:?}");
+    for r in &fractional {
+        assert!(r["delay_steps"].is_null(), "{r}");
+        assert!(r["saturation_percent"][0].is_number(), "{r}");
+        let whole = results
+            .iter()
+            .find(|w| {
+                w["delay_steps"] == 10 && w["algorithm"] == r["algorithm"] && w["compensation"] == r["compensation"]
+            })
+            .unwrap();
+        assert_eq!(r["stable"], whole["stable"], "{r} vs {whole}");
+    }
+    assert!(fractional.iter().any(|r| r["stable"] == true && r["compensation"] == "predictive"));
+    let o = mpolc(&["stability", study.to_str().unwrap(), "--true-delay", "90ms:120ms:1ms", "--format", "json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["margins"].as_array().unwrap().iter().any(|m| m["design_delay_s"] == 0.105), "{v}");
 }
 
 #[test]
