@@ -22,7 +22,8 @@ Example::
 A delay can be given in seconds instead of steps (``delay=0.2`` here; ``actual_delay=`` for
 ``simulate``'s ``actual_delay_steps=``, ``"delays_s"`` for a grid's ``"delays"``), also one
 that is not a whole number of steps, τ = (L + μ)Δt: the plant is then sampled with the
-input delayed by μΔt, and results give ``delay_steps`` as None beside ``delay_s`` (s).
+input delayed by μΔt (on every loop: an estimator's Kalman filter then predicts with the
+previous step's force too), and results give ``delay_steps`` as None beside ``delay_s`` (s).
 
 Every error is an :class:`MpolcError` (a ``ValueError``) or one of its subclasses, with
 the message the CLI prints.

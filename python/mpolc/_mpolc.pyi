@@ -182,7 +182,8 @@ class Controller:
         delay: Optional[float] = None,
         actuator_time_constant: Optional[_ArrayLike] = None,
     ) -> "Controller":
-        """The delay is delay_steps (L, default 0) or delay (τ in s), not both; the
+        """The delay is delay_steps (L, default 0) or delay (τ in s), not both, any
+        fraction of a step with or without estimator, force limits and lags; the
         actuator lag (s) is part of the loop every analysis of the controller builds."""
     def step(self, z: _ArrayLike, ground_acc: Optional[float] = None) -> _Array:
         """u_m for the state z_m (m, m/s) and ground acceleration d_m (m/s²); with an

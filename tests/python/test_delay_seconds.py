@@ -142,6 +142,32 @@ def test_a_fractional_delay_equals_the_cli(tmp_path: Path, cli_json: Callable[[P
     assert fractional == 2 * 2 * 2  # 2 algorithms × 2 compensations × 2 offsets at 3.5 steps
 
 
+def test_a_fractional_design_delay_on_the_loop_as_built_equals_the_cli(
+    tmp_path: Path, cli_json: Callable[[Path], Dict[str, Any]]
+) -> None:
+    """configs/kobe-sensors.toml (accelerometers and Kalman filter, force limit, a lag the
+    design does not know) at a design delay of 105 ms, which used to be refused: Python's
+    Study.controller(delay=...) and simulate give the CLI's runs, and the loop's ρ is
+    closed_loop's."""
+    text = (ROOT / "configs" / "kobe-sensors.toml").read_text().replace("../data/", RECORDS.parent.as_posix() + "/")
+    config = tmp_path / "fractional-sensors.toml"
+    config.write_text(text.replace("delays = [0, 10, 20, 30]", 'delays = [10, "105 ms"]'))
+    report = cli_json(config)
+    study = mpolc.load_config(config)
+    record = study.records[0]
+    fractional = 0
+    for want in report["results"]:
+        if want["algorithm"] == "none" or want["delay_steps"] is not None:
+            continue
+        c = study.controller(want["algorithm"], compensation=want["compensation"], delay=want["delay_s"])
+        got = mpolc.simulate(study.model, record.acceleration, record.dt, c, scale=record.scale)
+        assert got.to_dict(record.name) == want
+        phi = c.closed_loop(study.model)[0]
+        assert abs(max(abs(np.linalg.eigvals(phi))) - got.spectral_radius) <= 1e-9
+        fractional += 1
+    assert fractional == 4
+
+
 def test_delay_arguments_are_checked(model: mpolc.Model, elcentro: Any) -> None:
     args = dict(algorithm="olc", control_weight=R_PAPER)
     with pytest.raises(mpolc.MpolcError, match=r"^delay_steps, delay: give one of them, not both$"):
@@ -160,13 +186,8 @@ def test_delay_arguments_are_checked(model: mpolc.Model, elcentro: Any) -> None:
     with pytest.raises(mpolc.MpolcError, match=r"^delay_steps, delay: give one of them, not both$"):
         study.controller("olc", 3, delay=0.03)
     assert study.controller("olc", delay=0.035).delay_s == 0.035
-    # A fraction of a step runs on the paper's loop only.
-    with pytest.raises(mpolc.MpolcError, match=r"^delay: 3\.5 steps is not a whole number of steps"):
-        mpolc.Controller(model, DT, delay=0.035, force_limit=[1e5], **args)
     acc, dt = elcentro
     c = mpolc.Controller(model, DT, delay=0.035, **args)
-    with pytest.raises(mpolc.MpolcError, match=r"^delay: 3\.5 steps is not a whole number of steps"):
-        mpolc.Controller(model, DT, delay=0.035, actuator_time_constant=[0.02], **args)
     # The true delay: one of the two forms, with a controller, any fraction of a step (the
     # loop's ρ is that of `delay_margin`'s map at the same true delay).
     with pytest.raises(mpolc.MpolcError, match=r"^actual_delay_steps, actual_delay: give one of them, not both$"):

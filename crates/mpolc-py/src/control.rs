@@ -38,8 +38,11 @@ pub(crate) type Four<'py> =
 ///         rounded to 10⁻⁹ of a step, any real number of steps from 0 to MAX_DELAY_STEPS.
 ///         A τ that is not a whole number of steps, (L + μ)Δt, is a force computed from
 ///         z_k acting from t_k + τ: the plant is sampled with the input delayed by μΔt
-///         and the predictor predicts to t_k + τ. It runs on the paper's loop only (no
-///         estimator, force limits or actuator lags).
+///         and the predictor predicts to t_k + τ. It runs on every loop: with an
+///         estimator the Kalman filter predicts with the force applied in the previous
+///         step as well (x̂_{k+1|k} = A x̂_{k|k} + B₀ u_k + B₁ u_{k−1} + E ŵ_k), a force
+///         limit clips each force the predictor then reads, a lag is part of the sampled
+///         plant.
 ///     compensation: "none" (apply the delayed law as is) or "predictive" (predict the
 ///         state τ ahead); ignored for a zero delay.
 ///     predictor: "trapezoid" (the paper's Eq. 41–45) or "zoh" (exact for the ZOH
@@ -61,8 +64,7 @@ pub(crate) type Four<'py> =
 /// Raises:
 ///     MpolcError: an unknown name, a bad dt or delay (or both delay_steps and delay),
 ///         Q not PSD, R not PD, a force limit not positive, a time constant negative, an
-///         estimator of another model or dt, a delay that is not a whole number of steps
-///         with an estimator, force limits or lags.
+///         estimator of another model or dt.
 ///     ShapeError: Q or R of the wrong shape, force_limit of the wrong length.
 ///     NotStabilizableError, NotDetectableError, ConvergenceError: no stabilizing gain.
 #[pyclass(module = "mpolc", name = "Controller")]
