@@ -167,12 +167,45 @@ def test_a_grid_of_devices_equals_controllers_built_one_by_one(model: mpolc.Mode
         ({"noise_rms_factors": [1.0]}, 'grid\\["noise_rms_factors"\\]: needs an "estimator"'),
         ({"force_limits": [1000.0, 0.0]}, 'grid\\["force_limits"\\]\\[1\\]: must be a positive finite number'),
         ({"time_constants": []}, 'grid\\["time_constants"\\]: lists no value'),
-        ({"delays_s": [0.035], "delays": None, "time_constants": [0.01]}, 'grid\\["time_constants"\\]: the delay 3.5 steps'),
         ({"estimator": 3}, 'grid\\["estimator"\\]: expected an Estimator'),
     ):
         g = {k: v for k, v in {**base, **extra}.items() if v is not None}
         with pytest.raises(mpolc.MpolcError, match=message):
             mpolc.simulate_many(model, [ELCENTRO], g)
+
+
+def test_a_grid_of_devices_at_a_fractional_design_delay_equals_controllers_built_one_by_one(
+    model: mpolc.Model,
+) -> None:
+    """A fractional design delay (35 ms, 3.5 steps) on device points with an estimator, a
+    force limit and a lag, which used to be refused: each row is the run of a Controller
+    built with that point's devices."""
+    grid = {
+        "dt": 0.01,
+        "algorithms": ["olc"],
+        "delays_s": [0.035],
+        "compensations": ["predictive"],
+        "control_weight": R_PAPER,
+        "estimator": mpolc.Estimator(model, 0.01, ACCELEROMETERS, NOISE, 1.0),
+        "force_limits": [8000.0],
+        "time_constants": [0.0, 0.01],
+    }
+    cols = mpolc.simulate_many(model, {"kobe": KOBE}, grid)
+    assert len(cols["record"]) == 2
+    for i in range(2):
+        assert cols["delay_steps"][i] is None and cols["delay_s"][i] == 0.035
+        c = mpolc.Controller(
+            model,
+            0.01,
+            algorithm="olc",
+            delay=0.035,
+            compensation="predictive",
+            control_weight=R_PAPER,
+            estimator=grid["estimator"],
+            force_limit=cols["force_limit_n"][i],
+            actuator_time_constant=cols["time_constant_s"][i],
+        )
+        _check_row(cols, i, mpolc.simulate(model, KOBE, controller=c))
 
 
 def test_to_pandas_and_errors(model: mpolc.Model) -> None:

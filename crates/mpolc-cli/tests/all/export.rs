@@ -70,13 +70,23 @@ fn a_single_precision_export_states_its_bound_and_keeps_it_in_closed_loop() {
     assert!(passed && text.starts_with("closed loop: steps 5372,") && text.contains("(bound 1.0e-04)"), "{text}");
 }
 
+/// At 20 steps and at 35 ms (3.5 steps, which `mpolc export` used to refuse with sensors:
+/// the filter's prediction then has B₁ u_{k−1}, `FILTER_B_PREVIOUS`).
 #[test]
 fn a_law_with_sensors_exports_its_kalman_filter_and_replays_the_loop_as_built_to_the_bit() {
+    for delay in ["20", "35ms"] {
+        exports_its_filter_at(delay);
+    }
+}
+
+fn exports_its_filter_at(delay: &str) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("c");
-    let args = ["export", "configs/kobe-sensors.toml", "--algorithm", "olc", "--delay", "20"];
+    let args = ["export", "configs/kobe-sensors.toml", "--algorithm", "olc", "--delay", delay];
     let o = mpolc(&[&args[..], &["--compensation", "predictive", "--out", out.to_str().unwrap()]].concat());
     assert!(o.status.success(), "{}", stderr(&o));
+    let source = std::fs::read_to_string(out.join("mpolc_controller.c")).unwrap();
+    assert_eq!(source.contains("FILTER_B_PREVIOUS"), delay == "35ms", "{delay}");
     let header = std::fs::read_to_string(out.join("mpolc_controller.h")).unwrap();
     assert!(header.contains("#define MPOLC_SENSORS 4") && header.contains("const mpolc_real *y, mpolc_real *u_out"));
     let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
@@ -100,11 +110,6 @@ fn what_cannot_be_exported_is_refused_and_nothing_is_written() {
             "configs/compare.toml",
             &["--algorithm", "olc", "--delay", "3", "--compensation", "smith"],
             "\"smith\" cannot be exported",
-        ),
-        (
-            "configs/kobe-sensors.toml",
-            &["--algorithm", "olc", "--delay", "35ms", "--compensation", "predictive"],
-            "POLC (trapezoid) L=3.5: a law with [sensors] and its Kalman filter at a delay of 3.5 steps cannot be exported",
         ),
         (
             "configs/elcentro.toml",

@@ -439,6 +439,12 @@ fn the_lag_map_of_the_sensor_study_is_its_loop_as_built() {
     assert!(err.contains("design-for-dynamics"), "{err}");
 }
 
+/// `configs/elcentro.toml` with the sections `extra`.
+fn elcentro_with(extra: &str) -> Study {
+    let path = configs().join("elcentro.toml");
+    Study::from_toml(&format!("{}\n{extra}", std::fs::read_to_string(&path).unwrap()), &path).unwrap()
+}
+
 /// A lag the design knows (`design-for-dynamics = true`, the lag state in the model the
 /// gains, the predictor and the true plant are sampled on, B₀ and B₁ driving it) keeps the
 /// ZOH predictor exact at a fractional design delay: the loop as built, the law reading z
@@ -447,9 +453,7 @@ fn the_lag_map_of_the_sensor_study_is_its_loop_as_built() {
 /// compensation the same delays move the poles.
 #[test]
 fn with_a_lag_designed_for_the_zoh_predictor_keeps_the_ideal_poles() {
-    let text = std::fs::read_to_string(configs().join("elcentro.toml")).unwrap();
-    let lag = "[actuators]\ntime-constant = [0.015]\ndesign-for-dynamics = true\n";
-    let study = Study::from_toml(&format!("{text}\n{lag}"), &configs().join("elcentro.toml")).unwrap();
+    let study = elcentro_with("[actuators]\ntime-constant = [0.015]\ndesign-for-dynamics = true\n");
     let d = Design::new(&study).unwrap();
     let plant = TruePlant::new(&study.model, &study.hardware, study.dt).unwrap();
     assert_eq!(plant.discrete.a.nrows(), 2 * study.model.dofs() + 1);
@@ -476,9 +480,7 @@ fn with_a_lag_designed_for_the_zoh_predictor_keeps_the_ideal_poles() {
 #[test]
 fn with_a_force_limit_the_fractional_predictor_reads_the_clipped_force() {
     use mpolc_core::analysis::hardware_run;
-    let text = std::fs::read_to_string(configs().join("elcentro.toml")).unwrap();
-    let limited = "[actuators]\nforce-limit = [600.0]\n";
-    let study = Study::from_toml(&format!("{text}\n{limited}"), &configs().join("elcentro.toml")).unwrap();
+    let study = elcentro_with("[actuators]\nforce-limit = [600.0]\n");
     let d = Design::new(&study).unwrap();
     let delay = Delay::from_seconds(0.035, study.dt).unwrap();
     let (whole, mu) = (delay.whole_steps(), delay.fraction());

@@ -118,24 +118,35 @@ fn char_poly(m: &DMatrix<f64>, lambda: Complex64) -> Complex64 {
     a.lu().determinant()
 }
 
+/// The estimated loop has the eigenvalues of the full-state law's loop and those of the
+/// estimator's error dynamics (the separation principle), at whole design delays and at
+/// fractional ones (0.4, 3.5, 2.3 and 6.7 steps), where the filter predicts with
+/// B₀ u_k + B₁ u_{k−1} on the plant with B₀, B₁: its error does not depend on the known
+/// inputs (this fails with B₁ left out of the realization).
 #[test]
 fn the_loop_has_the_law_s_eigenvalues_and_the_estimator_s() {
     let study = study("[0, 10]", ACCELEROMETERS);
     let design = Design::new(&study).unwrap();
     let plant = TruePlant::new(&study.model, &study.hardware, study.dt).unwrap();
+    let ideal_plant = TruePlant::ideal(design.continuous.clone(), design.discrete.clone());
     let estimator = design.estimator.as_ref().unwrap();
     let err = estimator.error_dynamics();
     let laws = [
-        (Algorithm::Olc, 0, Compensation::None, Predictor::Trapezoid),
-        (Algorithm::Molc, 0, Compensation::None, Predictor::Trapezoid),
-        (Algorithm::Olc, 10, Compensation::Predictive, Predictor::Zoh),
-        (Algorithm::Molc, 10, Compensation::Predictive, Predictor::Zoh),
-        (Algorithm::Molc, 10, Compensation::Predictive, Predictor::Trapezoid),
+        (Algorithm::Olc, 0.0, Compensation::None, Predictor::Trapezoid),
+        (Algorithm::Molc, 0.0, Compensation::None, Predictor::Trapezoid),
+        (Algorithm::Olc, 10.0, Compensation::Predictive, Predictor::Zoh),
+        (Algorithm::Molc, 10.0, Compensation::Predictive, Predictor::Zoh),
+        (Algorithm::Molc, 10.0, Compensation::Predictive, Predictor::Trapezoid),
+        (Algorithm::Olc, 0.4, Compensation::None, Predictor::Trapezoid),
+        (Algorithm::Olc, 3.5, Compensation::Predictive, Predictor::Zoh),
+        (Algorithm::Molc, 2.3, Compensation::Predictive, Predictor::Zoh),
+        (Algorithm::Molc, 6.7, Compensation::Predictive, Predictor::Trapezoid),
     ];
-    for (algorithm, delay_steps, compensation, predictor) in laws {
-        let law = Law { algorithm, delay: Delay::steps(delay_steps), compensation, predictor };
+    for (algorithm, steps, compensation, predictor) in laws {
+        let law = Law { algorithm, delay: Delay::in_steps(steps, study.dt).unwrap(), compensation, predictor };
         let built = design.loop_controller(law).unwrap().closed_loop(&plant, law.delay).unwrap().0;
-        let ideal = design.controller(law).unwrap().closed_loop(&design.discrete).0;
+        let full = LoopController::FullState(design.controller(law).unwrap());
+        let ideal = full.closed_loop(&ideal_plant, law.delay).unwrap().0;
         // The accelerometers read the previous step's force: the plant holds it and so does
         // the controller (one state each per actuator), equal at every step, so their
         // difference and the held force itself add two eigenvalues at 0 per actuator.
@@ -286,15 +297,9 @@ fn a_noiseless_sensor_is_the_limit_of_quieter_ones() {
     let exact = run(&study("[0, 20]", &sensors(0.0)), false).unwrap();
     let stable = exact.results.iter().filter(|r| r.stable).count();
     assert!(stable >= exact.results.len() - 2, "{stable} of {} stable", exact.results.len());
-    let mut previous = f64::INFINITY;
-    for nu in [1e-9, 1e-11, 1e-13, 1e-15] {
-        let quiet = run(&study("[0, 20]", &sensors(nu)), false).unwrap();
-        let worst = worst_kd_gap(&exact.results, &quiet.results, |_| true, &format!("noise {nu:e}"));
-        println!("displacement noise {nu:e} m: K_d within {worst:.2e} of the noiseless sensor's");
-        assert!(worst < previous, "noise {nu:e}: {worst:e}, not below {previous:e}");
-        previous = worst;
-    }
-    assert!(previous < 1e-13, "at 1e-15 m: {previous:e}");
+    let noises = [1e-9, 1e-11, 1e-13, 1e-15];
+    let last = shrinking_kd_gap(&exact.results, "[0, 20]", &noises, &sensors, &|_| true, "displacement noise (m)");
+    assert!(last < 1e-13, "at 1e-15 m: {last:e}");
 }
 
 /// Full-state sensors: as their noise vanishes the loop becomes the law on the measured
@@ -306,29 +311,51 @@ fn a_noiseless_sensor_is_the_limit_of_quieter_ones() {
 fn full_state_sensors_converge_to_the_full_state_law_as_their_noise_vanishes() {
     let exact = run(&study("[0, 20]", ""), false).unwrap();
     for ground_sensor in [true, false] {
-        let mut previous = f64::INFINITY;
-        for nu in [1e-3, 1e-6, 1e-9, 1e-12] {
-            let mut outputs: Vec<String> =
-                (1..=3).flat_map(|i| [format!("\"displacement:{i}\""), format!("\"velocity:{i}\"")]).collect();
-            if ground_sensor {
-                outputs.push("\"ground-acceleration\"".into());
-            }
-            let noise = vec![format!("{nu:e}"); outputs.len()];
-            let sensors = format!(
-                "[sensors]\noutputs = [{}]\nnoise-rms = [{}]\n[estimator]\nground-noise-rms = 1.0\n",
-                outputs.join(", "),
-                noise.join(", ")
-            );
-            let measured = run(&study("[0, 20]", &sensors), false).unwrap_or_else(|e| panic!("noise {nu:e}: {e}"));
-            let reads_ground = |e: &RunResult| e.algorithm == "molc" || e.compensation != "none";
-            let compared = |e: &RunResult| ground_sensor || !reads_ground(e);
-            let worst = worst_kd_gap(&exact.results, &measured.results, compared, &format!("noise {nu:e}"));
-            println!("ground sensor {ground_sensor}, noise {nu:e}: K_d within {worst:.2e} of the full-state law's");
-            assert!(worst < previous, "noise {nu:e}: {worst:e}, not below {previous:e}");
-            previous = worst;
-        }
-        assert!(previous < 1e-12, "ground sensor {ground_sensor}, at 1e-12: {previous:e}");
+        let reads_ground = |e: &RunResult| e.algorithm == "molc" || e.compensation != "none";
+        let compared = |e: &RunResult| ground_sensor || !reads_ground(e);
+        let sensors = |nu| full_state_sensors(ground_sensor, nu);
+        let label = format!("ground sensor {ground_sensor}");
+        let last = shrinking_kd_gap(&exact.results, "[0, 20]", &[1e-3, 1e-6, 1e-9, 1e-12], &sensors, &compared, &label);
+        assert!(last < 1e-12, "{label}, at 1e-12: {last:e}");
     }
+}
+
+/// `[sensors]` of every floor's displacement and velocity (and the ground acceleration with
+/// `ground_sensor`), each with noise RMS `nu`.
+fn full_state_sensors(ground_sensor: bool, nu: f64) -> String {
+    let mut outputs: Vec<String> =
+        (1..=3).flat_map(|i| [format!("\"displacement:{i}\""), format!("\"velocity:{i}\"")]).collect();
+    if ground_sensor {
+        outputs.push("\"ground-acceleration\"".into());
+    }
+    let noise = vec![format!("{nu:e}"); outputs.len()];
+    format!(
+        "[sensors]\noutputs = [{}]\nnoise-rms = [{}]\n[estimator]\nground-noise-rms = 1.0\n",
+        outputs.join(", "),
+        noise.join(", ")
+    )
+}
+
+/// The K_d gap to `reference` (on the rows `compared` keeps) of the study with `delays` and
+/// the sensors `sensors(ν)`, at each noise ν of `noises`, asserted to shrink with the noise;
+/// the gap at the last (`label` names the runs).
+fn shrinking_kd_gap(
+    reference: &[RunResult],
+    delays: &str,
+    noises: &[f64],
+    sensors: &dyn Fn(f64) -> String,
+    compared: &dyn Fn(&RunResult) -> bool,
+    label: &str,
+) -> f64 {
+    let mut previous = f64::INFINITY;
+    for &nu in noises {
+        let measured = run(&study(delays, &sensors(nu)), false).unwrap_or_else(|e| panic!("{label}, {nu:e}: {e}"));
+        let worst = worst_kd_gap(reference, &measured.results, compared, &format!("{label}, noise {nu:e}"));
+        println!("{label}, noise {nu:e}: K_d within {worst:.2e} of the reference's");
+        assert!(worst < previous, "{label}, noise {nu:e}: {worst:e}, not below {previous:e}");
+        previous = worst;
+    }
+    previous
 }
 
 /// At fractional design delays (2.5 and 3.5 steps, the filter predicting with B₀ u_k +
@@ -338,65 +365,12 @@ fn full_state_sensors_converge_to_the_full_state_law_as_their_noise_vanishes() {
 fn at_a_fractional_design_delay_sensors_converge_to_the_full_state_law() {
     let delays = r#"["25 ms", "35 ms"]"#;
     let exact = run(&study(delays, ""), false).unwrap();
-    let mut previous = f64::INFINITY;
-    for nu in [1e-3, 1e-6, 1e-9, 1e-12] {
-        let outputs = "\"displacement:1\", \"displacement:2\", \"displacement:3\", \"velocity:1\", \"velocity:2\", \
-                       \"velocity:3\", \"ground-acceleration\"";
-        let sensors = format!(
-            "[sensors]\noutputs = [{outputs}]\nnoise-rms = [{}]\n[estimator]\nground-noise-rms = 1.0\n",
-            vec![format!("{nu:e}"); 7].join(", ")
-        );
-        let measured = run(&study(delays, &sensors), false).unwrap_or_else(|e| panic!("noise {nu:e}: {e}"));
-        let stable = exact.results.iter().filter(|e| e.algorithm != "none" && e.kd_percent.is_some()).count();
-        assert!(stable >= 4, "{stable}");
-        let worst = worst_kd_gap(&exact.results, &measured.results, |_| true, &format!("noise {nu:e}"));
-        println!("fractional design delays, noise {nu:e}: K_d within {worst:.2e} of the full-state law's");
-        assert!(worst < previous, "noise {nu:e}: {worst:e}, not below {previous:e}");
-        previous = worst;
-    }
-    assert!(previous < 1e-9, "at 1e-12: {previous:e}");
-}
-
-/// At a fractional design delay the estimated loop (its realization with B₁ u_{k−1} in the
-/// filter's prediction, on the plant with B₀, B₁) has the eigenvalues of the full-state
-/// law's loop and those of the estimator's error dynamics (the separation principle: the
-/// filter's error does not depend on the known inputs), and two zeros per actuator (the
-/// previous force, held by the plant for its accelerometers and by the controller).
-#[test]
-fn at_a_fractional_design_delay_the_loop_has_the_law_s_eigenvalues_and_the_estimator_s() {
-    let study = study("[0, 10]", ACCELEROMETERS);
-    let design = Design::new(&study).unwrap();
-    let plant = TruePlant::new(&study.model, &study.hardware, study.dt).unwrap();
-    let ideal_plant = TruePlant::ideal(design.continuous.clone(), design.discrete.clone());
-    let err = design.estimator.as_ref().unwrap().error_dynamics();
-    let rho_err = spectral_radius(&err);
-    let mut compared = 0;
-    for (algorithm, steps, compensation, predictor) in [
-        (Algorithm::Olc, 0.4, Compensation::None, Predictor::Trapezoid),
-        (Algorithm::Olc, 3.5, Compensation::Predictive, Predictor::Zoh),
-        (Algorithm::Molc, 2.3, Compensation::Predictive, Predictor::Zoh),
-        (Algorithm::Molc, 6.7, Compensation::Predictive, Predictor::Trapezoid),
-    ] {
-        let law = Law { algorithm, delay: Delay::in_steps(steps, study.dt).unwrap(), compensation, predictor };
-        let c = design.loop_controller(law).unwrap();
-        let full = LoopController::FullState(design.controller(law).unwrap());
-        let ideal = full.closed_loop(&ideal_plant, law.delay).unwrap().0;
-        let rho_law = spectral_radius(&ideal);
-        let built = c.closed_loop(&plant, law.delay).unwrap().0;
-        let held = 2 * study.model.actuators();
-        assert_eq!(built.nrows(), ideal.nrows() + err.nrows() + held);
-        for theta in [0.0, 0.7, 1.9, 2.8] {
-            let lambda = Complex64::from_polar(1.05, theta);
-            let whole = char_poly(&built, lambda);
-            let parts = char_poly(&ideal, lambda) * char_poly(&err, lambda) * lambda.powi(held as i32);
-            assert!((whole / parts - 1.0).norm() < 1e-8, "{law:?} at θ = {theta}: {whole} vs {parts}");
-        }
-        let rho = spectral_radius(&built);
-        println!("{law:?}: ρ {rho:.9}, law {rho_law:.9}, estimator {rho_err:.9}");
-        assert!((rho - rho_law.max(rho_err)).abs() < 1e-8, "{law:?}: ρ {rho} vs {rho_law}, {rho_err}");
-        compared += 1;
-    }
-    assert_eq!(compared, 4);
+    let stable = exact.results.iter().filter(|e| e.algorithm != "none" && e.kd_percent.is_some()).count();
+    assert!(stable >= 4, "{stable}");
+    let sensors = |nu| full_state_sensors(true, nu);
+    let noises = [1e-3, 1e-6, 1e-9, 1e-12];
+    let last = shrinking_kd_gap(&exact.results, delays, &noises, &sensors, &|_| true, "fractional design delays");
+    assert!(last < 1e-9, "at 1e-12: {last:e}");
 }
 
 #[test]
