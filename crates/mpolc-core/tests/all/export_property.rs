@@ -7,7 +7,8 @@
 //! a Kalman filter on 1–4 random sensors (displacements, velocities, drifts, absolute
 //! accelerations, the ground acceleration; every other with a force limit), the exported
 //! filter-and-law step equals [`EstimatedController::step`] to the bit over 10⁴ steps of
-//! random sensor readings. The inputs come from the same
+//! random sensor readings (at a fractional design delay the filter predicts with B₁ u_{k−1}
+//! as well, `FILTER_B_PREVIOUS`). The inputs come from the same
 //! SplitMix64 stream in Rust and in C (so only the engine's forces are stored), and all the
 //! controllers are compiled into one program (each in its own translation unit, its
 //! functions renamed by the preprocessor).
@@ -99,7 +100,8 @@ fn random_controller(rng: &mut SplitMix64, limited: bool) -> (Controller, Design
 }
 
 /// [`random_controller`] fed by a Kalman filter on 1–4 random sensors of its building
-/// (noise RMS 1e-4–1e-2 in each sensor's unit, the ground as white noise of 1 m/s²).
+/// (noise RMS 1e-4–1e-2 in each sensor's unit, the ground as white noise of 1 m/s²), with
+/// the design delay's fraction of a step in its prediction.
 fn random_estimated(rng: &mut SplitMix64, limited: bool) -> EstimatedController {
     let (c, design, n) = random_controller(rng, limited);
     let sensors = 1 + below(rng, 4);
@@ -118,6 +120,8 @@ fn random_estimated(rng: &mut SplitMix64, limited: bool) -> EstimatedController 
     let noise: Vec<f64> = outputs.iter().map(|_| 10f64.powf(between(rng, -4.0, -2.0))).collect();
     let matrices = output_matrices(&design.continuous, n, &outputs);
     let estimator = Estimator::design(&design.discrete, &outputs, matrices, &noise, 1.0).unwrap();
+    // A fractional design delay's filter predicts with B₁ u_{k−1} too (`FILTER_B_PREVIOUS`).
+    let estimator = estimator.with_input_fraction(&design.continuous, c.law().delay.fraction()).unwrap();
     EstimatedController::new(c, estimator)
 }
 
@@ -210,7 +214,7 @@ fn the_exported_step_equals_the_engine_s_on_random_buildings_delays_and_laws() {
     let mut calls = String::new();
     let mut sources = Vec::new();
     let (mut fractional, mut limited, mut molc, mut predictive) = (0, 0, 0, 0);
-    let mut sensed = 0;
+    let (mut sensed, mut previous_force) = (0, 0);
     for i in 0..CASES + ESTIMATED_CASES {
         // Every fourth full-state law with a force limit, every other estimated one.
         let case = if i < CASES {
@@ -244,6 +248,7 @@ fn the_exported_step_equals_the_engine_s_on_random_buildings_delays_and_laws() {
         println!("case {i}: {} states, {} actuator(s), {law:?}", c.states(), c.actuators());
         fractional += usize::from(!law.delay.is_whole());
         limited += usize::from(code.source.contains("LIMITS"));
+        previous_force += usize::from(code.source.contains("FILTER_B_PREVIOUS"));
         molc += usize::from(law.algorithm == Algorithm::Molc);
         predictive += usize::from(law.compensation == Compensation::Predictive && law.delay != Delay::ZERO);
         let folder = dir.path().join(format!("case{i}"));
@@ -258,8 +263,13 @@ fn the_exported_step_equals_the_engine_s_on_random_buildings_delays_and_laws() {
     }
     // The draw covers what it should.
     assert!(
-        fractional >= 2 && limited >= 1 && molc >= 3 && predictive >= 3 && (1..6).contains(&sensed),
-        "{fractional} {limited} {molc} {predictive} {sensed}"
+        fractional >= 2
+            && limited >= 1
+            && molc >= 3
+            && predictive >= 3
+            && (1..6).contains(&sensed)
+            && previous_force >= 1,
+        "{fractional} {limited} {molc} {predictive} {sensed} {previous_force}"
     );
     let _ = write!(main, "int main(void) {{\n    long differ, total = 0;\n{calls}    return total == 0 ? 0 : 1;\n}}\n");
     std::fs::write(dir.path().join("main.c"), main).unwrap();
