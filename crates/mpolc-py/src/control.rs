@@ -38,8 +38,11 @@ pub(crate) type Four<'py> =
 ///         rounded to 10⁻⁹ of a step, any real number of steps from 0 to MAX_DELAY_STEPS.
 ///         A τ that is not a whole number of steps, (L + μ)Δt, is a force computed from
 ///         z_k acting from t_k + τ: the plant is sampled with the input delayed by μΔt
-///         and the predictor predicts to t_k + τ. It runs on the paper's loop only (no
-///         estimator, force limits or actuator lags).
+///         and the predictor predicts to t_k + τ. It runs on every loop: with an
+///         estimator the Kalman filter predicts with the force applied in the previous
+///         step as well (x̂_{k+1|k} = A x̂_{k|k} + B₀ u_k + B₁ u_{k−1} + E ŵ_k), a force
+///         limit clips each force the predictor then reads, a lag is part of the sampled
+///         plant.
 ///     compensation: "none" (apply the delayed law as is) or "predictive" (predict the
 ///         state τ ahead); ignored for a zero delay.
 ///     predictor: "trapezoid" (the paper's Eq. 41–45) or "zoh" (exact for the ZOH
@@ -61,8 +64,7 @@ pub(crate) type Four<'py> =
 /// Raises:
 ///     MpolcError: an unknown name, a bad dt or delay (or both delay_steps and delay),
 ///         Q not PSD, R not PD, a force limit not positive, a time constant negative, an
-///         estimator of another model or dt, a delay that is not a whole number of steps
-///         with an estimator, force limits or lags.
+///         estimator of another model or dt.
 ///     ShapeError: Q or R of the wrong shape, force_limit of the wrong length.
 ///     NotStabilizableError, NotDetectableError, ConvergenceError: no stabilizing gain.
 #[pyclass(module = "mpolc", name = "Controller")]
@@ -130,7 +132,6 @@ impl PyController {
         hardware: Option<(Hardware, Option<Estimator>)>,
     ) -> Result<Self> {
         let (hardware, estimator) = hardware.unwrap_or_else(|| (Hardware::ideal(model.actuators()), None));
-        Self::check_delay(&hardware, law)?;
         let design = design(py, &model, dt, law.algorithm, &weights)?;
         let design = design.with_hardware(&model, hardware, estimator);
         Self::of_design(design, law, model, weights)
@@ -139,22 +140,8 @@ impl PyController {
     /// The controller of `law` of `design` (its hardware and filter) for `model`, whose
     /// weights for the law's algorithm are `weights`.
     pub(crate) fn of_design(design: Design, law: Law, model: Model, weights: Weights) -> Result<Self> {
-        Self::check_delay(&design.hardware, law)?;
         let running = design.loop_controller(law)?;
         Ok(Self { design, running, model, weights })
-    }
-
-    /// As a study file's `control.delays` (mpolc_core::study::config): the filter's and the
-    /// lags' sampled models assume whole-step delays.
-    fn check_delay(hardware: &Hardware, law: Law) -> Result<()> {
-        if hardware.runs_design_delay(law.delay) {
-            return Ok(());
-        }
-        Err(Error::value(format!(
-            "delay: {} steps is not a whole number of steps, which runs on the paper's loop only: without an \
-             estimator, force limits or actuator lags",
-            law.delay
-        )))
     }
 }
 

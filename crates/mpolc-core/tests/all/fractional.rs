@@ -438,3 +438,78 @@ fn the_lag_map_of_the_sensor_study_is_its_loop_as_built() {
     let err = lag_margins(&knows, &laws, &study.model, &grid).unwrap_err().to_string();
     assert!(err.contains("design-for-dynamics"), "{err}");
 }
+
+/// `configs/elcentro.toml` with the sections `extra`.
+fn elcentro_with(extra: &str) -> Study {
+    let path = configs().join("elcentro.toml");
+    Study::from_toml(&format!("{}\n{extra}", std::fs::read_to_string(&path).unwrap()), &path).unwrap()
+}
+
+/// A lag the design knows (`design-for-dynamics = true`, the lag state in the model the
+/// gains, the predictor and the true plant are sampled on, B₀ and B₁ driving it) keeps the
+/// ZOH predictor exact at a fractional design delay: the loop as built, the law reading z
+/// and the lag state, has the ideal law's spectral radius (its gains on the lagged plant at
+/// no delay), as the paper's loop does without the lag. The check can fail: without
+/// compensation the same delays move the poles.
+#[test]
+fn with_a_lag_designed_for_the_zoh_predictor_keeps_the_ideal_poles() {
+    let study = elcentro_with("[actuators]\ntime-constant = [0.015]\ndesign-for-dynamics = true\n");
+    let d = Design::new(&study).unwrap();
+    let plant = TruePlant::new(&study.model, &study.hardware, study.dt).unwrap();
+    assert_eq!(plant.discrete.a.nrows(), 2 * study.model.dofs() + 1);
+    let radius = |l: Law| spectral_radius(&d.loop_controller(l).unwrap().closed_loop(&plant, l.delay).unwrap().0);
+    for algorithm in [Algorithm::Olc, Algorithm::Molc] {
+        let want = radius(law(algorithm, Delay::ZERO, Compensation::None, Predictor::Zoh));
+        for seconds in [0.0035, 0.035, 0.1237] {
+            let delay = Delay::from_seconds(seconds, study.dt).unwrap();
+            assert!(!delay.is_whole());
+            let rho = radius(law(algorithm, delay, Compensation::Predictive, Predictor::Zoh));
+            println!("{algorithm:?} at {seconds} s with the lag: ρ = {rho}, the ideal law's {want}");
+            assert!((rho - want).abs() <= 1e-9, "{algorithm:?} at {seconds} s: ρ = {rho}, the ideal law's {want}");
+            let moved = radius(law(algorithm, delay, Compensation::None, Predictor::Zoh));
+            assert!((moved - want).abs() > 1e-6, "{algorithm:?} at {seconds} s: uncompensated ρ = {moved}");
+        }
+    }
+}
+
+/// A force limit at a fractional design delay: the ZOH predictor reads the force applied in
+/// the previous step as the plant received it, clipped (W_a u_a), so once the ground is at
+/// rest every computed force is still −K_ss times the true state at t_k + τ, clipped: that
+/// state from the run's history, e^{A_c μΔt} z_{k+L} + Γ(μΔt) B_c u_{k+L−1}, with the force
+/// acting at t_{k+L} as the run meters it.
+#[test]
+fn with_a_force_limit_the_fractional_predictor_reads_the_clipped_force() {
+    use mpolc_core::analysis::hardware_run;
+    let study = elcentro_with("[actuators]\nforce-limit = [600.0]\n");
+    let d = Design::new(&study).unwrap();
+    let delay = Delay::from_seconds(0.035, study.dt).unwrap();
+    let (whole, mu) = (delay.whole_steps(), delay.fraction());
+    let c = d.loop_controller(law(Algorithm::Olc, delay, Compensation::Predictive, Predictor::Zoh)).unwrap();
+    let limit = d.input_limits.as_ref().unwrap()[0];
+    let plant = TruePlant::new(&study.model, &study.hardware, study.dt).unwrap().with_true_delay(delay).unwrap();
+    let quiet = 1000;
+    let mut ground: Vec<f64> = study.records[0].record.acceleration[..quiet].to_vec();
+    ground.resize(quiet + 1500, 0.0);
+    let ss = study.model.state_space();
+    let responses = ResponseModel::new(&study.model, &ss);
+    let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history: true };
+    let run = hardware_run::run(&plant, &study.hardware, &responses, &ground, &c, &options);
+    assert!(run.saturation_percent.as_ref().unwrap()[0] > 5.0, "{:?}", run.saturation_percent);
+    let h = run.run.history.unwrap();
+    let (n2, (phi, gamma)) = (h.states, hold(&ss, mu * study.dt).unwrap());
+    let kss = &d.olc.as_ref().unwrap().kss;
+    let (mut worst, mut clipped, mut free) = (0.0f64, 0, 0);
+    for k in quiet..ground.len() - whole - 1 {
+        let z = DVector::from_column_slice(&h.z[(k + whole) * n2..(k + whole + 1) * n2]);
+        let at_tau = &phi * z + &gamma * h.u[k + whole];
+        let want = (-(kss * at_tau)[0]).clamp(-limit, limit);
+        let got = h.u[k + whole + 1];
+        worst = worst.max((got - want).abs() / limit);
+        if want.abs() == limit { clipped += 1 } else { free += 1 }
+    }
+    println!(
+        "35 ms, force limit: {clipped} clipped and {free} free forces after the ground stops, worst {worst:.1e} of the limit"
+    );
+    assert!(clipped > 10 && free > 10, "{clipped} {free}");
+    assert!(worst < 1e-9, "{worst:e}");
+}

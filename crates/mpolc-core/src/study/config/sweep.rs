@@ -155,18 +155,12 @@ impl SweepConfig {
                 (r.from..=r.to).step_by(r.step).map(Delay::steps).collect()
             }
         };
-        let devices = self.devices(path, hardware, dt, &delays)?;
+        let devices = self.devices(path, hardware, dt)?;
         Ok(Sweep { control_weight_factors, delays, devices })
     }
 
     /// The device axes ([`DeviceAxes::points`]), errors at their `sweep.…` keys.
-    fn devices(
-        &self,
-        path: &Path,
-        hardware: &Hardware,
-        dt: f64,
-        delays: &[Delay],
-    ) -> Result<Vec<SweepDevices>, ConfigError> {
+    fn devices(&self, path: &Path, hardware: &Hardware, dt: f64) -> Result<Vec<SweepDevices>, ConfigError> {
         let axes = DeviceAxes {
             noise_rms_factor: self.noise_rms_factor.clone(),
             force_limit: self.force_limit.clone(),
@@ -177,11 +171,9 @@ impl SweepConfig {
             Axis::ForceLimit => "sweep.force-limit",
             Axis::TimeConstant => "sweep.time-constant",
         };
-        axes.points(hardware, dt, delays).map_err(|e| {
+        axes.points(hardware, dt).map_err(|e| {
             let (at, message) = match &e {
-                AxisError::Empty { axis } | AxisError::DesignDelay { axis, .. } => {
-                    (key(*axis).to_owned(), e.to_string())
-                }
+                AxisError::Empty { axis } => (key(*axis).to_owned(), e.to_string()),
                 AxisError::Value { axis, index, .. } => (format!("{}[{index}]", key(*axis)), e.to_string()),
                 AxisError::NoSensors => {
                     (key(Axis::NoiseRmsFactor).to_owned(), "needs [sensors] whose noise it scales".into())
