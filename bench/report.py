@@ -565,7 +565,10 @@ def export_section(export: dict | None) -> list[str]:
         " (1 actuator): FLOPs per step and bytes of constants and state (`Controller::c_source`, double and"
         " single precision), and the host's ns per step of the exported double step compiled with `cc`"
         " beside `Controller::step` (Rust), timed in the same process over the same 4096 closed-loop states"
-        " (best of 5; step bench, `bench_export`).",
+        " (best of 5; step bench, `bench_export`). The rows that read accelerometers (one per floor and one on"
+        " the ground) export the law with its Kalman filter in front (`EstimatedController::c_source`,"
+        " `mpolc_step(state, y, u_out)`), timed beside `EstimatedController::step` over 4096 readings of the"
+        " loop as built (`hardware_run::run`, seeded sensor noise).",
         "",
     ]
     if not export:
@@ -573,15 +576,18 @@ def export_section(export: dict | None) -> list[str]:
     rows = []
     for r in export["rows"]:
         m4f_us = r["flops_per_step"] * M4F_CYCLES_PER_FLOP / M4F_HZ * 1e6
+        sensors = r.get("sensors")
         rows.append([
-            r["law"], str(r["storeys"]), str(r["delay_steps"]), f"{r['flops_per_step']:,}",
+            r["law"], str(r["storeys"]), str(r["delay_steps"]),
+            "full state" if sensors is None else f"{sensors} accelerometers, Kalman filter",
+            f"{r['flops_per_step']:,}",
             f"{r['constant_bytes_double']:,} / {r['constant_bytes_single']:,}",
             f"{r['state_bytes_double']:,} / {r['state_bytes_single']:,}",
             f"{r['c_ns_per_step']:.0f} ns", f"{r['rust_ns_per_step']:.0f} ns",
             f"{m4f_us:.0f} µs ({m4f_us / 10:.1f} %)",
         ])
     lines += table(
-        ["law", "storeys", "L", "FLOPs/step", "constants (B) double / single", "state (B) double / single",
+        ["law", "storeys", "L", "reads", "FLOPs/step", "constants (B) double / single", "state (B) double / single",
          f"C step ({export['flags']})", "Rust step", "Cortex-M4F @ 100 MHz, single (estimate; % of 1 ms)"],
         rows,
     )
@@ -592,6 +598,34 @@ def export_section(export: dict | None) -> list[str]:
         " live in flash, the state in RAM.",
         "",
     ]
+    return lines
+
+
+def built_section(crit: dict) -> list[str]:
+    lines = [
+        "## 11. The loop as built against the paper's loop",
+        "",
+        "ns per step on Table 1 (criterion `loop_as_built_table1`, `cargo bench -p mpolc-bench --bench built`;"
+        " one iteration is a 10⁵-step run over El Centro repeated): the ideal loop (`simulate::run`, full state,"
+        " ideal actuators) against the loop as built (`hardware_run::run`: an accelerometer on each floor and one"
+        " on the ground with seeded noise, the Kalman filter, a 5 kN force limit) on fixed-size matrices and on"
+        " dynamic ones; `sensor_noise` is the sensors' noise alone (4 normal deviates a step, the ziggurat).",
+        "",
+    ]
+    built = group(crit, "loop_as_built_table1")
+    if not built:
+        return lines + ["Not measured in this run.", ""]
+    steps = 1e5
+    per = lambda key: None if built.get(key) is None else built[key] / steps  # noqa: E731
+    rows = []
+    for law in ("olc_L0", "molc_L0", "mpolc_trapezoid_L10", "mpolc_trapezoid_L30"):
+        ideal, fixed, dynamic = per(f"{law}/ideal"), per(f"{law}/built"), per(f"{law}/built_dynamic")
+        share = "—" if ideal is None or fixed is None else f"{fixed / ideal:.2f}"
+        rows.append([law, t(ideal), t(fixed), t(dynamic), share])
+    lines += table(["law", "ideal `simulate::run`", "as built, fixed sizes", "as built, dynamic",
+                    "as built ÷ ideal"], rows)
+    if per("sensor_noise") is not None:
+        lines += [f"The sensors' noise alone: {t(per('sensor_noise'))} per step.", ""]
     return lines
 
 
@@ -628,6 +662,7 @@ def main() -> int:
     lines += kernels_section(crit)
     lines += fresh_clone_section(setup)
     lines += export_section(export)
+    lines += built_section(crit)
 
     text = "\n".join(lines).rstrip("\n") + "\n"
     tmp = args.out.with_name(args.out.name + ".tmp")

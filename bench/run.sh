@@ -13,8 +13,9 @@
 # 2. `cargo build --release` (the CLI that the peers and scaling.py time), and the wheel of
 #    these sources (maturin build --release) installed into the venv;
 # 3. target/mpolc-bench/dare_n400.json (bench/make_dare_inputs.py 400) if missing;
-# 4. criterion: `cargo bench -p mpolc-bench --bench step --bench dare` (crates/mpolc-bench/benches/);
-#    the step bench also times the exported C controllers against the Rust step (export.json);
+# 4. criterion: `cargo bench -p mpolc-bench --bench step --bench dare --bench built`
+#    (crates/mpolc-bench/benches/); the step bench also times the exported C controllers
+#    against the Rust step (export.json), the built bench the loop as built against the ideal;
 # 5. bench/peers.py and bench/peers.py --throughput in the venv, with OPENBLAS_CORETYPE and
 #    OPENBLAS_L2_SIZE unset for those commands only, so SciPy runs the BLAS kernel OpenBLAS
 #    picks for this CPU;
@@ -109,8 +110,8 @@ if [ ! -e "$out/dare_n400.json" ]; then
 fi
 
 echo
-echo "== criterion: cargo bench -p mpolc-bench --bench step --bench dare -- ${criterion_args[*]}"
-cargo bench -p mpolc-bench --bench step --bench dare -- "${criterion_args[@]}"
+echo "== criterion: cargo bench -p mpolc-bench --bench step --bench dare --bench built -- ${criterion_args[*]}"
+cargo bench -p mpolc-bench --bench step --bench dare --bench built -- "${criterion_args[@]}"
 
 peers_env=(env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE
   MPOLC_BENCH_PARENT_OPENBLAS="OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE-<unset>} OPENBLAS_L2_SIZE=${OPENBLAS_L2_SIZE-<unset>}")

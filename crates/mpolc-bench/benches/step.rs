@@ -27,7 +27,9 @@
 //!   double step compiled with `cc -O2 -std=c99 -ffp-contract=off` and timed beside
 //!   `Controller::step` in the same process, over the same 4096 closed-loop states (El
 //!   Centro), best of 5 repetitions of ≥ 0.2 s each; written to
-//!   `$MPOLC_BENCH_OUT/export.json` (default target/mpolc-bench) for bench/report.py. Under
+//!   `$MPOLC_BENCH_OUT/export.json` (default target/mpolc-bench) for bench/report.py; then
+//!   the same laws fed by the Kalman filter of an accelerometer on every floor and one on
+//!   the ground (`EstimatedController::c_source`), timed over the loop as built's readings. Under
 //!   `cargo test --benches` one case is compiled and run briefly, and nothing is written.
 //!
 //! Run: `cargo bench -p mpolc-bench --bench step` (add `-- --measurement-time 2
@@ -41,7 +43,14 @@ use std::time::Instant;
 
 use common::{DT, Design, controller, design, elcentro, law, mpolc, table1};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Law, Precision, c_array};
+use mpolc_core::analysis::hardware_run;
+use mpolc_core::analysis::metrics::ResponseModel;
+use mpolc_core::analysis::simulate::RunOptions;
+use mpolc_core::control::controller::{Algorithm, CSource, Compensation, Controller, Law, Precision, c_array};
+use mpolc_core::devices::actuator::Actuators;
+use mpolc_core::devices::assembly::{Hardware, LoopController, SensorSet, TruePlant};
+use mpolc_core::devices::estimator::{EstimatedController, Estimator};
+use mpolc_core::devices::sensors::Output;
 use mpolc_core::control::gains::{molc_gains, olc_gains};
 use mpolc_core::control::predictor::Predictor;
 use mpolc_core::structure::discretize::discretize;
@@ -341,8 +350,7 @@ fn bench_shear(c: &mut Criterion) {
 const RUN_STEPS: usize = 1_000_000;
 
 fn bench_simulate_run(c: &mut Criterion) {
-    use mpolc_core::analysis::metrics::ResponseModel;
-    use mpolc_core::analysis::simulate::{RunOptions, run};
+    use mpolc_core::analysis::simulate::run;
     let ground: Vec<f64> = elcentro().into_iter().cycle().take(RUN_STEPS).collect();
     let (model, q, r) = table1();
     let d = design(&model, &q, &r);
@@ -400,21 +408,34 @@ fn bench_export(_: &mut Criterion) {
                 let single = ctrl.c_source("budget", Precision::Single).expect("an exportable law");
                 let min_seconds = if full { BUDGET_MIN_SECONDS } else { 1e-3 };
                 let c_ns = c_ns_per_step(&dir, &double, &inputs, min_seconds);
-                let rust_ns = rust_ns_per_step(&ctrl, &inputs, min_seconds);
-                println!(
-                    "export budget: {name} trapezoid, {n} storeys, L = {delay}: C {c_ns:.1} ns/step, Rust {rust_ns:.1} ns/step"
-                );
-                rows.push(serde_json::json!({
-                    "law": format!("{name} (trapezoid)"), "storeys": n, "delay_steps": delay,
-                    "flops_per_step": double.flops_per_step,
-                    "constant_bytes_double": double.constant_bytes, "state_bytes_double": double.state_bytes,
-                    "constant_bytes_single": single.constant_bytes, "state_bytes_single": single.state_bytes,
-                    "c_ns_per_step": c_ns, "rust_ns_per_step": rust_ns,
-                }));
+                let mut stepped = ctrl.clone();
+                let rust_ns = rust_ns_per_step(ctrl.states(), &inputs, min_seconds, |z, d| stepped.step(z, d)[0]);
+                rows.push(budget_row(name, n, delay, None, [&double, &single], c_ns, rust_ns));
                 if !full {
                     let _ = std::fs::remove_dir_all(&dir);
                     return;
                 }
+            }
+        }
+    }
+    // The same laws fed by the Kalman filter of an accelerometer on every floor and one on
+    // the ground (`EstimatedController::c_source`), timed over the readings of the loop as
+    // built (hardware_run::run, seeded noise).
+    for n in BUDGET_SIZES {
+        let (model, q, r) = shear_building(n);
+        let d = design(&model, &q, &r);
+        let built = BuiltShear::new(&model, &d);
+        for delay in BUDGET_DELAYS {
+            for (name, algorithm) in [("POLC", Algorithm::Olc), ("MPOLC", Algorithm::Molc)] {
+                let law = law(algorithm, delay, Compensation::Predictive, Predictor::Trapezoid);
+                let estimated = EstimatedController::new(controller(&d, law), built.estimator.clone());
+                let inputs = built.readings(&estimated, &ground);
+                let double = estimated.c_source("budget", Precision::Double).expect("an exportable law");
+                let single = estimated.c_source("budget", Precision::Single).expect("an exportable law");
+                let c_ns = c_ns_per_step(&dir, &double, &inputs, BUDGET_MIN_SECONDS);
+                let mut stepped = estimated.clone();
+                let rust_ns = rust_ns_per_step(n + 1, &inputs, BUDGET_MIN_SECONDS, |y, _| stepped.step(y)[0]);
+                rows.push(budget_row(name, n, delay, Some(n + 1), [&double, &single], c_ns, rust_ns));
             }
         }
     }
@@ -434,18 +455,88 @@ fn bench_export(_: &mut Criterion) {
     std::fs::rename(&temp, &path).expect("rename export.json");
 }
 
-/// The best ns per step of `Controller::step` over the `inputs` (states, ground
-/// accelerations), cycled for at least `min_seconds` per repetition.
-fn rust_ns_per_step(ctrl: &Controller, inputs: &(Vec<f64>, Vec<f64>), min_seconds: f64) -> f64 {
-    let s = ctrl.states();
-    let mut c = ctrl.clone();
+/// One row of export.json: the law, its FLOPs and bytes ([double, single]) and the two
+/// timings; `sensors` for a law fed by the Kalman filter.
+fn budget_row(
+    name: &str,
+    n: usize,
+    delay: usize,
+    sensors: Option<usize>,
+    [double, single]: [&CSource; 2],
+    c_ns: f64,
+    rust_ns: f64,
+) -> serde_json::Value {
+    println!(
+        "export budget: {name} trapezoid, {n} storeys, L = {delay}, sensors {sensors:?}: C {c_ns:.1} ns/step, Rust {rust_ns:.1} ns/step"
+    );
+    serde_json::json!({
+        "law": format!("{name} (trapezoid)"), "storeys": n, "delay_steps": delay, "sensors": sensors,
+        "flops_per_step": double.flops_per_step,
+        "constant_bytes_double": double.constant_bytes, "state_bytes_double": double.state_bytes,
+        "constant_bytes_single": single.constant_bytes, "state_bytes_single": single.state_bytes,
+        "c_ns_per_step": c_ns, "rust_ns_per_step": rust_ns,
+    })
+}
+
+/// A shear building's loop as built for the estimated budget rows: an accelerometer on each
+/// floor and one on the ground (noise 0.05 and 0.02 m/s²), their Kalman filter.
+struct BuiltShear {
+    plant: TruePlant,
+    hardware: Hardware,
+    responses: ResponseModel,
+    estimator: Estimator,
+}
+
+impl BuiltShear {
+    fn new(model: &Model, d: &Design) -> Self {
+        let n = model.dofs();
+        let mut names: Vec<String> = (1..=n).map(|i| format!("absolute-acceleration:{i}")).collect();
+        names.push("ground-acceleration".into());
+        let outputs = names.iter().map(|o| Output::parse(o, n).expect("an output")).collect();
+        let mut noise_rms = vec![0.05; n];
+        noise_rms.push(0.02);
+        let sensors = SensorSet { outputs, noise_rms, seed: 3, ground_noise_rms: 1.0 };
+        let estimator = sensors.estimator(&d.continuous, &d.discrete, 3).expect("a Kalman filter");
+        let actuators = Actuators::new(1, None, None, false).expect("actuators");
+        let hardware = Hardware { sensors: Some(sensors), actuators };
+        let plant = TruePlant::new(model, &hardware, DT).expect("the true plant");
+        Self { plant, hardware, responses: ResponseModel::new(model, &d.continuous), estimator }
+    }
+
+    /// The readings y_k and ground accelerations of `BUDGET_INPUTS` steps of the loop as
+    /// built of `controller` over `ground` (repeated), the inputs the timings cycle through.
+    fn readings(&self, controller: &EstimatedController, ground: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let ground: Vec<f64> = ground.iter().copied().cycle().take(BUDGET_INPUTS).collect();
+        let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history: true };
+        let run = hardware_run::run(
+            &self.plant,
+            &self.hardware,
+            &self.responses,
+            &ground,
+            &LoopController::Estimated(controller.clone()),
+            &options,
+        );
+        (run.readings.expect("the readings").y, ground)
+    }
+}
+
+/// The best ns per step of `step` (a Rust controller's step: its input, `width` values per
+/// step, and d_k; returns u_k's first entry) over the `inputs`, cycled for at least
+/// `min_seconds` per repetition.
+fn rust_ns_per_step(
+    width: usize,
+    inputs: &(Vec<f64>, Vec<f64>),
+    min_seconds: f64,
+    mut step: impl FnMut(&[f64], f64) -> f64,
+) -> f64 {
+    let s = width;
     let mut sink = 0.0;
     let mut best = f64::INFINITY;
     for _ in 0..BUDGET_REPS {
         let (start, mut steps) = (Instant::now(), 0usize);
         while steps == 0 || start.elapsed().as_secs_f64() < min_seconds {
             for (k, &d) in inputs.1.iter().enumerate() {
-                sink += c.step(black_box(&inputs.0[k * s..(k + 1) * s]), d)[0];
+                sink += step(black_box(&inputs.0[k * s..(k + 1) * s]), d);
             }
             steps += inputs.1.len();
         }
@@ -459,7 +550,7 @@ fn rust_ns_per_step(ctrl: &Controller, inputs: &(Vec<f64>, Vec<f64>), min_second
 /// own (clock_gettime) over the same inputs as [`rust_ns_per_step`].
 fn c_ns_per_step(
     dir: &Path,
-    code: &mpolc_core::control::controller::CSource,
+    code: &CSource,
     inputs: &(Vec<f64>, Vec<f64>),
     min_seconds: f64,
 ) -> f64 {
@@ -468,8 +559,15 @@ fn c_ns_per_step(
     let mut main = String::from(
         "#define _POSIX_C_SOURCE 199309L\n#include <stdio.h>\n#include <time.h>\n#include \"mpolc_controller.h\"\n\n",
     );
+    // An estimated export reads the sensors (Z: their readings) and no ground acceleration.
+    let estimated = code.header.contains("#define MPOLC_SENSORS");
     c_array(&mut main, "double", "Z", &inputs.0);
-    c_array(&mut main, "double", "D", &inputs.1);
+    let call = if estimated {
+        "mpolc_step(&state, Z + k * MPOLC_SENSORS, u);"
+    } else {
+        c_array(&mut main, "double", "D", &inputs.1);
+        "mpolc_step(&state, Z + k * MPOLC_STATES, D[k], u);"
+    };
     let _ = write!(
         main,
         "static double now(void) {{\n    struct timespec t;\n    clock_gettime(CLOCK_MONOTONIC, &t);\n    \
@@ -479,7 +577,7 @@ fn c_ns_per_step(
          for (rep = 0; rep < {BUDGET_REPS}; ++rep) {{\n        const double start = now();\n        \
          for (steps = 0; steps == 0 || now() - start < {min_seconds:e}; steps += {n}) {{\n            \
          for (k = 0; k < {n}; ++k) {{\n                \
-         mpolc_step(&state, Z + k * MPOLC_STATES, D[k], u);\n                sink += u[0];\n            }}\n        }}\n        \
+         {call}\n                sink += u[0];\n            }}\n        }}\n        \
          if ((now() - start) * 1e9 / (double)steps < best) best = (now() - start) * 1e9 / (double)steps;\n    }}\n    \
          printf(\"%.3f %g\\n\", best, sink);\n    return 0;\n}}\n",
         n = inputs.1.len(),

@@ -80,6 +80,8 @@ where
 ///
 /// # Panics
 /// If the lengths differ.
+// The loop is the point (clippy's suggestion is `copy_from_slice`).
+#[allow(clippy::manual_memcpy)]
 #[inline(always)]
 pub fn copy(y: &mut [f64], x: &[f64]) {
     assert_eq!(y.len(), x.len(), "copy: lengths differ");

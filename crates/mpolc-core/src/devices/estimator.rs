@@ -29,7 +29,7 @@ use mpolc_kernel::filter::{Filter, FilterMatrices, FilterStorage};
 use nalgebra::{Const, DMatrix, DVector, DefaultAllocator, Dim, Dyn};
 use thiserror::Error;
 
-use crate::control::controller::{Controller, ControllerStorage, Realization};
+use crate::control::controller::{CFilter, CSource, Controller, ControllerStorage, ExportError, Precision, Realization};
 use crate::devices::sensors::{Output, OutputMatrices};
 use crate::limits;
 use crate::numerics::eigen::{try_eigenvalues, unreachable_among};
@@ -453,6 +453,28 @@ impl EstimatedController {
         assert_eq!((controller.states(), controller.actuators()), (states, nc), "controller and estimator sizes");
         let filter = Filter::new(&filter_matrices(&estimator), Dyn(states), Dyn(nc), Dyn(estimator.sensors()));
         Self { controller, estimator, filter }
+    }
+
+    /// This controller as C99 in `precision`, the Kalman filter in front of the law
+    /// ([`Controller::c_source_estimated`]: `mpolc_step(state, y, u_out)` with the sensors'
+    /// readings y_k, each in its output's SI unit).
+    ///
+    /// # Errors
+    /// As [`Controller::c_source`].
+    pub fn c_source(&self, about: &str, precision: Precision) -> Result<CSource, ExportError> {
+        let est = &self.estimator;
+        let filter = CFilter {
+            a: &est.plant.a,
+            b: &est.plant.b,
+            b_previous: est.plant.b_previous.as_ref(),
+            e: &est.plant.e,
+            c: &est.matrices.c,
+            d: &est.matrices.d,
+            gain: &est.gain,
+            ground_gain: &est.ground_gain,
+            ground_channel: est.ground_channel,
+        };
+        self.controller.c_source_estimated(&filter, about, precision)
     }
 
     /// The same controller, at rest, with sizes fixed at compile time: `S` states, `C`

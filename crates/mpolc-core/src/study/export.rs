@@ -25,9 +25,8 @@ use crate::analysis::hardware_run;
 use crate::analysis::history::{Outcome, Simulation};
 use crate::analysis::metrics::ResponseModel;
 use crate::analysis::simulate::{self, RunOptions};
-use crate::control::controller::{CFilter, CSource, Controller, ExportError, Precision, c_array};
+use crate::control::controller::{CSource, Controller, ExportError, Precision, c_array};
 use crate::devices::assembly::{LoopController, TruePlant};
-use crate::devices::estimator::EstimatedController;
 use crate::devices::sensors::{Noise, OutputMatrices};
 use crate::structure::discretize::{Discrete, discretize};
 use crate::structure::model::Model;
@@ -189,7 +188,7 @@ pub fn export_c(
             (code, Replayed { plant: plant.into_owned(), sensors: None }, runs, held)
         }
         LoopController::Estimated(e) => {
-            let code = e.controller().c_source_estimated(&filter(e), &about, request.precision)?;
+            let code = e.c_source(&about, request.precision)?;
             // Simulated with the design delay's fraction of a step, as `mpolc run` runs it.
             let built = TruePlant::new(model, &design.hardware, dt)
                 .and_then(|p| p.with_true_delay(law.delay))
@@ -209,22 +208,6 @@ pub fn export_c(
     let readme = text::readme(request, &about, &code, &runs, bound, sensors.as_deref(), held);
     let files = FILES.into_iter().zip([code.header.clone(), code.source.clone(), vectors, main, readme]).collect();
     Ok(CExport { files, code, steps, bound, held_unstable: held })
-}
-
-/// The matrices of `e`'s filter, for [`Controller::c_source_estimated`].
-fn filter(e: &EstimatedController) -> CFilter<'_> {
-    let est = e.estimator();
-    CFilter {
-        a: &est.plant.a,
-        b: &est.plant.b,
-        b_previous: est.plant.b_previous.as_ref(),
-        e: &est.plant.e,
-        c: &est.matrices.c,
-        d: &est.matrices.d,
-        gain: &est.gain,
-        ground_gain: &est.ground_gain,
-        ground_channel: est.ground_channel,
-    }
 }
 
 /// The plant the replay closes the loop around, and its sensors (`None`: the law reads z).

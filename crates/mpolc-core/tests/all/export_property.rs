@@ -16,7 +16,7 @@
 use std::fmt::Write as _;
 use std::process::Command;
 
-use mpolc_core::control::controller::{Algorithm, CFilter, Compensation, Controller, Delay, Law, Precision, c_array};
+use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Delay, Law, Precision, c_array};
 use mpolc_core::control::predictor::Predictor;
 use mpolc_core::devices::assembly::LoopController;
 use mpolc_core::devices::estimator::{EstimatedController, Estimator};
@@ -228,20 +228,9 @@ fn the_exported_step_equals_the_engine_s_on_random_buildings_delays_and_laws() {
             }
             LoopController::Estimated(e) => {
                 let f = e.estimator();
-                let filter = CFilter {
-                    a: &f.plant.a,
-                    b: &f.plant.b,
-                    b_previous: f.plant.b_previous.as_ref(),
-                    e: &f.plant.e,
-                    c: &f.matrices.c,
-                    d: &f.matrices.d,
-                    gain: &f.gain,
-                    ground_gain: &f.ground_gain,
-                    ground_channel: f.ground_channel,
-                };
                 sensed += usize::from(f.ground_channel.is_some());
                 let about = format!("case {i}: {:?} on {:?}", e.controller().law(), f.outputs);
-                (e.controller(), e.controller().c_source_estimated(&filter, &about, Precision::Double).unwrap())
+                (e.controller(), e.c_source(&about, Precision::Double).unwrap())
             }
         };
         let law = c.law();
