@@ -23,9 +23,9 @@ use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 
-mod common;
 #[path = "common/built_case.rs"]
 mod built_case;
+mod common;
 
 use built_case::{BuiltCase, RUNNERS, laws};
 
@@ -41,7 +41,9 @@ fn bench_built(c: &mut Criterion) {
         group.bench_function(format!("{id}/ideal"), |b| b.iter(|| case.ideal(law, black_box(&case.ground))));
         let built = case.built_controller(law);
         for (name, runner) in RUNNERS {
-            group.bench_function(format!("{id}/{name}"), |b| b.iter(|| case.built(runner, &built, black_box(&case.ground))));
+            group.bench_function(format!("{id}/{name}"), |b| {
+                b.iter(|| case.built(runner, &built, black_box(&case.ground)))
+            });
         }
     }
     group.bench_function("sensor_noise", |b| b.iter(|| case.noise(STEPS)));

@@ -47,12 +47,12 @@ use mpolc_core::analysis::hardware_run;
 use mpolc_core::analysis::metrics::ResponseModel;
 use mpolc_core::analysis::simulate::RunOptions;
 use mpolc_core::control::controller::{Algorithm, CSource, Compensation, Controller, Law, Precision, c_array};
+use mpolc_core::control::gains::{molc_gains, olc_gains};
+use mpolc_core::control::predictor::Predictor;
 use mpolc_core::devices::actuator::Actuators;
 use mpolc_core::devices::assembly::{Hardware, LoopController, SensorSet, TruePlant};
 use mpolc_core::devices::estimator::{EstimatedController, Estimator};
 use mpolc_core::devices::sensors::Output;
-use mpolc_core::control::gains::{molc_gains, olc_gains};
-use mpolc_core::control::predictor::Predictor;
 use mpolc_core::structure::discretize::discretize;
 use mpolc_core::structure::model::Model;
 use mpolc_core::study::config::energy_weight;
@@ -548,12 +548,7 @@ fn rust_ns_per_step(
 
 /// The best ns per step of the exported step compiled at -O2, timed by a C program of its
 /// own (clock_gettime) over the same inputs as [`rust_ns_per_step`].
-fn c_ns_per_step(
-    dir: &Path,
-    code: &CSource,
-    inputs: &(Vec<f64>, Vec<f64>),
-    min_seconds: f64,
-) -> f64 {
+fn c_ns_per_step(dir: &Path, code: &CSource, inputs: &(Vec<f64>, Vec<f64>), min_seconds: f64) -> f64 {
     std::fs::write(dir.join("mpolc_controller.h"), &code.header).expect("write");
     std::fs::write(dir.join("mpolc_controller.c"), &code.source).expect("write");
     let mut main = String::from(

@@ -9,16 +9,18 @@
 //! `built_dynamic` or `sensor_noise`; a law of the bench (`olc_L0`, `molc_L0`,
 //! `mpolc_trapezoid_L10`, `mpolc_trapezoid_L30`; ignored by `sensor_noise`); the steps.
 
-#[path = "../benches/common/mod.rs"]
-mod common;
 #[path = "../benches/common/built_case.rs"]
 mod built_case;
+#[path = "../benches/common/mod.rs"]
+mod common;
 
 use built_case::{BuiltCase, RUNNERS, laws};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let [_, what, name, steps] = &args[..] else { panic!("usage: steps ideal|built|built_dynamic|sensor_noise LAW STEPS") };
+    let [_, what, name, steps] = &args[..] else {
+        panic!("usage: steps ideal|built|built_dynamic|sensor_noise LAW STEPS")
+    };
     let case = BuiltCase::new(steps.parse().expect("a number of steps"));
     let law = laws().into_iter().find(|(id, _)| id == name).map(|(_, law)| law);
     let law = || law.unwrap_or_else(|| panic!("{name}: not a law of the bench"));
@@ -26,7 +28,8 @@ fn main() {
         "ideal" => case.ideal(law(), &case.ground),
         "sensor_noise" => Some(case.noise(case.ground.len())),
         runner => {
-            let (_, runner) = RUNNERS.iter().find(|(id, _)| *id == runner).unwrap_or_else(|| panic!("{runner}: unknown"));
+            let (_, runner) =
+                RUNNERS.iter().find(|(id, _)| *id == runner).unwrap_or_else(|| panic!("{runner}: unknown"));
             case.built(*runner, &case.built_controller(law()), &case.ground)
         }
     };

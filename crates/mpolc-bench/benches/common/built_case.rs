@@ -59,7 +59,10 @@ impl BuiltCase {
     /// The loop as built's controller of `law`: the Kalman filter in front of it, clipped.
     pub fn built_controller(&self, law: Law) -> LoopController {
         let ideal = controller(&self.design, law);
-        LoopController::Estimated(EstimatedController::new(ideal.with_input_limits(&self.limits), self.estimator.clone()))
+        LoopController::Estimated(EstimatedController::new(
+            ideal.with_input_limits(&self.limits),
+            self.estimator.clone(),
+        ))
     }
 
     /// The ideal loop's run of `law` (`simulate::run`, full state): the top floor's RMS.

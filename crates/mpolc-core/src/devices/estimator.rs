@@ -29,7 +29,9 @@ use mpolc_kernel::filter::{Filter, FilterMatrices, FilterStorage};
 use nalgebra::{Const, DMatrix, DVector, DefaultAllocator, Dim, Dyn};
 use thiserror::Error;
 
-use crate::control::controller::{CFilter, CSource, Controller, ControllerStorage, ExportError, Precision, Realization};
+use crate::control::controller::{
+    CFilter, CSource, Controller, ControllerStorage, ExportError, Precision, Realization,
+};
 use crate::devices::sensors::{Output, OutputMatrices};
 use crate::limits;
 use crate::numerics::eigen::{try_eigenvalues, unreachable_among};

@@ -112,7 +112,11 @@ fn the_kernel_law_driven_alone_is_controller_step_bit_for_bit() {
             for &d in &ground {
                 let u = controller.step(z.as_slice(), d).to_vec();
                 for kernel in [dynamic.step(z.as_slice(), d), fixed.step(z.as_slice(), d)] {
-                    assert_eq!(kernel[0].to_bits(), u[0].to_bits(), "{law:?}, limit {limit:?}: kernel {kernel:?}, core {u:?}");
+                    assert_eq!(
+                        kernel[0].to_bits(),
+                        u[0].to_bits(),
+                        "{law:?}, limit {limit:?}: kernel {kernel:?}, core {u:?}"
+                    );
                 }
                 clipped += usize::from(limit == Some(u[0].abs()));
                 peak = peak.max(u[0].abs());

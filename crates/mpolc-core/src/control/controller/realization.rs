@@ -273,7 +273,8 @@ where
             return;
         }
         let (states, nc) = (self.states(), self.actuators());
-        let (law_history, holds_applied) = (coordinates == Coordinates::Law && self.reads_history(), self.holds_applied());
+        let (law_history, holds_applied) =
+            (coordinates == Coordinates::Law && self.reads_history(), self.holds_applied());
         let (running, keeps_last) = (self.running_len(), self.law_keeps_last());
         let state = &mut self.kernel.state;
         let pending = state.pending.len();
