@@ -41,7 +41,7 @@ use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use common::{DT, Design, controller, design, elcentro, law, mpolc, table1};
+use common::{DT, Design, accelerometers, controller, design, elcentro, law, mpolc, table1};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use mpolc_core::analysis::hardware_run;
 use mpolc_core::analysis::metrics::ResponseModel;
@@ -49,10 +49,8 @@ use mpolc_core::analysis::simulate::RunOptions;
 use mpolc_core::control::controller::{Algorithm, CSource, Compensation, Controller, Law, Precision, c_array};
 use mpolc_core::control::gains::{molc_gains, olc_gains};
 use mpolc_core::control::predictor::Predictor;
-use mpolc_core::devices::actuator::Actuators;
-use mpolc_core::devices::assembly::{Hardware, LoopController, SensorSet, TruePlant};
+use mpolc_core::devices::assembly::{Hardware, LoopController, TruePlant};
 use mpolc_core::devices::estimator::{EstimatedController, Estimator};
-use mpolc_core::devices::sensors::Output;
 use mpolc_core::structure::discretize::discretize;
 use mpolc_core::structure::model::Model;
 use mpolc_core::study::config::energy_weight;
@@ -489,17 +487,7 @@ struct BuiltShear {
 
 impl BuiltShear {
     fn new(model: &Model, d: &Design) -> Self {
-        let n = model.dofs();
-        let mut names: Vec<String> = (1..=n).map(|i| format!("absolute-acceleration:{i}")).collect();
-        names.push("ground-acceleration".into());
-        let outputs = names.iter().map(|o| Output::parse(o, n).expect("an output")).collect();
-        let mut noise_rms = vec![0.05; n];
-        noise_rms.push(0.02);
-        let sensors = SensorSet { outputs, noise_rms, seed: 3, ground_noise_rms: 1.0 };
-        let estimator = sensors.estimator(&d.continuous, &d.discrete, 3).expect("a Kalman filter");
-        let actuators = Actuators::new(1, None, None, false).expect("actuators");
-        let hardware = Hardware { sensors: Some(sensors), actuators };
-        let plant = TruePlant::new(model, &hardware, DT).expect("the true plant");
+        let (hardware, estimator, plant) = accelerometers(model, d, None);
         Self { plant, hardware, responses: ResponseModel::new(model, &d.continuous), estimator }
     }
 

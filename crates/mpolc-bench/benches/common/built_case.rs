@@ -7,12 +7,11 @@ use mpolc_core::analysis::metrics::{ResponseModel, actuator_force_factors};
 use mpolc_core::analysis::simulate::{self, RunOptions};
 use mpolc_core::control::controller::{Algorithm, Compensation, Law};
 use mpolc_core::control::predictor::Predictor;
-use mpolc_core::devices::actuator::Actuators;
-use mpolc_core::devices::assembly::{Hardware, LoopController, SensorSet, TruePlant};
-use mpolc_core::devices::estimator::EstimatedController;
-use mpolc_core::devices::sensors::{Noise, Output};
+use mpolc_core::devices::assembly::{Hardware, LoopController, TruePlant};
+use mpolc_core::devices::estimator::{EstimatedController, Estimator};
+use mpolc_core::devices::sensors::Noise;
 
-use crate::common::{Design, controller, design, elcentro, law, mpolc, table1};
+use crate::common::{Design, accelerometers, controller, design, elcentro, law, mpolc, table1};
 
 /// The laws timed: ideal OLC and MOLC (L = 0) and MPOLC (trapezoid) at L = 10 and 30.
 pub fn laws() -> [(&'static str, Law); 4] {
@@ -31,7 +30,7 @@ pub struct BuiltCase {
     responses: ResponseModel,
     hardware: Hardware,
     plant: TruePlant,
-    estimator: mpolc_core::devices::estimator::Estimator,
+    estimator: Estimator,
     limits: Vec<f64>,
     options: RunOptions,
 }
@@ -43,15 +42,8 @@ impl BuiltCase {
         let (model, q, r) = table1();
         let design = design(&model, &q, &r);
         let responses = ResponseModel::new(&model, &design.continuous);
-        let names =
-            ["absolute-acceleration:1", "absolute-acceleration:2", "absolute-acceleration:3", "ground-acceleration"];
-        let outputs = names.iter().map(|o| Output::parse(o, 3).expect("an output")).collect();
-        let sensors = SensorSet { outputs, noise_rms: vec![0.05, 0.05, 0.05, 0.02], seed: 3, ground_noise_rms: 1.0 };
-        let estimator = sensors.estimator(&design.continuous, &design.discrete, 3).expect("a Kalman filter");
-        let actuators = Actuators::new(1, Some(vec![5000.0]), None, false).expect("actuators");
-        let limits = actuators.input_limits(&actuator_force_factors(&model)).expect("a force limit");
-        let hardware = Hardware { sensors: Some(sensors), actuators };
-        let plant = TruePlant::new(&model, &hardware, crate::common::DT).expect("the true plant");
+        let (hardware, estimator, plant) = accelerometers(&model, &design, Some(5000.0));
+        let limits = hardware.actuators.input_limits(&actuator_force_factors(&model)).expect("a force limit");
         let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history: false };
         Self { ground, design, responses, hardware, plant, estimator, limits, options }
     }

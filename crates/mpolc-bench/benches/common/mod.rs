@@ -6,6 +6,10 @@ use std::path::Path;
 use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Delay, Gains, Law};
 use mpolc_core::control::gains::{MolcGains, OlcGains, molc_gains, olc_gains};
 use mpolc_core::control::predictor::Predictor;
+use mpolc_core::devices::actuator::Actuators;
+use mpolc_core::devices::assembly::{Hardware, SensorSet, TruePlant};
+use mpolc_core::devices::estimator::Estimator;
+use mpolc_core::devices::sensors::Output;
 use mpolc_core::ground::record::{read_record, resample};
 use mpolc_core::structure::discretize::{Discrete, discretize};
 use mpolc_core::structure::model::{Model, StateSpace, TABLE1_TENDON_STIFFNESS};
@@ -68,4 +72,22 @@ pub fn mpolc(delay: usize) -> Law {
 /// A law with a whole-step delay.
 pub fn law(algorithm: Algorithm, delay_steps: usize, compensation: Compensation, predictor: Predictor) -> Law {
     Law { algorithm, delay: Delay::steps(delay_steps), compensation, predictor }
+}
+
+/// The loop as built of the benches on `model`: an accelerometer on each floor and one on
+/// the ground (noise RMS 0.05 and 0.02 m/s², seed 3), their Kalman filter designed on `d`,
+/// one actuator limited to `force_limit` (N; `None`: unlimited) and the true plant at [`DT`].
+pub fn accelerometers(model: &Model, d: &Design, force_limit: Option<f64>) -> (Hardware, Estimator, TruePlant) {
+    let n = model.dofs();
+    let mut names: Vec<String> = (1..=n).map(|i| format!("absolute-acceleration:{i}")).collect();
+    names.push("ground-acceleration".into());
+    let outputs = names.iter().map(|o| Output::parse(o, n).expect("an output")).collect();
+    let mut noise_rms = vec![0.05; n];
+    noise_rms.push(0.02);
+    let sensors = SensorSet { outputs, noise_rms, seed: 3, ground_noise_rms: 1.0 };
+    let estimator = sensors.estimator(&d.continuous, &d.discrete, 3).expect("a Kalman filter");
+    let actuators = Actuators::new(1, force_limit.map(|f| vec![f]), None, false).expect("actuators");
+    let hardware = Hardware { sensors: Some(sensors), actuators };
+    let plant = TruePlant::new(model, &hardware, DT).expect("the true plant");
+    (hardware, estimator, plant)
 }
