@@ -163,28 +163,27 @@ impl Noise {
     }
 
     /// Adds one sample of v_k to `y`: y_i ← y_i + v_i, v_i = rms_i · (a standard normal deviate).
-    // Always inlined into the loop as built, with the generator's state in a local, which
-    // the compiler keeps in a register across the draws.
+    // Always inlined into the loop as built.
     #[inline(always)]
     pub fn add_to(&mut self, y: &mut [f64]) {
-        let (mut rng, normal) = (self.rng.clone(), self.normal);
-        for (y, &rms) in y.iter_mut().zip(&self.rms) {
-            *y += rms * normal.sample(&mut rng);
-        }
-        self.rng = rng;
+        self.draw_into(y, |y, v| *y += v);
     }
 
     /// Writes the next sample of v_k into `v` (the values [`Noise::add_to`] would have added
     /// from the same stream; each in its output's unit).
     pub fn sample(&mut self, v: &mut [f64]) {
-        for (i, v) in v.iter_mut().enumerate().take(self.rms.len()) {
-            *v = self.draw(i);
-        }
+        self.draw_into(v, |out, v| *out = v);
     }
 
-    /// v_i: rms_i times the next standard normal deviate of the stream (the ziggurat).
+    /// `apply(out_i, v_i)` with v_i = rms_i times the next standard normal deviate of the
+    /// stream (the ziggurat), for each output. The generator's state is a local, which the
+    /// compiler keeps in a register across the draws.
     #[inline(always)]
-    fn draw(&mut self, i: usize) -> f64 {
-        self.rms[i] * self.normal.sample(&mut self.rng)
+    fn draw_into(&mut self, out: &mut [f64], apply: impl Fn(&mut f64, f64)) {
+        let (mut rng, normal) = (self.rng.clone(), self.normal);
+        for (out, &rms) in out.iter_mut().zip(&self.rms) {
+            apply(out, rms * normal.sample(&mut rng));
+        }
+        self.rng = rng;
     }
 }
