@@ -70,3 +70,15 @@ pub fn kobe_sensors(replace: &[(&str, &str)], extra: &str) -> mpolc_core::study:
     }
     mpolc_core::study::config::Study::from_toml(&format!("{text}\n{extra}"), &path).unwrap()
 }
+
+/// A sweep row and the suite's run of the same law: the same law, ρ and K_d to the bit, and
+/// the same K_u, peak and criteria.
+pub fn assert_sweep_row_is_run(row: &mpolc_core::study::sweep::SweepRow, r: &mpolc_core::study::suite::RunResult) {
+    assert_eq!((row.algorithm, row.delay, row.compensation), (r.algorithm, r.delay, r.compensation));
+    assert_eq!(row.spectral_radius.to_bits(), r.spectral_radius.to_bits(), "{row:?}");
+    assert_eq!(row.stable, r.stable);
+    assert_eq!(row.kd_percent.map(f64::to_bits), r.kd_percent.map(f64::to_bits), "{row:?}");
+    assert_eq!(row.ku_percent, r.ku_percent);
+    assert_eq!(row.peak_top_displacement_m, r.peak_top_displacement_m);
+    assert_eq!(row.criteria, r.criteria);
+}

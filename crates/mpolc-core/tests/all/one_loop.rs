@@ -20,7 +20,7 @@ use mpolc_core::study::rms::{RmsError, analyse};
 use mpolc_core::study::suite::Design;
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 
-use crate::common::kobe_sensors;
+use crate::common::{assert_sweep_row_is_run, kobe_sensors};
 
 fn config_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/elcentro.toml")
@@ -417,13 +417,7 @@ fn sweep_of_the_built_loop_is_run() {
                 .collect();
             assert_eq!(rows.len(), controlled.len());
             for (row, r) in rows.iter().zip(&controlled) {
-                assert_eq!((row.algorithm, row.delay, row.compensation), (r.algorithm, r.delay, r.compensation));
-                assert_eq!(row.spectral_radius.to_bits(), r.spectral_radius.to_bits(), "{row:?}");
-                assert_eq!(row.stable, r.stable);
-                assert_eq!(row.kd_percent.map(f64::to_bits), r.kd_percent.map(f64::to_bits), "{row:?}");
-                assert_eq!(row.ku_percent, r.ku_percent);
-                assert_eq!(row.peak_top_displacement_m, r.peak_top_displacement_m);
-                assert_eq!(row.criteria, r.criteria);
+                assert_sweep_row_is_run(row, r);
                 compared += 1;
             }
         }

@@ -21,7 +21,7 @@ use mpolc_core::study::scans::delay_margins;
 use mpolc_core::study::suite::{Design, laws};
 use nalgebra::{DMatrix, DVector};
 
-use crate::common::kobe_sensors;
+use crate::common::{assert_sweep_row_is_run, kobe_sensors};
 
 fn configs() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs")
@@ -356,15 +356,9 @@ fn sweep_rows_run_the_study_s_true_plants() {
             let rows: Vec<_> = report.rows.iter().filter(|r| r.devices.noise_rms_factor == Some(noise)).collect();
             assert_eq!(rows.len(), controlled.len(), "{plant}");
             for (row, r) in rows.iter().zip(&controlled) {
-                let key = (row.algorithm, row.delay, row.compensation, row.actual_delay, row.stiffness_scale);
-                assert_eq!(key, (r.algorithm, r.delay, r.compensation, r.actual_delay, r.stiffness_scale));
+                assert_eq!((row.actual_delay, row.stiffness_scale), (r.actual_delay, r.stiffness_scale));
                 assert_eq!(row.actual_delay_s, r.actual_delay_s);
-                assert_eq!(row.spectral_radius.to_bits(), r.spectral_radius.to_bits(), "{row:?}");
-                assert_eq!(row.stable, r.stable);
-                assert_eq!(row.kd_percent.map(f64::to_bits), r.kd_percent.map(f64::to_bits), "{row:?}");
-                assert_eq!(row.ku_percent, r.ku_percent);
-                assert_eq!(row.peak_top_displacement_m, r.peak_top_displacement_m);
-                assert_eq!(row.criteria, r.criteria);
+                assert_sweep_row_is_run(row, r);
                 compared += 1;
             }
         }
