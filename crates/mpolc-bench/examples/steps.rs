@@ -8,6 +8,9 @@
 //! The difference of the two counts over 10⁴ is one step's. Arguments: `ideal`, `built`,
 //! `built_dynamic` or `sensor_noise`; a law of the bench (`olc_L0`, `molc_L0`,
 //! `mpolc_trapezoid_L10`, `mpolc_trapezoid_L30`; ignored by `sensor_noise`); the steps.
+//! It prints the top floor's RMS and, on stderr, the wall time per step of the run (the
+//! set-up of the case not counted): a quick look on a quiet machine, the bench's figures
+//! being the ones to quote.
 
 #[path = "../benches/common/built_case.rs"]
 mod built_case;
@@ -24,6 +27,7 @@ fn main() {
     let case = BuiltCase::new(steps.parse().expect("a number of steps"));
     let law = laws().into_iter().find(|(id, _)| id == name).map(|(_, law)| law);
     let law = || law.unwrap_or_else(|| panic!("{name}: not a law of the bench"));
+    let start = std::time::Instant::now();
     let rms = match what.as_str() {
         "ideal" => case.ideal(law(), &case.ground),
         "sensor_noise" => Some(case.noise(case.ground.len())),
@@ -33,5 +37,7 @@ fn main() {
             case.built(*runner, &case.built_controller(law()), &case.ground)
         }
     };
+    let per_step = start.elapsed().as_secs_f64() * 1e9 / case.ground.len() as f64;
     println!("{rms:?}");
+    eprintln!("{per_step:.1} ns/step");
 }

@@ -15,7 +15,7 @@
 use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, Dim, Dyn, OMatrix, OVector, U1};
 
-use crate::linalg::{axpy, copy, gemv};
+use crate::linalg::{axpy, copy, gemv, gemv_onto};
 
 /// The allocations of a filter with `S` states, `C` actuators and `P` sensors: `Dyn`
 /// (sized at construction) or `Const<N>` (fixed size, on the stack).
@@ -153,12 +153,9 @@ where
     /// If `y.len()` is not P.
     #[inline(always)]
     pub fn correct(&mut self, y: &[f64]) -> f64 {
-        copy(self.corrected.as_mut_slice(), y);
-        gemv(&mut self.corrected, -1.0, &self.d, &self.applied, 1.0);
-        copy(self.innovation.as_mut_slice(), self.corrected.as_slice());
-        gemv(&mut self.innovation, -1.0, &self.c, &self.prior, 1.0);
-        copy(self.estimate.as_mut_slice(), self.prior.as_slice());
-        gemv(&mut self.estimate, 1.0, &self.gain, &self.innovation, 1.0);
+        gemv_onto(&mut self.corrected, -1.0, &self.d, &self.applied, y);
+        gemv_onto(&mut self.innovation, -1.0, &self.c, &self.prior, self.corrected.as_slice());
+        gemv_onto(&mut self.estimate, 1.0, &self.gain, &self.innovation, self.prior.as_slice());
         // ŵ_k = W e_k (W is one row).
         // An indexed sum (the iterators' order): nalgebra's iterators and `Zip` were left out
         // of line in the loop as built.
@@ -185,7 +182,7 @@ where
             // `applied` still holds u_{k−1}.
             gemv(&mut self.prior, 1.0, b1, &self.applied, 1.0);
         }
-        self.applied.copy_from_slice(u);
+        copy(self.applied.as_mut_slice(), u);
         gemv(&mut self.prior, 1.0, &self.b, &self.applied, 1.0);
         axpy(&mut self.prior, self.ground_estimate, &self.e);
         self.applied.as_slice()

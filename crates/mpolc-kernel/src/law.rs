@@ -24,7 +24,7 @@ use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, Dim, Dyn, MatrixView, OMatrix, OVector, U1};
 use thiserror::Error;
 
-use crate::linalg::{axpy, copy, gemv};
+use crate::linalg::{axpy, axpy_onto, copy, gemv, gemv_onto};
 
 pub mod lti;
 
@@ -344,14 +344,15 @@ where
         let (p, state) = (&self.prediction, &self.state);
         let z = MatrixView::<f64, S, U1>::from_slice_generic(z, self.zhat.shape_generic().0, U1);
         if let OwnedGains::Molc { g1, .. } = &self.feedback {
-            copy(self.base.as_mut_slice(), state.u_last.as_slice());
-            gemv(&mut self.base, -1.0, g1, &state.zhat_prev, 1.0);
+            gemv_onto(&mut self.base, -1.0, g1, &state.zhat_prev, state.u_last.as_slice());
         }
         match &p.pz {
-            Some(pz) => gemv(&mut self.zhat, 1.0, pz, &z, 0.0),
-            None => copy(self.zhat.as_mut_slice(), z.as_slice()),
+            Some(pz) => {
+                gemv(&mut self.zhat, 1.0, pz, &z, 0.0);
+                axpy(&mut self.zhat, ground_acc, &p.pd);
+            }
+            None => axpy_onto(&mut self.zhat, ground_acc, &p.pd, z.as_slice()),
         }
-        axpy(&mut self.zhat, ground_acc, &p.pd);
         if let Some(run) = &p.running {
             match &run.readout {
                 Some(readout) => gemv(&mut self.zhat, 1.0, readout, &state.running, 1.0),
@@ -374,8 +375,7 @@ where
             OwnedGains::Olc { kss } => gemv(&mut self.u_new, -1.0, kss, &self.zhat, 0.0),
             OwnedGains::Molc { g2, .. } => {
                 // Eq. (31)/(43): u_k = u_{k−1} − G₁ẑ_{k−1} − G₂ẑ_k.
-                copy(self.u_new.as_mut_slice(), self.base.as_slice());
-                gemv(&mut self.u_new, -1.0, g2, &self.zhat, 1.0);
+                gemv_onto(&mut self.u_new, -1.0, g2, &self.zhat, self.base.as_slice());
             }
         }
         self.clip();
@@ -416,8 +416,8 @@ where
         let delay = state.pending.ncols();
         if let Some(run) = &self.prediction.running {
             // r ← A (r − A^{L−1} X u_oldest) + X u_new.
-            copy(self.running_scratch.as_mut_slice(), state.running.as_slice());
-            gemv(&mut self.running_scratch, -1.0, &run.powers[delay - 1], &slot(&state.pending, state.head), 1.0);
+            let oldest = slot(&state.pending, state.head);
+            gemv_onto(&mut self.running_scratch, -1.0, &run.powers[delay - 1], &oldest, state.running.as_slice());
             gemv(&mut state.running, 1.0, &run.a, &self.running_scratch, 0.0);
             gemv(&mut state.running, 1.0, &run.powers[0], &self.u_new, 1.0);
             if refresh {

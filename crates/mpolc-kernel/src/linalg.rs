@@ -29,31 +29,62 @@ pub fn gemv<R: Dim, K: Dim, SY, SA, SX>(
 {
     assert_eq!((a.nrows(), a.ncols()), (y.nrows(), x.nrows()), "gemv: dimensions mismatch");
     if fixed_size::<R, K>() {
-        gemv_fixed(y.as_mut_slice(), alpha, a.as_slice(), x.as_slice(), beta);
+        gemv_fixed(y.as_mut_slice(), alpha, a.as_slice(), x.as_slice(), |_, term, y| match beta {
+            // β = 0: y is not read (nalgebra's `array_axc`).
+            0.0 => term,
+            _ => term + beta * y,
+        });
     } else {
         gemv_columns(y.as_mut_slice(), alpha, a.as_slice(), x.as_slice(), beta);
     }
 }
 
+/// y ← α·a·x + base: [`copy`] of `base` into y then [`gemv`] with β = 1, to the bit
+/// (1·base_i is base_i), the sum started from `base` where the copy would have been.
+///
+/// Why not the copy: it moved four entries at a time, just after they were stored one by
+/// one, and a load that spans several stores waits until they are written (no
+/// store-to-load forwarding); the copies of the Kalman filter's correction waited so in
+/// every step of the loop as built.
+///
+/// # Panics
+/// If the dimensions differ.
+#[inline(always)]
+pub fn gemv_onto<R: Dim, K: Dim, SY, SA, SX>(
+    y: &mut Matrix<f64, R, U1, SY>,
+    alpha: f64,
+    a: &Matrix<f64, R, K, SA>,
+    x: &Matrix<f64, K, U1, SX>,
+    base: &[f64],
+) where
+    SY: StorageMut<f64, R> + IsContiguous,
+    SA: Storage<f64, R, K> + IsContiguous,
+    SX: Storage<f64, K> + IsContiguous,
+{
+    assert_eq!((a.nrows(), a.ncols(), base.len()), (y.nrows(), x.nrows(), y.nrows()), "gemv_onto: dimensions mismatch");
+    if fixed_size::<R, K>() {
+        gemv_fixed(y.as_mut_slice(), alpha, a.as_slice(), x.as_slice(), |i, term, _| term + base[i]);
+    } else {
+        copy(y.as_mut_slice(), base);
+        gemv_columns(y.as_mut_slice(), alpha, a.as_slice(), x.as_slice(), 1.0);
+    }
+}
+
 /// [`gemv`] for sizes known at compile time: nalgebra's arithmetic in plain indexed loops
 /// (bounds checks the compiler drops, the sizes being constants), which LLVM unrolls once
-/// inlined. Nothing in it is left for the optimiser to decide to inline: nalgebra's own gemv
-/// calls a loop per column (`array_axcpy`) that LLVM stopped inlining into the simulation
-/// loop when that loop grew (61 % of a Table 1 run, 290 ns per MPOLC step instead of 83),
-/// and iterator adapters went the same way.
+/// inlined; `first(i, term, y_i)` is row i's sum after the first column. Nothing in it is
+/// left for the optimiser to decide to inline: nalgebra's own gemv calls a loop per column
+/// (`array_axcpy`) that LLVM stopped inlining into the simulation loop when that loop grew
+/// (61 % of a Table 1 run, 290 ns per MPOLC step instead of 83), and iterator adapters went
+/// the same way.
 #[inline(always)]
-fn gemv_fixed(y: &mut [f64], alpha: f64, a: &[f64], x: &[f64], beta: f64) {
+fn gemv_fixed(y: &mut [f64], alpha: f64, a: &[f64], x: &[f64], first: impl Fn(usize, f64, f64) -> f64) {
     let rows = y.len();
     for j in 0..x.len() {
         let xj = x[j];
         for i in 0..rows {
             let term = alpha * a[j * rows + i] * xj;
-            y[i] = match (j, beta) {
-                // β = 0: y is not read (nalgebra's `array_axc`).
-                (0, 0.0) => term,
-                (0, _) => term + beta * y[i],
-                _ => term + y[i],
-            };
+            y[i] = if j == 0 { first(i, term, y[i]) } else { term + y[i] };
         }
     }
 }
@@ -70,6 +101,24 @@ where
     assert_eq!(y.len(), x.len(), "axpy: dimensions mismatch");
     for i in 0..y.len() {
         y[i] += a * x[i];
+    }
+}
+
+/// y ← base + a·x: [`copy`] of `base` into y then [`axpy`], to the bit, without the copy
+/// (see [`gemv_onto`]).
+///
+/// # Panics
+/// If the lengths differ.
+#[inline(always)]
+pub fn axpy_onto<R: Dim, SY, SX>(y: &mut Matrix<f64, R, U1, SY>, a: f64, x: &Matrix<f64, R, U1, SX>, base: &[f64])
+where
+    SY: StorageMut<f64, R> + IsContiguous,
+    SX: Storage<f64, R> + IsContiguous,
+{
+    let (y, x) = (y.as_mut_slice(), x.as_slice());
+    assert_eq!((y.len(), base.len()), (x.len(), x.len()), "axpy_onto: dimensions mismatch");
+    for i in 0..y.len() {
+        y[i] = base[i] + a * x[i];
     }
 }
 

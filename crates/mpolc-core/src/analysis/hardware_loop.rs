@@ -123,11 +123,12 @@ where
         } = self;
         let (s, c) = plant.b.shape_generic();
         let p = sensors.map_or_else(|| P::from_usize(0), |o| o.c.shape_generic().0);
-        let (mut x, mut next) = (OVector::<f64, S>::zeros_generic(s, U1), OVector::<f64, S>::zeros_generic(s, U1));
+        let mut states = [OVector::<f64, S>::zeros_generic(s, U1), OVector::<f64, S>::zeros_generic(s, U1)];
+        // x_k and the buffer x_{k+1} is written to, swapped (as references) after each step.
+        let [mut x, mut next] = states.each_mut();
         let (mut u, mut delivered) = (OVector::<f64, C>::zeros_generic(c, U1), OVector::<f64, C>::zeros_generic(c, U1));
         // The force applied in the previous step, with a fraction of a step.
         let mut u_previous = OVector::<f64, C>::zeros_generic(c, U1);
-        let mut z = OVector::<f64, Z>::zeros_generic(Z::from_usize(structure), U1);
         let mut y = OVector::<f64, P>::zeros_generic(p, U1);
         let limit = bound.min(f64::MAX);
         let (mut peak, mut current) = (0.0f64, 0.0f64);
@@ -169,22 +170,24 @@ where
             }
             let acting = if plant.b_previous.is_some() { &u_previous } else { &u };
             actuators.delivered(structure, x.as_slice(), acting.as_slice(), delivered.as_mut_slice());
-            copy(z.as_mut_slice(), &x.as_slice()[..structure]);
+            let z = &x.as_slice()[..structure];
             peak = peak.max(current);
-            acc.add(&z, Some(&delivered), d);
+            acc.add(z, Some(&delivered), d);
             if let Some(h) = history.as_deref_mut() {
-                h.z.extend_from_slice(z.as_slice());
+                h.z.extend_from_slice(z);
                 h.u.extend_from_slice(delivered.as_slice());
             }
-            gemv(&mut next, 1.0, &plant.a, &x, 0.0);
-            gemv(&mut next, 1.0, &plant.b, &u, 1.0);
+            gemv(next, 1.0, &plant.a, x, 0.0);
+            gemv(next, 1.0, &plant.b, &u, 1.0);
             if let Some(b1) = &plant.b_previous {
-                gemv(&mut next, 1.0, b1, &u_previous, 1.0);
+                gemv(next, 1.0, b1, &u_previous, 1.0);
                 copy(u_previous.as_mut_slice(), u.as_slice());
             }
-            axpy(&mut next, d, &plant.e);
-            // A copy, not `mem::swap` (see `copy`).
-            copy(x.as_mut_slice(), next.as_slice());
+            axpy(next, d, &plant.e);
+            // The references, not the vectors: a copy read x_{k+1} four entries at a time
+            // just after `gemv` had stored them one by one, a load that waits for the stores
+            // (no store-to-load forwarding).
+            core::mem::swap(&mut x, &mut next);
             let mut inside = true;
             current = 0.0;
             for &v in x.as_slice() {

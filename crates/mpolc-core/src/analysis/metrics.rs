@@ -320,13 +320,16 @@ where
     /// are summed a block at a time: here when the block is full, and the rest by
     /// [`Accumulator::flush`].
     #[inline(always)]
-    pub fn add(&mut self, z: &OVector<f64, S>, u: Option<&OVector<f64, C>>, d: f64) {
+    pub fn add(&mut self, z: &[f64], u: Option<&OVector<f64, C>>, d: f64) {
         // `filled` < BLOCK always; the mask says so to the compiler.
         let k = self.filled & (BLOCK - 1);
         // Indexed loops over slices, not nalgebra's iterators (left out of line in the
         // loops as built).
-        let (states, z) = (self.states.as_mut_slice(), z.as_slice());
-        for j in 0..z.len() {
+        // The length of the storage's columns, a constant for fixed sizes.
+        let columns = self.states.ncols();
+        assert_eq!(z.len(), columns, "state length");
+        let states = self.states.as_mut_slice();
+        for j in 0..columns {
             states[j * BLOCK + k] = z[j];
         }
         let inputs = self.inputs.as_mut_slice();
@@ -478,11 +481,7 @@ pub fn metrics(model: &Model, continuous: &StateSpace, sim: &Simulation) -> Opti
     }
     let mut acc = Accumulator::dynamic(&ResponseModel::new(model, continuous));
     for k in 0..sim.steps() {
-        acc.add(
-            &DVector::from_column_slice(sim.state(k)),
-            Some(&DVector::from_column_slice(sim.input(k))),
-            sim.ground[k],
-        );
+        acc.add(sim.state(k), Some(&DVector::from_column_slice(sim.input(k))), sim.ground[k]);
     }
     acc.flush();
     acc.finish()

@@ -310,8 +310,9 @@ where
     fn with_simd<V: Simd>(self, _: V) -> Self::Output {
         let Self { plant, ground, mut controller, mut actuator, bound, mut acc, mut history } = self;
         let (s, c) = plant.b.shape_generic();
-        let mut z = OVector::<f64, S>::zeros_generic(s, U1);
-        let mut next = OVector::<f64, S>::zeros_generic(s, U1);
+        let mut states = [OVector::<f64, S>::zeros_generic(s, U1), OVector::<f64, S>::zeros_generic(s, U1)];
+        // z_k and the buffer z_{k+1} is written to, swapped (as references) after each step.
+        let [mut z, mut next] = states.each_mut();
         let mut u = OVector::<f64, C>::zeros_generic(c, U1);
         // The force applied in the previous step, for a plant with a fractional input delay.
         let mut u_previous = OVector::<f64, C>::zeros_generic(c, U1);
@@ -338,24 +339,23 @@ where
                 // The force acting at t_k: with a fractional input delay, the previous one
                 // until t_k + μΔt.
                 let acting = if plant.b_previous.is_some() { &u_previous } else { &u };
-                acc.add(&z, controlled.then_some(acting), d);
+                acc.add(z.as_slice(), controlled.then_some(acting), d);
             }
             if let Some(h) = history.as_deref_mut() {
                 h.z.extend_from_slice(z.as_slice());
                 h.u.extend_from_slice(u.as_slice());
             }
-            gemv(&mut next, 1.0, &plant.a, &z, 0.0);
+            gemv(next, 1.0, &plant.a, z, 0.0);
             if controlled {
-                gemv(&mut next, 1.0, &plant.b, &u, 1.0);
+                gemv(next, 1.0, &plant.b, &u, 1.0);
                 if let Some(b_previous) = &plant.b_previous {
-                    gemv(&mut next, 1.0, b_previous, &u_previous, 1.0);
+                    gemv(next, 1.0, b_previous, &u_previous, 1.0);
                     copy(u_previous.as_mut_slice(), u.as_slice());
                 }
             }
-            axpy(&mut next, d, &plant.e);
-            // Slices and a copy, not nalgebra's iterators and `mem::swap`, which LLVM may
-            // leave out of line in a loop this large (see `copy`).
-            copy(z.as_mut_slice(), next.as_slice());
+            axpy(next, d, &plant.e);
+            // The references, not the vectors (`hardware_loop` says why).
+            core::mem::swap(&mut z, &mut next);
             if !z.as_slice().iter().fold(true, |inside, x| inside & (x.abs() <= limit)) {
                 outcome = (Outcome::Unstable { step: k + 1 }, k + 1);
                 break;

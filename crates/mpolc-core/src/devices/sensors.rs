@@ -178,11 +178,16 @@ impl Noise {
     /// `apply(out_i, v_i)` with v_i = rms_i times the next standard normal deviate of the
     /// stream (the ziggurat), for each output. The generator's state is a local, which the
     /// compiler keeps in a register across the draws.
+    ///
+    /// # Panics
+    /// If `out` does not have one value per output.
     #[inline(always)]
     fn draw_into(&mut self, out: &mut [f64], apply: impl Fn(&mut f64, f64)) {
-        let (mut rng, normal) = (self.rng.clone(), self.normal);
-        for (out, &rms) in out.iter_mut().zip(&self.rms) {
-            apply(out, rms * normal.sample(&mut rng));
+        let (mut rng, normal, rms) = (self.rng.clone(), self.normal, self.rms.as_slice());
+        assert_eq!(out.len(), rms.len(), "noise: one value per output");
+        // An indexed loop: the iterators' `Zip::new` was left out of line in the loop as built.
+        for i in 0..out.len() {
+            apply(&mut out[i], rms[i] * normal.sample(&mut rng));
         }
         self.rng = rng;
     }

@@ -101,13 +101,18 @@ impl Ziggurat {
         loop {
             let bits = rng.next_u64();
             let i = (bits & (LAYERS as u64 - 1)) as usize;
-            let sign = if bits & LAYERS as u64 == 0 { 1.0 } else { -1.0 };
+            // The sign bit of the result: bit 7 moved to bit 63. A flip of the sign bit is
+            // −x exactly, as (−1)·x is; a branch on the sign was mispredicted every other
+            // deviate (half of the noise's time in the loop as built).
+            let sign = (bits & LAYERS as u64) << 56;
             let x = top_53_bits(bits) * t.x[i];
             if x < t.x[i + 1] {
-                return sign * x;
+                return f64::from_bits(x.to_bits() ^ sign);
             }
-            if let Some(x) = t.outside_rectangle(rng, i, x) {
-                return sign * x;
+            let (next, accepted) = t.outside_rectangle(rng.clone(), i, x);
+            *rng = next;
+            if let Some(x) = accepted {
+                return f64::from_bits(x.to_bits() ^ sign);
             }
         }
     }
@@ -137,22 +142,23 @@ impl Tables {
         Self { x, f: x.map(density) }
     }
 
-    /// [`Ziggurat::sample`]'s rare branch, out of line: |x| at `x` in layer `i` beyond its
-    /// inner rectangle, or `None` when the point is rejected.
+    /// [`Ziggurat::sample`]'s rare branch, out of line: the generator after it and |x| at `x`
+    /// in layer `i` beyond its inner rectangle, or `None` when the point is rejected. The
+    /// generator goes in and out by value, so that the common branch keeps it in a register.
     #[cold]
     #[inline(never)]
-    fn outside_rectangle(&self, rng: &mut SplitMix64, i: usize, x: f64) -> Option<f64> {
+    fn outside_rectangle(&self, mut rng: SplitMix64, i: usize, x: f64) -> (SplitMix64, Option<f64>) {
         if i == 0 {
             // The tail x > r: x = r + a with a = −ln(u₁)/r, accepted when −2 ln u₂ > a².
             loop {
                 let a = -(1.0 - rng.uniform()).ln() / R;
                 let b = -(1.0 - rng.uniform()).ln();
                 if 2.0 * b > a * a {
-                    return Some(R + a);
+                    return (rng, Some(R + a));
                 }
             }
         }
         let y = self.f[i] + rng.uniform() * (self.f[i + 1] - self.f[i]);
-        (y < density(x)).then_some(x)
+        (rng, (y < density(x)).then_some(x))
     }
 }

@@ -202,8 +202,8 @@ fn steps_without_input_count_as_zero_input() {
         let d = (t * 0.03).sin();
         // Inputs on a third of the steps, in blocks with and without any.
         let input = (k % 3 == 0 && k < 100).then_some(&u);
-        mixed.add(&z, input, d);
-        zeros.add(&z, Some(input.unwrap_or(&zero)), d);
+        mixed.add(z.as_slice(), input, d);
+        zeros.add(z.as_slice(), Some(input.unwrap_or(&zero)), d);
     }
     mixed.flush();
     zeros.flush();
