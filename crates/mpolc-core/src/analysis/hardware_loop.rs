@@ -139,7 +139,7 @@ where
                 SizedLaw::Estimated(c) => {
                     let o = sensors.expect("a plant with sensors");
                     // y = C x + D u_{k−1} + F d + v, u (still) the input of the previous step.
-                    gemv(&mut y, 1.0, &o.c, &x, 0.0);
+                    gemv(&mut y, 1.0, &o.c, x, 0.0);
                     gemv(&mut y, 1.0, &o.d, &u, 1.0);
                     axpy(&mut y, d, &o.f);
                     if let Some(n) = noise.as_deref_mut() {
