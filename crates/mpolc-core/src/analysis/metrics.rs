@@ -324,8 +324,7 @@ where
         // `filled` < BLOCK always; the mask says so to the compiler.
         let k = self.filled & (BLOCK - 1);
         // Indexed loops over slices, not nalgebra's iterators (left out of line in the
-        // loops as built).
-        // The length of the storage's columns, a constant for fixed sizes.
+        // loops as built), up to the storage's column count: a constant for fixed sizes.
         let columns = self.states.ncols();
         assert_eq!(z.len(), columns, "state length");
         let states = self.states.as_mut_slice();
