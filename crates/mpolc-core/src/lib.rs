@@ -10,7 +10,7 @@
 //!
 //! 1. [`limits`] — the checks and caps of every input value, which every room applies;
 //! 2. [`numerics`] — dense linear algebra, eigenvalues, matrix exponential, Riccati and
-//!    Lyapunov solvers;
+//!    Lyapunov solvers (the crate `mpolc-numerics`: its faer code compiles beside the rest);
 //! 3. [`structure`] — the building: [`structure::model::Model`] (Eq. 1–3), shear buildings,
 //!    ZOH discretisation (Eq. 4–6);
 //! 4. [`ground`] — ground motion: records and stochastic excitation;
@@ -23,7 +23,9 @@
 
 pub mod limits;
 
-pub mod numerics;
+/// The crate `mpolc-numerics`, the bottom room: apart so that Cargo compiles its faer code
+/// beside the rooms above it, not all of it before them (issue 30 §4).
+pub use mpolc_numerics as numerics;
 
 pub mod structure;
 

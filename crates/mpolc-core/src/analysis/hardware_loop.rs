@@ -3,9 +3,9 @@
 //! small buildings with sensors and a Kalman filter, on dynamic ones for everything else;
 //! the arithmetic is the same, so are the results.
 
-use faer::traits::pulp::{Simd, WithSimd};
 use mpolc_kernel::filter::FilterStorage;
 use nalgebra::{DefaultAllocator, Dim, OMatrix, OVector, U1};
+use pulp::{Simd, WithSimd};
 
 use crate::analysis::history::{Outcome, Readings, Simulation};
 use crate::analysis::metrics::{Accumulator, AccumulatorStorage};
@@ -14,7 +14,7 @@ use crate::control::controller::{Controller, ControllerStorage};
 use crate::devices::actuator::Actuators;
 use crate::devices::estimator::EstimatedController;
 use crate::devices::sensors::{Noise, OutputMatrices};
-use crate::numerics::linalg::{axpy, copy, gemv};
+use mpolc_kernel::linalg::{axpy, copy, gemv};
 
 /// The storage of a loop with `N` floors, `Z` = 2N structure states, `S` plant and controller
 /// states, `C` actuators and `P` sensors.

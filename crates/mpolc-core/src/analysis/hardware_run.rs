@@ -4,9 +4,9 @@
 //! (stack) matrices, every other loop on dynamic ones ([`run_dynamic`]); the arithmetic is
 //! the same, so are the results.
 
-use faer::traits::pulp::{Arch, Simd};
 use mpolc_kernel::filter::FilterStorage;
 use nalgebra::{Const, DefaultAllocator, Dim, Dyn};
+use pulp::{Arch, Simd};
 
 use crate::analysis::hardware_loop::{BuiltLoop, LoopStorage, SizedLaw, SizedSensors};
 pub use crate::analysis::history::Readings;

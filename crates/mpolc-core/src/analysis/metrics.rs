@@ -6,8 +6,8 @@ use nalgebra::{Const, DMatrix, DVector, DefaultAllocator, Dim, Dyn, OMatrix, OVe
 
 use crate::STANDARD_GRAVITY;
 use crate::analysis::history::{Outcome, Simulation};
-use crate::numerics::linalg::copy;
 use crate::structure::model::{Model, StateSpace};
+use mpolc_kernel::linalg::copy;
 
 /// Responses of one stable run. Vectors over floors run from the first floor to the top.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]

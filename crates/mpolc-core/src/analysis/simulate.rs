@@ -9,19 +9,19 @@
 //! matrices, any other size on dynamic ones; the arithmetic is the same, so so are the
 //! results.
 
-#[cfg(not(target_arch = "x86_64"))]
-use faer::traits::pulp::Scalar;
-#[cfg(target_arch = "x86_64")]
-use faer::traits::pulp::x86::V3;
-use faer::traits::pulp::{Arch, Simd, WithSimd};
 use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OMatrix, OVector, U1};
+#[cfg(not(target_arch = "x86_64"))]
+use pulp::Scalar;
+#[cfg(target_arch = "x86_64")]
+use pulp::x86::V3;
+use pulp::{Arch, Simd, WithSimd};
 use thiserror::Error;
 
 use crate::analysis::history::{Outcome, Simulation};
 use crate::analysis::metrics::{Accumulator, AccumulatorStorage, Metrics, ResponseModel, larger};
 use crate::control::controller::{Controller, ControllerStorage};
-use crate::numerics::linalg::{axpy, copy, gemv};
 use crate::structure::discretize::Discrete;
+use mpolc_kernel::linalg::{axpy, copy, gemv};
 
 /// Forces in flight between the controller and the structure when the true delay differs
 /// from the delay the controller was designed for: the force computed at step m is applied

@@ -16,6 +16,12 @@ fn src() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("src")
 }
 
+/// The bottom room, `numerics`, is the crate mpolc-numerics (re-exported as
+/// `mpolc_core::numerics`): its files are read as that room's, its `crate::` as `crate::numerics::`.
+fn numerics_src() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../mpolc-numerics/src")
+}
+
 fn files(dir: &Path, out: &mut Vec<PathBuf>) {
     for entry in std::fs::read_dir(dir).unwrap() {
         let path = entry.unwrap().path();
@@ -27,11 +33,12 @@ fn files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// The module path of a file: `numerics/linalg.rs` → `numerics::linalg`, `numerics/mod.rs`
-/// → `numerics`, `lib.rs` → ``.
-fn module_of(path: &Path) -> String {
-    let rel = path.strip_prefix(src()).unwrap().with_extension("");
-    let mut parts: Vec<String> = rel.iter().map(|p| p.to_string_lossy().into_owned()).collect();
+/// The module path of a file below `root`, whose modules are `prefix`'s: `control/law.rs` →
+/// `control::law`, `control/mod.rs` → `control`, `lib.rs` → `prefix`.
+fn module_of(path: &Path, root: &Path, prefix: &str) -> String {
+    let rel = path.strip_prefix(root).unwrap().with_extension("");
+    let mut parts: Vec<String> = prefix.split("::").filter(|p| !p.is_empty()).map(str::to_owned).collect();
+    parts.extend(rel.iter().map(|p| p.to_string_lossy().into_owned()));
     if parts.last().is_some_and(|p| p == "mod" || p == "lib") {
         parts.pop();
     }
@@ -142,16 +149,22 @@ struct Source {
 }
 
 fn sources() -> Vec<Source> {
-    let mut paths = Vec::new();
-    files(&src(), &mut paths);
-    paths.sort();
-    paths
-        .iter()
-        .map(|p| {
+    let mut all = Vec::new();
+    for (root, prefix) in [(src(), ""), (numerics_src(), "numerics")] {
+        let mut paths = Vec::new();
+        files(&root, &mut paths);
+        assert!(!paths.is_empty(), "{}: no sources found", root.display());
+        paths.sort();
+        all.extend(paths.iter().map(|p| {
             let text = std::fs::read_to_string(p).unwrap();
-            Source { module: module_of(p), code: code_only(&text), lines: text.lines().count() }
-        })
-        .collect()
+            let mut code = code_only(&text);
+            if !prefix.is_empty() {
+                code = code.replace("crate::", &format!("crate::{prefix}::"));
+            }
+            Source { module: module_of(p, &root, prefix), code, lines: text.lines().count() }
+        }));
+    }
+    all
 }
 
 #[test]

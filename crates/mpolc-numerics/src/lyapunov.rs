@@ -11,10 +11,10 @@
 use nalgebra::{DMatrix, Schur};
 use thiserror::Error;
 
-use crate::numerics::balance::balance;
-use crate::numerics::eigen::try_spectral_radius;
-use crate::numerics::expm::{DiscretizeError, expm};
-use crate::numerics::linalg::{mul, mul_nt};
+use crate::balance::balance;
+use crate::eigen::try_spectral_radius;
+use crate::expm::{DiscretizeError, expm};
+use crate::linalg::{mul, mul_nt};
 
 /// Why a Lyapunov equation was not solved.
 #[derive(Debug, Error, Clone, PartialEq)]

@@ -8,8 +8,8 @@ use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_uppe
 use faer::{Par, Side};
 use nalgebra::DMatrix;
 
-use crate::numerics::faer_adapter::{view, view_mut};
-use crate::numerics::linalg::{ConvergenceError, qr_iteration_cap};
+use crate::faer_adapter::{view, view_mut};
+use crate::linalg::{ConvergenceError, qr_iteration_cap};
 
 /// Smallest pivot accepted by [`cholesky`], relative to its diagonal entry: d_j / a_jj
 /// below 10⁻¹² means that column j is, to 12 digits, a combination of the ones before it.

@@ -1,18 +1,18 @@
 //! Eigenvalues of real square matrices, the spectral radius, and the Hautus (PBH) rank tests
-//! at eigenvalues: [`crate::numerics::schur`] below [`FAER_EIGENVALUES_FROM`], faer's
+//! at eigenvalues: [`crate::schur`] below [`FAER_EIGENVALUES_FROM`], faer's
 //! multishift QR above it, each iteration capped and ending with an answer or a
 //! [`ConvergenceError`].
 
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
-use crate::numerics::balance::balance_system;
-use crate::numerics::faer_adapter::view;
-use crate::numerics::linalg::{ConvergenceError, largest_modulus, qr_iteration_cap};
-use crate::numerics::schur::SchurError;
+use crate::balance::balance_system;
+use crate::faer_adapter::view;
+use crate::linalg::{ConvergenceError, largest_modulus, qr_iteration_cap};
+use crate::schur::SchurError;
 
 /// Order from which faer's eigenvalues (multishift QR with aggressive early deflation) are
-/// used instead of [`crate::numerics::schur::eigenvalues`] (one bulge at a time): measured on random
+/// used instead of [`crate::schur::eigenvalues`] (one bulge at a time): measured on random
 /// matrices, ours took 0.75× faer's time at 200, the same at 300, 1.4× at 500 and 1.5× at
 /// 700; from 16 to 128, 0.5–0.9× the time of the faster of nalgebra and faer
 /// (`crossover/eigenvalues_*`).
@@ -39,7 +39,7 @@ fn trace_mismatch(a: &DMatrix<f64>, lambda: &[Complex64]) -> f64 {
 }
 
 /// Eigenvalues of a real square matrix, as complex numbers, or the reason they could not
-/// be computed. Below [`FAER_EIGENVALUES_FROM`] [`crate::numerics::schur::eigenvalues`] (balancing,
+/// be computed. Below [`FAER_EIGENVALUES_FROM`] [`crate::schur::eigenvalues`] (balancing,
 /// faer's Hessenberg reduction, Francis double-shift QR with LAPACK's cap of 30·max(10, n)
 /// sweeps); from there faer's multishift QR (capped the same way inside faer), whose
 /// result is accepted only if Σλ = tr A and Σλ² = tr A² to [`EIGENVALUE_TRACE_TOL`]
@@ -53,7 +53,7 @@ pub fn try_eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>, ConvergenceEr
     let n = a.nrows();
     let not_finite = || vec![Complex64::new(f64::NAN, f64::NAN); n];
     if n < FAER_EIGENVALUES_FROM {
-        return match crate::numerics::schur::eigenvalues(a) {
+        return match crate::schur::eigenvalues(a) {
             Ok(lambda) => Ok(lambda),
             Err(SchurError::NonFinite { .. }) => Ok(not_finite()),
             Err(SchurError::Convergence(e)) => Err(e),

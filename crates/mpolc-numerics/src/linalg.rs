@@ -14,10 +14,7 @@ use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 use thiserror::Error;
 
-use crate::numerics::faer_adapter::{view, view_mut};
-
-/// The real-time loops' products, in the no_std kernel (mpolc-kernel).
-pub(crate) use mpolc_kernel::linalg::{axpy, copy, gemv};
+use crate::faer_adapter::{view, view_mut};
 
 /// A matrix from row-major nested rows, as written in configs and JSON; `None` if ragged.
 pub fn from_rows(rows: &[Vec<f64>]) -> Option<DMatrix<f64>> {

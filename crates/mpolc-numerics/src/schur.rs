@@ -27,8 +27,8 @@ use nalgebra::DMatrix;
 use num_complex::Complex64;
 use thiserror::Error;
 
-use crate::numerics::balance::balance;
-use crate::numerics::linalg::{ConvergenceError, largest_modulus, qr_iteration_cap};
+use crate::balance::balance;
+use crate::linalg::{ConvergenceError, largest_modulus, qr_iteration_cap};
 
 /// Why a system could not be put in Schur form.
 #[derive(Debug, Error, Clone, Copy, PartialEq)]

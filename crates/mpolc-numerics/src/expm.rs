@@ -1,12 +1,12 @@
 //! The matrix exponential (Higham's scaling and squaring) and the errors of sampling a
-//! continuous system with it, which [`crate::structure::discretize`] (Eq. 4–6) and
-//! [`crate::numerics::lyapunov`] (Van Loan's noise integral) share.
+//! continuous system with it, which `mpolc_core::structure::discretize` (Eq. 4–6) and
+//! [`crate::lyapunov`] (Van Loan's noise integral) share.
 
 use nalgebra::DMatrix;
 use thiserror::Error;
 
-use crate::numerics::balance::balance;
-use crate::numerics::linalg::{mul, solve};
+use crate::balance::balance;
+use crate::linalg::{mul, solve};
 
 /// Why a discretisation was refused.
 #[derive(Debug, Error, Clone, PartialEq)]

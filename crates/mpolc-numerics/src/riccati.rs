@@ -5,9 +5,9 @@ use nalgebra::DMatrix;
 use num_complex::Complex64;
 use thiserror::Error;
 
-use crate::numerics::balance::balance_system;
-use crate::numerics::eigen::{try_eigenvalues, try_spectral_radius, unreachable_among};
-use crate::numerics::linalg::{
+use crate::balance::balance_system;
+use crate::eigen::{try_eigenvalues, try_spectral_radius, unreachable_among};
+use crate::linalg::{
     ConvergenceError, mul, mul_nt, mul_tn, relative_asymmetry, solve, try_symmetric_eigen, try_symmetric_eigenvalues,
 };
 

@@ -36,9 +36,9 @@
 use nalgebra::{DMatrix, DVector};
 use thiserror::Error;
 
-use crate::numerics::eigen::try_spectral_radius;
-use crate::numerics::linalg::{ConvergenceError, mul, mul_nt};
-use crate::numerics::riccati::stein;
+use crate::eigen::try_spectral_radius;
+use crate::linalg::{ConvergenceError, mul, mul_nt};
+use crate::riccati::stein;
 
 /// Steps of the Riccati recursion from S = 0 before its filter must be stable, at most,
 /// when no starting point is given (the recursion is looked at every 16 steps).
@@ -51,7 +51,7 @@ const SOLVED: f64 = 4.0 * f64::EPSILON;
 /// not reach, is at most this share of its sensors' is known exactly by other noiseless
 /// sensors: C P Cᵀ + R is then singular.
 const REDUNDANT: f64 = 1e-12;
-/// Largest relative residual accepted as a solution (as [`crate::numerics::riccati::dare`]).
+/// Largest relative residual accepted as a solution (as [`crate::riccati::dare`]).
 const MAX_RESIDUAL: f64 = 1e-8;
 
 /// Why the filter's Riccati equation was not solved.
@@ -210,7 +210,7 @@ fn relative_residual(s: &DMatrix<f64>, p: &Parts) -> f64 {
 /// (module docs): A n×n, C p×n, e n×1, q ≥ 0, R p×p positive semidefinite (a zero
 /// variance for a noiseless sensor) with C P Cᵀ + R positive definite at the solution, all
 /// in one consistent set of units (the caller scales R to order one). Newton's method starts from
-/// `start` (an S whose filter is stable, e.g. from [`crate::numerics::riccati::dare`]) or,
+/// `start` (an S whose filter is stable, e.g. from [`crate::riccati::dare`]) or,
 /// without one or when its filter is not stable, from the Riccati recursion run from S = 0
 /// until its filter is stable (at most 4096 steps, and while S stays finite); at most 60 Newton steps, until a step is
 /// rounding of S. Accepted if the relative residual is at most 1e-8 and the
