@@ -51,10 +51,11 @@ def closed_loop(text: str) -> Tuple[float, float]:
 
 
 def array(text: str, name: str) -> np.ndarray:
-    """A `static const double NAME[n] = {…};` of test_vectors.h."""
+    """A `static const double NAME[n] = {…};` of test_vectors.h (decimal or C99 hexadecimal constants)."""
     m = re.search(rf"static const double {name}\[(\d+)\] = \{{(.*?)\}};", text, re.S)
     assert m, name
-    values = np.array([float(v) for v in m.group(2).replace("\n", " ").split(",") if v.strip()])
+    words = [v.strip() for v in m.group(2).replace("\n", " ").split(",") if v.strip()]
+    values = np.array([float.fromhex(v) if "0x" in v else float(v) for v in words])
     assert len(values) == int(m.group(1))
     return values
 

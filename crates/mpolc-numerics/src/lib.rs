@@ -1,4 +1,5 @@
-//! Dense numerics, offline (they allocate): nothing here knows about buildings.
+//! Dense numerics, offline (they allocate): nothing here knows about buildings. The bottom
+//! room of mpolc-core, which re-exports this crate as `mpolc_core::numerics`.
 //!
 //! - [`linalg`]: products, solves and symmetric eigenproblems, choosing nalgebra or faer by
 //!   size; [`faer_adapter`]: views between the two; [`factor`]: Cholesky, triangular solves

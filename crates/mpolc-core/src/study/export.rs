@@ -25,7 +25,7 @@ use crate::analysis::hardware_run;
 use crate::analysis::history::{Outcome, Simulation};
 use crate::analysis::metrics::ResponseModel;
 use crate::analysis::simulate::{self, RunOptions};
-use crate::control::controller::{CSource, Controller, ExportError, Precision, c_array};
+use crate::control::controller::{CSource, Controller, ExportError, Precision, c_array, c_array_hex};
 use crate::devices::assembly::{LoopController, TruePlant};
 use crate::devices::sensors::{Noise, OutputMatrices};
 use crate::structure::discretize::{Discrete, discretize};
@@ -322,7 +322,8 @@ fn vectors(replayed: &Replayed, top: usize, request: &Request<'_>, runs: &[Engin
         .collect();
     let states = plant.a.nrows();
     let mut out = format!(
-        "/* test_vectors.h: the engine's closed loop over the records below, for test_main.c.\n{names} */\n\
+        "/* test_vectors.h: the engine's closed loop over the records below, for test_main.c.\n{names} \
+         * Its vectors are C99 hexadecimal constants, the doubles' exact bits (printf's %a).\n */\n\
          #define TEST_RECORDS {records}\n#define TEST_TOP {top}\n#define TEST_STATES {states}\n",
         records = runs.len()
     );
@@ -351,14 +352,14 @@ fn vectors(replayed: &Replayed, top: usize, request: &Request<'_>, runs: &[Engin
         c_array(&mut out, "double", "PLANT_C", o.c.as_slice());
         c_array(&mut out, "double", "PLANT_D", o.d.as_slice());
         c_array(&mut out, "double", "PLANT_F", o.f.as_slice());
-        c_array(&mut out, "double", "TEST_V", &all(&|r| &r.noise));
+        c_array_hex(&mut out, "double", "TEST_V", &all(&|r| &r.noise));
     }
-    c_array(&mut out, "double", "TEST_D", &all(&|r| &r.ground));
-    c_array(&mut out, "double", "TEST_U", &all(&|r| &r.u));
-    c_array(&mut out, "double", "TEST_TOP_Z", &all(&|r| &r.top));
+    c_array_hex(&mut out, "double", "TEST_D", &all(&|r| &r.ground));
+    c_array_hex(&mut out, "double", "TEST_U", &all(&|r| &r.u));
+    c_array_hex(&mut out, "double", "TEST_TOP_Z", &all(&|r| &r.top));
     if request.precision == Precision::Double {
         out.push_str("#define TEST_OPEN_LOOP 1\n\n");
-        c_array(&mut out, "double", "TEST_IN", &all(&|r| &r.read));
+        c_array_hex(&mut out, "double", "TEST_IN", &all(&|r| &r.read));
     }
     out
 }

@@ -420,3 +420,26 @@ fn write_dir_writes_a_new_directory_and_replaces_only_an_export() {
     // Nothing left beside it.
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
 }
+
+/// The replay's vectors are C99 hexadecimal constants: the forms C's `printf("%a")` gives
+/// (glibc, trailing zeros dropped), for normal, subnormal, signed-zero and extreme values;
+/// every export's replay above reads them back to the bit.
+#[test]
+fn hex_constants_are_the_doubles_bits() {
+    let cases = [
+        (3.0, "0x1.8p+1"),
+        (1.0, "0x1p+0"),
+        (-0.5, "-0x1p-1"),
+        (0.1, "0x1.999999999999ap-4"),
+        (0.0, "0x0p+0"),
+        (-0.0, "-0x0p+0"),
+        (f64::MIN_POSITIVE, "0x1p-1022"),
+        (f64::from_bits(1), "0x0.0000000000001p-1022"),
+        (f64::from_bits(0x0008_0000_0000_0000), "0x0.8p-1022"),
+        (f64::MAX, "0x1.fffffffffffffp+1023"),
+        (-1234.5678, "-0x1.34a456d5cfaadp+10"),
+    ];
+    for (v, text) in cases {
+        assert_eq!(mpolc_core::control::controller::hex_float(v), text, "{v:e}");
+    }
+}
