@@ -16,6 +16,7 @@
 //! know (τ ḟ = u − f on every actuator), the law at its design delay, on the loop as built
 //! (with its sensors and filter).
 
+use rayon::prelude::*;
 use thiserror::Error;
 
 use crate::control::controller::Delay;
@@ -111,12 +112,15 @@ impl<'a> TrueDelayLoop<'a> {
 fn stable_intervals(
     grid: &[f64],
     tolerance: f64,
-    rho_at: impl Fn(f64) -> Result<f64, MarginError>,
+    rho_at: impl Fn(f64) -> Result<f64, MarginError> + Sync,
 ) -> Result<TrueDelayScan, MarginError> {
     assert!(tolerance > 0.0, "a positive tolerance");
     assert!(grid.windows(2).all(|w| w[0] < w[1]), "an increasing grid");
     let stable = |t: f64| -> Result<bool, MarginError> { Ok(rho_at(t)? < 1.0) };
-    let rho = grid.iter().map(|&t| rho_at(t)).collect::<Result<Vec<_>, _>>()?;
+    // Each grid point is its own eigenvalue problem: solved in parallel, the first error in
+    // grid order kept (as a sequential scan would report it).
+    let rho: Vec<Result<f64, MarginError>> = grid.par_iter().map(|&t| rho_at(t)).collect();
+    let rho = rho.into_iter().collect::<Result<Vec<_>, _>>()?;
     let flags: Vec<bool> = rho.iter().map(|&r| r < 1.0).collect();
     // The boundary between a and b (stable(a) != stable(b)), on the stable side.
     let boundary = |mut a: f64, mut b: f64| -> Result<f64, MarginError> {
