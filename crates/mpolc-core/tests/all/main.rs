@@ -19,6 +19,7 @@ mod edges;
 mod excitation;
 mod export_c;
 mod export_property;
+mod fe_scale;
 mod fractional;
 mod frames;
 mod frequency;
