@@ -1,5 +1,5 @@
 //! Eigenvalues of real square matrices, the spectral radius, and the Hautus (PBH) rank tests
-//! at eigenvalues: [`crate::schur`] below [`FAER_EIGENVALUES_FROM`], faer's
+//! at eigenvalues: [`crate::schur`] below `FAER_EIGENVALUES_FROM`, faer's
 //! multishift QR above it, each iteration capped and ending with an answer or a
 //! [`ConvergenceError`].
 
@@ -39,10 +39,10 @@ fn trace_mismatch(a: &DMatrix<f64>, lambda: &[Complex64]) -> f64 {
 }
 
 /// Eigenvalues of a real square matrix, as complex numbers, or the reason they could not
-/// be computed. Below [`FAER_EIGENVALUES_FROM`] [`crate::schur::eigenvalues`] (balancing,
+/// be computed. Below `FAER_EIGENVALUES_FROM` [`crate::schur::eigenvalues`] (balancing,
 /// faer's Hessenberg reduction, Francis double-shift QR with LAPACK's cap of 30·max(10, n)
 /// sweeps); from there faer's multishift QR (capped the same way inside faer), whose
-/// result is accepted only if Σλ = tr A and Σλ² = tr A² to [`EIGENVALUE_TRACE_TOL`]
+/// result is accepted only if Σλ = tr A and Σλ² = tr A² to `EIGENVALUE_TRACE_TOL`
 /// relative, since faer does not report hitting its cap. A matrix with a non-finite entry
 /// has NaN eigenvalues.
 ///

@@ -60,7 +60,7 @@ fn faer_product(lhs: faer::MatRef<'_, f64>, rhs: faer::MatRef<'_, f64>) -> DMatr
     out
 }
 
-/// The product a·b (nalgebra for small sizes, faer from [`FAER_PRODUCT_FROM`]).
+/// The product a·b (nalgebra for small sizes, faer from `FAER_PRODUCT_FROM`).
 pub fn mul(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
     if use_faer(a.nrows(), a.ncols(), b.ncols(), FAER_PRODUCT_FROM) { faer_product(view(a), view(b)) } else { a * b }
 }
@@ -84,7 +84,7 @@ pub fn mul_nt(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
 }
 
 /// X solving a·X = b by LU with partial pivoting; `None` if a is (numerically) singular,
-/// i.e. the solution is not finite. nalgebra below [`FAER_SOLVE_FROM`], faer from there.
+/// i.e. the solution is not finite. nalgebra below `FAER_SOLVE_FROM`, faer from there.
 pub fn solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     let x = if a.nrows() >= FAER_SOLVE_FROM {
         let mut x = b.clone();

@@ -338,7 +338,7 @@ enum Doubling {
 /// 1978): with G₀ = BR⁻¹Bᵀ, H₀ = Q, A₀ = A and W = I + G_kH_k,
 /// A_{k+1} = A_k W⁻¹ A_k, G_{k+1} = G_k + A_k W⁻¹ G_k A_kᵀ, H_{k+1} = H_k + A_kᵀ H_k W⁻¹ A_k,
 /// where H_k → P quadratically (W⁻¹A_k and W⁻¹G_k from one LU of W, at most
-/// [`MAX_DOUBLING_STEPS`] steps); up to two Newton steps (each a Stein equation solved by
+/// `MAX_DOUBLING_STEPS` steps); up to two Newton steps (each a Stein equation solved by
 /// doubling, each kept only if it lowers the residual) then remove the doubling's
 /// rounding, unless the relative residual is already below 4ε. The result is accepted only
 /// if its relative residual is below 1e-8 and ρ(A − BK) < 1. Every iteration is capped, so

@@ -24,7 +24,7 @@ pub struct Response {
 }
 
 /// |H(e^{iωΔt})| at each frequency in `frequencies_hz` (Hz) of the system (Φ, Γ) of
-/// step `dt` (s), for the output x[`output`], and Φ's spectral radius. Units: output per
+/// step `dt` (s), for the output x\[`output`\], and Φ's spectral radius. Units: output per
 /// unit of d (for the top-floor displacement per m/s² of ground acceleration,
 /// m/(m/s²) = s²).
 ///

@@ -231,7 +231,7 @@ where
 /// (fixed sizes for the common structures, `Dyn` for any); [`Accumulator::add`] does not
 /// allocate.
 ///
-/// The steps are kept in blocks of [`BLOCK`], each response's samples side by side, and
+/// The steps are kept in blocks of `BLOCK`, each response's samples side by side, and
 /// added to the sums a block at a time: a step then costs the loop a few stores, and the
 /// block's products and sums run across steps in full vector registers. (Summed step by
 /// step, an uncontrolled Table 1 step took up to 1.6× as long; BENCHMARKS.md, in its git history.)

@@ -121,7 +121,7 @@ pub fn molc_gains(
 /// Slow and only linearly convergent; it exists to cross-check [`molc_gains`].
 ///
 /// Stops after `max_iterations`, or earlier when the relative change has not reached a new
-/// minimum for [`RECURSION_STALL_WINDOW`] iterations or the gain stops being finite: on some systems
+/// minimum for `RECURSION_STALL_WINDOW` iterations or the gain stops being finite: on some systems
 /// the literal recursion gets to ~1e-12 and then drifts, its P growing along the 2n − n_c
 /// uncontrollable λ = 1 modes of Eq. (20).
 ///

@@ -136,7 +136,7 @@ pub fn uncompensated(states: usize) -> PredictionMatrices {
 /// the ½B_c u_k term becomes ½B_c(u_{k−1} − G₁ẑ_{k−1}) once G₂ẑ_k moves to the left.
 /// `Zoh` is exact for the ZOH plant: ẑ_k = A^L z + r + A^{L−1}E d with X = B (no implicit
 /// term, so it is the same for both laws). A fractional μ adds the first μΔt of the window
-/// ([`fractional`], `docs/delays.md`).
+/// (`fractional`, `docs/delays.md`).
 ///
 /// # Errors
 /// [`PredictorError::Singular`] if the trapezoid's I + (Δt/2)B_cG cannot be inverted,

@@ -242,10 +242,10 @@ fn parse_at2(path: &Path, reader: impl BufRead) -> Result<(f64, Vec<f64>), Recor
 /// Resamples `acc` (sample interval `dt_record`, s) to the control step `dt` (s) by linear
 /// interpolation at t = k·dt for k = 0, 1, … while t ≤ the last sample time, after
 /// multiplying by `scale`. A 1e-9·dt slack keeps the last sample when the two grids meet.
-/// The output has [`resampled_len`] samples.
+/// The output has [`resampled_len`](crate::limits::resampled_len) samples.
 ///
 /// # Errors
-/// [`InputError::TooManySteps`] if that is more than [`MAX_STEPS`]
+/// [`InputError::TooManySteps`] if that is more than [`MAX_STEPS`](crate::limits::MAX_STEPS)
 /// ([`crate::limits::resampled_steps`]).
 pub fn resample(acc: &[f64], dt_record: f64, dt: f64, scale: f64) -> Result<Vec<f64>, InputError> {
     if acc.is_empty() {

@@ -19,7 +19,7 @@ fn nyquist_bound(dt: f64) -> (f64, f64) {
 }
 
 /// The top (Hz) of a frequency grid from 0 for a loop sampled every `dt` (s, a valid
-/// [`time_step`]; `dt_key` names it in messages): `max_hz` if given, else [`MODE_SPAN`] ×
+/// [`time_step`](crate::limits::time_step); `dt_key` names it in messages): `max_hz` if given, else [`MODE_SPAN`] ×
 /// `highest_mode_hz` (the structure's highest natural frequency; [`DEFAULT_MAX_HZ`] if it
 /// is not a positive finite number), or the Nyquist frequency 1/(2Δt) if that is lower. A sampled loop's response
 /// H(e^{iωΔt}) is periodic in f with period 1/Δt and |H| is even in f, so above the Nyquist
@@ -40,9 +40,9 @@ pub fn grid_top(max_hz: Option<f64>, highest_mode_hz: f64, dt: f64, dt_key: &'st
     }
 }
 
-/// Checks that every frequency of `grid` (Hz, finite: see [`finite_entries`]) is at most the
+/// Checks that every frequency of `grid` (Hz, finite: see [`finite_entries`](crate::limits::finite_entries)) is at most the
 /// Nyquist frequency 1/(2Δt) in magnitude, for a loop sampled every `dt` (s, a valid
-/// [`time_step`]; `dt_key` names it in messages): the rule of [`grid_top`] for a grid given
+/// [`time_step`](crate::limits::time_step); `dt_key` names it in messages): the rule of [`grid_top`] for a grid given
 /// entry by entry. Negative frequencies are checked by their magnitude (|H| is even in f).
 ///
 /// # Errors

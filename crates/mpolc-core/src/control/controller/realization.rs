@@ -48,7 +48,7 @@ impl History {
 /// A controller as a discrete LTI system with state x_c. At step k it takes the plant's
 /// state z_k (2n, m and m/s, for a law of the paper; the state of the plant as built, lags
 /// included, for [`crate::devices::estimator::EstimatedController::realization`] and
-/// [`crate::devices::assembly::LoopController::realization`]) and the ground acceleration d_k (m/s²),
+/// [`crate::devices::assembly::LoopController::realization_with_noise`]) and the ground acceleration d_k (m/s²),
 /// and returns the control input applied during step k:
 ///
 /// u_k = c x_c + d_z z_k + d_d d_k,   x_c ← a x_c + b_z z_k + b_d d_k.
@@ -385,7 +385,7 @@ where
     }
 
     /// The control law as an LTI system in its own coordinates: [G₁ẑ_{k−1} (MOLC laws, see
-    /// [`History`]); the L pending forces, oldest first; u_{k−1} (MOLC at L = 0)]. The predictor's sums
+    /// `History`); the L pending forces, oldest first; u_{k−1} (MOLC at L = 0)]. The predictor's sums
     /// are the direct sums of Eq. (44)–(45) / the ZOH formula over the pending forces, so
     /// this carries none of the implementation's internal modes (see
     /// [`Controller::implementation_realization`]). For a compensation of
