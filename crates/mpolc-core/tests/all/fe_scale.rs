@@ -13,19 +13,12 @@ use mpolc_core::structure::fe::{FeModel, Reduction};
 use mpolc_core::study::model_report::model_report;
 use nalgebra::DMatrix;
 
-use crate::frames;
+use crate::{frames, matrix_files};
 
+/// `m` as a `.npy` file of doubles, column-major (`fortran_order`, nalgebra's layout).
 fn write_npy(path: &std::path::Path, m: &DMatrix<f64>) {
-    let mut header = format!("{{'descr': '<f8', 'fortran_order': True, 'shape': ({}, {}), }}", m.nrows(), m.ncols());
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
-    bytes.extend((header.len() as u16).to_le_bytes());
-    bytes.extend(header.as_bytes());
-    bytes.extend(m.iter().flat_map(|v| v.to_le_bytes()));
-    std::fs::write(path, bytes).unwrap();
+    let shape = format!("({}, {})", m.nrows(), m.ncols());
+    std::fs::write(path, matrix_files::npy("<f8", true, &shape, &matrix_files::f8(m.as_slice()))).unwrap();
 }
 
 /// CPU seconds (user + system) of this process so far, from /proc/self/stat (fields 14 and
