@@ -24,10 +24,11 @@ for precision in double single; do
   dir="$out/mpolc-zoh-20-$precision"
   "${mpolc[@]}" export "$root/configs/kobe.toml" --algorithm molc --delay 20 --compensation predictive \
     --predictor zoh --precision "$precision" --out "$dir" --force
-  (
-    cd "$dir"
-    "$cc" -std=c99 -ffp-contract=off -O2 -Wall -Wextra -Werror -pedantic mpolc_controller.c test_main.c -o replay
-    echo "$precision precision ($dir):"
-    ./replay
-  )
+  # The program beside the export rather than in it, which `--force` then replaces on a
+  # second run (it refuses a directory holding files mpolc did not write).
+  replay="$out/replay-$precision"
+  "$cc" -std=c99 -ffp-contract=off -O2 -Wall -Wextra -Werror -pedantic \
+    "$dir/mpolc_controller.c" "$dir/test_main.c" -o "$replay"
+  echo "$precision precision ($dir):"
+  "$replay" "$dir/test_vectors.bin"
 done

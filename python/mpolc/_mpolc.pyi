@@ -209,11 +209,11 @@ class Controller:
         precision: str = "double",
         force: bool = False,
     ) -> Dict[str, Any]:
-        """Writes the law as C99 (mpolc_controller.h/.c, test_vectors.h over ``ground_acc``
-        at dt, test_main.c, README.md) to the new directory ``dir``: ``mpolc_step(state, z,
-        ground_acc, u)``, or with an estimator ``mpolc_step(state, y, u)`` on the sensors'
-        readings with the Kalman filter's step (its vectors the loop as built: sensor noise,
-        lags, force limit); returns {"files", "state_bytes", "constant_bytes",
+        """Writes the law as C99 (mpolc_controller.h/.c, test_vectors.h and test_vectors.bin
+        over ``ground_acc`` at dt, test_main.c, README.md) to the new directory ``dir``:
+        ``mpolc_step(state, z, ground_acc, u)``, or with an estimator ``mpolc_step(state, y,
+        u)`` on the sensors' readings with the Kalman filter's step (its vectors the loop as
+        built: sensor noise, lags, force limit); returns {"files", "state_bytes", "constant_bytes",
         "flops_per_step", "steps", "bound", "held_unstable"} ("held_unstable": in single
         precision, the spectral radius ≥ 1 of an unstable loop the force limit holds, whose
         float rounding may leave the bound; else None)."""

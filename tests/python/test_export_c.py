@@ -41,7 +41,8 @@ def compile_and_run(out: Path) -> "subprocess.CompletedProcess[str]":
     sources = ["mpolc_controller.c", "test_main.c"]
     built = subprocess.run([cc, *FLAGS, *sources, "-o", "replay"], cwd=out, capture_output=True, text=True)
     assert built.returncode == 0, built.stderr
-    return subprocess.run([str(out / "replay")], capture_output=True, text=True, timeout=120)
+    # In the export's directory, where the replay finds test_vectors.bin.
+    return subprocess.run([str(out / "replay")], cwd=out, capture_output=True, text=True, timeout=120)
 
 
 def closed_loop(text: str) -> Tuple[float, float]:
@@ -50,14 +51,17 @@ def closed_loop(text: str) -> Tuple[float, float]:
     return float(m.group(1)), float(m.group(2))
 
 
-def array(text: str, name: str) -> np.ndarray:
-    """A `static const double NAME[n] = {…};` of test_vectors.h (decimal or C99 hexadecimal constants)."""
-    m = re.search(rf"static const double {name}\[(\d+)\] = \{{(.*?)\}};", text, re.S)
-    assert m, name
-    words = [v.strip() for v in m.group(2).replace("\n", " ").split(",") if v.strip()]
-    values = np.array([float.fromhex(v) if "0x" in v else float(v) for v in words])
-    assert len(values) == int(m.group(1))
-    return values
+def vectors(out: Path) -> Dict[str, np.ndarray]:
+    """The arrays of test_vectors.bin, by the names and lengths test_vectors.h lists
+    (little-endian doubles, one array after the other)."""
+    header = (out / "test_vectors.h").read_text()
+    names = re.search(r"TEST_FILE_ARRAYS\[TEST_FILE_ARRAY_COUNT\] = \{(.*?)\};", header)
+    lengths = re.search(r"TEST_FILE_LENGTHS\[TEST_FILE_ARRAY_COUNT\] = \{(.*?)\};", header)
+    assert names and lengths, header
+    values = np.fromfile(out / "test_vectors.bin", dtype="<f8")
+    ends = np.cumsum([int(n) for n in lengths.group(1).split(",")])
+    assert ends[-1] == values.size
+    return dict(zip([n.strip() for n in names.group(1).split(",")], np.split(values, ends[:-1])))
 
 
 def controller(model: mpolc.Model, law: Dict[str, Any]) -> mpolc.Controller:
@@ -78,9 +82,9 @@ def test_double_export_replays_the_engine_to_the_bit(model, ground, tmp_path, la
     assert "worst relative error 0.000e+00" in run.stdout, run.stdout
     assert closed_loop(run.stdout) == (0.0, 0.0)
     # The vectors are the engine's: the forces of mpolc.simulate with this controller.
-    vectors = (out / "test_vectors.h").read_text()
-    np.testing.assert_array_equal(array(vectors, "TEST_U"), np.asarray(sim.u).ravel())
-    np.testing.assert_array_equal(array(vectors, "TEST_TOP_Z"), np.asarray(sim.z)[:, 2])
+    stored = vectors(out)
+    np.testing.assert_array_equal(stored["TEST_U"], np.asarray(sim.u).ravel())
+    np.testing.assert_array_equal(stored["TEST_TOP_Z"], np.asarray(sim.z)[:, 2])
     readme = (out / "README.md").read_text()
     assert f"dt = {DT} s" in readme and f"{info['flops_per_step']} floating-point operations" in readme
 
@@ -124,10 +128,10 @@ def test_an_estimated_law_exports_its_filter_and_replays_the_loop_as_built(model
     assert "worst relative error 0.000e+00" in run.stdout and closed_loop(run.stdout) == (0.0, 0.0), run.stdout
     # The vectors are the loop as built of mpolc.simulate: its forces (no lag: as commanded).
     sim = mpolc.simulate(model, ground, DT, controller=c)
-    vectors = (out / "test_vectors.h").read_text()
-    np.testing.assert_array_equal(array(vectors, "TEST_U"), np.asarray(sim.u).ravel())
-    np.testing.assert_array_equal(array(vectors, "TEST_TOP_Z"), np.asarray(sim.z)[:, 2])
-    assert array(vectors, "TEST_IN").size == 3 * info["steps"] == array(vectors, "TEST_V").size
+    stored = vectors(out)
+    np.testing.assert_array_equal(stored["TEST_U"], np.asarray(sim.u).ravel())
+    np.testing.assert_array_equal(stored["TEST_TOP_Z"], np.asarray(sim.z)[:, 2])
+    assert stored["TEST_IN"].size == 3 * info["steps"] == stored["TEST_V"].size
     # The filter costs memory and work beside the law's.
     plain = controller(model, law).export_c(tmp_path / "plain", ground)
     assert info["flops_per_step"] > plain["flops_per_step"] and info["state_bytes"] > plain["state_bytes"]
@@ -160,3 +164,18 @@ def test_what_cannot_be_exported_is_refused_and_nothing_is_written(model, ground
         c.export_c(out, ground[:50], force=True)
     assert (out / "mine.txt").read_text() == "keep"
     assert [p.name for p in tmp_path.iterdir()] == ["c"]
+
+
+def test_the_replay_refuses_vectors_that_are_not_the_export_s(model, ground, tmp_path) -> None:
+    out = tmp_path / "c"
+    controller(model, LAWS[0]).export_c(out, ground[:100])
+    assert compile_and_run(out).returncode == 0
+    data = (out / "test_vectors.bin").read_bytes()
+    assert len(data) == 8 * 100 * (1 + 1 + 1 + 6)  # d, u, top displacement, the state read
+    for name, content, message in [("short.bin", data[:-1], "fewer than"), ("long.bin", data + data[:8], "more than")]:
+        (tmp_path / name).write_bytes(content)
+        run = subprocess.run([str(out / "replay"), str(tmp_path / name)], capture_output=True, text=True)
+        assert run.returncode == 2 and f"holds {message} the 900 values of test_vectors.h" in run.stderr, run
+    # Run elsewhere without a path: no file to read.
+    run = subprocess.run([str(out / "replay")], cwd=tmp_path, capture_output=True, text=True)
+    assert run.returncode == 2 and "test_vectors.bin: cannot be opened" in run.stderr, run

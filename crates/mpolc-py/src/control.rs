@@ -483,11 +483,12 @@ impl PyController {
     /// files of `mpolc export` (README.md): `mpolc_controller.h`/`.c` (the step as
     /// `mpolc_step(state, z, ground_acc, u)`, or with an estimator `mpolc_step(state, y, u)`
     /// on the sensors' readings y_k with the Kalman filter's step in front of the law;
-    /// static storage, no libm), `test_vectors.h` with this controller's closed loop over
-    /// `ground_acc` (the engine's: Eq. 5, or with an estimator the loop as built, its
-    /// sensors' seeded noise, lags and force limit), `test_main.c` that replays it and
-    /// `README.md` (API, units, dt, delay, bytes, FLOPs, filter included). Compile with
-    /// `cc -std=c99 -ffp-contract=off mpolc_controller.c test_main.c`. The files go to a
+    /// static storage, no libm), `test_vectors.h` and `test_vectors.bin` with this
+    /// controller's closed loop over `ground_acc` (the engine's: Eq. 5, or with an estimator
+    /// the loop as built, its sensors' seeded noise, lags and force limit), `test_main.c`
+    /// that replays it and `README.md` (API, units, dt, delay, bytes, FLOPs, filter
+    /// included). Compile with `cc -std=c99 -ffp-contract=off mpolc_controller.c
+    /// test_main.c -o replay` and run `./replay` in `dir`. The files go to a
     /// temporary directory beside `dir`, renamed to `dir` when complete. Releases the GIL.
     ///
     /// Args:

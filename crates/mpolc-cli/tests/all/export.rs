@@ -20,7 +20,8 @@ fn build_and_replay(out: &Path) -> (bool, String) {
         .output()
         .unwrap_or_else(|e| panic!("the C compiler {cc:?} (set CC) could not be run: {e}"));
     assert!(built.status.success(), "{}", stderr(&built));
-    let replay = Command::new(out.join("replay")).output().unwrap();
+    // In the export's directory, where the replay finds test_vectors.bin.
+    let replay = Command::new(out.join("replay")).current_dir(out).output().unwrap();
     (replay.status.success(), String::from_utf8_lossy(&replay.stdout).into_owned())
 }
 

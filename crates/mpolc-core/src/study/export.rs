@@ -25,7 +25,7 @@ use crate::analysis::hardware_run;
 use crate::analysis::history::{Outcome, Simulation};
 use crate::analysis::metrics::ResponseModel;
 use crate::analysis::simulate::{self, RunOptions};
-use crate::control::controller::{CSource, Controller, ExportError, Precision, c_array, c_array_hex};
+use crate::control::controller::{CSource, Controller, ExportError, Precision, c_array};
 use crate::devices::assembly::{LoopController, TruePlant};
 use crate::devices::sensors::{Noise, OutputMatrices};
 use crate::structure::discretize::{Discrete, discretize};
@@ -49,7 +49,8 @@ pub const SINGLE_PRECISION_BOUND: f64 = 1e-4;
 pub const DOUBLE_TOLERANCE: f64 = 1e-12;
 
 /// The files of an export, in the order written.
-pub const FILES: [&str; 5] = ["mpolc_controller.h", "mpolc_controller.c", "test_vectors.h", "test_main.c", "README.md"];
+pub const FILES: [&str; 6] =
+    ["mpolc_controller.h", "mpolc_controller.c", "test_vectors.h", "test_vectors.bin", "test_main.c", "README.md"];
 
 /// Attempts at a free temporary directory name, at most.
 const MAX_TEMP_NAMES: usize = 1000;
@@ -117,8 +118,8 @@ pub struct Request<'a> {
 /// The files of an export ([`FILES`], with their text) and what the step costs.
 #[derive(Debug, Clone)]
 pub struct CExport {
-    /// (file name, text), in the order of [`FILES`].
-    pub files: Vec<(&'static str, String)>,
+    /// (file name, contents: UTF-8 text but for `test_vectors.bin`), in the order of [`FILES`].
+    pub files: Vec<(&'static str, Vec<u8>)>,
     /// Bytes of the state and the constants, FLOPs per step.
     pub code: CSource,
     /// Steps of the test vectors (over all records).
@@ -202,11 +203,13 @@ pub fn export_c(
         Precision::Double => DOUBLE_TOLERANCE,
         Precision::Single => SINGLE_PRECISION_BOUND,
     };
-    let vectors = vectors(&plant, top, request, &runs);
+    let (vectors, vector_file) = vectors(&plant, top, request, &runs);
     let main = text::replay_main(request.precision, bound);
     let steps = runs.iter().map(|r| r.ground.len()).sum();
     let readme = text::readme(request, &about, &code, &runs, bound, sensors.as_deref(), held);
-    let files = FILES.into_iter().zip([code.header.clone(), code.source.clone(), vectors, main, readme]).collect();
+    let (header, source) = (code.header.clone().into_bytes(), code.source.clone().into_bytes());
+    let contents = [header, source, vectors.into_bytes(), vector_file, main.into_bytes(), readme.into_bytes()];
+    let files = FILES.into_iter().zip(contents).collect();
     Ok(CExport { files, code, steps, bound, held_unstable: held })
 }
 
@@ -308,11 +311,15 @@ fn built_runs(
     Ok(runs)
 }
 
-/// `test_vectors.h`: the plant (double) and its sensors, where each record starts, and the
-/// engine's ground accelerations, forces and top-floor displacements (`top`: its index in
-/// the state) of each step, with the sensors' noise; what the controller read too in double
-/// precision (the open-loop replay).
-fn vectors(replayed: &Replayed, top: usize, request: &Request<'_>, runs: &[EngineRun]) -> String {
+/// `test_vectors.h` and `test_vectors.bin`. The header: the plant (double) and its sensors,
+/// where each record starts, and the arrays of the engine's run that `test_main.c` reads
+/// from the binary file — its ground accelerations, forces and top-floor displacements (`top`:
+/// its index in the state) of each step, with the sensors' noise, and what the controller
+/// read in double precision (the open-loop replay) — with their order and lengths
+/// (`TEST_FILE_ARRAYS`, `TEST_FILE_LENGTHS`). The file: those values one after the other,
+/// each a double in 8 bytes, least significant first. Binary rather than C constants: the
+/// compiler's reading of ~10⁵ constants was most of each replay's build.
+fn vectors(replayed: &Replayed, top: usize, request: &Request<'_>, runs: &[EngineRun]) -> (String, Vec<u8>) {
     let plant = &replayed.plant;
     let names: String = request
         .records
@@ -323,7 +330,9 @@ fn vectors(replayed: &Replayed, top: usize, request: &Request<'_>, runs: &[Engin
     let states = plant.a.nrows();
     let mut out = format!(
         "/* test_vectors.h: the engine's closed loop over the records below, for test_main.c.\n{names} \
-         * Its vectors are C99 hexadecimal constants, the doubles' exact bits (printf's %a).\n */\n\
+         * The vectors of every step are in test_vectors.bin, which test_main.c reads into the\n \
+         * arrays of TEST_FILE_ARRAYS: their values one after the other, in that order, each an\n \
+         * IEEE 754 double in 8 bytes, least significant byte first.\n */\n\
          #define TEST_RECORDS {records}\n#define TEST_TOP {top}\n#define TEST_STATES {states}\n",
         records = runs.len()
     );
@@ -338,6 +347,9 @@ fn vectors(replayed: &Replayed, top: usize, request: &Request<'_>, runs: &[Engin
     if plant.b_previous.is_some() {
         out.push_str("#define TEST_B_PREVIOUS 1\n");
     }
+    if request.precision == Precision::Double {
+        out.push_str("#define TEST_OPEN_LOOP 1\n");
+    }
     out.push('\n');
     // Step counts as doubles: exact below 2⁵³.
     c_array(&mut out, "double", "TEST_STARTS", &starts);
@@ -348,20 +360,37 @@ fn vectors(replayed: &Replayed, top: usize, request: &Request<'_>, runs: &[Engin
     }
     c_array(&mut out, "double", "PLANT_E", plant.e.as_slice());
     let all = |f: &dyn Fn(&EngineRun) -> &[f64]| runs.iter().flat_map(|r| f(r).iter().copied()).collect::<Vec<f64>>();
+    let mut stored: Vec<(&str, Vec<f64>)> = Vec::new();
     if let Some(o) = &replayed.sensors {
         c_array(&mut out, "double", "PLANT_C", o.c.as_slice());
         c_array(&mut out, "double", "PLANT_D", o.d.as_slice());
         c_array(&mut out, "double", "PLANT_F", o.f.as_slice());
-        c_array_hex(&mut out, "double", "TEST_V", &all(&|r| &r.noise));
+        stored.push(("TEST_V", all(&|r| &r.noise)));
     }
-    c_array_hex(&mut out, "double", "TEST_D", &all(&|r| &r.ground));
-    c_array_hex(&mut out, "double", "TEST_U", &all(&|r| &r.u));
-    c_array_hex(&mut out, "double", "TEST_TOP_Z", &all(&|r| &r.top));
+    stored.push(("TEST_D", all(&|r| &r.ground)));
+    stored.push(("TEST_U", all(&|r| &r.u)));
+    stored.push(("TEST_TOP_Z", all(&|r| &r.top)));
     if request.precision == Precision::Double {
-        out.push_str("#define TEST_OPEN_LOOP 1\n\n");
-        c_array_hex(&mut out, "double", "TEST_IN", &all(&|r| &r.read));
+        stored.push(("TEST_IN", all(&|r| &r.read)));
     }
-    out
+    let mut file = Vec::with_capacity(8 * stored.iter().map(|(_, v)| v.len()).sum::<usize>());
+    for (name, values) in &stored {
+        out.push_str(&format!("static double {name}[{}];\n", values.len()));
+        file.extend(values.iter().flat_map(|v| v.to_le_bytes()));
+    }
+    let names: Vec<&str> = stored.iter().map(|(name, _)| *name).collect();
+    let lengths: Vec<String> = stored.iter().map(|(_, values)| values.len().to_string()).collect();
+    out.push_str(&format!(
+        "\n/* test_vectors.bin: these arrays, in this order; TEST_FILE_VALUES doubles in all. */\n\
+         #define TEST_FILE_ARRAY_COUNT {count}\n#define TEST_FILE_VALUES {values}L\n\
+         static double *const TEST_FILE_ARRAYS[TEST_FILE_ARRAY_COUNT] = {{{names}}};\n\
+         static const long TEST_FILE_LENGTHS[TEST_FILE_ARRAY_COUNT] = {{{lengths}}};\n",
+        count = stored.len(),
+        values = file.len() / 8,
+        names = names.join(", "),
+        lengths = lengths.join(", "),
+    ));
+    (out, file)
 }
 
 impl CExport {
@@ -370,8 +399,8 @@ impl CExport {
     /// # Errors
     /// [`CExportError::Write`] naming the file.
     pub fn write_into(&self, dir: &Path) -> Result<(), CExportError> {
-        for (file, text) in &self.files {
-            std::fs::write(dir.join(file), text).map_err(|e| write_error(dir, &format!("write {file}"), &e))?;
+        for (file, contents) in &self.files {
+            std::fs::write(dir.join(file), contents).map_err(|e| write_error(dir, &format!("write {file}"), &e))?;
         }
         Ok(())
     }

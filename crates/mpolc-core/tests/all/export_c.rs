@@ -50,10 +50,11 @@ fn compile_and_replay(dir: &Path, export: &CExport, target: &Target) -> (String,
         .output()
         .unwrap_or_else(|e| panic!("the C compiler {cc:?} (set CC) could not be run: {e}"));
     assert!(out.status.success(), "{cc} failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    // Run in `dir`, where the replay finds test_vectors.bin.
     let replay = dir.join("replay");
     let out = match target.runner {
-        Some(runner) => Command::new(runner).arg(&replay).output(),
-        None => Command::new(&replay).output(),
+        Some(runner) => Command::new(runner).arg(&replay).current_dir(dir).output(),
+        None => Command::new(&replay).current_dir(dir).output(),
     }
     .unwrap_or_else(|e| panic!("{:?} could not be run: {e}", target.runner));
     (String::from_utf8_lossy(&out.stdout).into_owned(), out.status.success())
@@ -67,6 +68,12 @@ fn closed_loop_errors(text: &str) -> (f64, f64) {
         rest.split([',', ' ']).next().unwrap().parse().unwrap()
     };
     (number("of the force "), number("of the top displacement "))
+}
+
+/// The text file `name` of `export`.
+fn text<'a>(export: &'a CExport, name: &str) -> &'a str {
+    let (_, contents) = export.files.iter().find(|(f, _)| *f == name).unwrap_or_else(|| panic!("no {name}"));
+    std::str::from_utf8(contents).unwrap()
 }
 
 fn configs() -> PathBuf {
@@ -239,12 +246,18 @@ fn the_estimated_export_holds_the_engine_s_loop_as_built() {
     let replays = [Replay { name: &records[0].0, ground: &records[0].1 }];
     let request = Request { name: "OLC", origin: "test", records: &replays, precision: Precision::Double };
     let export = export_c(&design, &study.model, &controller, &request).unwrap();
-    let header = &export.files[0].1;
+    let header = text(&export, "mpolc_controller.h");
     assert!(header.contains("#define MPOLC_SENSORS 4") && header.contains("const mpolc_real *y, mpolc_real *u_out"));
-    let readme = &export.files[4].1;
+    let readme = text(&export, "README.md");
     assert!(readme.contains("absolute-acceleration:1 (m/s^2)") && readme.contains("Kalman filter"), "{readme}");
-    let vectors = &export.files[2].1;
+    let vectors = text(&export, "test_vectors.h");
     assert!(vectors.contains("PLANT_C[") && vectors.contains("TEST_V[") && vectors.contains("#define TEST_STATES 7"));
+    // The binary file holds the values the header lists: noise, ground, force, top
+    // displacement and sensor readings of every step (4 sensors, 1 actuator).
+    let steps = export.steps;
+    assert!(vectors.contains(&format!("#define TEST_FILE_VALUES {}L", steps * (4 + 1 + 1 + 1 + 4))), "{vectors}");
+    let file = &export.files.iter().find(|(f, _)| *f == "test_vectors.bin").unwrap().1;
+    assert_eq!(file.len(), 8 * steps * 11);
     // The filter's work is counted: more FLOPs and bytes than the same law on z.
     let full =
         export_c(&design, &study.model, &LoopController::FullState(controller.controller().clone()), &request).unwrap();
@@ -256,7 +269,8 @@ fn the_estimated_export_holds_the_engine_s_loop_as_built() {
     let single = Request { precision: Precision::Single, ..request };
     let held = export_c(&design, &study.model, &design.loop_controller(molc).unwrap(), &single).unwrap();
     assert!(held.held_unstable.is_some_and(|rho| rho >= 1.0), "{:?}", held.held_unstable);
-    assert!(held.files[4].1.contains("loop is unstable (spectral radius"), "{}", held.files[4].1);
+    let readme = text(&held, "README.md");
+    assert!(readme.contains("loop is unstable (spectral radius"), "{readme}");
     assert_eq!(export_c(&design, &study.model, &controller, &single).unwrap().held_unstable, None);
 }
 
@@ -333,9 +347,9 @@ fn bundled_records() -> Vec<(String, Vec<f64>)> {
 /// The records the single-precision bound is checked on: every bundled record (37) with
 /// `MPOLC_EXPORT_ALL_RECORDS=1`, which is how the bound was measured (README: the worst
 /// errors over all of them); else every twelfth of them in name order (4), which the test
-/// command checks. All of them cost the test command 3 CPU-minutes of C compilation (the
-/// vectors of 37 records in each law's program); the bound has four times the measured
-/// worst error as margin.
+/// command checks. All of them add 6 CPU-seconds to the two single-precision tests (mostly
+/// the engine's runs of 37 records per law: the vectors are a binary file, which the C
+/// compiler does not read); the bound has four times the measured worst error as margin.
 fn single_precision_records() -> Vec<(String, Vec<f64>)> {
     let all = std::env::var("MPOLC_EXPORT_ALL_RECORDS").is_ok_and(|v| v == "1");
     let records = bundled_records();
@@ -419,27 +433,4 @@ fn write_dir_writes_a_new_directory_and_replaces_only_an_export() {
     assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
     // Nothing left beside it.
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
-}
-
-/// The replay's vectors are C99 hexadecimal constants: the forms C's `printf("%a")` gives
-/// (glibc, trailing zeros dropped), for normal, subnormal, signed-zero and extreme values;
-/// every export's replay above reads them back to the bit.
-#[test]
-fn hex_constants_are_the_doubles_bits() {
-    let cases = [
-        (3.0, "0x1.8p+1"),
-        (1.0, "0x1p+0"),
-        (-0.5, "-0x1p-1"),
-        (0.1, "0x1.999999999999ap-4"),
-        (0.0, "0x0p+0"),
-        (-0.0, "-0x0p+0"),
-        (f64::MIN_POSITIVE, "0x1p-1022"),
-        (f64::from_bits(1), "0x0.0000000000001p-1022"),
-        (f64::from_bits(0x0008_0000_0000_0000), "0x0.8p-1022"),
-        (f64::MAX, "0x1.fffffffffffffp+1023"),
-        (-1234.5678, "-0x1.34a456d5cfaadp+10"),
-    ];
-    for (v, text) in cases {
-        assert_eq!(mpolc_core::control::controller::hex_float(v), text, "{v:e}");
-    }
 }

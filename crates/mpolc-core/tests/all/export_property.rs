@@ -16,7 +16,7 @@
 use std::fmt::Write as _;
 use std::process::Command;
 
-use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Delay, Law, Precision, c_array_hex};
+use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Delay, Law, Precision};
 use mpolc_core::control::predictor::Predictor;
 use mpolc_core::devices::assembly::LoopController;
 use mpolc_core::devices::estimator::{EstimatedController, Estimator};
@@ -160,7 +160,12 @@ fn case_source(i: u64, seed: u64, c: &LoopController) -> String {
         "#include <string.h>\n#define mpolc_init case{i}_init\n#define mpolc_reset case{i}_reset\n\
          #define mpolc_step case{i}_step\n#include \"case{i}/mpolc_controller.c\"\n#include \"rng.h\"\n\n"
     );
-    c_array_hex(&mut out, "double", "FORCES", &forces);
+    // The forces' bits, compared with the step's by memcmp.
+    let _ = write!(out, "static const unsigned long long FORCES[{}] = {{", forces.len());
+    for (k, f) in forces.iter().enumerate() {
+        let _ = write!(out, "{}{:#x}ULL,", if k % 4 == 0 { "\n    " } else { " " }, f.to_bits());
+    }
+    out.push_str("\n};\n\n");
     let [zd, zv, d] = AMPLITUDES;
     let (inputs, draw) = match c {
         LoopController::FullState(_) => (

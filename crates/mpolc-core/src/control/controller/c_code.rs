@@ -9,7 +9,7 @@
 //! a Kalman filter ([`CFilter`], `devices::estimator`) is written with the filter's step
 //! in front of it, in the engine's order too ([`Controller::c_source_estimated`]).
 
-use std::fmt::{self, Write as _};
+use std::fmt::Write as _;
 
 use mpolc_kernel::law::OwnedGains;
 use thiserror::Error;
@@ -385,46 +385,10 @@ impl Writer {
 /// (column-major for a matrix); every f64 in Rust's shortest round-trip form, which a C
 /// compiler reads back to the same double (and rounds to the nearest `float` for one).
 pub fn c_array(out: &mut String, c_type: &str, name: &str, values: &[f64]) {
-    c_array_of(out, c_type, name, values, |out, v| write!(out, "{v:e}"));
-}
-
-/// [`c_array`] with every value as a C99 hexadecimal floating constant ([`hex_float`]):
-/// for the replay's long vectors, which gcc then reads in half the time (0.06 against
-/// 0.13 s for a megabyte of them), the bulk of each export's build.
-pub fn c_array_hex(out: &mut String, c_type: &str, name: &str, values: &[f64]) {
-    c_array_of(out, c_type, name, values, |out, v| write!(out, "{}", hex_float(v)));
-}
-
-fn c_array_of(
-    out: &mut String,
-    c_type: &str,
-    name: &str,
-    values: &[f64],
-    literal: impl Fn(&mut String, f64) -> fmt::Result,
-) {
     let _ = write!(out, "static const {c_type} {name}[{}] = {{", values.len());
-    for (i, &v) in values.iter().enumerate() {
+    for (i, v) in values.iter().enumerate() {
         out.push_str(if i % 4 == 0 { "\n    " } else { " " });
-        let _ = literal(out, v);
-        out.push(',');
+        let _ = write!(out, "{v:e},");
     }
     out.push_str("\n};\n\n");
-}
-
-/// A finite `v` as a C99 hexadecimal floating constant (`0x1.8p+1` for 3, `0x0p+0` for 0,
-/// `0x0.8p-1022` for a subnormal): its exact bits, the form of C's `printf("%a")`, read back
-/// without a decimal conversion (C99 §6.4.4.2).
-pub fn hex_float(v: f64) -> String {
-    assert!(v.is_finite(), "{v} has no C constant");
-    let bits = v.to_bits();
-    let sign = if v.is_sign_negative() { "-" } else { "" };
-    let biased = (bits >> 52) & 0x7ff;
-    let fraction = bits & ((1 << 52) - 1);
-    // Normal numbers are 1.f × 2^(e − 1023); subnormals (and zero) 0.f × 2^−1022.
-    let (lead, exponent) = if biased == 0 { (0, -1022) } else { (1, biased as i64 - 1023) };
-    let exponent = if bits << 1 == 0 { 0 } else { exponent };
-    let digits = format!("{fraction:013x}");
-    let digits = digits.trim_end_matches('0');
-    let point = if digits.is_empty() { "" } else { "." };
-    format!("{sign}0x{lead}{point}{digits}p{exponent:+}")
 }

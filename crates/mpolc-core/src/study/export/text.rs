@@ -5,16 +5,50 @@ use crate::control::controller::{CSource, Precision};
 
 use super::{EngineRun, Request};
 
-/// `test_main.c`: the replays of the module doc of [`super`]; exit 1 when an error passes
-/// `bound`. One program for both kinds of law: `test_vectors.h` defines `TEST_SENSORS`
-/// when the step reads sensors (then the plant's sensors, with the engine's noise, make y).
+/// `test_main.c`: the replays of the module doc of [`super`], of the vectors it reads from
+/// `test_vectors.bin` (its argument, or in the working directory); exit 1 when an error
+/// passes `bound`, 2 when the file cannot be read or does not hold the values
+/// `test_vectors.h` lists. One program for both kinds of law: `test_vectors.h` defines
+/// `TEST_SENSORS` when the step reads sensors (then the plant's sensors, with the engine's
+/// noise, make y).
 pub(super) fn replay_main(precision: Precision, bound: f64) -> String {
     format!(
-        "/* test_main.c: replays test_vectors.h through mpolc_step and prints the worst errors\n \
-         * ({real}: bound {bound:e} relative).\n \
-         * Build: cc -std=c99 -ffp-contract=off -O2 mpolc_controller.c test_main.c -o replay */\n\
-         #include <stdio.h>\n#include \"mpolc_controller.h\"\n#include \"test_vectors.h\"\n\n\
+        "/* test_main.c: replays test_vectors.h and test_vectors.bin through mpolc_step and prints\n \
+         * the worst errors ({real}: bound {bound:e} relative; exit 1 above it, 2 if the vectors\n \
+         * cannot be read).\n \
+         * Build: cc -std=c99 -ffp-contract=off -O2 mpolc_controller.c test_main.c -o replay\n \
+         * Run: ./replay [path of test_vectors.bin, default: the working directory's] */\n\
+         #include <stdint.h>\n#include <stdio.h>\n#include <string.h>\n\
+         #include \"mpolc_controller.h\"\n#include \"test_vectors.h\"\n\n\
          #define BOUND {bound:e}\n\n\
+         /* Fills the arrays of TEST_FILE_ARRAYS from `path`: 1 when it holds exactly their values\n \
+         * (8 bytes each, least significant first), else 0 with a message. */\n\
+         static int load(const char *path) {{\n    \
+         unsigned char bytes[8];\n    \
+         uint64_t bits;\n    \
+         long a, i;\n    \
+         int b, longer;\n    \
+         FILE *file;\n    \
+         if (sizeof(double) != sizeof bits) {{\n        \
+         fprintf(stderr, \"test_main.c: double is not 8 bytes here\\n\");\n        \
+         return 0;\n    }}\n    \
+         file = fopen(path, \"rb\");\n    \
+         if (file == NULL) {{\n        \
+         fprintf(stderr, \"%s: cannot be opened (give the path of test_vectors.bin)\\n\", path);\n        \
+         return 0;\n    }}\n    \
+         for (a = 0; a < TEST_FILE_ARRAY_COUNT; ++a) {{\n        \
+         for (i = 0; i < TEST_FILE_LENGTHS[a]; ++i) {{\n            \
+         if (fread(bytes, 1, sizeof bytes, file) != sizeof bytes) {{\n                \
+         fclose(file);\n                \
+         fprintf(stderr, \"%s: holds fewer than the %ld values of test_vectors.h\\n\", path, TEST_FILE_VALUES);\n                \
+         return 0;\n            }}\n            \
+         bits = 0;\n            \
+         for (b = 7; b >= 0; --b) bits = bits << 8 | bytes[b];\n            \
+         memcpy(&TEST_FILE_ARRAYS[a][i], &bits, sizeof bits);\n        }}\n    }}\n    \
+         longer = fgetc(file) != EOF;\n    \
+         fclose(file);\n    \
+         if (longer) fprintf(stderr, \"%s: holds more than the %ld values of test_vectors.h\\n\", path, TEST_FILE_VALUES);\n    \
+         return !longer;\n}}\n\n\
          static double magnitude(double x) {{ return x < 0.0 ? -x : x; }}\n\n\
          /* worst[0] <- max |got - expected|, worst[1] <- max |expected|. */\n\
          static void compare(double got, double expected, double *worst) {{\n    \
@@ -55,14 +89,15 @@ pub(super) fn replay_main(precision: Precision, bound: f64) -> String {
          (void)k;\n    \
          for (i = 0; i < MPOLC_STATES; ++i) in[i] = (mpolc_real)x[i];\n\
          #endif\n}}\n\n\
-         int main(void) {{\n    \
+         int main(int argc, char **argv) {{\n    \
          static mpolc_state state;\n    \
          mpolc_real in[TEST_MEASURED], u[MPOLC_INPUTS];\n    \
          double x[TEST_STATES], next[TEST_STATES], applied[MPOLC_INPUTS];\n    \
          double previous[MPOLC_INPUTS]; /* the force applied in the step before */\n    \
          double open = 0.0, force = 0.0, top = 0.0;\n    \
          long r, k, steps = (long)TEST_STARTS[TEST_RECORDS];\n    \
-         int i;\n\
+         int i;\n    \
+         if (!load(argc > 1 ? argv[1] : \"test_vectors.bin\")) return 2;\n\
          #ifdef TEST_OPEN_LOOP\n    \
          /* The open loop: what the engine's controller read in, its forces out. */\n    \
          for (r = 0; r < TEST_RECORDS; ++r) {{\n        \
@@ -184,8 +219,11 @@ pub(super) fn readme(
          - {flops} floating-point operations (multiplications and additions) per step; no libm\n\n\
          ## Build and check\n\n\
          ```sh\ncc -std=c99 -ffp-contract=off -O2 -Wall -Wextra -pedantic mpolc_controller.c test_main.c -o replay\n./replay\n```\n\n\
-         `test_vectors.h` holds the engine's closed loop over {records}: ground accelerations,\n\
-         forces and top-floor displacements of every step.\n\n{proof}\n",
+         `test_vectors.h` and `test_vectors.bin` hold the engine's closed loop over {records}: the\n\
+         plant, and the ground accelerations, forces and top-floor displacements of every step\n\
+         (the file: doubles of 8 bytes, least significant byte first, in the order and lengths\n\
+         that `test_vectors.h` lists). `./replay` reads the file from the working directory, or\n\
+         from the path it is given; exit 2 if it cannot be read.\n\n{proof}\n",
         name = request.name,
         records = records.join(", "),
         state = code.state_bytes,
