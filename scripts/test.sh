@@ -64,7 +64,8 @@ arm_tools=$!
 # `release` (Cargo.toml: opt-level 3 without link-time optimisation), the profile of the
 # README's `cargo run --release` and of `pip install .`, so that each reuses the others'
 # build (issue 30). --benches also builds the criterion benches (crates/mpolc-bench,
-# unoptimised in this profile) and runs each once, so that they cannot rot.
+# unoptimised in this profile) and runs each once at its smallest sizes, so that they
+# cannot rot.
 profile=release
 targets=(--profile "$profile" --workspace --tests --benches)
 target_dir="$(mkdir -p "${CARGO_TARGET_DIR:-target}" && cd "${CARGO_TARGET_DIR:-target}" && pwd)"

@@ -34,7 +34,17 @@ use mpolc_core::structure::discretize::discretize;
 use mpolc_core::structure::model::Model;
 use nalgebra::DMatrix;
 
+#[path = "common/mode.rs"]
+mod mode;
+
+use mode::timed;
+
 const SIZES: [usize; 4] = [20, 80, 160, 400];
+
+/// All of `sizes` when timed, the first in test mode ([`timed`]).
+fn sizes(sizes: &[usize]) -> &[usize] {
+    if timed() { sizes } else { &sizes[..1] }
+}
 
 fn workspace() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -74,7 +84,7 @@ fn bench_dare(c: &mut Criterion) {
     std::fs::create_dir_all(&out).unwrap_or_else(|e| panic!("{}: {e}", out.display()));
     let mut group = c.benchmark_group("dare");
     group.sample_size(10);
-    for n in SIZES {
+    for &n in sizes(&SIZES) {
         let Some(input) = load(n) else { continue };
         let sol = dare(&input.a, &input.b, &input.q, &input.r).unwrap_or_else(|e| panic!("dare n = {n}: {e}"));
         eprintln!(
@@ -121,7 +131,7 @@ fn bench_crossover(c: &mut Criterion) {
     group.sample_size(20);
     group.warm_up_time(std::time::Duration::from_millis(300));
     group.measurement_time(std::time::Duration::from_secs(1));
-    for n in CROSSOVER_SIZES {
+    for &n in sizes(&CROSSOVER_SIZES) {
         let (x, y) = (random(n, 7 + n as u64, true), random(n, 11 + n as u64, false));
         group.bench_function(BenchmarkId::new("product_nalgebra", n), |b| b.iter(|| (black_box(&x) * &y)[(0, 0)]));
         group.bench_function(BenchmarkId::new("product_faer", n), |b| {
@@ -168,7 +178,7 @@ fn bench_crossover(c: &mut Criterion) {
 fn bench_spectral_radius(c: &mut Criterion) {
     let mut group = c.benchmark_group("spectral_radius");
     group.sample_size(10);
-    for n in [100, 300, 700] {
+    for &n in sizes(&[100, 300, 700]) {
         let a = random(n, 3 + n as u64, false) * (0.9 / (n as f64).sqrt());
         group.bench_function(BenchmarkId::from_parameter(n), |b| b.iter(|| spectral_radius(black_box(&a))));
     }

@@ -57,6 +57,8 @@ use mpolc_core::study::config::energy_weight;
 use nalgebra::{Const, DMatrix, DVector, DVectorView, SMatrix, SVector, SymmetricEigen};
 
 mod common;
+#[path = "common/mode.rs"]
+mod mode;
 
 /// A state entry beyond this (m or m/s) resets the loop (checked every 64 steps).
 const RESET_BOUND: f64 = 1e3;
@@ -315,9 +317,11 @@ fn bench_table1(c: &mut Criterion) {
 const SHEAR_SIZES: [usize; 5] = [3, 10, 20, 50, 100];
 
 fn bench_shear(c: &mut Criterion) {
+    // In test mode the smallest building only.
+    let sizes = if mode::timed() { &SHEAR_SIZES[..] } else { &SHEAR_SIZES[..1] };
     let ground = elcentro();
     let mut group = c.benchmark_group("step_shear_mpolc_trapezoid_L10");
-    for n in SHEAR_SIZES {
+    for &n in sizes {
         let (model, q, r) = shear_building(n);
         let d = design(&model, &q, &r);
         let mut lp = Loop::new(&d, law(Algorithm::Molc, 10, Compensation::Predictive, Predictor::Trapezoid), &ground);
@@ -329,7 +333,7 @@ fn bench_shear(c: &mut Criterion) {
     let max_n: usize = std::env::var("MPOLC_BENCH_SETUP_MAX_N").ok().and_then(|s| s.parse().ok()).unwrap_or(100);
     let mut group = c.benchmark_group("setup_shear");
     group.sample_size(10);
-    for n in SHEAR_SIZES.into_iter().filter(|&n| n <= max_n) {
+    for &n in sizes.iter().filter(|&&n| n <= max_n) {
         let (model, q, r) = shear_building(n);
         group.bench_function(BenchmarkId::from_parameter(n), |b| {
             b.iter(|| {
@@ -381,8 +385,8 @@ const BUDGET_MIN_SECONDS: f64 = 0.2;
 /// The exported controllers' budget (see the module doc). Not a criterion bench: the C
 /// step is timed by its own program, and the Rust step the same way beside it.
 fn bench_export(_: &mut Criterion) {
-    // `cargo bench` passes --bench; `cargo test --benches` does not: then one brief case.
-    let full = std::env::args().any(|a| a == "--bench");
+    // Timed, or in test mode one brief case.
+    let full = mode::timed();
     let ground = elcentro();
     let dir = std::env::temp_dir().join(format!("mpolc-export-budget-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("a temporary directory");

@@ -20,9 +20,10 @@
 //! nothing and uses only +, −, ×, comparisons and copies.
 
 use alloc::vec::Vec;
+use core::fmt;
 use nalgebra::allocator::Allocator;
+
 use nalgebra::{DefaultAllocator, Dim, Dyn, MatrixView, OMatrix, OVector, U1};
-use thiserror::Error;
 
 use crate::linalg::{axpy, axpy_onto, copy, gemv, gemv_onto};
 
@@ -30,16 +31,27 @@ pub mod lti;
 
 pub use lti::{Layout, LtiLaw, LtiStep};
 
-/// Why [`LawStep::try_step`] refused a step.
-#[derive(Debug, Error, Clone, Copy, PartialEq, Eq)]
+/// Why [`LawStep::try_step`] refused a step. Its `Display` and `Error` are written out, not
+/// derived with thiserror as mpolc-core's errors are: the kernel then has no procedural
+/// macro to compile (syn and its kin were a fifth of the CPU time of its no_std check).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StepError {
     /// The prediction or the force computed from this state and ground acceleration is not
     /// finite: the inputs are so large that the law overflows f64 (|z| ≈ 1e308).
-    #[error(
-        "the force computed from this state and ground acceleration overflows (not finite); the step was not taken"
-    )]
     Overflow,
 }
+
+impl fmt::Display for StepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Overflow => f.write_str(
+                "the force computed from this state and ground acceleration overflows (not finite); the step was not taken",
+            ),
+        }
+    }
+}
+
+impl core::error::Error for StepError {}
 
 /// The allocations a law with state dimension `S` and `C` actuators needs: with
 /// `S = C = Dyn` (any model, sized at construction) or `Const<N>` (fixed size, no indirection).
