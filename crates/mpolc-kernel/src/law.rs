@@ -21,8 +21,8 @@
 
 use alloc::vec::Vec;
 use core::fmt;
-use nalgebra::allocator::Allocator;
 
+use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, Dim, Dyn, MatrixView, OMatrix, OVector, U1};
 
 use crate::linalg::{axpy, axpy_onto, copy, gemv, gemv_onto};
@@ -33,7 +33,7 @@ pub use lti::{Layout, LtiLaw, LtiStep};
 
 /// Why [`LawStep::try_step`] refused a step. Its `Display` and `Error` are written out, not
 /// derived with thiserror as mpolc-core's errors are: the kernel then has no procedural
-/// macro to compile (syn and its kin were a fifth of the CPU time of its no_std check).
+/// macro to compile (syn and its kin took 3 of the 19 CPU-seconds of its no_std check).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StepError {
     /// The prediction or the force computed from this state and ground acceleration is not
