@@ -37,14 +37,9 @@ use nalgebra::DMatrix;
 #[path = "common/mode.rs"]
 mod mode;
 
-use mode::timed;
+use mode::sizes;
 
 const SIZES: [usize; 4] = [20, 80, 160, 400];
-
-/// All of `sizes` when timed, the first in test mode ([`timed`]).
-fn sizes(sizes: &[usize]) -> &[usize] {
-    if timed() { sizes } else { &sizes[..1] }
-}
 
 fn workspace() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")

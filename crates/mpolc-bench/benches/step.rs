@@ -317,8 +317,7 @@ fn bench_table1(c: &mut Criterion) {
 const SHEAR_SIZES: [usize; 5] = [3, 10, 20, 50, 100];
 
 fn bench_shear(c: &mut Criterion) {
-    // In test mode the smallest building only.
-    let sizes = if mode::timed() { &SHEAR_SIZES[..] } else { &SHEAR_SIZES[..1] };
+    let sizes = mode::sizes(&SHEAR_SIZES);
     let ground = elcentro();
     let mut group = c.benchmark_group("step_shear_mpolc_trapezoid_L10");
     for &n in sizes {

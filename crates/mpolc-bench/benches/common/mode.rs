@@ -7,3 +7,8 @@
 pub fn timed() -> bool {
     std::env::args().any(|a| a == "--bench")
 }
+
+/// All of `sizes` when timed, the first in test mode ([`timed`]).
+pub fn sizes(sizes: &[usize]) -> &[usize] {
+    if timed() { sizes } else { &sizes[..1] }
+}
