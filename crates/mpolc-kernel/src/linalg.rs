@@ -9,7 +9,8 @@ use pulp::{Arch, Simd, WithSimd};
 /// The arithmetic is nalgebra's `gemv` exactly: column by column, y_i ← (α a_ij) x_j + y_i,
 /// with β y_i added to the first column's term (β = 0: y not read). So the result is bit for
 /// bit the same whichever path runs, and the choice is by speed only. Fixed (stack) sizes
-/// keep nalgebra's loop, which the compiler unrolls; any dynamic dimension takes a
+/// keep nalgebra's loop, which the compiler unrolls and, at opt-level 3 (mpolc-core's, where
+/// the loops are compiled), vectorises across the rows; any dynamic dimension takes a
 /// column-blocked loop (`gemv_columns`), because nalgebra's dynamic loop loads and stores
 /// all of y once per column, and that was most of the time of a 100-state step.
 // Always inlined: the real-time loops compiled per instruction set (mpolc-core's

@@ -52,10 +52,13 @@ impl SplitMix64 {
     }
 }
 
+/// 2⁻⁵³, the spacing of the uniform deviates.
+const ULP_53: f64 = 1.0 / (1u64 << 53) as f64;
+
 /// The top 53 bits of `bits` times 2⁻⁵³: uniform on [0, 1), exact in f64.
 #[inline(always)]
 fn top_53_bits(bits: u64) -> f64 {
-    (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    (bits >> 11) as f64 * ULP_53
 }
 
 /// Layers of the ziggurat (a power of two: the layer is a draw's low bits).
@@ -105,7 +108,10 @@ impl Ziggurat {
             // −x exactly, as (−1)·x is; a branch on the sign was mispredicted every other
             // deviate (half of the noise's time in the loop as built).
             let sign = (bits & LAYERS as u64) << 56;
-            let x = top_53_bits(bits) * t.x[i];
+            // (m 2⁻⁵³) x_i with m the top 53 bits, as m (2⁻⁵³ x_i): scaling by a power of
+            // two is exact, so both round the same product, and this one is a
+            // multiplication fewer.
+            let x = (bits >> 11) as f64 * t.x_ulp[i];
             if x < t.x[i + 1] {
                 return f64::from_bits(x.to_bits() ^ sign);
             }
@@ -123,6 +129,8 @@ impl Ziggurat {
 #[derive(Debug)]
 struct Tables {
     x: [f64; LAYERS + 1],
+    /// 2⁻⁵³ x_i.
+    x_ulp: [f64; LAYERS + 1],
     f: [f64; LAYERS + 1],
 }
 
@@ -139,7 +147,7 @@ impl Tables {
             x[i + 1] = (-2.0 * next.ln()).sqrt();
         }
         // The top layer's inner rectangle is empty: x₁₂₈ = 0, f = 1.
-        Self { x, f: x.map(density) }
+        Self { x, x_ulp: x.map(|x| x * ULP_53), f: x.map(density) }
     }
 
     /// [`Ziggurat::sample`]'s rare branch, out of line: the generator after it and |x| at `x`

@@ -60,3 +60,13 @@ fn a_seed_gives_the_same_deviates() {
     assert_eq!(draws(7)[..1000], draws(7)[..1000]);
     assert_ne!(draws(7)[..1000], draws(8)[..1000]);
 }
+
+/// The stream of a seed is part of a study's result: a change of arithmetic in the sampler
+/// (such as the 2⁻⁵³ folded into the layers' table) must leave every deviate as it was. The
+/// FNV-1a hash of the bits of the 2²² deviates of seed 7, as the sampler of commit e29f24a
+/// gave them.
+#[test]
+fn the_deviates_of_a_seed_are_those_of_earlier_versions() {
+    let hash = draws(7).iter().fold(0xcbf2_9ce4_8422_2325u64, |h, x| (h ^ x.to_bits()).wrapping_mul(0x0100_0000_01b3));
+    assert_eq!(hash, 0x9ff1_0ad5_cdd8_b771);
+}
