@@ -52,15 +52,18 @@ where
     }
 }
 
-/// The law of a loop in its sizes: on the plant's first states, or on its sensors.
-pub(crate) enum SizedLaw<'a, S: Dim, C: Dim, P: Dim>
+/// The law of a loop in its sizes (a copy of its own, for one run): on the plant's first
+/// states, or on its sensors.
+// One per run, unboxed on purpose: in the loop's frame (see `BuiltLoop::plant`).
+#[allow(clippy::large_enum_variant)]
+pub(crate) enum SizedLaw<S: Dim, C: Dim, P: Dim>
 where
     DefaultAllocator: ControllerStorage<S, C> + FilterStorage<S, C, P>,
 {
     /// Reads the first `states()` states of the plant and d_k.
-    FullState(&'a mut Controller<S, C>),
+    FullState(Controller<S, C>),
     /// Reads the sensors (then [`BuiltLoop::sensors`] is set).
-    Estimated(&'a mut EstimatedController<S, C, P>),
+    Estimated(EstimatedController<S, C, P>),
 }
 
 /// One run of the loop as built: the plant, its sensors and their noise, the law, the
@@ -69,10 +72,12 @@ pub(crate) struct BuiltLoop<'a, N: Dim, Z: Dim, S: Dim, C: Dim, P: Dim>
 where
     DefaultAllocator: LoopStorage<N, Z, S, C, P>,
 {
-    pub(crate) plant: &'a SizedPlant<S, C>,
-    pub(crate) sensors: Option<&'a SizedSensors<S, C, P>>,
+    /// The plant's, the sensors' and the law's matrices by value, as in `simulate::Loop`
+    /// (a Table 1 OLC step 681 instead of 728 instructions).
+    pub(crate) plant: SizedPlant<S, C>,
+    pub(crate) sensors: Option<SizedSensors<S, C, P>>,
     pub(crate) noise: Option<&'a mut Noise>,
-    pub(crate) law: SizedLaw<'a, S, C, P>,
+    pub(crate) law: SizedLaw<S, C, P>,
     pub(crate) actuators: &'a Actuators,
     /// 2n: the structure's states, the first of the plant's.
     pub(crate) structure: usize,
@@ -121,6 +126,7 @@ where
             ground,
             bound,
         } = self;
+        let (plant, sensors) = (&plant, sensors.as_ref());
         let (s, c) = plant.b.shape_generic();
         let p = sensors.map_or_else(|| P::from_usize(0), |o| o.c.shape_generic().0);
         let mut states = [OVector::<f64, S>::zeros_generic(s, U1), OVector::<f64, S>::zeros_generic(s, U1)];

@@ -97,9 +97,9 @@ macro_rules! fixed_estimated {
         ) -> Option<HardwareRun> {
             match (plant.floors, plant.discrete.b.ncols(), c.estimator().sensors()) {
                 $(($n, $c, $p) => {
-                    let mut fixed = c.fixed::<{ 2 * $n }, $c, $p>()?;
+                    let fixed = c.fixed::<{ 2 * $n }, $c, $p>()?;
                     let acc = Accumulator::new(responses, Const::<$n>, Const::<{ 2 * $n }>, Const::<$c>);
-                    let law = SizedLaw::Estimated(&mut fixed);
+                    let law = SizedLaw::Estimated(fixed);
                     let sizes = (Const::<{ 2 * $n }>, Const::<$c>, Const::<$p>);
                     Some(sized(plant, hardware, ground, law, acc, sizes, options, |op| Simd::vectorize(simd, op)))
                 })*
@@ -136,8 +136,7 @@ pub fn run_dynamic(
     let p = plant.outputs.as_ref().map_or(0, |o| o.c.nrows());
     let acc = Accumulator::dynamic(responses);
     let sizes = (Dyn(states), Dyn(nc), Dyn(p));
-    let mut controller = controller.clone();
-    let law = match &mut controller {
+    let law = match controller.clone() {
         LoopController::FullState(c) => SizedLaw::FullState(c),
         LoopController::Estimated(c) => SizedLaw::Estimated(c),
     };
@@ -153,7 +152,7 @@ fn sized<N: Dim, Z: Dim, S: Dim, C: Dim, P: Dim>(
     plant: &TruePlant,
     hardware: &Hardware,
     ground: &[f64],
-    mut law: SizedLaw<'_, S, C, P>,
+    mut law: SizedLaw<S, C, P>,
     mut acc: Accumulator<N, Z, C>,
     (s, c, p): (S, C, P),
     options: &RunOptions,
@@ -194,8 +193,8 @@ where
         commands: Vec::with_capacity(ground.len() * c.value()),
     });
     let (outcome, steps, peak) = dispatch(BuiltLoop {
-        plant: &sized_plant,
-        sensors: sensors.as_ref(),
+        plant: sized_plant,
+        sensors,
         noise: noise.as_mut(),
         law,
         actuators: &hardware.actuators,

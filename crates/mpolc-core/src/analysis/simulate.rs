@@ -231,7 +231,7 @@ where
     let mut actuator = options.actual_delay.map(|a| ActuatorDelay::new(a, c.value()));
     let mut history = options.keep_history.then(|| Simulation::with_capacity(plant, ground.len()));
     let (outcome, steps, peak_state) = dispatch(Loop {
-        plant: &sized_plant,
+        plant: sized_plant,
         ground,
         controller,
         actuator: actuator.as_mut(),
@@ -286,7 +286,11 @@ struct Loop<'a, N: Dim, S: Dim, C: Dim>
 where
     DefaultAllocator: ControllerStorage<S, C> + AccumulatorStorage<N, S, C>,
 {
-    plant: &'a SizedPlant<S, C>,
+    /// By value, in the loop's own frame: read at fixed offsets from the stack pointer, the
+    /// matrices need no register for their address, and the loop's pointers stay in
+    /// registers instead of being reloaded from the stack (a Table 1 OLC step 307 instead of
+    /// 353 instructions, 33 instead of 40 ns).
+    plant: SizedPlant<S, C>,
     ground: &'a [f64],
     controller: Option<&'a mut Controller<S, C>>,
     actuator: Option<&'a mut ActuatorDelay>,
@@ -309,6 +313,7 @@ where
     #[inline(always)]
     fn with_simd<V: Simd>(self, _: V) -> Self::Output {
         let Self { plant, ground, mut controller, mut actuator, bound, mut acc, mut history } = self;
+        let plant = &plant;
         let (s, c) = plant.b.shape_generic();
         let mut states = [OVector::<f64, S>::zeros_generic(s, U1), OVector::<f64, S>::zeros_generic(s, U1)];
         // z_k and the buffer z_{k+1} is written to, swapped (as references) after each step.
@@ -421,7 +426,7 @@ pub fn simulate_with_delay(
     let mut history = Simulation::with_capacity(plant, ground.len());
     let no_metrics: Option<&mut Accumulator<Dyn, Dyn, Dyn>> = None;
     let (outcome, steps, _) = Arch::new().dispatch(Loop {
-        plant: &sized_plant,
+        plant: sized_plant,
         ground,
         controller,
         actuator: actuator.as_mut(),
