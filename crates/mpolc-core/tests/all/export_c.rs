@@ -70,10 +70,15 @@ fn closed_loop_errors(text: &str) -> (f64, f64) {
     (number("of the force "), number("of the top displacement "))
 }
 
+/// The file `name` of `export`.
+fn contents<'a>(export: &'a CExport, name: &str) -> &'a [u8] {
+    let (_, contents) = export.files.iter().find(|(f, _)| *f == name).unwrap_or_else(|| panic!("no {name}"));
+    contents
+}
+
 /// The text file `name` of `export`.
 fn text<'a>(export: &'a CExport, name: &str) -> &'a str {
-    let (_, contents) = export.files.iter().find(|(f, _)| *f == name).unwrap_or_else(|| panic!("no {name}"));
-    std::str::from_utf8(contents).unwrap()
+    std::str::from_utf8(contents(export, name)).unwrap()
 }
 
 fn configs() -> PathBuf {
@@ -256,8 +261,7 @@ fn the_estimated_export_holds_the_engine_s_loop_as_built() {
     // displacement and sensor readings of every step (4 sensors, 1 actuator).
     let steps = export.steps;
     assert!(vectors.contains(&format!("#define TEST_FILE_VALUES {}L", steps * (4 + 1 + 1 + 1 + 4))), "{vectors}");
-    let file = &export.files.iter().find(|(f, _)| *f == "test_vectors.bin").unwrap().1;
-    assert_eq!(file.len(), 8 * steps * 11);
+    assert_eq!(contents(&export, "test_vectors.bin").len(), 8 * steps * 11);
     // The filter's work is counted: more FLOPs and bytes than the same law on z.
     let full =
         export_c(&design, &study.model, &LoopController::FullState(controller.controller().clone()), &request).unwrap();
