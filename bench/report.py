@@ -564,11 +564,15 @@ def export_section(export: dict | None) -> list[str]:
         "`mpolc export` / `Controller.export_c` of POLC and MPOLC (trapezoid) on the n-storey shear buildings of §7"
         " (1 actuator): FLOPs per step and bytes of constants and state (`Controller::c_source`, double and"
         " single precision), and the host's ns per step of the exported double step compiled with `cc`"
-        " beside `Controller::step` (Rust), timed in the same process over the same 4096 closed-loop states"
-        " (best of 5; step bench, `bench_export`). The rows that read accelerometers (one per floor and one on"
-        " the ground) export the law with its Kalman filter in front (`EstimatedController::c_source`,"
-        " `mpolc_step(state, y, u_out)`), timed beside `EstimatedController::step` over 4096 readings of the"
-        " loop as built (`hardware_run::run`, seeded sensor noise).",
+        " beside `Controller::step` (Rust) on dynamic matrices and, for the 3-storey rows, on fixed-size ones"
+        " (`Controller::fixed`: the allocation-free kernel a real-time target runs; the larger buildings have"
+        " no fixed-size instantiation in the bench), timed in the same process over the same 4096 closed-loop"
+        " states (best of 5; step bench, `bench_export`). The C step and the fixed-size one are compiled for the"
+        " baseline x86-64 instruction set; the dynamic step's products dispatch to the machine's (AVX2 here)."
+        " The rows that read accelerometers (one per floor and one on the ground) export the law with its"
+        " Kalman filter in front (`EstimatedController::c_source`, `mpolc_step(state, y, u_out)`), timed beside"
+        " `EstimatedController::step` (and `EstimatedController::fixed`) over 4096 readings of the loop as"
+        " built (`hardware_run::run`, seeded sensor noise).",
         "",
     ]
     if not export:
@@ -584,11 +588,12 @@ def export_section(export: dict | None) -> list[str]:
             f"{r['constant_bytes_double']:,} / {r['constant_bytes_single']:,}",
             f"{r['state_bytes_double']:,} / {r['state_bytes_single']:,}",
             f"{r['c_ns_per_step']:.0f} ns", f"{r['rust_ns_per_step']:.0f} ns",
+            "—" if r.get("rust_fixed_ns_per_step") is None else f"{r['rust_fixed_ns_per_step']:.0f} ns",
             f"{m4f_us:.0f} µs ({m4f_us / 10:.1f} %)",
         ])
     lines += table(
         ["law", "storeys", "L", "reads", "FLOPs/step", "constants (B) double / single", "state (B) double / single",
-         f"C step ({export['flags']})", "Rust step", "Cortex-M4F @ 100 MHz, single (estimate; % of 1 ms)"],
+         f"C step ({export['flags']})", "Rust step, dynamic", "Rust step, fixed sizes", "Cortex-M4F @ 100 MHz, single (estimate; % of 1 ms)"],
         rows,
     )
     lines += [

@@ -380,6 +380,11 @@ const BUDGET_INPUTS: usize = 4096;
 /// Repetitions of a timing (the best counts) and the least time of one (s).
 const BUDGET_REPS: usize = 5;
 const BUDGET_MIN_SECONDS: f64 = 0.2;
+/// The sizes of the 3-storey rows (6 states, 4 accelerometers), whose Rust step is also
+/// timed in fixed sizes (`Controller::fixed`, `EstimatedController::fixed`): the kernel a
+/// real-time target runs. The other buildings have no fixed-size instantiation here.
+const TABLE1_STATES: usize = 6;
+const TABLE1_SENSORS: usize = 4;
 
 /// The exported controllers' budget (see the module doc). Not a criterion bench: the C
 /// step is timed by its own program, and the Rust step the same way beside it.
@@ -411,7 +416,10 @@ fn bench_export(_: &mut Criterion) {
                 let c_ns = c_ns_per_step(&dir, &double, &inputs, min_seconds);
                 let mut stepped = ctrl.clone();
                 let rust_ns = rust_ns_per_step(ctrl.states(), &inputs, min_seconds, |z, d| stepped.step(z, d)[0]);
-                rows.push(budget_row(name, n, delay, None, [&double, &single], c_ns, rust_ns));
+                let fixed_ns = ctrl
+                    .fixed::<TABLE1_STATES, 1>()
+                    .map(|mut fixed| rust_ns_per_step(ctrl.states(), &inputs, min_seconds, |z, d| fixed.step(z, d)[0]));
+                rows.push(budget_row(name, n, delay, None, [&double, &single], c_ns, (rust_ns, fixed_ns)));
                 if !full {
                     let _ = std::fs::remove_dir_all(&dir);
                     return;
@@ -436,7 +444,10 @@ fn bench_export(_: &mut Criterion) {
                 let c_ns = c_ns_per_step(&dir, &double, &inputs, BUDGET_MIN_SECONDS);
                 let mut stepped = estimated.clone();
                 let rust_ns = rust_ns_per_step(n + 1, &inputs, BUDGET_MIN_SECONDS, |y, _| stepped.step(y)[0]);
-                rows.push(budget_row(name, n, delay, Some(n + 1), [&double, &single], c_ns, rust_ns));
+                let fixed_ns = estimated
+                    .fixed::<TABLE1_STATES, 1, TABLE1_SENSORS>()
+                    .map(|mut fixed| rust_ns_per_step(n + 1, &inputs, BUDGET_MIN_SECONDS, |y, _| fixed.step(y)[0]));
+                rows.push(budget_row(name, n, delay, Some(n + 1), [&double, &single], c_ns, (rust_ns, fixed_ns)));
             }
         }
     }
@@ -456,8 +467,9 @@ fn bench_export(_: &mut Criterion) {
     std::fs::rename(&temp, &path).expect("rename export.json");
 }
 
-/// One row of export.json: the law, its FLOPs and bytes ([double, single]) and the two
-/// timings; `sensors` for a law fed by the Kalman filter.
+/// One row of export.json: the law, its FLOPs and bytes ([double, single]) and the
+/// timings: C, Rust on dynamic matrices and, where the sizes have one, Rust in fixed sizes;
+/// `sensors` for a law fed by the Kalman filter.
 fn budget_row(
     name: &str,
     n: usize,
@@ -465,17 +477,17 @@ fn budget_row(
     sensors: Option<usize>,
     [double, single]: [&CSource; 2],
     c_ns: f64,
-    rust_ns: f64,
+    (rust_ns, fixed_ns): (f64, Option<f64>),
 ) -> serde_json::Value {
     println!(
-        "export budget: {name} trapezoid, {n} storeys, L = {delay}, sensors {sensors:?}: C {c_ns:.1} ns/step, Rust {rust_ns:.1} ns/step"
+        "export budget: {name} trapezoid, {n} storeys, L = {delay}, sensors {sensors:?}: C {c_ns:.1} ns/step, Rust {rust_ns:.1} ns/step (fixed sizes {fixed_ns:.1?})"
     );
     serde_json::json!({
         "law": format!("{name} (trapezoid)"), "storeys": n, "delay_steps": delay, "sensors": sensors,
         "flops_per_step": double.flops_per_step,
         "constant_bytes_double": double.constant_bytes, "state_bytes_double": double.state_bytes,
         "constant_bytes_single": single.constant_bytes, "state_bytes_single": single.state_bytes,
-        "c_ns_per_step": c_ns, "rust_ns_per_step": rust_ns,
+        "c_ns_per_step": c_ns, "rust_ns_per_step": rust_ns, "rust_fixed_ns_per_step": fixed_ns,
     })
 }
 

@@ -174,6 +174,20 @@ pub(crate) fn larger(peak: f64, v: f64) -> f64 {
     if v > peak { v } else { peak }
 }
 
+/// out_t ← f(out_t, x_t) over a block's steps t, in an indexed loop that is always inlined:
+/// `Iterator::zip`'s constructor was left out of line in the simulation loops, called ~32
+/// times a block (23 instructions of a Table 1 step, callgrind).
+///
+/// # Panics
+/// If `x` is shorter than `out`.
+#[inline(always)]
+fn update(out: &mut [f64], x: &[f64], f: impl Fn(f64, f64) -> f64) {
+    let x = &x[..out.len()];
+    for t in 0..out.len() {
+        out[t] = f(out[t], x[t]);
+    }
+}
+
 /// Sums of squares and peak magnitudes of a set of responses, [`LANES`] partial ones each.
 #[derive(Clone)]
 struct Extremes<D: Dim>
@@ -386,7 +400,8 @@ where
                 self.drift.add(i, x);
             } else {
                 let drift = &mut self.scratch[..m];
-                drift.iter_mut().zip(x).zip(below).for_each(|((v, &x), &b)| *v = x - b);
+                copy(drift, x);
+                update(drift, below, |x, b| x - b);
                 self.drift.add(i, drift);
             }
             below = x;
@@ -397,26 +412,26 @@ where
         for i in 0..n {
             let a = &mut accelerations[i * BLOCK..][..m];
             let coefficient = self.acceleration_state[(i, 0)];
-            a.iter_mut().zip(column(states, 0, m)).for_each(|(v, &z)| *v = coefficient * z);
+            update(a, column(states, 0, m), |_, z| coefficient * z);
             for j in 1..s {
                 let coefficient = self.acceleration_state[(i, j)];
-                a.iter_mut().zip(column(states, j, m)).for_each(|(v, &z)| *v += coefficient * z);
+                update(a, column(states, j, m), |v, z| v + coefficient * z);
             }
             if self.controlled {
                 for j in 0..self.force_factors.len() {
                     let coefficient = self.acceleration_input[(i, j)];
-                    a.iter_mut().zip(column(inputs, j, m)).for_each(|(v, &u)| *v += coefficient * u);
+                    update(a, column(inputs, j, m), |v, u| v + coefficient * u);
                 }
             }
             let coefficient = self.acceleration_ground[i];
-            a.iter_mut().zip(ground).for_each(|(v, &d)| *v = (*v + coefficient * d) + d);
+            update(a, ground, |v, d| (v + coefficient * d) + d);
             self.absolute_acceleration.add(i, a);
         }
         let shear = &mut self.scratch[..m];
         shear.fill(0.0);
         for i in 0..n {
             let mass = self.floor_mass[i];
-            shear.iter_mut().zip(column(accelerations, i, m)).for_each(|(v, &a)| *v += mass * a);
+            update(shear, column(accelerations, i, m), |v, a| v + mass * a);
         }
         self.base_shear.add(0, shear);
         if self.controlled {
@@ -425,7 +440,7 @@ where
                 self.stroke.add(j, u);
                 let factor = self.force_factors[j];
                 let force = &mut self.scratch[..m];
-                force.iter_mut().zip(u).for_each(|(v, &u)| *v = u * factor);
+                update(force, u, |_, u| u * factor);
                 self.force.add(j, force);
             }
         }
