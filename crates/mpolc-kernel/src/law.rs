@@ -151,6 +151,9 @@ where
 }
 
 /// Column `slot` of the delay line as a contiguous view (what [`gemv`] reads).
+// Always inlined: left out of line in the loop as built (14 instructions of a Table 1
+// MPOLC step, callgrind), though not in the paper's loop.
+#[inline(always)]
 fn slot<C: Dim>(pending: &OMatrix<f64, C, Dyn>, slot: usize) -> MatrixView<'_, f64, C, U1>
 where
     DefaultAllocator: Allocator<C, Dyn>,

@@ -388,7 +388,8 @@ where
         let states = self.states.as_slice();
         let inputs = self.inputs.as_slice();
         let ground = &self.ground[..m];
-        // Column j of a block's matrix, over its steps.
+        // Column j of a block's matrix, over its steps (always inlined, as `update` is).
+        #[inline(always)]
         fn column(all: &[f64], j: usize, m: usize) -> &[f64] {
             &all[j * BLOCK..][..m]
         }
