@@ -7,8 +7,9 @@ Reads, under $CARGO_TARGET_DIR (default target/):
   * criterion/**/new/{benchmark,estimates}.json: criterion's mean of each bench, only those
     written since the run started;
   * mpolc-bench/peers.json (bench/peers.py), mpolc-bench/throughput.json (bench/peers.py
-    --throughput), mpolc-bench/scaling.json (bench/scaling.py) and mpolc-bench/export.json
-    (the exported C controller's budget, written by the step bench).
+    --throughput), mpolc-bench/scaling.json (bench/scaling.py), mpolc-bench/export.json
+    (the exported C controller's budget, written by the step bench) and mpolc-bench/built.json
+    (the FLOPs per step of the loops of the built bench).
 Adds the machine (lscpu, /proc/meminfo, /etc/os-release, rustc, Cargo.lock) and the load
 average now, and replaces BENCHMARKS.md atomically (a temporary file, then a rename).
 Every figure in the file comes from these files; a missing one leaves its table out, saying so.
@@ -606,7 +607,7 @@ def export_section(export: dict | None) -> list[str]:
     return lines
 
 
-def built_section(crit: dict) -> list[str]:
+def built_section(crit: dict, flops: dict | None) -> list[str]:
     lines = [
         "## 11. The loop as built against the paper's loop",
         "",
@@ -614,7 +615,10 @@ def built_section(crit: dict) -> list[str]:
         " one iteration is a 10⁵-step run over El Centro repeated): the ideal loop (`simulate::run`, full state,"
         " ideal actuators) against the loop as built (`hardware_run::run`: an accelerometer on each floor and one"
         " on the ground with seeded noise, the Kalman filter, a 5 kN force limit) on fixed-size matrices and on"
-        " dynamic ones; `sensor_noise` is the sensors' noise alone (4 normal deviates a step, the ziggurat).",
+        " dynamic ones; `sensor_noise` is the sensors' noise alone (4 normal deviates a step, the ziggurat)."
+        " FLOPs per step as the C export counts them (a multiplication and an addition per matrix entry;"
+        " `BuiltCase::flops`): the law, or the law behind its Kalman filter, and the plant; as built also the"
+        " sensors. The metrics, the same in both loops, and the noise's normal deviates are not counted.",
         "",
     ]
     built = group(crit, "loop_as_built_table1")
@@ -622,13 +626,19 @@ def built_section(crit: dict) -> list[str]:
         return lines + ["Not measured in this run.", ""]
     steps = 1e5
     per = lambda key: None if built.get(key) is None else built[key] / steps  # noqa: E731
+    counted = {r["law"]: r for r in flops["rows"]} if flops else {}
     rows = []
     for law in ("olc_L0", "molc_L0", "mpolc_trapezoid_L10", "mpolc_trapezoid_L30"):
         ideal, fixed, dynamic = per(f"{law}/ideal"), per(f"{law}/built"), per(f"{law}/built_dynamic")
         share = "—" if ideal is None or fixed is None else f"{fixed / ideal:.2f}"
-        rows.append([law, t(ideal), t(fixed), t(dynamic), share])
+        f = counted.get(law)
+        work = ["—", "—"] if f is None else [
+            f"{f['ideal_flops_per_step']} / {f['built_flops_per_step']}",
+            f"{f['built_flops_per_step'] / f['ideal_flops_per_step']:.2f}",
+        ]
+        rows.append([law, t(ideal), t(fixed), t(dynamic), share, *work])
     lines += table(["law", "ideal `simulate::run`", "as built, fixed sizes", "as built, dynamic",
-                    "as built ÷ ideal"], rows)
+                    "as built ÷ ideal", "FLOPs/step ideal / as built", "FLOPs as built ÷ ideal"], rows)
     if per("sensor_noise") is not None:
         lines += [f"The sensors' noise alone: {t(per('sensor_noise'))} per step.", ""]
     return lines
@@ -655,6 +665,7 @@ def main() -> int:
     scaling = load_json(OUT / "scaling.json", since)
     setup = load_json(OUT / "setup.json", since)
     export = load_json(OUT / "export.json", since)
+    built_flops = load_json(OUT / "built.json", since)
 
     lines = header(run, peers, machine(), load_after, finished)
     lines += step_section(crit, peers)
@@ -667,7 +678,7 @@ def main() -> int:
     lines += kernels_section(crit)
     lines += fresh_clone_section(setup)
     lines += export_section(export)
-    lines += built_section(crit)
+    lines += built_section(crit, built_flops)
 
     text = "\n".join(lines).rstrip("\n") + "\n"
     tmp = args.out.with_name(args.out.name + ".tmp")

@@ -13,7 +13,9 @@
 //!   on the 4 readings, the ziggurat), the part of `built` that simulates the sensors rather
 //!   than runs the controller.
 //!
-//! Criterion's throughput is in steps (elements): ns per step = 1 / (elements per ns).
+//! Criterion's throughput is in steps (elements): ns per step = 1 / (elements per ns). The
+//! bench also writes each law's FLOPs per step in both loops (`BuiltCase::flops`) to
+//! `$MPOLC_BENCH_OUT/built.json` (default target/mpolc-bench) for bench/report.py.
 //! Laws: ideal OLC and MOLC (L = 0) and MPOLC (trapezoid) at L = 10 and 30.
 //!
 //! Run: `cargo bench -p mpolc-bench --bench built` (add `-- --measurement-time 2
@@ -26,8 +28,11 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 #[path = "common/built_case.rs"]
 mod built_case;
 mod common;
+#[path = "common/output.rs"]
+mod output;
 
 use built_case::{BuiltCase, RUNNERS, laws};
+use output::write_json;
 
 /// Steps of one run.
 const STEPS: usize = 100_000;
@@ -48,6 +53,14 @@ fn bench_built(c: &mut Criterion) {
     }
     group.bench_function("sensor_noise", |b| b.iter(|| case.noise(STEPS)));
     group.finish();
+    let rows: Vec<_> = laws()
+        .into_iter()
+        .map(|(id, law)| {
+            let (ideal, built) = case.flops(law);
+            serde_json::json!({ "law": id, "ideal_flops_per_step": ideal, "built_flops_per_step": built })
+        })
+        .collect();
+    write_json("built.json", &serde_json::json!({ "rows": rows }));
 }
 
 criterion_group!(benches, bench_built);

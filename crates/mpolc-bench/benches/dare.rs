@@ -33,9 +33,12 @@ use mpolc_core::numerics::riccati::dare;
 use mpolc_core::structure::discretize::discretize;
 use mpolc_core::structure::model::Model;
 use nalgebra::DMatrix;
+use output::{out_dir, write_json};
 
 #[path = "common/mode.rs"]
 mod mode;
+#[path = "common/output.rs"]
+mod output;
 
 use mode::sizes;
 
@@ -43,10 +46,6 @@ const SIZES: [usize; 4] = [20, 80, 160, 400];
 
 fn workspace() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn out_dir() -> PathBuf {
-    std::env::var_os("MPOLC_BENCH_OUT").map_or_else(|| workspace().join("target/mpolc-bench"), PathBuf::from)
 }
 
 struct Input {
@@ -75,8 +74,6 @@ fn load(n: usize) -> Option<Input> {
 }
 
 fn bench_dare(c: &mut Criterion) {
-    let out = out_dir();
-    std::fs::create_dir_all(&out).unwrap_or_else(|e| panic!("{}: {e}", out.display()));
     let mut group = c.benchmark_group("dare");
     group.sample_size(10);
     for &n in sizes(&SIZES) {
@@ -97,8 +94,7 @@ fn bench_dare(c: &mut Criterion) {
             "closed_loop_spectral_radius": sol.closed_loop_spectral_radius,
             "P": to_rows(&sol.p),
         });
-        let path = out.join(format!("dare_rust_n{n}.json"));
-        std::fs::write(&path, summary.to_string()).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        write_json(&format!("dare_rust_n{n}.json"), &summary);
         group.bench_function(BenchmarkId::from_parameter(n), |b| {
             b.iter(|| dare(black_box(&input.a), &input.b, &input.q, &input.r).expect("dare").p[(0, 0)])
         });

@@ -38,7 +38,7 @@
 
 use std::fmt::Write as _;
 use std::hint::black_box;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 use common::{DT, Design, accelerometers, controller, design, elcentro, law, mpolc, table1};
@@ -55,10 +55,13 @@ use mpolc_core::structure::discretize::discretize;
 use mpolc_core::structure::model::Model;
 use mpolc_core::study::config::energy_weight;
 use nalgebra::{Const, DMatrix, DVector, DVectorView, SMatrix, SVector, SymmetricEigen};
+use output::write_json;
 
 mod common;
 #[path = "common/mode.rs"]
 mod mode;
+#[path = "common/output.rs"]
+mod output;
 
 /// A state entry beyond this (m or m/s) resets the loop (checked every 64 steps).
 const RESET_BOUND: f64 = 1e3;
@@ -457,14 +460,8 @@ fn bench_export(_: &mut Criterion) {
         .arg("--version")
         .output()
         .map_or_else(|_| "?".into(), |o| String::from_utf8_lossy(&o.stdout).lines().next().unwrap_or("?").to_owned());
-    let out = std::env::var_os("MPOLC_BENCH_OUT")
-        .map_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/mpolc-bench"), PathBuf::from);
-    std::fs::create_dir_all(&out).expect("the bench output folder");
     let json = serde_json::json!({ "compiler": version, "flags": "-O2 -std=c99 -ffp-contract=off", "rows": rows });
-    let path = out.join("export.json");
-    let temp = out.join("export.json.tmp");
-    std::fs::write(&temp, serde_json::to_string_pretty(&json).expect("JSON")).expect("write export.json");
-    std::fs::rename(&temp, &path).expect("rename export.json");
+    write_json("export.json", &json);
 }
 
 /// One row of export.json: the law, its FLOPs and bytes ([double, single]) and the

@@ -9,8 +9,8 @@
 //! `built_dynamic` or `sensor_noise`; a law of the bench (`olc_L0`, `molc_L0`,
 //! `mpolc_trapezoid_L10`, `mpolc_trapezoid_L30`; ignored by `sensor_noise`); the steps.
 //! It prints the top floor's RMS and, on stderr, the wall time per step of the run (the
-//! set-up of the case not counted): a quick look on a quiet machine, the bench's figures
-//! being the ones to quote.
+//! set-up of the case not counted: a quick look on a quiet machine, the bench's figures
+//! being the ones to quote) and the law's FLOPs per step in both loops.
 
 #[path = "../benches/common/built_case.rs"]
 mod built_case;
@@ -40,4 +40,8 @@ fn main() {
     let per_step = start.elapsed().as_secs_f64() * 1e9 / case.ground.len() as f64;
     println!("{rms:?}");
     eprintln!("{per_step:.1} ns/step");
+    if let Some((_, law)) = laws().into_iter().find(|(id, _)| id == name) {
+        let (ideal, built) = case.flops(law);
+        eprintln!("FLOPs/step: ideal {ideal}, as built {built} (BuiltCase::flops)");
+    }
 }
