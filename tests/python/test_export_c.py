@@ -143,11 +143,17 @@ def test_an_estimated_law_exports_its_filter_and_replays_the_loop_as_built(model
     assert 0.0 < max(closed_loop(run.stdout)) <= single["bound"] <= 1e-4, run.stdout
 
 
+def test_a_compensation_run_as_an_lti_law_replays_the_engine_to_the_bit(model, ground, tmp_path) -> None:
+    smith = controller(model, dict(algorithm="molc", delay_steps=3, compensation="smith"))
+    info = smith.export_c(tmp_path / "smith", ground)
+    assert "MPOLC_LTI_STATES" in (tmp_path / "smith" / "mpolc_controller.h").read_text()
+    run = compile_and_run(tmp_path / "smith")
+    assert run.returncode == 0 and "worst relative error 0.000e+00" in run.stdout, run.stdout
+    assert closed_loop(run.stdout) == (0.0, 0.0) and info["flops_per_step"] > 0, run.stdout
+
+
 def test_what_cannot_be_exported_is_refused_and_nothing_is_written(model, ground, tmp_path) -> None:
     out = tmp_path / "c"
-    smith = controller(model, dict(algorithm="olc", delay_steps=3, compensation="smith"))
-    with pytest.raises(mpolc.MpolcError, match=r'"smith" cannot be exported'):
-        smith.export_c(out, ground)
     c = controller(model, dict(algorithm="olc"))
     with pytest.raises(mpolc.MpolcError, match=r"precision: unknown variant `half`"):
         c.export_c(out, ground, precision="half")

@@ -413,8 +413,8 @@ fn bench_export(_: &mut Criterion) {
                     lp.step();
                 }
                 let ctrl = controller(&d, law);
-                let double = ctrl.c_source("budget", Precision::Double).expect("an exportable law");
-                let single = ctrl.c_source("budget", Precision::Single).expect("an exportable law");
+                let double = ctrl.c_source("budget", Precision::Double);
+                let single = ctrl.c_source("budget", Precision::Single);
                 let min_seconds = if full { BUDGET_MIN_SECONDS } else { 1e-3 };
                 let c_ns = c_ns_per_step(&dir, &double, &inputs, min_seconds);
                 let mut stepped = ctrl.clone();
@@ -442,8 +442,8 @@ fn bench_export(_: &mut Criterion) {
                 let law = law(algorithm, delay, Compensation::Predictive, Predictor::Trapezoid);
                 let estimated = EstimatedController::new(controller(&d, law), built.estimator.clone());
                 let inputs = built.readings(&estimated, &ground);
-                let double = estimated.c_source("budget", Precision::Double).expect("an exportable law");
-                let single = estimated.c_source("budget", Precision::Single).expect("an exportable law");
+                let double = estimated.c_source("budget", Precision::Double);
+                let single = estimated.c_source("budget", Precision::Single);
                 let c_ns = c_ns_per_step(&dir, &double, &inputs, BUDGET_MIN_SECONDS);
                 let mut stepped = estimated.clone();
                 let rust_ns = rust_ns_per_step(n + 1, &inputs, BUDGET_MIN_SECONDS, |y, _| stepped.step(y)[0]);

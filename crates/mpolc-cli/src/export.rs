@@ -4,13 +4,14 @@
 //! this parses the flags and writes them through `--out`'s temporary directory).
 
 use anyhow::{Context, Result, bail};
-use mpolc_core::control::controller::{Algorithm, Compensation, Delay, Law, Precision};
+use mpolc_core::control::compensators::CompensatorError;
+use mpolc_core::control::controller::{Algorithm, Compensation, ControllerError, Delay, Law, Precision};
 use mpolc_core::control::law::by_name;
 use mpolc_core::control::predictor::Predictor;
 use mpolc_core::ground::record::resample;
 use mpolc_core::structure::delay::DelaySpec;
-use mpolc_core::study::export::{CExportError, Replay, Request, export_c};
-use mpolc_core::study::suite::Design;
+use mpolc_core::study::export::{Replay, Request, export_c};
+use mpolc_core::study::suite::{Design, SuiteError};
 use serde::Deserialize;
 
 use crate::UsageError;
@@ -27,7 +28,8 @@ pub struct ExportArgs {
     /// The design delay: steps (`20`) or a time (`35ms`, `0.2 s`).
     #[arg(long, default_value = "0", allow_hyphen_values = true)]
     pub delay: String,
-    /// `none` or `predictive` (the compensations run as LTI laws are not exported yet).
+    /// `none`, `predictive`, `smith`, `latency-gain`, `augmented`, `pade` or `thiran` (the
+    /// last four for OLC; as the study file names them).
     #[arg(long, default_value = "none")]
     pub compensation: String,
     /// `trapezoid` or `zoh`, for `predictive`.
@@ -74,9 +76,15 @@ pub fn export(args: &ExportArgs) -> Result<()> {
     }
     let target = crate::out_target(Some(&args.out), crate::out::Kind::Dir, args.force, &study)?;
     let target = target.expect("--out is given");
-    let shown = args.config.display();
-    let design = Design::new(&study).with_context(|| format!("{shown}"))?;
-    let controller = design.loop_controller(law).with_context(|| format!("{shown}"))?;
+    let origin = args.config.display().to_string();
+    let design = Design::new(&study).with_context(|| origin.clone())?;
+    // A compensation asked of an algorithm it is not defined for is the flags' fault.
+    let controller = design.loop_controller(law).map_err(|e| match e {
+        SuiteError::Controller(ControllerError::Compensator(e @ CompensatorError::OlcOnly { .. })) => {
+            UsageError(format!("--compensation: {e}")).into()
+        }
+        other => anyhow::Error::from(other).context(origin.clone()),
+    })?;
     let name = label(
         law.algorithm.as_str(),
         law.delay,
@@ -86,11 +94,7 @@ pub fn export(args: &ExportArgs) -> Result<()> {
     let r = &study.records[0];
     let ground = resample(&r.record.acceleration, r.record.dt, study.dt, r.scale)?;
     let records = [Replay { name: &r.name, ground: &ground }];
-    let origin = shown.to_string();
     let request = Request { name: &name, origin: &origin, records: &records, precision };
-    let export = export_c(&design, &study.model, &controller, &request).map_err(|e| match e {
-        CExportError::Law(_) => UsageError(format!("{name}: {e}")).into(),
-        other => anyhow::Error::from(other),
-    })?;
+    let export = export_c(&design, &study.model, &controller, &request).with_context(|| origin.clone())?;
     target.write_dir("export", |dir| Ok(export.write_into(dir)?))
 }

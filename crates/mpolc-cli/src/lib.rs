@@ -359,7 +359,7 @@ pub struct UsageError(String);
 /// Any failure, with its context chain; see [`exit_code`].
 pub fn run(cli: Cli, stdout: &mut impl Write) -> Result<()> {
     match cli.command {
-        Command::Export(args) => export::export(&args).with_context(|| format!("{}", args.config.display())),
+        Command::Export(args) => export::export(&args),
         Command::Run { config, format, out, force, keep_going, criteria } => {
             let study = load(&config, keep_going)?;
             if out.is_some() {

@@ -283,9 +283,7 @@ impl Classify for CExportError {
     fn kind(&self) -> Kind {
         match self {
             Self::Engine(e) => e.kind(),
-            Self::Law(_) | Self::NoRecord | Self::Exists { .. } | Self::NotReplaced { .. } | Self::Write { .. } => {
-                Kind::Base
-            }
+            Self::NoRecord | Self::Exists { .. } | Self::NotReplaced { .. } | Self::Write { .. } => Kind::Base,
         }
     }
 }

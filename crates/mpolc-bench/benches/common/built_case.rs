@@ -78,7 +78,7 @@ impl BuiltCase {
     /// the sensors y = C x + D u_{k−1} + F d + v. The metrics, the same in both loops, are
     /// not counted.
     pub fn flops(&self, law: Law) -> (usize, usize) {
-        let flops = |code: Result<CSource, _>| code.expect("an exportable law").flops_per_step;
+        let flops = |code: CSource| code.flops_per_step;
         let (s, c) = self.design.discrete.b.shape();
         let p = self.hardware.sensors.as_ref().expect("sensors").noise_rms.len();
         let plant = 2 * (s * s + s * c + s);

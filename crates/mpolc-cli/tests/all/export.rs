@@ -1,7 +1,7 @@
 //! `mpolc export` (issue 28 §1): the files it writes compile with the machine's C compiler
 //! (warnings as errors) and replay the engine's forces, with the measured state or a
-//! Kalman filter's estimate; what it cannot export is refused with one line naming it,
-//! nothing written.
+//! Kalman filter's estimate, for the paper's laws and the compensations run as LTI laws;
+//! what it cannot export is refused with one line naming it, nothing written.
 
 use std::path::Path;
 use std::process::Command;
@@ -101,6 +101,21 @@ fn exports_its_filter_at(delay: &str) {
 }
 
 #[test]
+fn a_compensation_run_as_an_lti_law_is_exported_and_replays_the_engine_to_the_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("c");
+    let args = ["--algorithm", "olc", "--delay", "25ms", "--compensation", "pade", "--out", out.to_str().unwrap()];
+    let o = mpolc(&[&["export", "configs/compare.toml"][..], &args].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let header = std::fs::read_to_string(out.join("mpolc_controller.h")).unwrap();
+    assert!(header.contains("#define MPOLC_LTI_STATES"), "{header}");
+    let (passed, text) = build_and_replay(&out);
+    assert!(passed && text.starts_with("steps "), "{text}");
+    assert!(text.contains("worst relative error 0.000e+00"), "{text}");
+    assert!(text.contains("of the force 0.000e+00, of the top displacement 0.000e+00"), "{text}");
+}
+
+#[test]
 fn what_cannot_be_exported_is_refused_and_nothing_is_written() {
     let dir = tempfile::tempdir().unwrap();
     for (config, args, says) in [
@@ -109,20 +124,22 @@ fn what_cannot_be_exported_is_refused_and_nothing_is_written() {
         ("configs/elcentro.toml", &["--algorithm", "olc", "--delay", "-2"], "--delay"),
         (
             "configs/compare.toml",
-            &["--algorithm", "olc", "--delay", "3", "--compensation", "smith"],
-            "\"smith\" cannot be exported",
+            &["--algorithm", "molc", "--delay", "3", "--compensation", "pade"],
+            "defined for OLC only",
         ),
         (
             "configs/elcentro.toml",
             &["--algorithm", "olc", "--precision", "half"],
             "--precision: unknown variant `half`",
         ),
+        ("configs/missing.toml", &["--algorithm", "olc"], "configs/missing.toml: No such file"),
     ] {
         let out = dir.path().join("c");
         let o = mpolc(&[&["export", config][..], args, &["--out", out.to_str().unwrap()]].concat());
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
         assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
         assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+        assert!(stderr(&o).matches(config).count() <= 1, "the file named once: {}", stderr(&o));
         assert!(!out.exists(), "{args:?}: nothing written");
     }
 }

@@ -29,9 +29,7 @@ use mpolc_kernel::filter::{Filter, FilterMatrices, FilterStorage};
 use nalgebra::{Const, DMatrix, DVector, DefaultAllocator, Dim, Dyn};
 use thiserror::Error;
 
-use crate::control::controller::{
-    CFilter, CSource, Controller, ControllerStorage, ExportError, Precision, Realization,
-};
+use crate::control::controller::{CFilter, CSource, Controller, ControllerStorage, Precision, Realization};
 use crate::devices::sensors::{Output, OutputMatrices};
 use crate::limits;
 use crate::numerics::eigen::{try_eigenvalues, unreachable_among};
@@ -460,10 +458,7 @@ impl EstimatedController {
     /// This controller as C99 in `precision`, the Kalman filter in front of the law
     /// ([`Controller::c_source_estimated`]: `mpolc_step(state, y, u_out)` with the sensors'
     /// readings y_k, each in its output's SI unit).
-    ///
-    /// # Errors
-    /// As [`Controller::c_source`].
-    pub fn c_source(&self, about: &str, precision: Precision) -> Result<CSource, ExportError> {
+    pub fn c_source(&self, about: &str, precision: Precision) -> CSource {
         let est = &self.estimator;
         let filter = CFilter {
             a: &est.plant.a,

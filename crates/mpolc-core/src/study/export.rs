@@ -25,7 +25,7 @@ use crate::analysis::hardware_run;
 use crate::analysis::history::{Outcome, Simulation};
 use crate::analysis::metrics::ResponseModel;
 use crate::analysis::simulate::{self, RunOptions};
-use crate::control::controller::{CSource, Controller, ExportError, Precision, c_array};
+use crate::control::controller::{CSource, Controller, Precision, c_array};
 use crate::devices::assembly::{LoopController, TruePlant};
 use crate::devices::sensors::{Noise, OutputMatrices};
 use crate::structure::discretize::{Discrete, discretize};
@@ -58,9 +58,6 @@ const MAX_TEMP_NAMES: usize = 1000;
 /// Why an export was refused or could not be written.
 #[derive(Debug, Error)]
 pub enum CExportError {
-    /// The law has no C form yet.
-    #[error(transparent)]
-    Law(#[from] ExportError),
     /// No record to replay, or an empty one.
     #[error("the test vectors need a record of at least one ground acceleration")]
     NoRecord,
@@ -143,7 +140,7 @@ pub struct CExport {
 /// `test_main.c` and `README.md`.
 ///
 /// # Errors
-/// [`CExportError::Law`] for a law without a C form, [`CExportError::NoRecord`], or the engine's run's error.
+/// [`CExportError::NoRecord`], or the engine's run's error.
 pub fn export_c(
     design: &Design,
     model: &Model,
@@ -180,7 +177,7 @@ pub fn export_c(
     let top = model.dofs() - 1;
     let (code, plant, runs, held) = match controller {
         LoopController::FullState(c) => {
-            let code = c.c_source(&about, request.precision)?;
+            let code = c.c_source(&about, request.precision);
             let plant = design.discrete.for_delay(&design.continuous, law.delay).map_err(SuiteError::from)?;
             let responses = ResponseModel::new(model, &design.continuous);
             let runs = request.records.iter().map(|r| engine_run(&plant, &responses, c, r.ground, top));
@@ -189,7 +186,7 @@ pub fn export_c(
             (code, Replayed { plant: plant.into_owned(), sensors: None }, runs, held)
         }
         LoopController::Estimated(e) => {
-            let code = e.c_source(&about, request.precision)?;
+            let code = e.c_source(&about, request.precision);
             // Simulated with the design delay's fraction of a step, as `mpolc run` runs it.
             let built = TruePlant::new(model, &design.hardware, dt)
                 .and_then(|p| p.with_true_delay(law.delay))

@@ -1,7 +1,8 @@
-//! The controller exported as C (issue 28 §1–2): every law of the paper, both predictors, a
-//! fractional delay and a force limit, with the measured state or fed by a Kalman filter
-//! (`configs/kobe-sensors.toml` and variants of it: with and without the force limit and
-//! the actuator lag, with and without the ground sensor), compiled with the machine's C
+//! The controller exported as C (issue 28 §1–2): every law of the paper, both predictors,
+//! the compensations run as LTI laws, a fractional delay and a force limit, with the
+//! measured state or fed by a Kalman filter (`configs/kobe-sensors.toml` and variants of
+//! it: with and without the force limit and the actuator lag, with and without the ground
+//! sensor), compiled with the machine's C
 //! compiler (warnings are errors) and replayed against the engine: in double precision to
 //! the bit, open loop and closed loop, over a bundled record; in single precision in closed
 //! loop within the export's stated bound over the bundled records (every twelfth; all of
@@ -394,20 +395,80 @@ fn on_32_bit_arm_every_law_exported_to_c_gives_the_engine_s_forces() {
     assert_bit_exact(&replay_each(&estimated, &arm, Precision::Double, &kobe(), true));
     let (estimated, _) = split_held(estimated, &kobe());
     replay_each(&estimated, &arm, Precision::Single, &kobe(), true);
+    // The compensations run as LTI laws, with the measured state: each at 25 ms (every
+    // other law of `compensated`; the host builds them all).
+    let [(study, design, full), _] = compensated();
+    let full: Vec<_> = full.into_iter().step_by(2).map(|c| (&design, &study, c)).collect();
+    assert_bit_exact(&replay_each(&full, &arm, Precision::Double, &el_centro(), true));
+}
+
+/// The compensations that run as LTI laws (`control::compensators`), each where it is
+/// defined: OLC with all five, MOLC with the Smith predictor.
+fn lti_laws(delays: [Delay; 2]) -> Vec<Law> {
+    use Compensation::{Augmented, LatencyGain, Pade, Smith, Thiran};
+    let mut all = Vec::new();
+    for (algorithm, compensations) in
+        [(Algorithm::Olc, &[Smith, LatencyGain, Augmented, Pade, Thiran][..]), (Algorithm::Molc, &[Smith])]
+    {
+        for &compensation in compensations {
+            for delay in delays {
+                all.push(Law { algorithm, delay, compensation, predictor: Predictor::Trapezoid });
+            }
+        }
+    }
+    all
+}
+
+/// [`lti_laws`] on `configs/compare.toml`'s Table 1 structure at 25 ms (2.5 steps) and
+/// 6 steps, the first with a force limit (units of u); and on `configs/kobe-sensors.toml`
+/// (fed by its Kalman filter, with its force limit and the lag it does not know) at 35 ms
+/// and 20 steps.
+fn compensated() -> [(Study, Design, Vec<LoopController>); 2] {
+    let study = Study::load(&configs().join("compare.toml")).unwrap();
+    let design = Design::new(&study).unwrap();
+    let delays = [Delay::from_seconds(0.025, study.dt).unwrap(), Delay::steps(6)];
+    let full: Vec<LoopController> = lti_laws(delays)
+        .into_iter()
+        .enumerate()
+        .map(|(i, law)| {
+            let c = design.controller(law).unwrap();
+            LoopController::FullState(if i == 0 { c.with_input_limits(&[0.002]) } else { c })
+        })
+        .collect();
+    let sensed = Study::load(&configs().join("kobe-sensors.toml")).unwrap();
+    let sensed_design = Design::new(&sensed).unwrap();
+    let delays = [Delay::from_seconds(0.035, sensed.dt).unwrap(), Delay::steps(20)];
+    let estimated: Vec<LoopController> =
+        lti_laws(delays).into_iter().map(|law| sensed_design.loop_controller(law).unwrap()).collect();
+    assert!(estimated.iter().all(|c| matches!(c, LoopController::Estimated(_))));
+    [(study, design, full), (sensed, sensed_design, estimated)]
 }
 
 #[test]
-fn a_compensation_run_as_an_lti_law_is_refused_by_name() {
-    let study = Study::load(&configs().join("compare.toml")).unwrap();
-    let design = Design::new(&study).unwrap();
-    let law = Law {
-        algorithm: Algorithm::Olc,
-        delay: Delay::steps(3),
-        compensation: Compensation::Smith,
-        predictor: Predictor::Trapezoid,
-    };
-    let err = design.controller(law).unwrap().c_source("", Precision::Double).unwrap_err().to_string();
-    assert!(err.contains("\"smith\"") && err.contains("cannot be exported"), "{err}");
+fn every_compensation_exported_to_c_gives_the_engine_s_forces() {
+    let [(study, design, full), (sensed, sensed_design, estimated)] = compensated();
+    assert_eq!((full.len(), estimated.len()), (12, 12));
+    let source = full[0].controller().c_source("", Precision::Double).source;
+    assert!(source.contains("LTI_F") && source.contains("LIMITS"), "{source}");
+    let full: Vec<_> = full.into_iter().map(|c| (&design, &study, c)).collect();
+    assert_bit_exact(&replay_each(&full, &host(), Precision::Double, &el_centro(), true));
+    let estimated: Vec<_> = estimated.into_iter().map(|c| (&sensed_design, &sensed, c)).collect();
+    assert_bit_exact(&replay_each(&estimated, &host(), Precision::Double, &kobe(), true));
+}
+
+#[test]
+fn in_single_precision_every_compensation_stays_within_the_stated_bound() {
+    let [(study, design, full), (sensed, sensed_design, estimated)] = compensated();
+    let full: Vec<_> = full.into_iter().map(|c| (&design, &study, c)).collect();
+    let outputs = replay_each(&full, &host(), Precision::Single, &single_precision_records(), true);
+    let estimated: Vec<_> = estimated.into_iter().map(|c| (&sensed_design, &sensed, c)).collect();
+    let (estimated, held) = split_held(estimated, &kobe());
+    let count = estimated.len() + held.len();
+    println!("{count} estimated compensated laws, {} of them held unstable (not replayed)", held.len());
+    let outputs = [outputs, replay_each(&estimated, &host(), Precision::Single, &kobe(), true)].concat();
+    let worst = outputs.iter().map(|t| closed_loop_errors(t)).fold(0.0_f64, |w, (f, z)| w.max(f).max(z));
+    println!("single precision, {} compensated laws: worst relative error {worst:.2e}", outputs.len());
+    assert!(worst > 1e-9 && worst <= SINGLE_PRECISION_BOUND, "{worst}");
 }
 
 #[test]

@@ -8,7 +8,9 @@
 //! accelerations, the ground acceleration; every other with a force limit), the exported
 //! filter-and-law step equals [`EstimatedController::step`] to the bit over 10⁴ steps of
 //! random sensor readings (at a fractional design delay the filter predicts with B₁ u_{k−1}
-//! as well, `FILTER_B_PREVIOUS`). The inputs come from the same
+//! as well, `FILTER_B_PREVIOUS`); and for laws with a compensation run as an LTI law
+//! (`control::compensators`), with the measured state or fed by a filter, alike. The
+//! inputs come from the same
 //! SplitMix64 stream in Rust and in C (so only the engine's forces are stored), and all the
 //! controllers are compiled into one program (each in its own translation unit, its
 //! functions renamed by the preprocessor).
@@ -32,6 +34,12 @@ use nalgebra::DMatrix;
 const CASES: u64 = 12;
 /// Controllers fed by a Kalman filter, after them.
 const ESTIMATED_CASES: u64 = 6;
+/// Controllers with a compensation run as an LTI law, after those (every third fed by a
+/// Kalman filter, every other with a force limit): [`COMPENSATIONS`] in turn.
+const LTI_CASES: u64 = 10;
+/// The compensations run as LTI laws, the last four defined for OLC only.
+const COMPENSATIONS: [Compensation; 5] =
+    [Compensation::Smith, Compensation::LatencyGain, Compensation::Augmented, Compensation::Pade, Compensation::Thiran];
 /// The amplitude of the random sensor readings (each in its unit): uniform in ±this.
 const READING: f64 = 0.1;
 /// Steps replayed per controller.
@@ -51,8 +59,10 @@ fn below(rng: &mut SplitMix64, n: u64) -> usize {
 }
 
 /// A random shear building and law (see the module doc), designed by the core; with a
-/// force limit if `limited`; with the design and the number of floors.
-fn random_controller(rng: &mut SplitMix64, limited: bool) -> (Controller, Design, usize) {
+/// force limit if `limited`; with the compensation `lti` (one run as an LTI law) at a delay
+/// of 1–30 steps, the algorithm OLC for those defined for OLC only; with the design and the
+/// number of floors.
+fn random_controller(rng: &mut SplitMix64, limited: bool, lti: Option<Compensation>) -> (Controller, Design, usize) {
     let n = 2 + below(rng, 5);
     let actuators = 1 + below(rng, 2);
     let masses: Vec<f64> = (0..n).map(|_| between(rng, 500.0, 2000.0)).collect();
@@ -75,17 +85,18 @@ fn random_controller(rng: &mut SplitMix64, limited: bool) -> (Controller, Design
     let e = DMatrix::from_fn(n, 1, |i, _| -masses[i]);
     let model = Model::new(mass, damping, stiffness, b.clone(), e).unwrap();
     let dt = between(rng, 0.005, 0.02);
-    let algorithm = if below(rng, 2) == 0 { Algorithm::Olc } else { Algorithm::Molc };
+    let drawn = if below(rng, 2) == 0 { Algorithm::Olc } else { Algorithm::Molc };
+    let algorithm = if lti.is_some_and(|c| c != Compensation::Smith) { Algorithm::Olc } else { drawn };
     // R around b²/k, over three decades.
     let r = 10f64.powf(between(rng, -1.5, 1.5)) * b.amax().powi(2) / k[0];
     let weights = Weights { q: energy_weight(&model), r: DMatrix::identity(actuators, actuators) * r };
     let ss = model.state_space();
     let discrete = discretize(&ss, dt).unwrap();
     let design = Design::with_weights(ss, discrete, &[(algorithm, weights)]).unwrap();
-    let whole = below(rng, 31);
+    let whole = if lti.is_some() { 1 + below(rng, 30) } else { below(rng, 31) };
     let steps = if below(rng, 3) == 0 { whole as f64 + (1 + below(rng, 999)) as f64 / 1000.0 } else { whole as f64 };
     let delay = Delay::from_seconds(steps * dt, dt).unwrap();
-    let compensation = if below(rng, 2) == 0 { Compensation::None } else { Compensation::Predictive };
+    let compensation = lti.unwrap_or_else(|| [Compensation::None, Compensation::Predictive][below(rng, 2)]);
     let predictor = if below(rng, 2) == 0 { Predictor::Trapezoid } else { Predictor::Zoh };
     let c = design.controller(Law { algorithm, delay, compensation, predictor }).unwrap();
     if !limited {
@@ -102,8 +113,8 @@ fn random_controller(rng: &mut SplitMix64, limited: bool) -> (Controller, Design
 /// [`random_controller`] fed by a Kalman filter on 1–4 random sensors of its building
 /// (noise RMS 1e-4–1e-2 in each sensor's unit, the ground as white noise of 1 m/s²), with
 /// the design delay's fraction of a step in its prediction.
-fn random_estimated(rng: &mut SplitMix64, limited: bool) -> EstimatedController {
-    let (c, design, n) = random_controller(rng, limited);
+fn random_estimated(rng: &mut SplitMix64, limited: bool, lti: Option<Compensation>) -> EstimatedController {
+    let (c, design, n) = random_controller(rng, limited, lti);
     let sensors = 1 + below(rng, 4);
     let outputs: Vec<Output> = (0..sensors)
         .map(|_| {
@@ -220,22 +231,28 @@ fn the_exported_step_equals_the_engine_s_on_random_buildings_delays_and_laws() {
     let mut sources = Vec::new();
     let (mut fractional, mut limited, mut molc, mut predictive) = (0, 0, 0, 0);
     let (mut sensed, mut previous_force) = (0, 0);
-    for i in 0..CASES + ESTIMATED_CASES {
+    let mut compensations = Vec::new();
+    for i in 0..CASES + ESTIMATED_CASES + LTI_CASES {
         // Every fourth full-state law with a force limit, every other estimated one.
         let case = if i < CASES {
-            LoopController::FullState(random_controller(&mut rng, i % 4 == 3).0)
+            LoopController::FullState(random_controller(&mut rng, i % 4 == 3, None).0)
+        } else if i < CASES + ESTIMATED_CASES {
+            LoopController::Estimated(random_estimated(&mut rng, i % 2 == 1, None))
         } else {
-            LoopController::Estimated(random_estimated(&mut rng, i % 2 == 1))
+            let lti = Some(COMPENSATIONS[(i - CASES - ESTIMATED_CASES) as usize % COMPENSATIONS.len()]);
+            if i % 3 == 2 {
+                LoopController::Estimated(random_estimated(&mut rng, i % 2 == 1, lti))
+            } else {
+                LoopController::FullState(random_controller(&mut rng, i % 2 == 1, lti).0)
+            }
         };
         let (c, code) = match &case {
-            LoopController::FullState(c) => {
-                (c, c.c_source(&format!("case {i}: {:?}", c.law()), Precision::Double).unwrap())
-            }
+            LoopController::FullState(c) => (c, c.c_source(&format!("case {i}: {:?}", c.law()), Precision::Double)),
             LoopController::Estimated(e) => {
                 let f = e.estimator();
                 sensed += usize::from(f.ground_channel.is_some());
                 let about = format!("case {i}: {:?} on {:?}", e.controller().law(), f.outputs);
-                (e.controller(), e.c_source(&about, Precision::Double).unwrap())
+                (e.controller(), e.c_source(&about, Precision::Double))
             }
         };
         let law = c.law();
@@ -245,6 +262,9 @@ fn the_exported_step_equals_the_engine_s_on_random_buildings_delays_and_laws() {
         previous_force += usize::from(code.source.contains("FILTER_B_PREVIOUS"));
         molc += usize::from(law.algorithm == Algorithm::Molc);
         predictive += usize::from(law.compensation == Compensation::Predictive && law.delay != Delay::ZERO);
+        if code.source.contains("LTI_D") {
+            compensations.push(law.compensation);
+        }
         let folder = dir.path().join(format!("case{i}"));
         std::fs::create_dir(&folder).unwrap();
         std::fs::write(folder.join("mpolc_controller.h"), &code.header).unwrap();
@@ -265,6 +285,9 @@ fn the_exported_step_equals_the_engine_s_on_random_buildings_delays_and_laws() {
             && previous_force >= 1,
         "{fractional} {limited} {molc} {predictive} {sensed} {previous_force}"
     );
+    compensations.sort_by_key(|c| c.as_str());
+    compensations.dedup();
+    assert_eq!(compensations.len(), COMPENSATIONS.len(), "{compensations:?}");
     let _ = write!(main, "int main(void) {{\n    long differ, total = 0;\n{calls}    return total == 0 ? 0 : 1;\n}}\n");
     std::fs::write(dir.path().join("main.c"), main).unwrap();
     std::fs::write(dir.path().join("rng.h"), RNG_H).unwrap();
@@ -280,6 +303,6 @@ fn the_exported_step_equals_the_engine_s_on_random_buildings_delays_and_laws() {
     assert!(built.status.success(), "{cc} failed:\n{}", String::from_utf8_lossy(&built.stderr));
     let run = Command::new(dir.path().join("property")).output().unwrap();
     let text = String::from_utf8_lossy(&run.stdout).into_owned();
-    assert_eq!(text.lines().count(), (CASES + ESTIMATED_CASES) as usize, "{text}");
+    assert_eq!(text.lines().count(), (CASES + ESTIMATED_CASES + LTI_CASES) as usize, "{text}");
     assert!(run.status.success() && text.lines().all(|l| l.ends_with(": 0")), "{text}");
 }

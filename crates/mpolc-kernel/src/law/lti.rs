@@ -73,6 +73,11 @@ impl LtiStep {
         Self { law, x: DVector::zeros(dim), partial: DVector::zeros(m), v: DVector::zeros(nc) }
     }
 
+    /// The law's matrices and layout (what mpolc-core's C export writes).
+    pub fn law(&self) -> &LtiLaw {
+        &self.law
+    }
+
     /// x (units of its parts: ξ as the design gives it, forces in units of u).
     pub fn state(&self) -> &[f64] {
         self.x.as_slice()

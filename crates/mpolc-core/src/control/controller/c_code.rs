@@ -7,31 +7,20 @@
 //! [`Precision::Single`] the same operations run on `float` (the matrices rounded to
 //! `float`): its bound is checked in closed loop ([`crate::study::export`]). A law fed by
 //! a Kalman filter ([`CFilter`], `devices::estimator`) is written with the filter's step
-//! in front of it, in the engine's order too ([`Controller::c_source_estimated`]).
+//! in front of it, in the engine's order too ([`Controller::c_source_estimated`]); a
+//! compensation of `control::compensators` as its LTI step (`c_code::lti`).
 
 use std::fmt::Write as _;
 
-use mpolc_kernel::law::OwnedGains;
-use thiserror::Error;
+use mpolc_kernel::law::{Layout, OwnedGains};
 
 use super::Controller;
 
 mod filter;
 mod header;
+mod lti;
 
 pub use filter::CFilter;
-
-/// Why a controller cannot be written as C.
-#[derive(Debug, Error, Clone, PartialEq, Eq)]
-pub enum ExportError {
-    /// The compensations of [`crate::control::compensators`] run as an LTI law, which the
-    /// export does not write yet.
-    #[error("compensation {compensation:?} cannot be exported to C yet (the six laws of the paper can)")]
-    Compensation {
-        /// The compensation's name.
-        compensation: &'static str,
-    },
-}
 
 /// The floating-point type of the exported step (`mpolc_real`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
@@ -86,13 +75,11 @@ pub struct CSource {
 
 impl Controller {
     /// This controller's step (Eq. 31–35, 41–45 as [`Controller::step`] runs them) as
-    /// C99 in `precision` ([`CSource`]); `about` (lines: model, step, delay, units,
-    /// version) goes into both files' header comment. Units are the model's: z in m and
-    /// m/s, the ground acceleration in m/s², u in the units of B's columns.
-    ///
-    /// # Errors
-    /// [`ExportError::Compensation`] for a compensation run as an LTI law.
-    pub fn c_source(&self, about: &str, precision: Precision) -> Result<CSource, ExportError> {
+    /// C99 in `precision` ([`CSource`]), or the LTI step of a compensation of
+    /// `control::compensators`; `about` (lines: model, step, delay, units, version) goes
+    /// into both files' header comment. Units are the model's: z in m and m/s, the ground
+    /// acceleration in m/s², u in the units of B's columns.
+    pub fn c_source(&self, about: &str, precision: Precision) -> CSource {
         self.write_c(None, about, precision)
     }
 
@@ -102,41 +89,31 @@ impl Controller {
     /// (p values, each in its output's SI unit) and writes u_k; the filter's matrices are
     /// `static const` arrays, its x̂_{k|k−1}, x̂_{k|k}, ỹ_k and e_k fields of the state.
     ///
-    /// # Errors
-    /// As [`Controller::c_source`].
-    ///
     /// # Panics
     /// If the filter's sizes are not the law's (states, actuators) or its p sensors.
-    pub fn c_source_estimated(
-        &self,
-        filter: &CFilter<'_>,
-        about: &str,
-        precision: Precision,
-    ) -> Result<CSource, ExportError> {
+    pub fn c_source_estimated(&self, filter: &CFilter<'_>, about: &str, precision: Precision) -> CSource {
         filter.check(self.states(), self.actuators());
         self.write_c(Some(filter), about, precision)
     }
 
     /// [`Controller::c_source`], with a filter in front of the law or without.
-    fn write_c(&self, filter: Option<&CFilter<'_>>, about: &str, precision: Precision) -> Result<CSource, ExportError> {
-        if self.kernel.lti().is_some() {
-            return Err(ExportError::Compensation { compensation: self.law.compensation.as_str() });
-        }
+    fn write_c(&self, filter: Option<&CFilter<'_>>, about: &str, precision: Precision) -> CSource {
         let p = filter.map_or(0, |f| f.c.nrows());
         let mut w = Writer::new(self.states(), self.actuators(), self.law.delay.whole_steps(), p, precision);
+        w.lti = self.kernel.lti().map(|run| run.law().layout);
         if let Some(f) = filter {
             w.filter_constants(f);
         }
         w.constants(self);
         let header = w.header(self, filter, about);
         let source = w.source(self, filter, about);
-        Ok(CSource {
+        CSource {
             header,
             source,
             state_bytes: w.state_bytes,
             constant_bytes: precision.bytes() * w.numbers,
             flops_per_step: w.flops,
-        })
+        }
     }
 }
 
@@ -147,6 +124,8 @@ struct Writer {
     l: usize,
     /// Sensors (0: the law reads z_k).
     p: usize,
+    /// The layout of a compensation's LTI law (`None`: one of the paper's laws).
+    lti: Option<Layout>,
     precision: Precision,
     /// What the law's step reads as z_k and d_k.
     z_in: &'static str,
@@ -169,7 +148,7 @@ impl Writer {
     fn new(s: usize, c: usize, l: usize, p: usize, precision: Precision) -> Self {
         let (constants, body) = (String::new(), String::new());
         let (z_in, d_in) = ("z", "ground_acc".into());
-        Self { s, c, l, p, precision, z_in, d_in, constants, numbers: 0, body, flops: 0, state_bytes: 0 }
+        Self { s, c, l, p, lti: None, precision, z_in, d_in, constants, numbers: 0, body, flops: 0, state_bytes: 0 }
     }
 
     /// `static const mpolc_real NAME[len]`, column-major ([`c_array`]).
@@ -179,6 +158,18 @@ impl Writer {
     }
 
     fn constants(&mut self, c: &Controller) {
+        if let Some(run) = c.kernel.lti() {
+            self.lti_constants(run.law());
+        } else {
+            self.law_constants(c);
+        }
+        if let Some(limits) = c.kernel.limits() {
+            self.constant("LIMITS", limits);
+        }
+    }
+
+    /// The prediction's and the feedback's matrices of one of the paper's laws.
+    fn law_constants(&mut self, c: &Controller) {
         let p = c.kernel.prediction();
         if let Some(pz) = &p.pz {
             self.constant("PZ", pz.as_slice());
@@ -205,9 +196,6 @@ impl Writer {
                 self.constant("G2", g2.as_slice());
             }
         }
-        if let Some(limits) = c.kernel.limits() {
-            self.constant("LIMITS", limits);
-        }
     }
 
     /// A line of the step's body.
@@ -229,12 +217,17 @@ impl Writer {
             "MPOLC_STATES" => self.s,
             "MPOLC_INPUTS" => self.c,
             "MPOLC_SENSORS" => self.p,
+            "MPOLC_LTI_STATES" => self.lti.map_or(0, |l| l.dimension()),
+            "MPOLC_LTI_INTERNAL" => self.lti.map_or(0, |l| l.internal),
             other => unreachable!("no size {other}"),
         }
     }
 
     /// The body of `mpolc_step`: the kernel's `LawStep::compute`, then `LawStep::commit`.
     fn step(&mut self, c: &Controller) {
+        if let Some(layout) = self.lti {
+            return self.lti_step(layout, c.kernel.limits().is_some());
+        }
         let p = c.kernel.prediction();
         let molc = matches!(c.kernel.feedback(), OwnedGains::Molc { .. });
         let l = self.l;
@@ -321,6 +314,10 @@ impl Writer {
     fn source(&mut self, c: &Controller, filter: Option<&CFilter<'_>>, about: &str) -> String {
         let signature = match filter {
             None => {
+                if self.lti.is_some() {
+                    // A compensation's law reads z_k only.
+                    self.line("(void)ground_acc;");
+                }
                 self.step(c);
                 "mpolc_step(mpolc_state *state, const mpolc_real *z, mpolc_real ground_acc, mpolc_real *u_out)"
             }

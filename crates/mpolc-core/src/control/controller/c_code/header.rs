@@ -16,22 +16,36 @@ impl Writer {
             bytes
         };
         let (s, cc, l, b) = (self.s, self.c, self.l, self.precision.bytes());
-        let mut bytes = field("mpolc_real zhat[MPOLC_STATES];      /* the prediction of this step */", b * s);
-        if molc {
-            bytes += field("mpolc_real zhat_prev[MPOLC_STATES]; /* the previous step's */", b * s);
-            bytes += field("mpolc_real base[MPOLC_INPUTS];      /* u_{k-1} - G1 zhat_{k-1} */", b * cc);
+        let mut bytes = 0;
+        if let Some(layout) = self.lti {
+            let (dim, m) = (layout.dimension(), layout.internal);
+            if dim > 0 {
+                bytes +=
+                    field("mpolc_real lti_x[MPOLC_LTI_STATES]; /* the law's state: its own, held, pending */", b * dim);
+            }
+            if m > 0 {
+                bytes += field("mpolc_real lti_partial[MPOLC_LTI_INTERNAL]; /* its own next state */", b * m);
+            }
+        } else {
+            bytes += field("mpolc_real zhat[MPOLC_STATES];      /* the prediction of this step */", b * s);
+            if molc {
+                bytes += field("mpolc_real zhat_prev[MPOLC_STATES]; /* the previous step's */", b * s);
+                bytes += field("mpolc_real base[MPOLC_INPUTS];      /* u_{k-1} - G1 zhat_{k-1} */", b * cc);
+            }
+            if l > 0 {
+                bytes +=
+                    field("mpolc_real pending[MPOLC_DELAY * MPOLC_INPUTS]; /* the delay line, a ring */", b * l * cc);
+                bytes += field("unsigned int head;              /* its oldest force */", 4);
+            }
+            if running {
+                bytes +=
+                    field("mpolc_real running[MPOLC_STATES];   /* the running sum over the pending forces */", b * s);
+                bytes += field("mpolc_real scratch[MPOLC_STATES];", b * s);
+                bytes += field("mpolc_real fresh[MPOLC_STATES];     /* the same sum since its last refresh */", b * s);
+                bytes += field("unsigned int fresh_count;", 4);
+            }
+            bytes += field("mpolc_real u_last[MPOLC_INPUTS];    /* the force computed last */", b * cc);
         }
-        if l > 0 {
-            bytes += field("mpolc_real pending[MPOLC_DELAY * MPOLC_INPUTS]; /* the delay line, a ring */", b * l * cc);
-            bytes += field("unsigned int head;              /* its oldest force */", 4);
-        }
-        if running {
-            bytes += field("mpolc_real running[MPOLC_STATES];   /* the running sum over the pending forces */", b * s);
-            bytes += field("mpolc_real scratch[MPOLC_STATES];", b * s);
-            bytes += field("mpolc_real fresh[MPOLC_STATES];     /* the same sum since its last refresh */", b * s);
-            bytes += field("unsigned int fresh_count;", 4);
-        }
-        bytes += field("mpolc_real u_last[MPOLC_INPUTS];    /* the force computed last */", b * cc);
         bytes += field("mpolc_real u_new[MPOLC_INPUTS];", b * cc);
         bytes += field("mpolc_real u_out[MPOLC_INPUTS];     /* the force applied now */", b * cc);
         if filter {
@@ -71,11 +85,21 @@ impl Writer {
                     .to_string(),
             ),
         };
+        let lti = self.lti.map_or_else(String::new, |layout| {
+            format!(
+                "/* The compensation's law: the length of its state (its own states, the force held\n \
+                 * from the previous step, the delay line) and its own states. */\n\
+                 #define MPOLC_LTI_STATES {}\n#define MPOLC_LTI_INTERNAL {}\n\n",
+                layout.dimension(),
+                layout.internal
+            )
+        });
         format!(
             "/* mpolc_controller.h: a real-time controller exported by mpolc.\n{about} */\n\
              #ifndef MPOLC_CONTROLLER_H\n#define MPOLC_CONTROLLER_H\n\n\
              {sizes}\
              #define MPOLC_STATES {s}\n#define MPOLC_INPUTS {c}\n#define MPOLC_DELAY {l}\n\n\
+             {lti}\
              /* The floating-point type of the step. */\n\
              typedef {real} mpolc_real;\n\n\
              typedef struct {{\n{fields}}} mpolc_state;\n\n\
