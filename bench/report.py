@@ -562,15 +562,16 @@ def export_section(export: dict | None) -> list[str]:
     lines = [
         "## 10. The exported C controller: budget",
         "",
-        "`mpolc export` / `Controller.export_c` of POLC and MPOLC (trapezoid) on the n-storey shear buildings of §7"
-        " (1 actuator): FLOPs per step and bytes of constants and state (`Controller::c_source`, double and"
+        "`mpolc export` / `Controller.export_c` of POLC and MPOLC (trapezoid) and of the compensations run as LTI"
+        " laws (OLC with each, MOLC with the Smith predictor; with the measured state) on the n-storey shear"
+        " buildings of §7 (1 actuator): FLOPs per step and bytes of constants and state (`Controller::c_source`, double and"
         " single precision), and the host's ns per step of the exported double step compiled with `cc`"
         " beside `Controller::step` (Rust) on dynamic matrices and, for the 3-storey rows, on fixed-size ones"
         " (`Controller::fixed`: the allocation-free kernel a real-time target runs; the larger buildings have"
         " no fixed-size instantiation in the bench), timed in the same process over the same 4096 closed-loop"
         " states (best of 5; step bench, `bench_export`). The C step and the fixed-size one are compiled for the"
         " baseline x86-64 instruction set; the dynamic step's products dispatch to the machine's (AVX2 here)."
-        " The rows that read accelerometers (one per floor and one on the ground) export the law with its"
+        " The rows that read accelerometers (one per floor and one on the ground) export POLC and MPOLC with their"
         " Kalman filter in front (`EstimatedController::c_source`, `mpolc_step(state, y, u_out)`), timed beside"
         " `EstimatedController::step` (and `EstimatedController::fixed`) over 4096 readings of the loop as"
         " built (`hardware_run::run`, seeded sensor noise).",

@@ -41,11 +41,12 @@ use std::hint::black_box;
 use std::path::Path;
 use std::time::Instant;
 
-use common::{DT, Design, accelerometers, controller, design, elcentro, law, mpolc, table1};
+use common::{DT, Design, accelerometers, controller, design, designed, elcentro, law, mpolc, table1};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use mpolc_core::analysis::hardware_run;
 use mpolc_core::analysis::metrics::ResponseModel;
 use mpolc_core::analysis::simulate::RunOptions;
+use mpolc_core::control::compensators::Synthesis;
 use mpolc_core::control::controller::{Algorithm, CSource, Compensation, Controller, Law, Precision, c_array};
 use mpolc_core::control::gains::{molc_gains, olc_gains};
 use mpolc_core::control::predictor::Predictor;
@@ -53,7 +54,7 @@ use mpolc_core::devices::assembly::{Hardware, LoopController, TruePlant};
 use mpolc_core::devices::estimator::{EstimatedController, Estimator};
 use mpolc_core::structure::discretize::discretize;
 use mpolc_core::structure::model::Model;
-use mpolc_core::study::config::energy_weight;
+use mpolc_core::study::config::{DEFAULT_PADE_ORDER, energy_weight};
 use nalgebra::{Const, DMatrix, DVector, DVectorView, SMatrix, SVector, SymmetricEigen};
 use output::write_json;
 
@@ -121,10 +122,10 @@ struct Loop {
 }
 
 impl Loop {
-    fn new(d: &Design, law: Law, ground: &[f64]) -> Self {
+    fn new(d: &Design, controller: Controller, ground: &[f64]) -> Self {
         let states = d.discrete.a.nrows();
         Self {
-            controller: controller(d, law),
+            controller,
             a: d.discrete.a.clone(),
             b: d.discrete.b.clone(),
             e: d.discrete.e.column(0).into_owned(),
@@ -224,7 +225,7 @@ trait Stepper {
 
 impl Stepper for Loop {
     fn new(d: &Design, law: Law, ground: &[f64]) -> Self {
-        Loop::new(d, law, ground)
+        Loop::new(d, controller(d, law), ground)
     }
     fn step(&mut self) {
         Loop::step(self)
@@ -326,7 +327,8 @@ fn bench_shear(c: &mut Criterion) {
     for &n in sizes {
         let (model, q, r) = shear_building(n);
         let d = design(&model, &q, &r);
-        let mut lp = Loop::new(&d, law(Algorithm::Molc, 10, Compensation::Predictive, Predictor::Trapezoid), &ground);
+        let mpolc = law(Algorithm::Molc, 10, Compensation::Predictive, Predictor::Trapezoid);
+        let mut lp = Loop::new(&d, controller(&d, mpolc), &ground);
         group.bench_function(BenchmarkId::from_parameter(n), |b| b.iter(|| lp.step()));
         black_box(lp.z[0]);
     }
@@ -377,6 +379,18 @@ fn bench_simulate_run(c: &mut Criterion) {
 
 /// Storeys and delays of the exported controllers' budget.
 const BUDGET_SIZES: [usize; 3] = [3, 20, 50];
+/// The laws of the budget: POLC and MPOLC (trapezoid), also fed by the Kalman filter, and
+/// the compensations run as LTI laws (OLC with each, MOLC with the Smith predictor).
+const BUDGET_LAWS: [(&str, Algorithm, Compensation); 8] = [
+    ("POLC (trapezoid)", Algorithm::Olc, Compensation::Predictive),
+    ("MPOLC (trapezoid)", Algorithm::Molc, Compensation::Predictive),
+    ("OLC (smith)", Algorithm::Olc, Compensation::Smith),
+    ("MOLC (smith)", Algorithm::Molc, Compensation::Smith),
+    ("OLC (latency-gain)", Algorithm::Olc, Compensation::LatencyGain),
+    ("OLC (augmented)", Algorithm::Olc, Compensation::Augmented),
+    ("OLC (pade)", Algorithm::Olc, Compensation::Pade),
+    ("OLC (thiran)", Algorithm::Olc, Compensation::Thiran),
+];
 const BUDGET_DELAYS: [usize; 2] = [10, 30];
 /// Closed-loop states each step timing cycles through.
 const BUDGET_INPUTS: usize = 4096;
@@ -402,17 +416,17 @@ fn bench_export(_: &mut Criterion) {
         let (model, q, r) = shear_building(n);
         let d = design(&model, &q, &r);
         for delay in BUDGET_DELAYS {
-            for (name, algorithm) in [("POLC", Algorithm::Olc), ("MPOLC", Algorithm::Molc)] {
-                let law = law(algorithm, delay, Compensation::Predictive, Predictor::Trapezoid);
+            for (name, algorithm, compensation) in BUDGET_LAWS {
+                let law = law(algorithm, delay, compensation, Predictor::Trapezoid);
+                let ctrl = designed(&d, law, Some(&Synthesis { q: &q, r: &r, pade_order: DEFAULT_PADE_ORDER }));
                 // Realistic inputs: the states of the loop's own run.
-                let mut lp = Loop::new(&d, law, &ground);
+                let mut lp = Loop::new(&d, ctrl.clone(), &ground);
                 let mut inputs = (Vec::new(), Vec::new());
                 for _ in 0..BUDGET_INPUTS {
                     inputs.0.extend_from_slice(lp.z.as_slice());
                     inputs.1.push(lp.ground[lp.k]);
                     lp.step();
                 }
-                let ctrl = controller(&d, law);
                 let double = ctrl.c_source("budget", Precision::Double);
                 let single = ctrl.c_source("budget", Precision::Single);
                 let min_seconds = if full { BUDGET_MIN_SECONDS } else { 1e-3 };
@@ -438,8 +452,8 @@ fn bench_export(_: &mut Criterion) {
         let d = design(&model, &q, &r);
         let built = BuiltShear::new(&model, &d);
         for delay in BUDGET_DELAYS {
-            for (name, algorithm) in [("POLC", Algorithm::Olc), ("MPOLC", Algorithm::Molc)] {
-                let law = law(algorithm, delay, Compensation::Predictive, Predictor::Trapezoid);
+            for &(name, algorithm, compensation) in &BUDGET_LAWS[..2] {
+                let law = law(algorithm, delay, compensation, Predictor::Trapezoid);
                 let estimated = EstimatedController::new(controller(&d, law), built.estimator.clone());
                 let inputs = built.readings(&estimated, &ground);
                 let double = estimated.c_source("budget", Precision::Double);
@@ -477,10 +491,10 @@ fn budget_row(
     (rust_ns, fixed_ns): (f64, Option<f64>),
 ) -> serde_json::Value {
     println!(
-        "export budget: {name} trapezoid, {n} storeys, L = {delay}, sensors {sensors:?}: C {c_ns:.1} ns/step, Rust {rust_ns:.1} ns/step (fixed sizes {fixed_ns:.1?})"
+        "export budget: {name}, {n} storeys, L = {delay}, sensors {sensors:?}: C {c_ns:.1} ns/step, Rust {rust_ns:.1} ns/step (fixed sizes {fixed_ns:.1?})"
     );
     serde_json::json!({
-        "law": format!("{name} (trapezoid)"), "storeys": n, "delay_steps": delay, "sensors": sensors,
+        "law": name, "storeys": n, "delay_steps": delay, "sensors": sensors,
         "flops_per_step": double.flops_per_step,
         "constant_bytes_double": double.constant_bytes, "state_bytes_double": double.state_bytes,
         "constant_bytes_single": single.constant_bytes, "state_bytes_single": single.state_bytes,

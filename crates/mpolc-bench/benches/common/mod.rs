@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use mpolc_core::control::compensators::Synthesis;
 use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Delay, Gains, Law};
 use mpolc_core::control::gains::{MolcGains, OlcGains, molc_gains, olc_gains};
 use mpolc_core::control::predictor::Predictor;
@@ -57,11 +58,17 @@ pub fn design(model: &Model, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Design {
 
 /// The controller of `law` on `d`.
 pub fn controller(d: &Design, law: Law) -> Controller {
+    designed(d, law, None)
+}
+
+/// The controller of `law` on `d`, with the weights (`synthesis`) that the compensations
+/// `augmented`, `pade` and `thiran` design their LQR with.
+pub fn designed(d: &Design, law: Law, synthesis: Option<&Synthesis<'_>>) -> Controller {
     let gains = match law.algorithm {
         Algorithm::Olc => Gains::Olc(&d.olc),
         Algorithm::Molc => Gains::Molc(&d.molc),
     };
-    Controller::new(&d.continuous, &d.discrete, gains, law).expect("controller")
+    Controller::designed(&d.continuous, &d.discrete, gains, law, synthesis).expect("controller")
 }
 
 /// MPOLC (trapezoid) at `delay`, for the step-against-L groups.

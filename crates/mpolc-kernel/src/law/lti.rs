@@ -1,9 +1,14 @@
 //! The step of a compensated law (mpolc-core's `control::compensators` designs them and
 //! derives them in `docs/compensation.md`): the state x = [ξ; held; pending] in one
 //! preallocated vector, v = F x + D z, ξ′ = G_x x + G_z z + G_v v + G_u u, held′ = u, the
-//! line shifted with v as its newest force. No allocation after [`LtiStep::new`].
+//! line shifted with v as its newest force. No allocation after [`LtiStep::new`]. The
+//! products are [`gemv`]'s: nalgebra's arithmetic to the bit, in its column-blocked loop
+//! compiled per instruction set (with nalgebra's own loop a 3-storey step took 1.8–3.8× as
+//! long: the budget bench of BENCHMARKS.md §10).
 
 use nalgebra::{DMatrix, DVector, DVectorView};
+
+use crate::linalg::gemv;
 
 /// Where the parts of x sit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -95,10 +100,10 @@ impl LtiStep {
     #[inline(never)]
     pub fn compute(&mut self, z: &[f64]) -> &[f64] {
         let z = DVectorView::from_slice(z, z.len());
-        self.v.gemv(1.0, &self.law.f, &self.x, 0.0);
-        self.v.gemv(1.0, &self.law.d, &z, 1.0);
-        self.partial.gemv(1.0, &self.law.g_x, &self.x, 0.0);
-        self.partial.gemv(1.0, &self.law.g_z, &z, 1.0);
+        gemv(&mut self.v, 1.0, &self.law.f, &self.x, 0.0);
+        gemv(&mut self.v, 1.0, &self.law.d, &z, 1.0);
+        gemv(&mut self.partial, 1.0, &self.law.g_x, &self.x, 0.0);
+        gemv(&mut self.partial, 1.0, &self.law.g_z, &z, 1.0);
         self.v.as_slice()
     }
 
@@ -114,8 +119,8 @@ impl LtiStep {
             applied.copy_from_slice(v);
         }
         let (v_view, u_view) = (DVectorView::from_slice(v, nc), DVectorView::from_slice(applied, nc));
-        self.partial.gemv(1.0, &self.law.g_v, &v_view, 1.0);
-        self.partial.gemv(1.0, &self.law.g_u, &u_view, 1.0);
+        gemv(&mut self.partial, 1.0, &self.law.g_v, &v_view, 1.0);
+        gemv(&mut self.partial, 1.0, &self.law.g_u, &u_view, 1.0);
         let x = self.x.as_mut_slice();
         x[..layout.internal].copy_from_slice(self.partial.as_slice());
         if layout.held {
