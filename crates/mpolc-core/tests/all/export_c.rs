@@ -450,7 +450,19 @@ fn every_compensation_exported_to_c_gives_the_engine_s_forces() {
     assert_eq!((full.len(), estimated.len()), (12, 12));
     let source = full[0].controller().c_source("", Precision::Double).source;
     assert!(source.contains("LTI_F") && source.contains("LIMITS"), "{source}");
-    let full: Vec<_> = full.into_iter().map(|c| (&design, &study, c)).collect();
+    // And a law without any state: OLC's latency gain at half a step (no whole step to hold
+    // in a line), whose v = D z is a product added to nalgebra's 0 over no column.
+    let half = Law {
+        algorithm: Algorithm::Olc,
+        delay: Delay::from_seconds(0.005, study.dt).unwrap(),
+        compensation: Compensation::LatencyGain,
+        predictor: Predictor::Trapezoid,
+    };
+    let stateless = design.controller(half).unwrap();
+    let source = stateless.c_source("", Precision::Double).source;
+    assert!(!source.contains("lti_x") && source.contains("state->u_new[i] = 0.0"), "{source}");
+    let full: Vec<_> =
+        full.into_iter().chain([LoopController::FullState(stateless)]).map(|c| (&design, &study, c)).collect();
     assert_bit_exact(&replay_each(&full, &host(), Precision::Double, &el_centro(), true));
     let estimated: Vec<_> = estimated.into_iter().map(|c| (&sensed_design, &sensed, c)).collect();
     assert_bit_exact(&replay_each(&estimated, &host(), Precision::Double, &kobe(), true));
