@@ -25,8 +25,8 @@ fn main() {
         panic!("usage: steps ideal|built|built_dynamic|sensor_noise LAW STEPS")
     };
     let case = BuiltCase::new(steps.parse().expect("a number of steps"));
-    let law = laws().into_iter().find(|(id, _)| id == name).map(|(_, law)| law);
-    let law = || law.unwrap_or_else(|| panic!("{name}: not a law of the bench"));
+    let found = laws().into_iter().find(|(id, _)| id == name).map(|(_, law)| law);
+    let law = || found.unwrap_or_else(|| panic!("{name}: not a law of the bench"));
     let start = std::time::Instant::now();
     let rms = match what.as_str() {
         "ideal" => case.ideal(law(), &case.ground),
@@ -40,7 +40,7 @@ fn main() {
     let per_step = start.elapsed().as_secs_f64() * 1e9 / case.ground.len() as f64;
     println!("{rms:?}");
     eprintln!("{per_step:.1} ns/step");
-    if let Some((_, law)) = laws().into_iter().find(|(id, _)| id == name) {
+    if let Some(law) = found {
         let (ideal, built) = case.flops(law);
         eprintln!("FLOPs/step: ideal {ideal}, as built {built} (BuiltCase::flops)");
     }

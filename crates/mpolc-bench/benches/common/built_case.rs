@@ -5,7 +5,7 @@
 use mpolc_core::analysis::hardware_run::{self, HardwareRun};
 use mpolc_core::analysis::metrics::{ResponseModel, actuator_force_factors};
 use mpolc_core::analysis::simulate::{self, RunOptions};
-use mpolc_core::control::controller::{Algorithm, CSource, Compensation, Law, Precision};
+use mpolc_core::control::controller::{Algorithm, Compensation, Law, Precision};
 use mpolc_core::control::predictor::Predictor;
 use mpolc_core::devices::assembly::{Hardware, LoopController, TruePlant};
 use mpolc_core::devices::estimator::{EstimatedController, Estimator};
@@ -78,14 +78,13 @@ impl BuiltCase {
     /// the sensors y = C x + D u_{k−1} + F d + v. The metrics, the same in both loops, are
     /// not counted.
     pub fn flops(&self, law: Law) -> (usize, usize) {
-        let flops = |code: CSource| code.flops_per_step;
         let (s, c) = self.design.discrete.b.shape();
         let p = self.hardware.sensors.as_ref().expect("sensors").noise_rms.len();
         let plant = 2 * (s * s + s * c + s);
         let sensors = 2 * (p * s + p * c + p) + p;
-        let ideal = flops(controller(&self.design, law).c_source("flops", Precision::Double));
+        let ideal = controller(&self.design, law).c_source("flops", Precision::Double).flops_per_step;
         let LoopController::Estimated(built) = self.built_controller(law) else { unreachable!("estimated") };
-        (ideal + plant, flops(built.c_source("flops", Precision::Double)) + plant + sensors)
+        (ideal + plant, built.c_source("flops", Precision::Double).flops_per_step + plant + sensors)
     }
 
     /// The sensors' seeded noise alone over `steps` steps: `Noise::add_to` on the 4 readings.
