@@ -2,7 +2,7 @@
 //! y ← a·x + y ([`axpy`]), nalgebra's arithmetic to the bit, without allocation.
 
 use nalgebra::{Dim, IsContiguous, Matrix, Storage, StorageMut, U1};
-use pulp::{Arch, Simd, WithSimd};
+use pulp::Arch;
 
 /// y ← α·a·x + β·y, the matrix-vector product of the real-time loops (no allocation).
 ///
@@ -146,39 +146,45 @@ fn fixed_size<R: Dim, K: Dim>() -> bool {
     R::try_to_usize().is_some() && K::try_to_usize().is_some()
 }
 
+/// Products with at most this many rows take [`gemv_scaled`]'s row-by-row loop.
+const DOT_ROWS: usize = 4;
+
 /// Columns of a per pass over y in [`gemv_columns`].
 const GEMV_BLOCK: usize = 4;
 
+/// y ← α·a·x + β·y, a column-major with y.len() rows and x.len() columns, [`gemv_slices`]
+/// in a dispatch of its own.
+fn gemv_columns(y: &mut [f64], alpha: f64, a: &[f64], x: &[f64], beta: f64) {
+    dispatched(
+        #[inline(always)]
+        || gemv_slices(y, alpha, a, x, beta),
+    );
+}
+
+/// `body` compiled for each instruction set and chosen at run time (pulp), so that the loops
+/// of the [`gemv_slices`] it calls vectorise to the widest registers the CPU has. One
+/// dispatch for several products: a dispatch is a call that nothing is inlined across, with
+/// the set-up of every product's loops (`law::lti`). Rust never fuses a·b + c into an FMA,
+/// so the arithmetic stays nalgebra's on every instruction set.
+// `body` should be an `#[inline(always)]` closure, to be compiled into pulp's function.
+#[inline(always)]
+pub fn dispatched<R>(body: impl FnOnce() -> R) -> R {
+    Arch::new().dispatch(body)
+}
+
 /// y ← α·a·x + β·y, a column-major with y.len() rows and x.len() columns. Each entry gets
 /// nalgebra's sequence of operations (see [`gemv`]); only the loop order differs:
-/// [`GEMV_BLOCK`] columns per pass over y.
-fn gemv_columns(y: &mut [f64], alpha: f64, a: &[f64], x: &[f64], beta: f64) {
-    Arch::new().dispatch(Gemv { y, alpha, a, x, beta });
-}
-
-/// [`gemv_columns`] compiled for each instruction set and chosen at run time (pulp), so its loops vectorise to the widest registers the CPU has. Rust never fuses
-/// a·b + c into an FMA, so the arithmetic stays nalgebra's on every instruction set.
-struct Gemv<'a> {
-    y: &'a mut [f64],
-    alpha: f64,
-    a: &'a [f64],
-    x: &'a [f64],
-    beta: f64,
-}
-
-impl WithSimd for Gemv<'_> {
-    type Output = ();
-
-    // Inlined into pulp's per-instruction-set function, which is what vectorises it.
-    #[inline(always)]
-    fn with_simd<S: Simd>(self, _: S) {
-        let Self { y, alpha, a, x, beta } = self;
-        // α = 1 is the common case: 1·a_ij = a_ij exactly, so the multiplication can go.
-        if alpha == 1.0 {
-            gemv_scaled(y, |v| v, a, x, beta);
-        } else {
-            gemv_scaled(y, |v| alpha * v, a, x, beta);
-        }
+/// [`GEMV_BLOCK`] columns per pass over y. Vectorised only inside [`dispatched`].
+///
+/// # Panics
+/// If `a` has fewer than y.len() · x.len() entries.
+#[inline(always)]
+pub fn gemv_slices(y: &mut [f64], alpha: f64, a: &[f64], x: &[f64], beta: f64) {
+    // α = 1 is the common case: 1·a_ij = a_ij exactly, so the multiplication can go.
+    if alpha == 1.0 {
+        gemv_scaled(y, |v| v, a, x, beta);
+    } else {
+        gemv_scaled(y, |v| alpha * v, a, x, beta);
     }
 }
 
@@ -197,6 +203,22 @@ fn gemv_scaled(y: &mut [f64], scale: impl Fn(f64) -> f64 + Copy, a: &[f64], x: &
     // function compiled per instruction set (a fifth of a Table 1 dynamic step).
     let a = &a[..rows * cols];
     let x0 = x[0];
+    if rows <= DOT_ROWS {
+        // Few rows (a force, a compensation's few states): each row's sum in a register, in
+        // the same order. The column blocks' slicing and their vector loops' guards, set up
+        // again for every product, were most of a small compensated law's step.
+        for i in 0..rows {
+            let mut sum = scale(a[i]) * x0;
+            if beta != 0.0 {
+                sum += beta * y[i];
+            }
+            for j in 1..cols {
+                sum += scale(a[j * rows + i]) * x[j];
+            }
+            y[i] = sum;
+        }
+        return;
+    }
     for i in 0..rows {
         let term = scale(a[i]) * x0;
         y[i] = if beta == 0.0 { term } else { term + beta * y[i] };

@@ -109,6 +109,11 @@ fn a_compensation_run_as_an_lti_law_is_exported_and_replays_the_engine_to_the_bi
     assert!(o.status.success(), "{}", stderr(&o));
     let header = std::fs::read_to_string(out.join("mpolc_controller.h")).unwrap();
     assert!(header.contains("#define MPOLC_LTI_STATES"), "{header}");
+    // The law reads z_k only, and both the header and README.md say so of `ground_acc`.
+    let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
+    for text in [&header, &readme] {
+        assert!(text.contains("`ground_acc` not read") || text.contains("ground_acc = not read"), "{text}");
+    }
     let (passed, text) = build_and_replay(&out);
     assert!(passed && text.starts_with("steps "), "{text}");
     assert!(text.contains("worst relative error 0.000e+00"), "{text}");

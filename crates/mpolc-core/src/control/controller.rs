@@ -26,6 +26,7 @@ use crate::structure::model::StateSpace;
 
 mod c_code;
 mod realization;
+pub(crate) use c_code::GROUND_NOT_READ;
 pub use c_code::{CFilter, CSource, Precision, c_array};
 /// The allocations a controller with state dimension `S` and `C` actuators needs: with
 /// `S = C = Dyn` (any model, sized at construction) or `Const<N>` (fixed size, no

@@ -448,8 +448,13 @@ fn compensated() -> [(Study, Design, Vec<LoopController>); 2] {
 fn every_compensation_exported_to_c_gives_the_engine_s_forces() {
     let [(study, design, full), (sensed, sensed_design, estimated)] = compensated();
     assert_eq!((full.len(), estimated.len()), (12, 12));
-    let source = full[0].controller().c_source("", Precision::Double).source;
-    assert!(source.contains("LTI_F") && source.contains("LIMITS"), "{source}");
+    let code = full[0].controller().c_source("", Precision::Double);
+    assert!(code.source.contains("LTI_F") && code.source.contains("LIMITS"), "{}", code.source);
+    // A compensation's law reads z_k only; the paper's laws read d_k too.
+    assert!(!code.reads_ground_acc && code.source.contains("(void)ground_acc;"));
+    let predictive = Law { compensation: Compensation::Predictive, ..full[0].law() };
+    let paper = design.controller(predictive).unwrap().c_source("", Precision::Double);
+    assert!(paper.reads_ground_acc && paper.header.contains("ground_acc = d_k (m/s^2)"), "{}", paper.header);
     // And a law without any state: OLC's latency gain at half a step (no whole step to hold
     // in a line), whose v = D z is a product added to nalgebra's 0 over no column.
     let half = Law {

@@ -2,13 +2,16 @@
 //! derives them in `docs/compensation.md`): the state x = [ξ; held; pending] in one
 //! preallocated vector, v = F x + D z, ξ′ = G_x x + G_z z + G_v v + G_u u, held′ = u, the
 //! line shifted with v as its newest force. No allocation after [`LtiStep::new`]. The
-//! products are [`gemv`]'s: nalgebra's arithmetic to the bit, in its column-blocked loop
-//! compiled per instruction set (with nalgebra's own loop a 3-storey step took 1.8–3.8× as
-//! long: the budget bench of BENCHMARKS.md §10).
+//! products are [`gemv_slices`]: nalgebra's arithmetic to the bit, compiled per instruction
+//! set, in one dispatch for those of [`LtiStep::compute`] and one for those of
+//! [`LtiStep::commit`]. With nalgebra's own loop a 3-storey step took 1.8–3.8× as long
+//! (the budget bench of BENCHMARKS.md §10); with a dispatch per product and a library call
+//! per copy, OLC with the latency gain on Table 1 at L = 10 took 1251 instructions a step
+//! instead of 671, Padé 2045 instead of 1134 (callgrind).
 
-use nalgebra::{DMatrix, DVector, DVectorView};
+use nalgebra::{DMatrix, DVector};
 
-use crate::linalg::gemv;
+use crate::linalg::{copy, dispatched, gemv_slices};
 
 /// Where the parts of x sit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -94,42 +97,63 @@ impl LtiStep {
     }
 
     /// v = F x + D z from z (2n values, m and m/s) and x, in units of u; x is not changed.
+    ///
+    /// # Panics
+    /// If `z.len()` is not 2n.
     // Never inlined: inlined into each fixed-size simulation loop, its dynamic products made
     // LLVM stop inlining the paper's laws' own products there (nalgebra's per-column loop
     // called out of line: 290 instead of 83 ns per MPOLC step of `simulate::run`).
     #[inline(never)]
     pub fn compute(&mut self, z: &[f64]) -> &[f64] {
-        let z = DVectorView::from_slice(z, z.len());
-        gemv(&mut self.v, 1.0, &self.law.f, &self.x, 0.0);
-        gemv(&mut self.v, 1.0, &self.law.d, &z, 1.0);
-        gemv(&mut self.partial, 1.0, &self.law.g_x, &self.x, 0.0);
-        gemv(&mut self.partial, 1.0, &self.law.g_z, &z, 1.0);
+        let Self { law, x, partial, v } = self;
+        assert_eq!(z.len(), law.d.ncols(), "state length");
+        let (x, partial, v) = (x.as_slice(), partial.as_mut_slice(), v.as_mut_slice());
+        dispatched(
+            #[inline(always)]
+            || {
+                gemv_slices(v, 1.0, law.f.as_slice(), x, 0.0);
+                gemv_slices(v, 1.0, law.d.as_slice(), z, 1.0);
+                gemv_slices(partial, 1.0, law.g_x.as_slice(), x, 0.0);
+                gemv_slices(partial, 1.0, law.g_z.as_slice(), z, 1.0);
+            },
+        );
         self.v.as_slice()
     }
 
     /// Moves x on with the force `v` (the computed one, after any clipping; units of u) and
     /// writes the force applied now into `applied`.
+    ///
+    /// # Panics
+    /// If `v` or `applied` does not have n_c values.
     #[inline(never)]
     pub fn commit(&mut self, v: &[f64], applied: &mut [f64]) {
-        let layout = self.law.layout;
+        let Self { law, x, partial, .. } = self;
+        let layout = law.layout;
         let (nc, dim, first) = (layout.actuators, layout.dimension(), layout.pending_at());
-        if layout.steps > 0 {
-            applied.copy_from_slice(&self.x.as_slice()[first..first + nc]);
-        } else {
-            applied.copy_from_slice(v);
-        }
-        let (v_view, u_view) = (DVectorView::from_slice(v, nc), DVectorView::from_slice(applied, nc));
-        gemv(&mut self.partial, 1.0, &self.law.g_v, &v_view, 1.0);
-        gemv(&mut self.partial, 1.0, &self.law.g_u, &u_view, 1.0);
-        let x = self.x.as_mut_slice();
-        x[..layout.internal].copy_from_slice(self.partial.as_slice());
-        if layout.held {
-            x[layout.held_at()..layout.held_at() + nc].copy_from_slice(applied);
-        }
-        if layout.steps > 0 {
-            x.copy_within(first + nc..dim, first);
-            x[dim - nc..].copy_from_slice(v);
-        }
+        assert_eq!((v.len(), applied.len()), (nc, nc), "force length");
+        let (x, partial) = (x.as_mut_slice(), partial.as_mut_slice());
+        // The copies too in the dispatch, as indexed loops (`copy`): `copy_from_slice` and
+        // `copy_within` were calls of `memcpy` and `memmove` for a few numbers.
+        dispatched(
+            #[inline(always)]
+            || {
+                copy(applied, if layout.steps > 0 { &x[first..first + nc] } else { v });
+                gemv_slices(partial, 1.0, law.g_v.as_slice(), v, 1.0);
+                gemv_slices(partial, 1.0, law.g_u.as_slice(), applied, 1.0);
+                copy(&mut x[..layout.internal], partial);
+                if layout.held {
+                    copy(&mut x[layout.held_at()..layout.held_at() + nc], applied);
+                }
+                if layout.steps > 0 {
+                    // The line moves one force towards its oldest end (a forward loop reads
+                    // each entry before it is overwritten).
+                    for i in first..dim - nc {
+                        x[i] = x[i + nc];
+                    }
+                    copy(&mut x[dim - nc..], v);
+                }
+            },
+        );
     }
 
     /// Back to the state before the first step.

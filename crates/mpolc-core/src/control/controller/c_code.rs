@@ -71,7 +71,15 @@ pub struct CSource {
     pub constant_bytes: usize,
     /// Multiplications and additions of one step (each product term a·x_j and each sum).
     pub flops_per_step: usize,
+    /// Whether `mpolc_step` reads a `ground_acc` argument: not for a compensation's LTI
+    /// law, which reads z_k only, nor behind a filter, whose step has
+    /// no such argument.
+    pub reads_ground_acc: bool,
 }
+
+/// What `ground_acc` is to a compensation's LTI law (the header's comment and README.md).
+pub(crate) const GROUND_NOT_READ: &str =
+    "not read: this compensation's law reads z_k only (the argument keeps the signature of the other laws' step)";
 
 impl Controller {
     /// This controller's step (Eq. 31–35, 41–45 as [`Controller::step`] runs them) as
@@ -113,6 +121,7 @@ impl Controller {
             state_bytes: w.state_bytes,
             constant_bytes: precision.bytes() * w.numbers,
             flops_per_step: w.flops,
+            reads_ground_acc: filter.is_none() && w.lti.is_none(),
         }
     }
 }

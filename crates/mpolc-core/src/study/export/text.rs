@@ -1,7 +1,7 @@
 //! The export's `test_main.c` and `README.md` ([`super::export_c`] writes them beside the
 //! step and the vectors).
 
-use crate::control::controller::{CSource, Precision};
+use crate::control::controller::{CSource, GROUND_NOT_READ, Precision};
 
 use super::{EngineRun, Request};
 
@@ -190,10 +190,12 @@ pub(super) fn readme(
         ),
     };
     let step = match sensors {
-        None => "- `mpolc_step(&state, z, ground_acc, u)` once per sampling period: `z` the measured state z_k\n  \
-                 (MPOLC_STATES values: floor displacements relative to the ground in m, then velocities in m/s),\n  \
-                 `ground_acc` d_k in m/s², writes u_k, the force to apply now (MPOLC_INPUTS values).\n"
-            .to_string(),
+        None => format!(
+            "- `mpolc_step(&state, z, ground_acc, u)` once per sampling period: `z` the measured state z_k\n  \
+             (MPOLC_STATES values: floor displacements relative to the ground in m, then velocities in m/s),\n  \
+             `ground_acc` {ground}; writes u_k, the force to apply now (MPOLC_INPUTS values).\n",
+            ground = if code.reads_ground_acc { "d_k in m/s²" } else { GROUND_NOT_READ }
+        ),
         Some(list) => format!(
             "- `mpolc_step(&state, y, u)` once per sampling period: `y` the sensors' readings y_k\n  \
              (MPOLC_SENSORS values: {list}), read at t_k before this step's force is\n  \

@@ -1,7 +1,7 @@
 //! `mpolc_controller.h`: the sizes, the state struct (whose fields the step needs and
 //! their bytes) and the three functions' declarations.
 
-use super::{CFilter, Controller, OwnedGains, Writer, comment};
+use super::{CFilter, Controller, GROUND_NOT_READ, OwnedGains, Writer, comment};
 
 impl Writer {
     /// The fields of the state struct.
@@ -64,12 +64,14 @@ impl Writer {
         let (sizes, step) = match filter {
             None => (
                 "/* Sizes: states of z (2n), actuators, delay L (steps). */\n".to_string(),
-                "/* One control step at step k: z = the measured state z_k (MPOLC_STATES values:\n \
-                 * floor displacements relative to the ground in m, then velocities in m/s),\n \
-                 * ground_acc = d_k (m/s^2); writes u_k, the force to apply during step k\n \
-                 * (MPOLC_INPUTS values, units of the model's B), into u_out. */\n\
-                 void mpolc_step(mpolc_state *state, const mpolc_real *z, mpolc_real ground_acc, mpolc_real *u_out);\n"
-                    .to_string(),
+                format!(
+                    "/* One control step at step k: z = the measured state z_k (MPOLC_STATES values:\n \
+                     * floor displacements relative to the ground in m, then velocities in m/s),\n \
+                     * ground_acc = {ground}; writes u_k, the force to apply during\n \
+                     * step k (MPOLC_INPUTS values, units of the model's B), into u_out. */\n\
+                     void mpolc_step(mpolc_state *state, const mpolc_real *z, mpolc_real ground_acc, mpolc_real *u_out);\n",
+                    ground = if self.lti.is_some() { GROUND_NOT_READ } else { "d_k (m/s^2)" }
+                ),
             ),
             Some(_) => (
                 format!(
