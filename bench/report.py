@@ -571,10 +571,11 @@ def export_section(export: dict | None) -> list[str]:
         " no fixed-size instantiation in the bench), timed in the same process over the same 4096 closed-loop"
         " states (best of 5; step bench, `bench_export`). The C step and the fixed-size one are compiled for the"
         " baseline x86-64 instruction set; the dynamic step's products dispatch to the machine's (AVX2 here)."
-        " The rows that read accelerometers (one per floor and one on the ground) export POLC and MPOLC with their"
+        " The rows that read accelerometers (one per floor and one on the ground) export the same laws with their"
         " Kalman filter in front (`EstimatedController::c_source`, `mpolc_step(state, y, u_out)`), timed beside"
         " `EstimatedController::step` (and `EstimatedController::fixed`) over 4096 readings of the loop as"
-        " built (`hardware_run::run`, seeded sensor noise).",
+        " built (`hardware_run::run`, seeded sensor noise), or over those before a state passed 10³ where that"
+        " loop diverges (the row says so).",
         "",
     ]
     if not export:
@@ -585,7 +586,8 @@ def export_section(export: dict | None) -> list[str]:
         sensors = r.get("sensors")
         rows.append([
             r["law"], str(r["storeys"]), str(r["delay_steps"]),
-            "full state" if sensors is None else f"{sensors} accelerometers, Kalman filter",
+            "full state" if sensors is None else f"{sensors} accelerometers, Kalman filter"
+            + (f" (the loop diverged: timed over its first {r['diverged_after']} steps)" if "diverged_after" in r else ""),
             f"{r['flops_per_step']:,}",
             f"{r['constant_bytes_double']:,} / {r['constant_bytes_single']:,}",
             f"{r['state_bytes_double']:,} / {r['state_bytes_single']:,}",

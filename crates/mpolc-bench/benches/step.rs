@@ -379,8 +379,9 @@ fn bench_simulate_run(c: &mut Criterion) {
 
 /// Storeys and delays of the exported controllers' budget.
 const BUDGET_SIZES: [usize; 3] = [3, 20, 50];
-/// The laws of the budget: POLC and MPOLC (trapezoid), also fed by the Kalman filter, and
-/// the compensations run as LTI laws (OLC with each, MOLC with the Smith predictor).
+/// The laws of the budget, each with the measured state and fed by the Kalman filter: POLC
+/// and MPOLC (trapezoid) and the compensations run as LTI laws (OLC with each, MOLC with the
+/// Smith predictor).
 const BUDGET_LAWS: [(&str, Algorithm, Compensation); 8] = [
     ("POLC (trapezoid)", Algorithm::Olc, Compensation::Predictive),
     ("MPOLC (trapezoid)", Algorithm::Molc, Compensation::Predictive),
@@ -452,9 +453,10 @@ fn bench_export(_: &mut Criterion) {
         let d = design(&model, &q, &r);
         let built = BuiltShear::new(&model, &d);
         for delay in BUDGET_DELAYS {
-            for &(name, algorithm, compensation) in &BUDGET_LAWS[..2] {
+            for (name, algorithm, compensation) in BUDGET_LAWS {
                 let law = law(algorithm, delay, compensation, Predictor::Trapezoid);
-                let estimated = EstimatedController::new(controller(&d, law), built.estimator.clone());
+                let ctrl = designed(&d, law, Some(&Synthesis { q: &q, r: &r, pade_order: DEFAULT_PADE_ORDER }));
+                let estimated = EstimatedController::new(ctrl, built.estimator.clone());
                 let inputs = built.readings(&estimated, &ground);
                 let double = estimated.c_source("budget", Precision::Double);
                 let single = estimated.c_source("budget", Precision::Single);
@@ -464,7 +466,11 @@ fn bench_export(_: &mut Criterion) {
                 let fixed_ns = estimated
                     .fixed::<TABLE1_STATES, 1, TABLE1_SENSORS>()
                     .map(|mut fixed| rust_ns_per_step(n + 1, &inputs, BUDGET_MIN_SECONDS, |y, _| fixed.step(y)[0]));
-                rows.push(budget_row(name, n, delay, Some(n + 1), [&double, &single], c_ns, (rust_ns, fixed_ns)));
+                let mut row = budget_row(name, n, delay, Some(n + 1), [&double, &single], c_ns, (rust_ns, fixed_ns));
+                if inputs.1.len() < BUDGET_INPUTS {
+                    row["diverged_after"] = inputs.1.len().into();
+                }
+                rows.push(row);
             }
         }
     }
@@ -518,10 +524,12 @@ impl BuiltShear {
     }
 
     /// The readings y_k and ground accelerations of `BUDGET_INPUTS` steps of the loop as
-    /// built of `controller` over `ground` (repeated), the inputs the timings cycle through.
+    /// built of `controller` over `ground` (repeated), the inputs the timings cycle through:
+    /// of fewer steps when the loop diverges (a compensation at 0.3 s may not hold it), up
+    /// to a state beyond 10³, so that the step is timed on ordinary finite numbers.
     fn readings(&self, controller: &EstimatedController, ground: &[f64]) -> (Vec<f64>, Vec<f64>) {
-        let ground: Vec<f64> = ground.iter().copied().cycle().take(BUDGET_INPUTS).collect();
-        let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history: true };
+        let mut ground: Vec<f64> = ground.iter().copied().cycle().take(BUDGET_INPUTS).collect();
+        let options = RunOptions { bound: 1e3, actual_delay: None, keep_history: true };
         let run = hardware_run::run(
             &self.plant,
             &self.hardware,
@@ -530,6 +538,7 @@ impl BuiltShear {
             &LoopController::Estimated(controller.clone()),
             &options,
         );
+        ground.truncate(run.run.steps);
         (run.readings.expect("the readings").y, ground)
     }
 }
