@@ -300,7 +300,7 @@ impl Classify for SchurError {
 impl Classify for EstimatorError {
     fn kind(&self) -> Kind {
         match self {
-            Self::NoSensors | Self::NoiseLength { .. } => Kind::Shape,
+            Self::NoSensors | Self::NoiseLength { .. } | Self::Floors { .. } => Kind::Shape,
             Self::Noise { .. }
             | Self::NoiselessGroundReading { .. }
             | Self::GroundNoise { .. }

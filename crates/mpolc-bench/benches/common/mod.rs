@@ -92,7 +92,7 @@ pub fn accelerometers(model: &Model, d: &Design, force_limit: Option<f64>) -> (H
     let mut noise_rms = vec![0.05; n];
     noise_rms.push(0.02);
     let sensors = SensorSet { outputs, noise_rms, seed: 3, ground_noise_rms: 1.0 };
-    let estimator = sensors.estimator(&d.continuous, &d.discrete, 3).expect("a Kalman filter");
+    let estimator = sensors.estimator(&d.continuous, &d.discrete, n).expect("a Kalman filter");
     let actuators = Actuators::new(1, force_limit.map(|f| vec![f]), None, false).expect("actuators");
     let hardware = Hardware { sensors: Some(sensors), actuators };
     let plant = TruePlant::new(model, &hardware, DT).expect("the true plant");

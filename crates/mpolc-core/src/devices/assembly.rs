@@ -41,13 +41,19 @@ impl SensorSet {
     /// any lag states after z) of a structure with `floors` floors, discretised as `discrete`.
     ///
     /// # Errors
-    /// [`EstimatorError`] as [`Estimator::design`].
+    /// [`EstimatorError::Floors`] if `floors` does not fit `continuous` or the outputs;
+    /// otherwise as [`Estimator::design`].
     pub fn estimator(
         &self,
         continuous: &StateSpace,
         discrete: &Discrete,
         floors: usize,
     ) -> Result<Estimator, EstimatorError> {
+        let states = continuous.a.nrows();
+        let floor = self.outputs.iter().filter_map(Output::floor).max().unwrap_or(0);
+        if 2 * floors > states || floor > floors {
+            return Err(EstimatorError::Floors { floor, floors, states });
+        }
         let matrices = output_matrices(continuous, floors, &self.outputs);
         Estimator::design(discrete, &self.outputs, matrices, &self.noise_rms, self.ground_noise_rms)
     }

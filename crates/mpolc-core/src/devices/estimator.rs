@@ -140,6 +140,17 @@ pub enum EstimatorError {
     /// An eigenvalue computation failed.
     #[error(transparent)]
     Convergence(#[from] crate::numerics::linalg::ConvergenceError),
+    /// Floors that do not fit the design model (2·floors > its states) or a sensor on a
+    /// floor beyond them: the output rows would be read from other states.
+    #[error("read floors up to {floor}, but the design model was given as {floors} floors ({states} states)")]
+    Floors {
+        /// The highest floor a sensor reads.
+        floor: usize,
+        /// The floors given.
+        floors: usize,
+        /// States of the design model (2n and any lag states).
+        states: usize,
+    },
 }
 
 impl EstimatorError {
@@ -151,7 +162,11 @@ impl EstimatorError {
             Self::Noise { index, .. } | Self::NoiselessGroundReading { index, .. } => format!("noise-rms[{index}]"),
             Self::GroundNoise { .. } | Self::NoiseRange { index: None, .. } => "ground-noise-rms".into(),
             Self::NoiseRange { index: Some(index), .. } => format!("noise-rms[{index}]"),
-            Self::NoSensors | Self::Unobservable { .. } | Self::Riccati(_) | Self::Convergence(_) => "outputs".into(),
+            Self::NoSensors
+            | Self::Unobservable { .. }
+            | Self::Riccati(_)
+            | Self::Convergence(_)
+            | Self::Floors { .. } => "outputs".into(),
         }
     }
 }

@@ -81,6 +81,14 @@ impl Output {
 }
 
 impl Output {
+    /// The floor it reads (1-based; `None` for the ground acceleration).
+    pub fn floor(&self) -> Option<usize> {
+        match *self {
+            Self::Displacement(i) | Self::Velocity(i) | Self::Drift(i) | Self::AbsoluteAcceleration(i) => Some(i),
+            Self::GroundAcceleration => None,
+        }
+    }
+
     /// Its SI unit: m (displacement, drift), m/s (velocity) or m/s^2 (accelerations).
     pub fn unit(&self) -> &'static str {
         match self {

@@ -15,7 +15,7 @@ use mpolc_core::control::gains::{molc_gains, olc_gains};
 use mpolc_core::control::predictor::Predictor;
 use mpolc_core::devices::actuator::Actuators;
 use mpolc_core::devices::assembly::{Hardware, LoopController, SensorSet, TruePlant};
-use mpolc_core::devices::estimator::EstimatedController;
+use mpolc_core::devices::estimator::{EstimatedController, EstimatorError};
 use mpolc_core::devices::sensors::Output;
 use mpolc_core::ground::record::{read_record, resample};
 use mpolc_core::structure::discretize::discretize;
@@ -40,6 +40,26 @@ const LAWS: [(Algorithm, usize, Compensation, Predictor); 8] = [
     (Algorithm::Molc, 30, Compensation::Predictive, Predictor::Zoh),
     (Algorithm::Olc, 10, Compensation::Smith, Predictor::Trapezoid),
 ];
+
+#[test]
+fn an_estimator_given_floors_that_do_not_fit_the_model_or_its_sensors_is_refused() {
+    // The output rows of a floor are read from the model's states by the floors given: the
+    // budget bench passed 3 for its 20- and 50-storey buildings, and got a filter of other
+    // states without an error (its MOLC loops as built diverged).
+    let model = Model::chung_tendon_3();
+    let ss = model.state_space();
+    let plant = discretize(&ss, 0.01).unwrap();
+    let outputs = ["absolute-acceleration:3", "ground-acceleration"].map(|o| Output::parse(o, 3).unwrap()).to_vec();
+    let sensors = SensorSet { outputs, noise_rms: vec![0.05; 2], seed: 3, ground_noise_rms: 1.0 };
+    assert!(sensors.estimator(&ss, &plant, 3).is_ok());
+    for (floors, states) in [(2, 6), (4, 6)] {
+        let e = sensors.estimator(&ss, &plant, floors).expect_err("floors that do not fit");
+        assert_eq!(e, EstimatorError::Floors { floor: 3, floors, states }, "{e}");
+        assert_eq!(e.key(), "outputs");
+        let message = e.to_string();
+        assert!(message.contains(&format!("up to 3, but the design model was given as {floors} floors (6 states)")));
+    }
+}
 
 #[test]
 fn the_fixed_size_loop_as_built_is_the_dynamic_one_bit_for_bit() {
