@@ -174,7 +174,8 @@ pub fn dispatched<R>(body: impl FnOnce() -> R) -> R {
 
 /// y ← α·a·x + β·y, a column-major with y.len() rows and x.len() columns. Each entry gets
 /// nalgebra's sequence of operations (see [`gemv`]); only the loop order differs:
-/// [`GEMV_BLOCK`] columns per pass over y. Vectorised only inside [`dispatched`].
+/// [`GEMV_BLOCK`] columns per pass over y, or row after row for at most [`DOT_ROWS`] rows.
+/// Vectorised to the machine's instruction set only inside [`dispatched`].
 ///
 /// # Panics
 /// If `a` has fewer than y.len() · x.len() entries.
