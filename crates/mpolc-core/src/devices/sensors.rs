@@ -194,8 +194,11 @@ impl Noise {
         let (mut rng, normal, rms) = (self.rng.clone(), self.normal, self.rms.as_slice());
         assert_eq!(out.len(), rms.len(), "noise: one value per output");
         // An indexed loop: the iterators' `Zip::new` was left out of line in the loop as built.
+        // The deviate before rms_i: the rare branch's call would otherwise keep rms_i in
+        // memory across it.
         for i in 0..out.len() {
-            apply(&mut out[i], rms[i] * normal.sample(&mut rng));
+            let z = normal.sample(&mut rng);
+            apply(&mut out[i], rms[i] * z);
         }
         self.rng = rng;
     }
