@@ -570,7 +570,7 @@ def export_section(export: dict | None) -> list[str]:
         " (`Controller::fixed`: the allocation-free kernel a real-time target runs; the larger buildings have"
         " no fixed-size instantiation in the bench), timed in the same process over the same 4096 closed-loop"
         " states (best of 5; step bench, `bench_export`). The C step and the fixed-size one are compiled for the"
-        " baseline x86-64 instruction set; the dynamic step's products dispatch to the machine's (AVX2 here)."
+        " baseline x86-64 instruction set; the dynamic step dispatches once a step to the machine's (AVX2 here)."
         " The rows that read accelerometers (one per floor and one on the ground) export the same laws with their"
         " Kalman filter in front (`EstimatedController::c_source`, `mpolc_step(state, y, u_out)`), timed beside"
         " `EstimatedController::step` (and `EstimatedController::fixed`) over 4096 readings of the loop as"

@@ -11,11 +11,16 @@ use pulp::Arch;
 /// bit the same whichever path runs, and the choice is by speed only. Fixed (stack) sizes
 /// keep nalgebra's loop, which the compiler unrolls and, at opt-level 3 (mpolc-core's, where
 /// the loops are compiled), vectorises across the rows; any dynamic dimension takes a
-/// column-blocked loop (`gemv_columns`), because nalgebra's dynamic loop loads and stores
+/// column-blocked loop ([`gemv_slices`]), because nalgebra's dynamic loop loads and stores
 /// all of y once per column, and that was most of the time of a 100-state step.
-// Always inlined: the real-time loops compiled per instruction set (mpolc-core's
-// `simulate::Loop` and `hardware_run::Loop`) then have their fixed-size products compiled
-// with them, not called out of line.
+///
+/// Either is compiled for the instruction set of the function it is inlined into: the
+/// real-time loops' (mpolc-core's `simulate::Loop` and `hardware_loop::BuiltLoop`, compiled
+/// per instruction set) or a step's [`dispatched`]. Outside those, a dynamic product runs on
+/// the baseline instruction set (SSE2 on x86-64).
+// Always inlined, for that reason. A dispatch per dynamic product instead was a call with
+// its loops' set-up each time: a fifth of the dynamic loop as built's instructions on
+// Table 1 (callgrind, 3725 against 2986 a step).
 #[inline(always)]
 pub fn gemv<R: Dim, K: Dim, SY, SA, SX>(
     y: &mut Matrix<f64, R, U1, SY>,
@@ -36,7 +41,7 @@ pub fn gemv<R: Dim, K: Dim, SY, SA, SX>(
             _ => term + beta * y,
         });
     } else {
-        gemv_columns(y.as_mut_slice(), alpha, a.as_slice(), x.as_slice(), beta);
+        gemv_slices(y.as_mut_slice(), alpha, a.as_slice(), x.as_slice(), beta);
     }
 }
 
@@ -67,7 +72,7 @@ pub fn gemv_onto<R: Dim, K: Dim, SY, SA, SX>(
         gemv_fixed(y.as_mut_slice(), alpha, a.as_slice(), x.as_slice(), |i, term, _| term + base[i]);
     } else {
         copy(y.as_mut_slice(), base);
-        gemv_columns(y.as_mut_slice(), alpha, a.as_slice(), x.as_slice(), 1.0);
+        gemv_slices(y.as_mut_slice(), alpha, a.as_slice(), x.as_slice(), 1.0);
     }
 }
 
@@ -149,17 +154,8 @@ fn fixed_size<R: Dim, K: Dim>() -> bool {
 /// Products with at most this many rows take [`gemv_scaled`]'s row-by-row loop.
 const DOT_ROWS: usize = 4;
 
-/// Columns of a per pass over y in [`gemv_columns`].
+/// Columns of a per pass over y in [`gemv_slices`].
 const GEMV_BLOCK: usize = 4;
-
-/// y ← α·a·x + β·y, a column-major with y.len() rows and x.len() columns, [`gemv_slices`]
-/// in a dispatch of its own.
-fn gemv_columns(y: &mut [f64], alpha: f64, a: &[f64], x: &[f64], beta: f64) {
-    dispatched(
-        #[inline(always)]
-        || gemv_slices(y, alpha, a, x, beta),
-    );
-}
 
 /// `body` compiled for each instruction set and chosen at run time (pulp), so that the loops
 /// of the [`gemv_slices`] it calls vectorise to the widest registers the CPU has. One
@@ -172,10 +168,22 @@ pub fn dispatched<R>(body: impl FnOnce() -> R) -> R {
     Arch::new().dispatch(body)
 }
 
+/// `body` [`dispatched`] when any of the sizes `A`, `B`, `C` is dynamic; run inline when all
+/// are fixed, its products then compiled with the caller (as a real-time target builds
+/// them: no run-time choice of instruction set).
+///
+/// A step that calls [`gemv`] on dynamic sizes outside a loop compiled per instruction set
+/// runs in this, one dispatch a step.
+#[inline(always)]
+pub fn dispatched_unless_fixed<A: Dim, B: Dim, C: Dim, R>(body: impl FnOnce() -> R) -> R {
+    if fixed_size::<A, B>() && fixed_size::<C, C>() { body() } else { dispatched(body) }
+}
+
 /// y ← α·a·x + β·y, a column-major with y.len() rows and x.len() columns. Each entry gets
 /// nalgebra's sequence of operations (see [`gemv`]); only the loop order differs:
-/// [`GEMV_BLOCK`] columns per pass over y, or row after row for at most [`DOT_ROWS`] rows.
-/// Vectorised to the machine's instruction set only inside [`dispatched`].
+/// `GEMV_BLOCK` (4) columns per pass over y, or row after row for at most `DOT_ROWS` (4) rows.
+/// Vectorised to the machine's instruction set only where it is inlined into a function
+/// compiled for it ([`gemv`]).
 ///
 /// # Panics
 /// If `a` has fewer than y.len() · x.len() entries.

@@ -141,7 +141,7 @@ where
         let mut outcome = (Outcome::Stable, ground.len());
         for (k, &d) in ground.iter().enumerate() {
             let own = match &mut law {
-                SizedLaw::FullState(c) => c.step(&x.as_slice()[..c.states()], d),
+                SizedLaw::FullState(c) => c.step_dispatched(&x.as_slice()[..c.states()], d),
                 SizedLaw::Estimated(c) => {
                     let o = sensors.expect("a plant with sensors");
                     // y = C x + D u_{k−1} + F d + v, u (still) the input of the previous step.
@@ -151,7 +151,7 @@ where
                     if let Some(n) = noise.as_deref_mut() {
                         n.add_to(y.as_mut_slice());
                     }
-                    c.step(y.as_slice())
+                    c.step_dispatched(y.as_slice())
                 }
             };
             if let Some(r) = readings.as_deref_mut() {

@@ -332,9 +332,9 @@ where
         let mut outcome = (Outcome::Stable, ground.len());
         for (k, &d) in ground.iter().enumerate() {
             match (controller.as_deref_mut(), actuator.as_deref_mut()) {
-                (Some(ctrl), None) => copy(u.as_mut_slice(), ctrl.step(z.as_slice(), d)),
+                (Some(ctrl), None) => copy(u.as_mut_slice(), ctrl.step_dispatched(z.as_slice(), d)),
                 (Some(ctrl), Some(line)) => {
-                    ctrl.step(z.as_slice(), d);
+                    ctrl.step_dispatched(z.as_slice(), d);
                     line.pass(ctrl.computed(), u.as_mut_slice());
                 }
                 (None, _) => {}

@@ -14,6 +14,7 @@
 //! `realization`, the exported C in `c_code`.
 
 use mpolc_kernel::law::{LawStep, LtiStep, OwnedGains, Prediction, Running};
+use mpolc_kernel::linalg::dispatched_unless_fixed;
 use nalgebra::allocator::Allocator;
 use nalgebra::{Const, DMatrix, DefaultAllocator, Dim, Dyn, OMatrix, OVector, U1};
 use thiserror::Error;
@@ -299,14 +300,25 @@ where
     /// One control step at step m: takes the measured state z_m (2n, m and m/s) and the
     /// measured ground acceleration d_m (m/s²), computes u_{m+L} (Eq. 11, 31–35, 42–45) and
     /// returns u_m, the control input to apply during step m (n_c values): the kernel's
-    /// [`LawStep::step`].
+    /// [`LawStep::step`]. On dynamic sizes the whole step is one dispatch to the machine's
+    /// instruction set (pulp), not one per product.
     ///
     /// # Panics
     /// If `z.len()` is not 2n.
-    // Always inlined, as the kernel's step, so that the simulation loop compiled per
-    // instruction set (`simulate::Loop`) covers the controller too.
+    // Always inlined: a fixed-size step into its caller, without a dispatch.
     #[inline(always)]
     pub fn step(&mut self, z: &[f64], ground_acc: f64) -> &[f64] {
+        dispatched_unless_fixed::<S, C, U1, _>(
+            #[inline(always)]
+            move || self.kernel.step(z, ground_acc),
+        )
+    }
+
+    /// [`Controller::step`] without its dispatch, for the callers that run in one already:
+    /// the loops compiled per instruction set (`simulate::Loop`, `hardware_loop::BuiltLoop`)
+    /// and [`EstimatedController::step`](crate::devices::estimator::EstimatedController::step).
+    #[inline(always)]
+    pub(crate) fn step_dispatched(&mut self, z: &[f64], ground_acc: f64) -> &[f64] {
         self.kernel.step(z, ground_acc)
     }
 
@@ -324,13 +336,21 @@ where
     /// If `z.len()` is not 2n.
     #[inline(always)]
     pub fn try_step(&mut self, z: &[f64], ground_acc: f64) -> Result<&[f64], StepError> {
-        self.kernel.try_step(z, ground_acc)
+        dispatched_unless_fixed::<S, C, U1, _>(
+            #[inline(always)]
+            move || self.kernel.try_step(z, ground_acc),
+        )
     }
 
     /// [`Controller::step`] without the refresh: a linear time-invariant map of the state
     /// (without input limits), which [`Controller::realize`] samples.
     fn advance(&mut self, z: &[f64], ground_acc: f64) -> &[f64] {
-        self.kernel.compute(z, ground_acc);
-        self.kernel.commit(false)
+        dispatched_unless_fixed::<S, C, U1, _>(
+            #[inline(always)]
+            move || {
+                self.kernel.compute(z, ground_acc);
+                self.kernel.commit(false)
+            },
+        )
     }
 }
