@@ -176,7 +176,7 @@ pub fn dispatched<R>(body: impl FnOnce() -> R) -> R {
 /// runs in this, one dispatch a step.
 #[inline(always)]
 pub fn dispatched_unless_fixed<A: Dim, B: Dim, C: Dim, R>(body: impl FnOnce() -> R) -> R {
-    if fixed_size::<A, B>() && fixed_size::<C, C>() { body() } else { dispatched(body) }
+    if fixed_size::<A, B>() && C::try_to_usize().is_some() { body() } else { dispatched(body) }
 }
 
 /// y ← α·a·x + β·y, a column-major with y.len() rows and x.len() columns. Each entry gets

@@ -308,9 +308,9 @@ where
     // Always inlined: a fixed-size step into its caller, without a dispatch.
     #[inline(always)]
     pub fn step(&mut self, z: &[f64], ground_acc: f64) -> &[f64] {
-        dispatched_unless_fixed::<S, C, U1, _>(
+        self.on_kernel(
             #[inline(always)]
-            move || self.kernel.step(z, ground_acc),
+            |k| k.step(z, ground_acc),
         )
     }
 
@@ -336,21 +336,32 @@ where
     /// If `z.len()` is not 2n.
     #[inline(always)]
     pub fn try_step(&mut self, z: &[f64], ground_acc: f64) -> Result<&[f64], StepError> {
-        dispatched_unless_fixed::<S, C, U1, _>(
+        self.on_kernel(
             #[inline(always)]
-            move || self.kernel.try_step(z, ground_acc),
+            |k| k.try_step(z, ground_acc),
         )
     }
 
     /// [`Controller::step`] without the refresh: a linear time-invariant map of the state
     /// (without input limits), which [`Controller::realize`] samples.
     fn advance(&mut self, z: &[f64], ground_acc: f64) -> &[f64] {
+        self.on_kernel(
+            #[inline(always)]
+            |k| {
+                k.compute(z, ground_acc);
+                k.commit(false)
+            },
+        )
+    }
+
+    /// `f` on the kernel's step, in one dispatch when a size is dynamic
+    /// ([`dispatched_unless_fixed`]).
+    #[inline(always)]
+    fn on_kernel<'a, R>(&'a mut self, f: impl FnOnce(&'a mut LawStep<S, C>) -> R) -> R {
+        let kernel = &mut self.kernel;
         dispatched_unless_fixed::<S, C, U1, _>(
             #[inline(always)]
-            move || {
-                self.kernel.compute(z, ground_acc);
-                self.kernel.commit(false)
-            },
+            move || f(kernel),
         )
     }
 }
