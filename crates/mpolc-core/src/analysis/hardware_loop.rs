@@ -136,6 +136,11 @@ where
         // The force applied in the previous step, with a fraction of a step.
         let mut u_previous = OVector::<f64, C>::zeros_generic(c, U1);
         let mut y = OVector::<f64, P>::zeros_generic(p, U1);
+        // The sensors' noise v_k, drawn a step ahead (see the step).
+        let mut v = OVector::<f64, P>::zeros_generic(p, U1);
+        if let Some(n) = noise.as_deref_mut() {
+            n.sample(v.as_mut_slice());
+        }
         let limit = bound.min(f64::MAX);
         let (mut peak, mut current) = (0.0f64, 0.0f64);
         let mut outcome = (Outcome::Stable, ground.len());
@@ -149,7 +154,14 @@ where
                     gemv(&mut y, 1.0, &o.d, &u, 1.0);
                     axpy(&mut y, d, &o.f);
                     if let Some(n) = noise.as_deref_mut() {
-                        n.add_to(y.as_mut_slice());
+                        // v_k, then v_{k+1} of the same stream at once, a whole step before
+                        // it is read. The sampler stores its deviates one at a time (its rare
+                        // branch is a call), and a vector load of them right after those
+                        // stores waited until they had reached the cache (no store-to-load
+                        // forwarding from several stores); a step later they have. The
+                        // values are those of drawing v_k here: Table 1's OLC step 62 → 53 ns.
+                        axpy(&mut y, 1.0, &v);
+                        n.sample(v.as_mut_slice());
                     }
                     c.step_dispatched(y.as_slice())
                 }

@@ -171,7 +171,6 @@ impl Noise {
     }
 
     /// Adds one sample of v_k to `y`: y_i ← y_i + v_i, v_i = rms_i · (a standard normal deviate).
-    // Always inlined into the loop as built.
     #[inline(always)]
     pub fn add_to(&mut self, y: &mut [f64]) {
         self.draw_into(y, |y, v| *y += v);
@@ -179,6 +178,8 @@ impl Noise {
 
     /// Writes the next sample of v_k into `v` (the values [`Noise::add_to`] would have added
     /// from the same stream; each in its output's unit).
+    // Always inlined into the loop as built.
+    #[inline(always)]
     pub fn sample(&mut self, v: &mut [f64]) {
         self.draw_into(v, |out, v| *out = v);
     }

@@ -4,6 +4,7 @@
 //! draws. Φ(t) from Abramowitz & Stegun (1964), Table 26.1; each check allows five standard
 //! errors of its estimate, so a wrong layer or tail (a few % of the mass moved) fails.
 
+use mpolc_core::devices::sensors::Noise;
 use mpolc_core::numerics::random::{SplitMix64, Ziggurat};
 
 const DRAWS: usize = 1 << 22;
@@ -69,4 +70,25 @@ fn a_seed_gives_the_same_deviates() {
 fn the_deviates_of_a_seed_are_those_of_earlier_versions() {
     let hash = draws(7).iter().fold(0xcbf2_9ce4_8422_2325u64, |h, x| (h ^ x.to_bits()).wrapping_mul(0x0100_0000_01b3));
     assert_eq!(hash, 0x9ff1_0ad5_cdd8_b771);
+}
+
+/// The sensors' noise (`Noise::sample`, which the loop as built calls a step ahead of the
+/// reading it adds to) must be the sampler's own sequence, deviate after deviate, whatever the
+/// number of outputs, rejected draws and draws from the tail included (unit RMS: v_i is the
+/// deviate itself).
+#[test]
+fn the_sensors_noise_is_the_samplers_stream_for_any_number_of_outputs() {
+    for outputs in [1, 3, 4, 5, 8, 9] {
+        let (mut noise, mut v) = (Noise::new(&vec![1.0; outputs], 7), vec![0.0; outputs]);
+        let mut noisy = Vec::with_capacity(DRAWS);
+        while noisy.len() + outputs <= DRAWS {
+            noise.sample(&mut v);
+            noisy.extend_from_slice(&v);
+        }
+        let sequential = draws(7);
+        let first_difference = noisy.iter().zip(&sequential).position(|(a, b)| a.to_bits() != b.to_bits());
+        assert_eq!(first_difference, None, "{outputs} outputs");
+        // The stream passed through both branches: rejected draws, and the tail beyond r.
+        assert!(noisy.iter().any(|v| v.abs() > 3.5), "{outputs} outputs: no tail draw");
+    }
 }
