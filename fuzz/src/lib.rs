@@ -15,7 +15,7 @@ use mpolc_core::structure::delay::Delay;
 use mpolc_core::study::config::Study;
 use mpolc_core::study::file_names::{STEM_MAX_BYTES, file_stem};
 
-/// A per-process scratch file with the given extension (`txt`, `AT2`), rewritten for each input.
+/// A per-process scratch file with the given extension (`txt`, `AT2`), written for each input.
 fn scratch(extension: &str) -> PathBuf {
     std::env::temp_dir().join(format!("mpolc-fuzz-{}.{extension}", std::process::id()))
 }
@@ -26,7 +26,10 @@ fn record(data: &[u8], extension: &str) {
         let mut file = std::fs::File::create(&path).expect("create scratch record");
         file.write_all(data).expect("write scratch record");
     }
-    match read_record(&path) {
+    let read = read_record(&path);
+    // One file per process, rewritten for each input and removed after it.
+    let _ = std::fs::remove_file(&path);
+    match read {
         Ok(rec) => {
             assert!(rec.dt.is_finite() && rec.dt > 0.0, "accepted dt {}", rec.dt);
             assert!(!rec.acceleration.is_empty(), "accepted an empty record");

@@ -14,6 +14,7 @@ and its records at the same paths (a shared file system).
 from __future__ import annotations
 
 import os
+import tempfile
 from typing import Any, Dict, List, Sequence, Tuple, Union
 
 import numpy
@@ -76,12 +77,17 @@ def sweep(
     if records_per_task < 1:
         raise ValueError(f"records_per_task: must be at least 1, got {records_per_task}")
     if client is None:
+        import dask
         from distributed import Client, LocalCluster
 
         # No dashboard; the scheduler's HTTP server (health checks) on a free port of this
         # machine, not 8787, which another cluster may hold (Dask would warn and move).
         quiet = {"dashboard_address": "127.0.0.1:0"}
-        with LocalCluster(processes=False, dashboard_address=None, scheduler_kwargs=quiet) as cluster, Client(
+        # Dask's scratch space (its locks, the workers' folders) in a folder removed with the
+        # cluster: by default it is a dask-scratch-space left in the temporary folder.
+        with tempfile.TemporaryDirectory(prefix="mpolc-dask-") as scratch, dask.config.set(
+            {"temporary-directory": scratch}
+        ), LocalCluster(processes=False, dashboard_address=None, scheduler_kwargs=quiet) as cluster, Client(
             cluster
         ) as local:
             return sweep(

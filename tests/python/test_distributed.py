@@ -15,6 +15,7 @@ import mpolc
 from conftest import ELCENTRO, KOBE, R_PAPER, ROOT
 
 distributed = pytest.importorskip("distributed", reason="the dask extra (pip install '.[dask]')")
+dask = pytest.importorskip("dask")
 
 
 def _study(tmp_path: Path) -> Path:
@@ -38,11 +39,13 @@ def _equal(a: mpolc.Columns, b: mpolc.Columns) -> None:
 
 
 @pytest.fixture(scope="module")
-def client():
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
-    with distributed.Client(cluster) as c:
-        yield c
-    cluster.close()
+def client(tmp_path_factory: pytest.TempPathFactory):
+    # Dask's scratch space in pytest's temporary folder, not a dask-scratch-space left in /tmp.
+    with dask.config.set({"temporary-directory": str(tmp_path_factory.mktemp("dask"))}):
+        cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+        with distributed.Client(cluster) as c:
+            yield c
+        cluster.close()
 
 
 def test_study_file_on_a_local_cluster_equals_the_local_sweep(tmp_path: Path, client) -> None:

@@ -16,12 +16,9 @@ use mpolc_core::structure::model::Model;
 use mpolc_core::study::config::Study;
 use nalgebra::DMatrix;
 
-/// A scratch folder of its own per test (tests run in parallel).
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("mpolc-edges-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// A scratch folder of its own per test (tests run in parallel), removed when dropped.
+fn scratch(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new().prefix(&format!("mpolc-edges-{name}-")).tempdir().unwrap()
 }
 
 const MODEL: &str = r#"[model]
@@ -63,7 +60,8 @@ fn load_error(dir: &Path, text: &str) -> String {
 
 #[test]
 fn delay_offsets_that_overflow_or_make_a_negative_delay_are_refused_with_their_key() {
-    let dir = scratch("offsets");
+    let folder = scratch("offsets");
+    let dir = folder.path();
     write_record(&dir, "r.txt", &wave());
     for (offset, expect) in [
         ("9223372036854775807", "plant.delay-offset[0]: design delay 0 + offset 9223372036854775807"),
@@ -89,7 +87,8 @@ fn delay_offsets_that_overflow_or_make_a_negative_delay_are_refused_with_their_k
 
 #[test]
 fn records_are_read_only_from_regular_files_within_the_cap() {
-    let dir = scratch("special");
+    let folder = scratch("special");
+    let dir = folder.path();
     // /dev/zero never ends: refused before it is read, with no allocation.
     let e = read_record(Path::new("/dev/zero")).unwrap_err().to_string();
     assert!(e.contains("/dev/zero") && e.contains("not a regular file"), "{e}");
@@ -116,7 +115,8 @@ fn records_are_read_only_from_regular_files_within_the_cap() {
 
 #[test]
 fn errors_name_the_line_without_quoting_the_file() {
-    let dir = scratch("quote");
+    let folder = scratch("quote");
+    let dir = folder.path();
     let secret = "root:x:0:0:root:/root:/bin/bash";
     for (name, text, line) in [
         ("passwd", format!("{secret}\nmore\n"), 1),
@@ -148,7 +148,8 @@ fn a_glob_works_from_the_study_s_own_folder() {
         vec![PathBuf::from("Cargo.toml")]
     );
     assert_eq!(mpolc_core::ground::record::glob(Path::new(""), "no_such_*.zzz").unwrap(), Vec::<PathBuf>::new());
-    let dir = scratch("glob");
+    let folder = scratch("glob");
+    let dir = folder.path();
     write_record(&dir, "top_1.txt", &wave());
     write_record(&dir, "top_2.txt", &wave());
     std::fs::write(dir.join("g_top.toml"), format!("{MODEL}\n[[record]]\nglob = \"top_*.txt\"\n")).unwrap();
@@ -157,7 +158,8 @@ fn a_glob_works_from_the_study_s_own_folder() {
 
 #[test]
 fn range_tables_given_as_lists_name_the_key() {
-    let dir = scratch("sweep");
+    let folder = scratch("sweep");
+    let dir = folder.path();
     write_record(&dir, "r.txt", &wave());
     let e = load_error(&dir, &study(&dir, "[sweep]\ncontrol-weight-factor = [1.0, 2.0, 3]\n", "r.txt"));
     assert!(e.contains("sweep.control-weight-factor") && e.contains("a table"), "{e}");
@@ -175,7 +177,8 @@ fn range_tables_given_as_lists_name_the_key() {
 
 #[test]
 fn ground_accelerations_beyond_the_cap_are_refused() {
-    let dir = scratch("ground");
+    let folder = scratch("ground");
+    let dir = folder.path();
     let mut values = wave();
     values[20] = 1e308;
     write_record(&dir, "huge.txt", &values);
@@ -190,7 +193,8 @@ fn ground_accelerations_beyond_the_cap_are_refused() {
 
 #[test]
 fn a_zero_uncontrolled_peak_does_not_make_a_law_diverge() {
-    let dir = scratch("zero-peak");
+    let folder = scratch("zero-peak");
+    let dir = folder.path();
     write_record(&dir, "one.txt", &[1.0]);
     let mut end = vec![0.0; 199];
     end.push(1.0);
@@ -284,7 +288,8 @@ fn sensor_sections(noise: [f64; 4], ground: f64) -> String {
 
 #[test]
 fn noise_beyond_what_the_filter_design_can_square_names_its_key() {
-    let dir = scratch("noise");
+    let folder = scratch("noise");
+    let dir = folder.path();
     write_record(&dir, "r.txt", &wave());
     for (noise, ground, expect) in [
         ([0.05, 1e300, 0.05, 0.05], 1.0, "sensors.noise-rms[1]: is 1e300, outside 1e-75…1e75"),
@@ -310,7 +315,8 @@ fn noise_beyond_what_the_filter_design_can_square_names_its_key() {
 
 #[test]
 fn nearly_exact_full_state_sensors_are_accepted_and_a_failed_filter_riccati_is_named_as_the_filter_s() {
-    let dir = scratch("filter-dare");
+    let folder = scratch("filter-dare");
+    let dir = folder.path();
     write_record(&dir, "r.txt", &wave());
     // Every displacement and velocity measured nearly exactly: the filter's DARE failed
     // here before issue 27 ("the doubling settled … not the stabilizing solution").
@@ -343,7 +349,8 @@ fn nearly_exact_full_state_sensors_are_accepted_and_a_failed_filter_riccati_is_n
 
 #[test]
 fn a_load_location_whose_responses_overflow_is_refused_and_one_at_the_cap_runs_finite() {
-    let dir = scratch("load-location");
+    let folder = scratch("load-location");
+    let dir = folder.path();
     write_record(&dir, "r.txt", &wave());
     let with_load = |load: &str| study(&dir, "", "r.txt").replace("[[-981.0], [-981.0], [-981.0]]", load);
     let e = load_error(&dir, &with_load("[[-1e300], [-981.0], [-981.0]]"));
@@ -368,7 +375,8 @@ fn a_load_location_whose_responses_overflow_is_refused_and_one_at_the_cap_runs_f
 
 #[test]
 fn an_actuator_lag_far_below_the_step_names_its_key() {
-    let dir = scratch("lag");
+    let folder = scratch("lag");
+    let dir = folder.path();
     write_record(&dir, "r.txt", &wave());
     let e = load_error(&dir, &study(&dir, "[actuators]\ntime-constant = [1e-300]\n", "r.txt"));
     assert!(
@@ -382,7 +390,8 @@ fn an_actuator_lag_far_below_the_step_names_its_key() {
 
 #[test]
 fn a_mass_too_small_for_the_step_names_the_mass() {
-    let dir = scratch("mass");
+    let folder = scratch("mass");
+    let dir = folder.path();
     write_record(&dir, "r.txt", &wave());
     let text = study(&dir, "", "r.txt")
         .replace("[[981.0, 0.0, 0.0]", "[[1e-300, 0.0, 0.0]")
