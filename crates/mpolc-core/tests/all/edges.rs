@@ -62,7 +62,7 @@ fn load_error(dir: &Path, text: &str) -> String {
 fn delay_offsets_that_overflow_or_make_a_negative_delay_are_refused_with_their_key() {
     let folder = scratch("offsets");
     let dir = folder.path();
-    write_record(&dir, "r.txt", &wave());
+    write_record(dir, "r.txt", &wave());
     for (offset, expect) in [
         ("9223372036854775807", "plant.delay-offset[0]: design delay 0 + offset 9223372036854775807"),
         ("-9223372036854775808", "plant.delay-offset[0]: design delay 0 + offset -9223372036854775808"),
@@ -72,14 +72,14 @@ fn delay_offsets_that_overflow_or_make_a_negative_delay_are_refused_with_their_k
         ("-1", "plant.delay-offset[0]: design delay 0 + offset -1 gives a true delay of -1"),
         ("-100", "design delay 0 + offset -100"),
     ] {
-        let e = load_error(&dir, &study(&dir, &format!("[plant]\ndelay-offset = [{offset}]\n"), "r.txt"));
+        let e = load_error(dir, &study(dir, &format!("[plant]\ndelay-offset = [{offset}]\n"), "r.txt"));
         assert!(e.contains(expect), "{offset}: {e}");
     }
     // The second offset is named, and an offset that fits every delay loads.
-    let e = load_error(&dir, &study(&dir, "[plant]\ndelay-offset = [0, -11]\n", "r.txt"));
+    let e = load_error(dir, &study(dir, "[plant]\ndelay-offset = [0, -11]\n", "r.txt"));
     assert!(e.contains("plant.delay-offset[1]: design delay 0 + offset -11"), "{e}");
     let path = dir.join("ok.toml");
-    std::fs::write(&path, study(&dir, "[plant]\ndelay-offset = [0, 990]\n", "r.txt")).unwrap();
+    std::fs::write(&path, study(dir, "[plant]\ndelay-offset = [0, 990]\n", "r.txt")).unwrap();
     assert_eq!(Study::load(&path).unwrap().plants.len(), 2);
     assert_eq!(limits::true_delay(10, 990), Ok(1000));
     assert!(limits::true_delay(usize::MAX, 1).is_err());
@@ -98,7 +98,7 @@ fn records_are_read_only_from_regular_files_within_the_cap() {
     // Opening a FIFO blocks until a writer comes: this must return at once.
     let e = read_record(&fifo).unwrap_err().to_string();
     assert!(e.contains("fifo.txt") && e.contains("not a regular file"), "{e}");
-    let e = read_record(&dir).unwrap_err().to_string();
+    let e = read_record(dir).unwrap_err().to_string();
     assert!(e.contains("is a directory"), "{e}");
     // A file larger than the cap (sparse: no disk space) is refused with its size and the cap.
     let big = dir.join("big.txt");
@@ -150,8 +150,8 @@ fn a_glob_works_from_the_study_s_own_folder() {
     assert_eq!(mpolc_core::ground::record::glob(Path::new(""), "no_such_*.zzz").unwrap(), Vec::<PathBuf>::new());
     let folder = scratch("glob");
     let dir = folder.path();
-    write_record(&dir, "top_1.txt", &wave());
-    write_record(&dir, "top_2.txt", &wave());
+    write_record(dir, "top_1.txt", &wave());
+    write_record(dir, "top_2.txt", &wave());
     std::fs::write(dir.join("g_top.toml"), format!("{MODEL}\n[[record]]\nglob = \"top_*.txt\"\n")).unwrap();
     assert_eq!(Study::load(&dir.join("g_top.toml")).unwrap().records.len(), 2);
 }
@@ -160,17 +160,13 @@ fn a_glob_works_from_the_study_s_own_folder() {
 fn range_tables_given_as_lists_name_the_key() {
     let folder = scratch("sweep");
     let dir = folder.path();
-    write_record(&dir, "r.txt", &wave());
-    let e = load_error(&dir, &study(&dir, "[sweep]\ncontrol-weight-factor = [1.0, 2.0, 3]\n", "r.txt"));
+    write_record(dir, "r.txt", &wave());
+    let e = load_error(dir, &study(dir, "[sweep]\ncontrol-weight-factor = [1.0, 2.0, 3]\n", "r.txt"));
     assert!(e.contains("sweep.control-weight-factor") && e.contains("a table"), "{e}");
     assert!(!e.contains("usize"), "{e}");
     let e = load_error(
-        &dir,
-        &study(
-            &dir,
-            "[sweep]\ncontrol-weight-factor = { from = 1.0, to = 2.0, count = 2 }\ndelays = [0, 3]\n",
-            "r.txt",
-        ),
+        dir,
+        &study(dir, "[sweep]\ncontrol-weight-factor = { from = 1.0, to = 2.0, count = 2 }\ndelays = [0, 3]\n", "r.txt"),
     );
     assert!(e.contains("sweep.delays") && e.contains("a table"), "{e}");
 }
@@ -181,11 +177,11 @@ fn ground_accelerations_beyond_the_cap_are_refused() {
     let dir = folder.path();
     let mut values = wave();
     values[20] = 1e308;
-    write_record(&dir, "huge.txt", &values);
-    let e = load_error(&dir, &study(&dir, "", "huge.txt"));
+    write_record(dir, "huge.txt", &values);
+    let e = load_error(dir, &study(dir, "", "huge.txt"));
     assert!(e.contains("record[0].path") && e.contains("entry 20 is 1e308"), "{e}");
-    write_record(&dir, "r.txt", &wave());
-    let e = load_error(&dir, &format!("{MODEL}\n[[record]]\npath = \"r.txt\"\nscale = 1e300\n"));
+    write_record(dir, "r.txt", &wave());
+    let e = load_error(dir, &format!("{MODEL}\n[[record]]\npath = \"r.txt\"\nscale = 1e300\n"));
     assert!(e.contains("record[0].path") && e.contains("scale 1e300: entry 1 is 2.955"), "{e}");
     assert!(limits::samples(&[1.0, -2e100]).is_err());
     assert!(limits::samples(&[1.0, -1e100]).is_ok());
@@ -195,14 +191,14 @@ fn ground_accelerations_beyond_the_cap_are_refused() {
 fn a_zero_uncontrolled_peak_does_not_make_a_law_diverge() {
     let folder = scratch("zero-peak");
     let dir = folder.path();
-    write_record(&dir, "one.txt", &[1.0]);
+    write_record(dir, "one.txt", &[1.0]);
     let mut end = vec![0.0; 199];
     end.push(1.0);
-    write_record(&dir, "end.txt", &end);
+    write_record(dir, "end.txt", &end);
     for name in ["one.txt", "end.txt"] {
         let path = dir.join("s.toml");
         let delays = if name == "one.txt" { "delays = [0]" } else { "delays = [0, 10]" };
-        std::fs::write(&path, study(&dir, "", name).replace("delays = [0, 10]", delays)).unwrap();
+        std::fs::write(&path, study(dir, "", name).replace("delays = [0, 10]", delays)).unwrap();
         let report = mpolc_core::study::suite::run(&Study::load(&path).unwrap(), false).unwrap();
         for r in report.results.iter().filter(|r| r.spectral_radius < 1.0) {
             assert!(r.stable, "{name}: {} L = {} ρ = {} called unstable", r.algorithm, r.delay, r.spectral_radius);
@@ -290,26 +286,26 @@ fn sensor_sections(noise: [f64; 4], ground: f64) -> String {
 fn noise_beyond_what_the_filter_design_can_square_names_its_key() {
     let folder = scratch("noise");
     let dir = folder.path();
-    write_record(&dir, "r.txt", &wave());
+    write_record(dir, "r.txt", &wave());
     for (noise, ground, expect) in [
         ([0.05, 1e300, 0.05, 0.05], 1.0, "sensors.noise-rms[1]: is 1e300, outside 1e-75…1e75"),
         ([0.05, 0.05, 0.05, 1e-200], 1.0, "sensors.noise-rms[3]: is 1e-200, outside 1e-75…1e75"),
         ([0.05; 4], 1e300, "estimator.ground-noise-rms: is 1e300, outside 1e-75…1e75"),
         ([0.05; 4], 1e-300, "estimator.ground-noise-rms: is 1e-300, outside 1e-75…1e75"),
     ] {
-        let e = load_error(&dir, &study(&dir, &sensor_sections(noise, ground), "r.txt"));
+        let e = load_error(dir, &study(dir, &sensor_sections(noise, ground), "r.txt"));
         assert!(e.contains(expect), "{noise:?} {ground}: {e}");
         assert!(e.contains("the Kalman filter is designed with the variances"), "{e}");
     }
     // At the ends of the range the filter's Riccati equation gets finite matrices: it may
     // still fail for so wide a spread of noises, but not on an overflow. Inside, it works.
     let path = dir.join("ends.toml");
-    std::fs::write(&path, study(&dir, &sensor_sections([0.05, 1e-75, 0.05, 0.05], 1e75), "r.txt")).unwrap();
+    std::fs::write(&path, study(dir, &sensor_sections([0.05, 1e-75, 0.05, 0.05], 1e75), "r.txt")).unwrap();
     if let Err(e) = Study::load(&path) {
         assert!(!e.to_string().contains("not finite"), "{e}");
     }
     let path = dir.join("ok.toml");
-    std::fs::write(&path, study(&dir, &sensor_sections([0.05, 1e-3, 0.05, 0.05], 10.0), "r.txt")).unwrap();
+    std::fs::write(&path, study(dir, &sensor_sections([0.05, 1e-3, 0.05, 0.05], 10.0), "r.txt")).unwrap();
     assert!(Study::load(&path).unwrap().hardware.sensors.is_some());
 }
 
@@ -317,7 +313,7 @@ fn noise_beyond_what_the_filter_design_can_square_names_its_key() {
 fn nearly_exact_full_state_sensors_are_accepted_and_a_failed_filter_riccati_is_named_as_the_filter_s() {
     let folder = scratch("filter-dare");
     let dir = folder.path();
-    write_record(&dir, "r.txt", &wave());
+    write_record(dir, "r.txt", &wave());
     // Every displacement and velocity measured nearly exactly: the filter's DARE failed
     // here before issue 27 ("the doubling settled … not the stabilizing solution").
     let outputs = (1..=3).flat_map(|i| [format!("\"displacement:{i}\""), format!("\"velocity:{i}\"")]);
@@ -327,7 +323,7 @@ fn nearly_exact_full_state_sensors_are_accepted_and_a_failed_filter_riccati_is_n
         outputs.collect::<Vec<_>>().join(", ")
     );
     let path = dir.join("s.toml");
-    std::fs::write(&path, study(&dir, &sensors, "r.txt")).unwrap();
+    std::fs::write(&path, study(dir, &sensors, "r.txt")).unwrap();
     Study::load(&path).unwrap();
     // An unstable mode no sensor sees (the estimator refuses it before this solve): the
     // recursion never reaches a stable filter, and the error says which equation failed.
@@ -351,9 +347,9 @@ fn nearly_exact_full_state_sensors_are_accepted_and_a_failed_filter_riccati_is_n
 fn a_load_location_whose_responses_overflow_is_refused_and_one_at_the_cap_runs_finite() {
     let folder = scratch("load-location");
     let dir = folder.path();
-    write_record(&dir, "r.txt", &wave());
-    let with_load = |load: &str| study(&dir, "", "r.txt").replace("[[-981.0], [-981.0], [-981.0]]", load);
-    let e = load_error(&dir, &with_load("[[-1e300], [-981.0], [-981.0]]"));
+    write_record(dir, "r.txt", &wave());
+    let with_load = |load: &str| study(dir, "", "r.txt").replace("[[-981.0], [-981.0], [-981.0]]", load);
+    let e = load_error(dir, &with_load("[[-1e300], [-981.0], [-981.0]]"));
     assert!(e.contains("model.load-location: row 0 of M⁻¹E₁ is -1.019") && e.contains("above the 1e40"), "{e}");
     // At the cap, M⁻¹E₁ = −10⁴⁰·1, on a record scaled to its largest |a_g| ≈ 10¹⁰⁰: every
     // metric of every run is finite.
@@ -377,8 +373,8 @@ fn a_load_location_whose_responses_overflow_is_refused_and_one_at_the_cap_runs_f
 fn an_actuator_lag_far_below_the_step_names_its_key() {
     let folder = scratch("lag");
     let dir = folder.path();
-    write_record(&dir, "r.txt", &wave());
-    let e = load_error(&dir, &study(&dir, "[actuators]\ntime-constant = [1e-300]\n", "r.txt"));
+    write_record(dir, "r.txt", &wave());
+    let e = load_error(dir, &study(dir, "[actuators]\ntime-constant = [1e-300]\n", "r.txt"));
     assert!(
         e.contains("actuators.time-constant[0]: dt/τ (write 0 for no lag) is 1e298 at dt = 0.01 s, above 1e6"),
         "{e}"
@@ -392,11 +388,11 @@ fn an_actuator_lag_far_below_the_step_names_its_key() {
 fn a_mass_too_small_for_the_step_names_the_mass() {
     let folder = scratch("mass");
     let dir = folder.path();
-    write_record(&dir, "r.txt", &wave());
-    let text = study(&dir, "", "r.txt")
+    write_record(dir, "r.txt", &wave());
+    let text = study(dir, "", "r.txt")
         .replace("[[981.0, 0.0, 0.0]", "[[1e-300, 0.0, 0.0]")
         .replace("[[-981.0], [-981.0]", "[[-1e-300], [-981.0]");
-    let e = load_error(&dir, &text);
+    let e = load_error(dir, &text);
     assert!(e.contains("model.mass: row 0 of M⁻¹K·dt² is 2.7417"), "{e}");
     assert!(!e.contains("control.dt") && !e.contains("overflows for dt"), "{e}");
 }

@@ -88,7 +88,7 @@ fn the_sensors_noise_is_the_samplers_stream_for_any_number_of_outputs() {
         let sequential = draws(7);
         let first_difference = noisy.iter().zip(&sequential).position(|(a, b)| a.to_bits() != b.to_bits());
         assert_eq!(first_difference, None, "{outputs} outputs");
-        // The stream passed through both branches: rejected draws, and the tail beyond r.
+        // The stream went through the rare branch: deviates beyond r come only from its tail.
         assert!(noisy.iter().any(|v| v.abs() > 3.5), "{outputs} outputs: no tail draw");
     }
 }
