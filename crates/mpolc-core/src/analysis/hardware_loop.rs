@@ -9,7 +9,7 @@ use pulp::{Simd, WithSimd};
 
 use crate::analysis::history::{Outcome, Readings, Simulation};
 use crate::analysis::metrics::{Accumulator, AccumulatorStorage};
-use crate::analysis::simulate::{ActuatorDelay, SizedPlant};
+use crate::analysis::simulate::{ActuatorDelay, DIVERGED, SizedPlant};
 use crate::control::controller::{Controller, ControllerStorage};
 use crate::devices::actuator::Actuators;
 use crate::devices::estimator::EstimatedController;
@@ -90,7 +90,8 @@ where
     pub(crate) history: Option<&'a mut Simulation>,
     pub(crate) readings: Option<&'a mut Readings>,
     pub(crate) ground: &'a [f64],
-    /// A state entry beyond this (m or m/s), or not finite, ends the run as unstable.
+    /// A state entry beyond this (m or m/s; at most [`DIVERGED`]), or not finite, ends the run
+    /// as unstable.
     pub(crate) bound: f64,
 }
 
@@ -141,7 +142,7 @@ where
         if let Some(n) = noise.as_deref_mut() {
             n.sample(v.as_mut_slice());
         }
-        let limit = bound.min(f64::MAX);
+        let limit = bound.min(DIVERGED);
         let (mut peak, mut current) = (0.0f64, 0.0f64);
         let mut outcome = (Outcome::Stable, ground.len());
         for (k, &d) in ground.iter().enumerate() {

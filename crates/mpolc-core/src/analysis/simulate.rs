@@ -84,11 +84,18 @@ pub enum SimulateError {
     },
 }
 
+/// A state entry beyond this (m or m/s, or any other unit: 10¹⁰⁰ is no motion in any) ends
+/// a run as unstable whatever [`RunOptions::bound`] says, so that a run without a bound
+/// (∞) that grows still reports its divergence rather than a stable run whose metrics'
+/// squares have overflowed to ∞ (a state of 10²⁴⁴ was a stable run). Its square, times
+/// any gain or number of steps a run has, stays finite.
+pub const DIVERGED: f64 = 1e100;
+
 /// How to run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunOptions {
     /// The run stops as unstable at the first step whose state is non-finite or has an
-    /// entry larger in magnitude than this (m or m/s).
+    /// entry larger in magnitude than this (m or m/s), or than [`DIVERGED`] whatever this is.
     pub bound: f64,
     /// The delay (steps) after which the computed forces reach the plant, when it differs
     /// from the controller's design delay ([`ActuatorDelay`]); `None`: the design delay.
@@ -322,7 +329,7 @@ where
         // The force applied in the previous step, for a plant with a fractional input delay.
         let mut u_previous = OVector::<f64, C>::zeros_generic(c, U1);
         // A state entry is out of bounds unless |x| ≤ limit (false for NaN and ±∞ too).
-        let limit = bound.min(f64::MAX);
+        let limit = bound.min(DIVERGED);
         // The largest |z| of each state entry over the steps checked so far: entrywise, so
         // that a step adds no chain of comparisons across its entries.
         let mut largest = OVector::<f64, S>::zeros_generic(s, U1);
