@@ -124,18 +124,34 @@ fn replay_each(
     records: &[(String, Vec<f64>)],
     must_pass: bool,
 ) -> Vec<String> {
+    replay_exports(&export_each(laws, precision, records), target, must_pass)
+}
+
+/// The export of each `(design, study, law)` over `records` in `precision` (named `law i`).
+fn export_each(
+    laws: &[(&Design, &Study, LoopController)],
+    precision: Precision,
+    records: &[(String, Vec<f64>)],
+) -> Vec<CExport> {
     let replays: Vec<Replay> = records.iter().map(|(name, ground)| Replay { name, ground }).collect();
-    let dir = tempfile::tempdir().unwrap();
-    let mut outputs = Vec::new();
-    for (i, (design, study, controller)) in laws.iter().enumerate() {
+    let export = |(i, (design, study, controller)): (usize, &(&Design, &Study, LoopController))| {
         let name = format!("law {i}");
         let request = Request { name: &name, origin: "test", records: &replays, precision };
-        let export = export_c(design, &study.model, controller, &request).unwrap();
-        let (text, passed) = compile_and_replay(dir.path(), &export, target);
-        assert!(passed || !must_pass, "{:?}: {text}", controller.law());
-        outputs.push(text);
-    }
-    outputs
+        export_c(design, &study.model, controller, &request).unwrap()
+    };
+    laws.iter().enumerate().map(export).collect()
+}
+
+/// Each export built for `target` and replayed: the replays' outputs (with `must_pass`,
+/// each must pass its own check).
+fn replay_exports(exports: &[CExport], target: &Target, must_pass: bool) -> Vec<String> {
+    let dir = tempfile::tempdir().unwrap();
+    let replay = |(i, export): (usize, &CExport)| {
+        let (text, passed) = compile_and_replay(dir.path(), export, target);
+        assert!(passed || !must_pass, "law {i}: {text}");
+        text
+    };
+    exports.iter().enumerate().map(replay).collect()
 }
 
 /// `configs/kobe-sensors.toml` (three accelerometers and the ground sensor, a force limit,
@@ -197,31 +213,30 @@ fn every_estimated_law_exported_to_c_gives_the_engine_s_forces() {
     assert_bit_exact(&outputs);
 }
 
-/// `laws` split by whether their single-precision export over `records` is of a loop that
-/// is unstable and held by the force limit ([`CExport::held_unstable`]): (the others, those).
-#[allow(clippy::type_complexity)]
-fn split_held<'a>(
-    laws: Vec<(&'a Design, &'a Study, LoopController)>,
+/// The single-precision exports of `laws` over `records`, split by whether they are of a
+/// loop that is unstable and held by the force limit ([`CExport::held_unstable`]): (the
+/// others, those). Each is exported once, for the split and the replay.
+fn split_held(
+    laws: &[(&Design, &Study, LoopController)],
     records: &[(String, Vec<f64>)],
-) -> (Vec<(&'a Design, &'a Study, LoopController)>, Vec<(&'a Design, &'a Study, LoopController)>) {
-    let replays: Vec<Replay> = records.iter().map(|(name, ground)| Replay { name, ground }).collect();
-    let request = Request { name: "law", origin: "test", records: &replays, precision: Precision::Single };
-    laws.into_iter().partition(|(d, s, c)| {
-        let held = export_c(d, &s.model, c, &request).unwrap().held_unstable;
+) -> (Vec<CExport>, Vec<CExport>) {
+    let exports = export_each(laws, Precision::Single, records);
+    for (export, (_, _, c)) in exports.iter().zip(laws) {
+        let held = export.held_unstable;
         assert!(held.is_none_or(|rho| rho >= 1.0 && c.controller().input_limits().is_some()), "{held:?}");
-        held.is_none()
-    })
+    }
+    exports.into_iter().partition(|e| e.held_unstable.is_none())
 }
 
 #[test]
 fn in_single_precision_every_estimated_law_stays_within_the_stated_bound_on_the_bundled_records() {
     let records = single_precision_records();
     let studies = designed(sensor_studies());
-    let (laws, held) = split_held(estimated_laws(&studies), &records);
+    let (laws, held) = split_held(&estimated_laws(&studies), &records);
     // kobe-sensors.toml's MOLC at every delay and OLC at L = 20 are unstable with the lag
     // they do not know (mpolc run: "unstable"), and the force limit holds them.
     assert!(held.len() >= 5 && laws.len() >= 20, "{} held, {} others", held.len(), laws.len());
-    let outputs = replay_each(&laws, &host(), Precision::Single, &records, true);
+    let outputs = replay_exports(&laws, &host(), true);
     for (i, text) in outputs.iter().enumerate() {
         println!("estimated law {i}: {}", text.trim());
     }
@@ -236,7 +251,7 @@ fn in_single_precision_every_estimated_law_stays_within_the_stated_bound_on_the_
     // The held loops' limit cycles amplify float rounding past the bound, which is why their
     // README warns (the replay is run, not required to pass).
     // Three of them show it (each replay is a C build of the records' vectors).
-    let outputs = replay_each(&held[..3], &host(), Precision::Single, &records, false);
+    let outputs = replay_exports(&held[..3], &host(), false);
     let worst = outputs.iter().map(|t| closed_loop_errors(t)).fold(0.0_f64, |w, (f, z)| w.max(f).max(z));
     println!("single precision, {} held unstable loops (3 replayed): worst relative error {worst:.2e}", held.len());
     assert!(worst > SINGLE_PRECISION_BOUND, "{worst}");
@@ -393,8 +408,7 @@ fn on_32_bit_arm_every_law_exported_to_c_gives_the_engine_s_forces() {
     let studies = designed(sensor_studies());
     let estimated: Vec<_> = estimated_laws(&studies).into_iter().step_by(2).collect();
     assert_bit_exact(&replay_each(&estimated, &arm, Precision::Double, &kobe(), true));
-    let (estimated, _) = split_held(estimated, &kobe());
-    replay_each(&estimated, &arm, Precision::Single, &kobe(), true);
+    replay_exports(&split_held(&estimated, &kobe()).0, &arm, true);
     // The compensations run as LTI laws, with the measured state: each at 25 ms (every
     // other law of `compensated`; the host builds them all).
     let [(study, design, full), _] = compensated();
@@ -479,10 +493,10 @@ fn in_single_precision_every_compensation_stays_within_the_stated_bound() {
     let full: Vec<_> = full.into_iter().map(|c| (&design, &study, c)).collect();
     let outputs = replay_each(&full, &host(), Precision::Single, &single_precision_records(), true);
     let estimated: Vec<_> = estimated.into_iter().map(|c| (&sensed_design, &sensed, c)).collect();
-    let (estimated, held) = split_held(estimated, &kobe());
+    let (estimated, held) = split_held(&estimated, &kobe());
     let count = estimated.len() + held.len();
     println!("{count} estimated compensated laws, {} of them held unstable (not replayed)", held.len());
-    let outputs = [outputs, replay_each(&estimated, &host(), Precision::Single, &kobe(), true)].concat();
+    let outputs = [outputs, replay_exports(&estimated, &host(), true)].concat();
     let worst = outputs.iter().map(|t| closed_loop_errors(t)).fold(0.0_f64, |w, (f, z)| w.max(f).max(z));
     println!("single precision, {} compensated laws: worst relative error {worst:.2e}", outputs.len());
     assert!(worst > 1e-9 && worst <= SINGLE_PRECISION_BOUND, "{worst}");
