@@ -171,7 +171,10 @@ fn case_source(i: u64, seed: u64, c: &LoopController) -> String {
         "#include <string.h>\n#define mpolc_init case{i}_init\n#define mpolc_reset case{i}_reset\n\
          #define mpolc_step case{i}_step\n#include \"case{i}/mpolc_controller.c\"\n#include \"rng.h\"\n\n"
     );
-    // The forces' bits, compared with the step's by memcmp.
+    // The forces' bits, compared with the step's by memcmp. Bits, not the export's decimal
+    // constants (`c_array`): driven in open loop by random states, some laws' forces pass
+    // f64::MAX (an integrating MOLC with a Smith predictor: ±∞, then NaN), which have no C
+    // literal, and their bits must agree too.
     let _ = write!(out, "static const unsigned long long FORCES[{}] = {{", forces.len());
     for (k, f) in forces.iter().enumerate() {
         let _ = write!(out, "{}{:#x}ULL,", if k % 4 == 0 { "\n    " } else { " " }, f.to_bits());
