@@ -151,3 +151,48 @@ fn the_fixed_sizes_are_one_sensor_per_floor_with_or_without_the_ground_s() {
     let documented: Vec<_> = (1..=MAX_FIXED_FLOORS_ESTIMATED).flat_map(|n| [(n, 1, n), (n, 1, n + 1)]).collect();
     assert_eq!(FIXED_ESTIMATED_SIZES, documented.as_slice());
 }
+
+/// Without a bound (∞), a loop as built that grows ends as unstable once a state passes
+/// `DIVERGED` (10¹⁰⁰), on fixed sizes and dynamic ones alike (as the paper's loop does,
+/// tests/all/metrics.rs).
+#[test]
+fn a_loop_as_built_without_a_bound_that_grows_ends_unstable_past_the_ceiling() {
+    use mpolc_core::analysis::history::Outcome;
+    use mpolc_core::analysis::simulate::DIVERGED;
+
+    let ground = elcentro();
+    let model = Model::chung_tendon_3();
+    let ss = model.state_space();
+    let plant = discretize(&ss, 0.01).unwrap();
+    let mut olc =
+        olc_gains(&plant.a, &plant.b, &energy_weight(&model), &DMatrix::from_element(1, 1, 1488400.0)).unwrap();
+    // Positive feedback of 20 times the gain, no force limit.
+    olc.kss *= -20.0;
+    let law = Law {
+        algorithm: Algorithm::Olc,
+        delay: Delay::steps(0),
+        compensation: Compensation::None,
+        predictor: Predictor::Zoh,
+    };
+    let names =
+        ["absolute-acceleration:1", "absolute-acceleration:2", "absolute-acceleration:3", "ground-acceleration"];
+    let outputs: Vec<Output> = names.iter().map(|o| Output::parse(o, 3).unwrap()).collect();
+    let sensors = SensorSet { outputs, noise_rms: vec![0.05; 4], seed: 3, ground_noise_rms: 1.0 };
+    let estimator = sensors.estimator(&ss, &plant, 3).unwrap();
+    let c = Controller::new(&ss, &plant, Gains::Olc(&olc), law).unwrap();
+    let controller = LoopController::Estimated(EstimatedController::new(c, estimator));
+    let hardware = Hardware { sensors: Some(sensors), actuators: Actuators::new(1, None, None, false).unwrap() };
+    let true_plant = TruePlant::new(&model, &hardware, 0.01).unwrap();
+    assert!(runs_on_fixed_sizes(&true_plant, &controller));
+    let responses = ResponseModel::new(&model, &ss);
+    let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history: true };
+    let fixed = run(&true_plant, &hardware, &responses, &ground, &controller, &options);
+    let dynamic = run_dynamic(&true_plant, &hardware, &responses, &ground, &controller, &options);
+    assert_eq!(format!("{fixed:?}"), format!("{dynamic:?}"));
+    let Outcome::Unstable { step } = fixed.run.outcome else { panic!("{:?}", fixed.run.outcome) };
+    assert!(fixed.run.metrics.is_none());
+    let z = fixed.run.history.unwrap().z;
+    assert_eq!(z.len(), 6 * step);
+    let largest = z.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    assert!(largest <= DIVERGED && largest > DIVERGED * 1e-6, "{largest:e} at step {step}");
+}
