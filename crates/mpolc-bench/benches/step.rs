@@ -412,10 +412,14 @@ fn bench_export(_: &mut Criterion) {
     let ground = elcentro();
     let dir = std::env::temp_dir().join(format!("mpolc-export-budget-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("a temporary directory");
-    let mut rows = Vec::new();
+    // The laws with the measured state, then the same laws fed by the Kalman filter of an
+    // accelerometer on every floor and one on the ground (`EstimatedController::c_source`),
+    // each law designed once for both.
+    let (mut rows, mut estimated_rows) = (Vec::new(), Vec::new());
     for n in BUDGET_SIZES {
         let (model, q, r) = shear_building(n);
         let d = design(&model, &q, &r);
+        let built = full.then(|| BuiltShear::new(&model, &d));
         for delay in BUDGET_DELAYS {
             for (name, algorithm, compensation) in BUDGET_LAWS {
                 let law = law(algorithm, delay, compensation, Predictor::Trapezoid);
@@ -438,24 +442,11 @@ fn bench_export(_: &mut Criterion) {
                     .fixed::<TABLE1_STATES, 1>()
                     .map(|mut fixed| rust_ns_per_step(ctrl.states(), &inputs, min_seconds, |z, d| fixed.step(z, d)[0]));
                 rows.push(budget_row(name, n, delay, None, [&double, &single], c_ns, (rust_ns, fixed_ns)));
-                if !full {
+                let Some(built) = &built else {
                     let _ = std::fs::remove_dir_all(&dir);
                     return;
-                }
-            }
-        }
-    }
-    // The same laws fed by the Kalman filter of an accelerometer on every floor and one on
-    // the ground (`EstimatedController::c_source`), timed over the readings of the loop as
-    // built (hardware_run::run, seeded noise).
-    for n in BUDGET_SIZES {
-        let (model, q, r) = shear_building(n);
-        let d = design(&model, &q, &r);
-        let built = BuiltShear::new(&model, &d);
-        for delay in BUDGET_DELAYS {
-            for (name, algorithm, compensation) in BUDGET_LAWS {
-                let law = law(algorithm, delay, compensation, Predictor::Trapezoid);
-                let ctrl = designed(&d, law, Some(&Synthesis { q: &q, r: &r, pade_order: DEFAULT_PADE_ORDER }));
+                };
+                // Timed over the readings of the loop as built (hardware_run::run, seeded noise).
                 let estimated = EstimatedController::new(ctrl, built.estimator.clone());
                 let inputs = built.readings(&estimated, &ground);
                 let double = estimated.c_source("budget", Precision::Double);
@@ -470,10 +461,11 @@ fn bench_export(_: &mut Criterion) {
                 if inputs.1.len() < BUDGET_INPUTS {
                     row["diverged_after"] = inputs.1.len().into();
                 }
-                rows.push(row);
+                estimated_rows.push(row);
             }
         }
     }
+    rows.extend(estimated_rows);
     let _ = std::fs::remove_dir_all(&dir);
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
     let version = std::process::Command::new(&cc)

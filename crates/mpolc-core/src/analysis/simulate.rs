@@ -87,8 +87,8 @@ pub enum SimulateError {
 /// A state entry beyond this (m or m/s, or any other unit: 10¹⁰⁰ is no motion in any) ends
 /// a run as unstable whatever [`RunOptions::bound`] says, so that a run without a bound
 /// (∞) that grows still reports its divergence rather than a stable run whose metrics'
-/// squares have overflowed to ∞ (a state of 10²⁴⁴ was a stable run). Its square, times
-/// any gain or number of steps a run has, stays finite.
+/// squares have overflowed to ∞ (a state of 10²⁴⁴ was a stable run). The metrics' sums of
+/// squares below it stay finite over 10¹⁰ steps for responses up to 10⁴⁹ times the state.
 pub const DIVERGED: f64 = 1e100;
 
 /// How to run.
