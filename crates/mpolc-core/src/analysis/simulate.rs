@@ -84,12 +84,14 @@ pub enum SimulateError {
     },
 }
 
-/// A state entry beyond this (m or m/s, or any other unit: 10¹⁰⁰ is no motion in any) ends
-/// a run as unstable whatever [`RunOptions::bound`] says, so that a run without a bound
-/// (∞) that grows still reports its divergence rather than a stable run whose metrics'
-/// squares have overflowed to ∞ (a state of 10²⁴⁴ was a stable run). The metrics' sums of
-/// squares below it stay finite over 10¹⁰ steps for responses up to 10⁴⁹ times the state.
-pub const DIVERGED: f64 = 1e100;
+/// A state entry beyond this (m or m/s) ends a run as unstable whatever
+/// [`RunOptions::bound`] says, so that a run without a bound (∞) that grows still reports
+/// its divergence rather than a stable run whose metrics' squares have overflowed to ∞ (a
+/// state of 10²⁴⁴ was a stable run). 10¹⁵⁰: above any response the input limits let a run
+/// reach (a ground term of at most 10¹⁴⁰, `limits::MAX_GROUND_GAIN`, and a resonance 10⁵
+/// times that), and its square summed over the most steps a record may have (10⁸,
+/// `limits::MAX_STEPS`) is 10³⁰⁸, still finite.
+pub const DIVERGED: f64 = 1e150;
 
 /// How to run.
 #[derive(Debug, Clone, Copy, PartialEq)]

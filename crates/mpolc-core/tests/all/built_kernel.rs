@@ -153,7 +153,7 @@ fn the_fixed_sizes_are_one_sensor_per_floor_with_or_without_the_ground_s() {
 }
 
 /// Without a bound (∞), a loop as built that grows ends as unstable once a state passes
-/// `DIVERGED` (10¹⁰⁰), on fixed sizes and dynamic ones alike (as the paper's loop does,
+/// `DIVERGED` (10¹⁵⁰), on fixed sizes and dynamic ones alike (as the paper's loop does,
 /// tests/all/metrics.rs).
 #[test]
 fn a_loop_as_built_without_a_bound_that_grows_ends_unstable_past_the_ceiling() {

@@ -213,7 +213,7 @@ fn steps_without_input_count_as_zero_input() {
 }
 
 /// A run without a bound (∞) of a loop that grows ends as unstable once a state passes
-/// `DIVERGED` (10¹⁰⁰), on the fixed-size and the dynamic loop alike: not at the overflow
+/// `DIVERGED` (10¹⁵⁰), on the fixed-size and the dynamic loop alike: not at the overflow
 /// to ∞ some steps later, nor as a stable run whose metrics' squares overflowed.
 #[test]
 fn a_run_without_a_bound_that_grows_ends_unstable_past_the_ceiling() {
