@@ -157,30 +157,19 @@ fn the_fixed_sizes_are_one_sensor_per_floor_with_or_without_the_ground_s() {
 /// tests/all/metrics.rs).
 #[test]
 fn a_loop_as_built_without_a_bound_that_grows_ends_unstable_past_the_ceiling() {
+    use crate::common::{assert_stopped_past_the_ceiling, growing_table1_olc};
     use mpolc_core::analysis::history::Outcome;
-    use mpolc_core::analysis::simulate::DIVERGED;
 
     let ground = elcentro();
-    let model = Model::chung_tendon_3();
+    let (model, plant, c) = growing_table1_olc();
     let ss = model.state_space();
-    let plant = discretize(&ss, 0.01).unwrap();
-    let mut olc =
-        olc_gains(&plant.a, &plant.b, &energy_weight(&model), &DMatrix::from_element(1, 1, 1488400.0)).unwrap();
-    // Positive feedback of 20 times the gain, no force limit.
-    olc.kss *= -20.0;
-    let law = Law {
-        algorithm: Algorithm::Olc,
-        delay: Delay::steps(0),
-        compensation: Compensation::None,
-        predictor: Predictor::Zoh,
-    };
     let names =
         ["absolute-acceleration:1", "absolute-acceleration:2", "absolute-acceleration:3", "ground-acceleration"];
     let outputs: Vec<Output> = names.iter().map(|o| Output::parse(o, 3).unwrap()).collect();
     let sensors = SensorSet { outputs, noise_rms: vec![0.05; 4], seed: 3, ground_noise_rms: 1.0 };
     let estimator = sensors.estimator(&ss, &plant, 3).unwrap();
-    let c = Controller::new(&ss, &plant, Gains::Olc(&olc), law).unwrap();
     let controller = LoopController::Estimated(EstimatedController::new(c, estimator));
+    // No force limit.
     let hardware = Hardware { sensors: Some(sensors), actuators: Actuators::new(1, None, None, false).unwrap() };
     let true_plant = TruePlant::new(&model, &hardware, 0.01).unwrap();
     assert!(runs_on_fixed_sizes(&true_plant, &controller));
@@ -191,8 +180,5 @@ fn a_loop_as_built_without_a_bound_that_grows_ends_unstable_past_the_ceiling() {
     assert_eq!(format!("{fixed:?}"), format!("{dynamic:?}"));
     let Outcome::Unstable { step } = fixed.run.outcome else { panic!("{:?}", fixed.run.outcome) };
     assert!(fixed.run.metrics.is_none());
-    let z = fixed.run.history.unwrap().z;
-    assert_eq!(z.len(), 6 * step);
-    let largest = z.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    assert!(largest <= DIVERGED && largest > DIVERGED * 1e-6, "{largest:e} at step {step}");
+    assert_stopped_past_the_ceiling(&fixed.run.history.unwrap().z, 6, step);
 }

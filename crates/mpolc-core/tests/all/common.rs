@@ -82,3 +82,41 @@ pub fn assert_sweep_row_is_run(row: &mpolc_core::study::sweep::SweepRow, r: &mpo
     assert_eq!(row.peak_top_displacement_m, r.peak_top_displacement_m);
     assert_eq!(row.criteria, r.criteria);
 }
+
+/// Table 1 (SI, Δt = 0.01 s) and an OLC law at L = 0 whose gain is 20 times the designed one
+/// (R = 1488400) with its sign turned: positive feedback, a loop that grows by orders of
+/// magnitude a second (the divergence tests).
+pub fn growing_table1_olc() -> (
+    mpolc_core::structure::model::Model,
+    mpolc_core::structure::discretize::Discrete,
+    mpolc_core::control::controller::Controller,
+) {
+    use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Delay, Gains, Law};
+    use mpolc_core::control::predictor::Predictor;
+
+    let model = mpolc_core::structure::model::Model::chung_tendon_3();
+    let ss = model.state_space();
+    let plant = mpolc_core::structure::discretize::discretize(&ss, 0.01).unwrap();
+    let q = mpolc_core::study::config::energy_weight(&model);
+    let r = DMatrix::from_element(1, 1, 1488400.0);
+    let mut gains = mpolc_core::control::gains::olc_gains(&plant.a, &plant.b, &q, &r).unwrap();
+    gains.kss *= -20.0;
+    let law = Law {
+        algorithm: Algorithm::Olc,
+        delay: Delay::steps(0),
+        compensation: Compensation::None,
+        predictor: Predictor::Zoh,
+    };
+    let controller = Controller::new(&ss, &plant, Gains::Olc(&gains), law).unwrap();
+    (model, plant, controller)
+}
+
+/// That `z`, the history of a run that ended unstable at `step` (`states` entries a step),
+/// stops at the first state past `DIVERGED`: it holds the steps before, its largest entry is
+/// at most `DIVERGED` and, growing by less than 10⁶ a step, above 10⁻⁶ of it.
+pub fn assert_stopped_past_the_ceiling(z: &[f64], states: usize, step: usize) {
+    use mpolc_core::analysis::simulate::DIVERGED;
+    assert_eq!(z.len(), states * step);
+    let largest = z.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    assert!(largest <= DIVERGED && largest > DIVERGED * 1e-6, "{largest:e} at step {step}");
+}

@@ -217,38 +217,19 @@ fn steps_without_input_count_as_zero_input() {
 /// to ∞ some steps later, nor as a stable run whose metrics' squares overflowed.
 #[test]
 fn a_run_without_a_bound_that_grows_ends_unstable_past_the_ceiling() {
+    use crate::common::{assert_stopped_past_the_ceiling, growing_table1_olc};
     use mpolc_core::analysis::metrics::ResponseModel;
-    use mpolc_core::analysis::simulate::{DIVERGED, RunOptions, run, simulate};
-    use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Gains, Law};
-    use mpolc_core::control::gains::olc_gains;
-    use mpolc_core::control::predictor::Predictor;
-    use mpolc_core::structure::discretize::discretize;
-    use mpolc_core::study::config::energy_weight;
+    use mpolc_core::analysis::simulate::{RunOptions, run, simulate};
 
-    let model = Model::chung_tendon_3();
-    let ss = model.state_space();
-    let plant = discretize(&ss, 0.01).unwrap();
-    let r = DMatrix::from_element(1, 1, 1488400.0);
-    let mut gains = olc_gains(&plant.a, &plant.b, &energy_weight(&model), &r).unwrap();
-    // Positive feedback of 20 times the gain: the loop grows by orders of magnitude a second.
-    gains.kss *= -20.0;
-    let law = Law {
-        algorithm: Algorithm::Olc,
-        delay: Delay::steps(0),
-        compensation: Compensation::None,
-        predictor: Predictor::Zoh,
-    };
-    let mut controller = Controller::new(&ss, &plant, Gains::Olc(&gains), law).unwrap();
+    let (model, plant, mut controller) = growing_table1_olc();
     let ground: Vec<f64> = (0..20_000).map(|k| (k as f64 * 0.05).sin()).collect();
     let options = RunOptions { bound: f64::INFINITY, actual_delay: None, keep_history: true };
-    let fixed = run(&plant, &ResponseModel::new(&model, &ss), &ground, Some(&controller), &options).unwrap();
+    let responses = ResponseModel::new(&model, &model.state_space());
+    let fixed = run(&plant, &responses, &ground, Some(&controller), &options).unwrap();
     let Outcome::Unstable { step } = fixed.outcome else { panic!("{:?}", fixed.outcome) };
     assert!(fixed.metrics.is_none());
     let history = fixed.history.unwrap();
-    assert_eq!(history.z.len(), 6 * step);
-    let largest = history.z.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    // Growing by a factor of at most 10⁶ a step, the last state kept is near the ceiling.
-    assert!(largest <= DIVERGED && largest > DIVERGED * 1e-6, "{largest:e} at step {step}");
+    assert_stopped_past_the_ceiling(&history.z, 6, step);
     controller.reset();
     let dynamic = simulate(&plant, &ground, Some(&mut controller), f64::INFINITY);
     assert_eq!(dynamic.outcome, Outcome::Unstable { step });
