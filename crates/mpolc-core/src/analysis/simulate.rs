@@ -89,8 +89,8 @@ pub enum SimulateError {
 /// its divergence rather than a stable run whose metrics' squares have overflowed to ∞ (a
 /// state of 10²⁴⁴ was a stable run). 10¹⁵⁰: above any response the input limits let a run
 /// reach (a ground term of at most 10¹⁴⁰, `limits::MAX_GROUND_GAIN`, and a resonance 10⁵
-/// times that), and its square summed over the most steps a record may have (10⁸,
-/// `limits::MAX_STEPS`) is 10³⁰⁸, still finite.
+/// times that), and the squares of states below it summed over the most steps a record may
+/// have (10⁸, `limits::MAX_STEPS`) stay below 10³⁰⁸, finite.
 pub const DIVERGED: f64 = 1e150;
 
 /// How to run.
