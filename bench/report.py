@@ -621,7 +621,10 @@ def built_section(crit: dict, flops: dict | None) -> list[str]:
         " dynamic ones; `sensor_noise` is the sensors' noise alone (4 normal deviates a step, the ziggurat)."
         " FLOPs per step as the C export counts them (a multiplication and an addition per matrix entry;"
         " `BuiltCase::flops`): the law, or the law behind its Kalman filter, and the plant; as built also the"
-        " sensors. The metrics, the same in both loops, and the noise's normal deviates are not counted.",
+        " sensors. The metrics, the same in both loops, and the noise's normal deviates are not counted."
+        " The last column takes the time of the noise alone (`sensor_noise`, timed apart) off the loop as built:"
+        " what is left is the controller's part (sensor model, filter, law, limit) with the plant, against the"
+        " ideal loop, which has no sensors to simulate.",
         "",
     ]
     built = group(crit, "loop_as_built_table1")
@@ -630,20 +633,23 @@ def built_section(crit: dict, flops: dict | None) -> list[str]:
     steps = 1e5
     per = lambda key: None if built.get(key) is None else built[key] / steps  # noqa: E731
     counted = {r["law"]: r for r in flops["rows"]} if flops else {}
+    noise = per("sensor_noise")
     rows = []
     for law in ("olc_L0", "molc_L0", "mpolc_trapezoid_L10", "mpolc_trapezoid_L30"):
         ideal, fixed, dynamic = per(f"{law}/ideal"), per(f"{law}/built"), per(f"{law}/built_dynamic")
         share = "—" if ideal is None or fixed is None else f"{fixed / ideal:.2f}"
+        less_noise = "—" if ideal is None or fixed is None or noise is None else f"{(fixed - noise) / ideal:.2f}"
         f = counted.get(law)
         work = ["—", "—"] if f is None else [
             f"{f['ideal_flops_per_step']} / {f['built_flops_per_step']}",
             f"{f['built_flops_per_step'] / f['ideal_flops_per_step']:.2f}",
         ]
-        rows.append([law, t(ideal), t(fixed), t(dynamic), share, *work])
+        rows.append([law, t(ideal), t(fixed), t(dynamic), share, *work, less_noise])
     lines += table(["law", "ideal `simulate::run`", "as built, fixed sizes", "as built, dynamic",
-                    "as built ÷ ideal", "FLOPs/step ideal / as built", "FLOPs as built ÷ ideal"], rows)
-    if per("sensor_noise") is not None:
-        lines += [f"The sensors' noise alone: {t(per('sensor_noise'))} per step.", ""]
+                    "as built ÷ ideal", "FLOPs/step ideal / as built", "FLOPs as built ÷ ideal",
+                    "(as built − noise alone) ÷ ideal"], rows)
+    if noise is not None:
+        lines += [f"The sensors' noise alone: {t(noise)} per step.", ""]
     return lines
 
 
