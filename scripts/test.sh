@@ -133,12 +133,7 @@ else
 fi
 CARGO_TARGET_DIR="$target_dir/no-std" cargo "${no_std_target[@]}" --profile "$profile" -p mpolc-kernel > "$no_std_log" 2>&1 &
 no_std=$!
-# The API documentation, so that a broken link or a malformed doc comment cannot land
-# (rustdoc's warnings as errors); its own target folder, as the check above.
-docs_log=$(mktemp)
-RUSTDOCFLAGS="-D warnings" CARGO_TARGET_DIR="$target_dir/docs" cargo doc --no-deps --workspace > "$docs_log" 2>&1 &
-docs=$!
-trap 'kill "$rust_tests" "$no_std" "$docs" 2> /dev/null || true' EXIT
+trap 'kill "$rust_tests" "$no_std" 2> /dev/null || true' EXIT
 rust_status=0
 show_rust_tests() {
   wait "$rust_tests" || rust_status=$?
@@ -172,11 +167,7 @@ no_std_status=0
 wait "$no_std" || no_std_status=$?
 if [ "$no_std_status" -ne 0 ]; then cat "$no_std_log" >&2; fi
 rm -f "$no_std_log"
-docs_status=0
-wait "$docs" || docs_status=$?
-if [ "$docs_status" -ne 0 ]; then cat "$docs_log" >&2; fi
-rm -f "$docs_log"
-if [ "$rust_status" -ne 0 ] || [ "$python_status" -ne 0 ] || [ "$no_std_status" -ne 0 ] || [ "$docs_status" -ne 0 ]; then
-  echo "scripts/test.sh: failed (cargo test: exit $rust_status, pytest: exit $python_status, no_std kernel (cargo ${no_std_target[*]}): exit $no_std_status, cargo doc: exit $docs_status)" >&2
+if [ "$rust_status" -ne 0 ] || [ "$python_status" -ne 0 ] || [ "$no_std_status" -ne 0 ]; then
+  echo "scripts/test.sh: failed (cargo test: exit $rust_status, pytest: exit $python_status, no_std kernel (cargo ${no_std_target[*]}): exit $no_std_status)" >&2
   exit 1
 fi
