@@ -3,8 +3,8 @@
 //!
 //! A thin layer: it converts numpy arrays to and from nalgebra matrices, checks shapes and
 //! finiteness before calling the core (so no core assertion can panic into Python), maps
-//! every core error to one exception class (the module `errors`) and releases the GIL around the
-//! long computations. All numerics are `mpolc-core`'s.
+//! every core error to one exception class (the module `errors`) and releases the GIL
+//! around the long computations. All numerics are `mpolc-core`'s.
 
 mod batch;
 mod control;
