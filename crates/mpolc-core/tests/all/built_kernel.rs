@@ -10,7 +10,7 @@ use mpolc_core::analysis::hardware_run::{
 };
 use mpolc_core::analysis::metrics::{ResponseModel, actuator_force_factors};
 use mpolc_core::analysis::simulate::RunOptions;
-use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Delay, Gains, Law};
+use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Gains};
 use mpolc_core::control::gains::{molc_gains, olc_gains};
 use mpolc_core::control::predictor::Predictor;
 use mpolc_core::devices::actuator::Actuators;
@@ -22,6 +22,8 @@ use mpolc_core::structure::discretize::discretize;
 use mpolc_core::structure::model::Model;
 use mpolc_core::study::config::energy_weight;
 use nalgebra::DMatrix;
+
+use crate::common::law;
 
 fn elcentro() -> Vec<f64> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/earthquakes/elcentro_1940_rsn6_180.txt");
@@ -86,7 +88,7 @@ fn the_fixed_size_loop_as_built_is_the_dynamic_one_bit_for_bit() {
         let hardware = Hardware { sensors: Some(sensors), actuators };
         let true_plant = TruePlant::new(&model, &hardware, 0.01).unwrap();
         for (algorithm, delay, compensation, predictor) in LAWS {
-            let law = Law { algorithm, delay: Delay::steps(delay), compensation, predictor };
+            let law = law(algorithm, delay, compensation, predictor);
             let gains = match algorithm {
                 Algorithm::Olc => Gains::Olc(&olc),
                 Algorithm::Molc => Gains::Molc(&molc),
@@ -121,12 +123,7 @@ fn a_lag_state_or_other_sizes_run_on_dynamic_matrices() {
     let ss = model.state_space();
     let plant = discretize(&ss, 0.01).unwrap();
     let molc = molc_gains(&plant.a, &plant.b, &energy_weight(&model), &DMatrix::from_element(1, 1, 1488400.0)).unwrap();
-    let law = Law {
-        algorithm: Algorithm::Molc,
-        delay: Delay::steps(10),
-        compensation: Compensation::Predictive,
-        predictor: Predictor::Trapezoid,
-    };
+    let law = law(Algorithm::Molc, 10, Compensation::Predictive, Predictor::Trapezoid);
     let c = Controller::new(&ss, &plant, Gains::Molc(&molc), law).unwrap();
     let outputs: Vec<Output> = ["displacement:3", "velocity:3"].iter().map(|o| Output::parse(o, 3).unwrap()).collect();
     let sensors = SensorSet { outputs, noise_rms: vec![1e-4; 2], seed: 1, ground_noise_rms: 1.0 };

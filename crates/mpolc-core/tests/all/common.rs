@@ -83,6 +83,17 @@ pub fn assert_sweep_row_is_run(row: &mpolc_core::study::sweep::SweepRow, r: &mpo
     assert_eq!(row.criteria, r.criteria);
 }
 
+/// The law of `algorithm` designed for a delay of `delay_steps` whole steps.
+pub fn law(
+    algorithm: mpolc_core::control::controller::Algorithm,
+    delay_steps: usize,
+    compensation: mpolc_core::control::controller::Compensation,
+    predictor: mpolc_core::control::predictor::Predictor,
+) -> mpolc_core::control::controller::Law {
+    use mpolc_core::control::controller::{Delay, Law};
+    Law { algorithm, delay: Delay::steps(delay_steps), compensation, predictor }
+}
+
 /// Table 1 (SI, Δt = 0.01 s) and an OLC law at L = 0 whose gain is 20 times the designed one
 /// (R = 1488400) with its sign turned: positive feedback, a loop that grows by orders of
 /// magnitude a second (the divergence tests).
@@ -91,7 +102,7 @@ pub fn growing_table1_olc() -> (
     mpolc_core::structure::discretize::Discrete,
     mpolc_core::control::controller::Controller,
 ) {
-    use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Delay, Gains, Law};
+    use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Gains};
     use mpolc_core::control::predictor::Predictor;
 
     let model = mpolc_core::structure::model::Model::chung_tendon_3();
@@ -101,12 +112,7 @@ pub fn growing_table1_olc() -> (
     let r = DMatrix::from_element(1, 1, 1488400.0);
     let mut gains = mpolc_core::control::gains::olc_gains(&plant.a, &plant.b, &q, &r).unwrap();
     gains.kss *= -20.0;
-    let law = Law {
-        algorithm: Algorithm::Olc,
-        delay: Delay::steps(0),
-        compensation: Compensation::None,
-        predictor: Predictor::Zoh,
-    };
+    let law = law(Algorithm::Olc, 0, Compensation::None, Predictor::Zoh);
     let controller = Controller::new(&ss, &plant, Gains::Olc(&gains), law).unwrap();
     (model, plant, controller)
 }

@@ -8,8 +8,7 @@ use std::path::Path;
 use mpolc_core::analysis::frequency::response;
 use mpolc_core::analysis::history::Outcome;
 use mpolc_core::analysis::simulate::simulate;
-use mpolc_core::control::controller::Delay;
-use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Gains, Law};
+use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Gains};
 use mpolc_core::control::gains::OlcGains;
 use mpolc_core::control::predictor::Predictor;
 use mpolc_core::devices::assembly::TruePlant;
@@ -19,14 +18,12 @@ use mpolc_core::study::suite::Design;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
+use crate::common::law;
+
 fn design() -> (Study, Design) {
     let study = Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/elcentro.toml")).unwrap();
     let design = Design::new(&study).unwrap();
     (study, design)
-}
-
-fn law(algorithm: Algorithm, delay_steps: usize, compensation: Compensation, predictor: Predictor) -> Law {
-    Law { algorithm, delay: Delay::steps(delay_steps), compensation, predictor }
 }
 
 #[test]

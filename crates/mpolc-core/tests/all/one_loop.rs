@@ -20,7 +20,7 @@ use mpolc_core::study::rms::{RmsError, analyse};
 use mpolc_core::study::suite::Design;
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 
-use crate::common::{assert_sweep_row_is_run, kobe_sensors};
+use crate::common::{assert_sweep_row_is_run, kobe_sensors, law};
 
 fn config_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/elcentro.toml")
@@ -42,10 +42,6 @@ fn sensors(noise: &str) -> String {
 }
 
 const LAG: &str = "[actuators]\ntime-constant = [0.004]\n";
-
-fn law(algorithm: Algorithm, steps: usize, compensation: Compensation, predictor: Predictor) -> Law {
-    Law { algorithm, delay: Delay::steps(steps), compensation, predictor }
-}
 
 /// Four laws of the study's delays and one designed for 10.5 steps.
 fn laws() -> [Law; 5] {

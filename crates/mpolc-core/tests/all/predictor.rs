@@ -11,7 +11,6 @@
 //! The plant is Eq. (5), z_{k+1} = A z_k + B u_k + E d_k, for the Table 1 model at
 //! Δt = 0.01 s with Q = diag(K, M), R = 4k_c.
 
-use mpolc_core::control::controller::Delay;
 use mpolc_core::control::controller::{Algorithm, Compensation, Controller, Gains, Law};
 use mpolc_core::control::gains::{MolcGains, OlcGains, molc_gains, olc_gains};
 use mpolc_core::control::predictor::Predictor;
@@ -19,6 +18,8 @@ use mpolc_core::numerics::expm::expm;
 use mpolc_core::structure::discretize::{Discrete, discretize};
 use mpolc_core::structure::model::{Model, StateSpace};
 use nalgebra::{DMatrix, DVector};
+
+use crate::common::law;
 
 const DT: f64 = 0.01;
 const STEPS: usize = 2000;
@@ -209,10 +210,6 @@ fn compare(s: &Setup, law: Law, direct_predictor: Option<Predictor>, ground: &[f
     assert!(eu <= 1e-9, "{law:?}: controller force differs from Eq. formulas by {eu:.3e} of max|u|");
     assert!(ez <= 1e-9, "{law:?}: state history differs by {ez:.3e} of max|z|");
     eu
-}
-
-fn law(algorithm: Algorithm, delay_steps: usize, compensation: Compensation, predictor: Predictor) -> Law {
-    Law { algorithm, delay: Delay::steps(delay_steps), compensation, predictor }
 }
 
 /// (a) POLC / MPOLC with both predictors against Eq. (41)+(44), (43)+(45) and the ZOH formula.

@@ -8,8 +8,7 @@ use std::f64::consts::TAU;
 use std::path::Path;
 
 use mpolc_core::analysis::frequency::{linear_grid, response};
-use mpolc_core::control::controller::Delay;
-use mpolc_core::control::controller::{Algorithm, Compensation, Law};
+use mpolc_core::control::controller::{Algorithm, Compensation};
 use mpolc_core::control::predictor::Predictor;
 use mpolc_core::numerics::schur::{SchurError, SchurSystem, Workspace, eigenvalues};
 use mpolc_core::structure::building::{Actuator, Damping, ShearBuilding};
@@ -18,6 +17,8 @@ use mpolc_core::study::config::{Study, Weights, energy_weight};
 use mpolc_core::study::suite::Design;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
+
+use crate::common::law;
 
 /// c (zI − Φ)⁻¹ Γ by nalgebra's dense complex LU, O(N³) per frequency.
 fn dense(phi: &DMatrix<f64>, gamma: &DMatrix<f64>, output: usize, z: Complex64) -> Complex64 {
@@ -56,10 +57,6 @@ fn check(name: &str, phi: &DMatrix<f64>, gamma: &DMatrix<f64>, output: usize, gr
         phi.nrows()
     );
     assert!(of_peak <= 1e-10 && pointwise <= 1e-10, "{name}: {of_peak:e} of the peak, {pointwise:e} pointwise");
-}
-
-fn law(algorithm: Algorithm, delay_steps: usize, compensation: Compensation, predictor: Predictor) -> Law {
-    Law { algorithm, delay: Delay::steps(delay_steps), compensation, predictor }
 }
 
 #[test]

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use mpolc_core::analysis::hardware_run;
 use mpolc_core::analysis::metrics::ResponseModel;
 use mpolc_core::analysis::simulate::RunOptions;
-use mpolc_core::control::controller::{Algorithm, Compensation, Delay, Law};
+use mpolc_core::control::controller::{Algorithm, Compensation, Delay};
 use mpolc_core::control::predictor::Predictor;
 use mpolc_core::devices::assembly::{LoopController, TruePlant, flight};
 use mpolc_core::numerics::eigen::spectral_radius;
@@ -21,7 +21,7 @@ use mpolc_core::study::scans::delay_margins;
 use mpolc_core::study::suite::{Design, laws};
 use nalgebra::{DMatrix, DVector};
 
-use crate::common::{assert_sweep_row_is_run, kobe_sensors};
+use crate::common::{assert_sweep_row_is_run, kobe_sensors, law};
 
 fn configs() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs")
@@ -50,10 +50,6 @@ fn sensors(kind: &str, noise: &str) -> String {
 }
 
 const LAG: &str = "[actuators]\ntime-constant = [0.004]\n";
-
-fn law(algorithm: Algorithm, steps: usize, compensation: Compensation, predictor: Predictor) -> Law {
-    Law { algorithm, delay: Delay::steps(steps), compensation, predictor }
-}
 
 /// The studies of the checks: accelerometers, accelerometers with a lag, a lag alone.
 fn loops() -> Vec<String> {
